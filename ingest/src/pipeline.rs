@@ -1,0 +1,572 @@
+//! Ingest of SHORT trees: walk, read and hash in parallel, write from one writer in batches.
+//!
+//! Workers read each file once (hash, metadata and, for new content, a staged copy), and send
+//! the result to the single writer. The writer publishes a batch of blobs (durable, then
+//! renamed, then the names durable: two filesystem syncs per batch), and only then commits the
+//! batch's rows in one transaction. A run killed at any point leaves either staged files (removed
+//! by the next run), published blobs without rows (found by hash and reused by the next run), or
+//! committed rows whose blobs are on disk; running again converges on the same store.
+
+use std::collections::HashMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use curator_schema::{
+    AssetRole, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Staged, Store,
+    StoreError, Volunteer,
+};
+use serde::Serialize;
+
+use crate::inspect::{IN_MEMORY_LIMIT, read_and_describe};
+use crate::layout::{self, VOLUNTEER_FILE};
+
+/// Which SPEC §4 tree is being ingested.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TreeKind {
+    /// `<root>/prdNNN/prdNNN_eE_rRR.jpg` and masks.
+    Models,
+    /// `<root>/<volunteer>/<sighted|blindfolded>/prdNNN/<file>`.
+    Queries,
+}
+
+/// A file that was not stored, and why.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Rejection {
+    pub path: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<u64>,
+    pub reason: String,
+}
+
+/// The outcome of one ingest run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct IngestSummary {
+    /// Records added by this run.
+    pub added: usize,
+    /// Files whose record (same place, same bytes) was already stored.
+    pub duplicates: usize,
+    pub rejected: Vec<Rejection>,
+    /// Files that are not contributions (`.DS_Store`, `Thumbs.db`, hidden files).
+    pub ignored: Vec<String>,
+    /// Blobs written by this run (content the store did not have).
+    pub blobs_written: usize,
+    /// Bytes of the blobs written.
+    pub bytes_written: u64,
+}
+
+/// Progress reports for a terminal bar; every method has a do-nothing default.
+pub trait Progress: Send + Sync {
+    fn start(&self, _total_files: u64) {}
+    fn advance(&self, _files: u64, _bytes: u64) {}
+    fn finish(&self) {}
+}
+
+/// Progress that goes nowhere.
+#[derive(Debug, Default)]
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// Settings of one ingest run.
+#[derive(Debug, Clone)]
+pub struct IngestOptions {
+    /// Reader threads.
+    pub jobs: usize,
+    /// Records per transaction (and blobs per durability sync).
+    pub batch_files: usize,
+    /// Staged bytes per batch, so that a batch of large files is synced sooner.
+    pub batch_bytes: u64,
+}
+
+impl Default for IngestOptions {
+    fn default() -> Self {
+        Self {
+            jobs: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            batch_files: 1000,
+            batch_bytes: 256 * 1024 * 1024,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum IngestError {
+    #[error("{path}: not a folder")]
+    NotAFolder { path: PathBuf },
+    #[error("{path}: {reason}")]
+    Catalogue { path: PathBuf, reason: String },
+    #[error("the product catalogue is empty: run `curator ingest products products.csv` first")]
+    NoCatalogue,
+    #[error("writing to the blob folder of {store}: {source}")]
+    Blobs {
+        store: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// What `ingest products` changed.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CatalogueSummary {
+    pub added: usize,
+    pub updated: usize,
+    pub unchanged: usize,
+    pub rejected: Vec<Rejection>,
+}
+
+/// Reads `products.csv` and writes its valid rows to the catalogue.
+pub async fn ingest_products(store: &Store, path: &Path) -> Result<CatalogueSummary, IngestError> {
+    let (products, errors) =
+        layout::read_products_csv(path).map_err(|reason| IngestError::Catalogue {
+            path: path.to_path_buf(),
+            reason,
+        })?;
+    let change = store.upsert_products(&products).await?;
+    Ok(CatalogueSummary {
+        added: change.added,
+        updated: change.updated,
+        unchanged: change.unchanged,
+        rejected: errors
+            .into_iter()
+            .map(|e| Rejection {
+                path: path.display().to_string(),
+                line: Some(e.line),
+                reason: e.reason,
+            })
+            .collect(),
+    })
+}
+
+/// A worker's verdict on one file.
+enum Outcome {
+    Ready {
+        asset: Box<NewAsset>,
+        staged: Option<Staged>,
+    },
+    Rejected(Rejection),
+    Ignored(String),
+}
+
+/// Ingests the tree at `root`.
+pub async fn ingest_tree(
+    store: &Store,
+    kind: TreeKind,
+    root: &Path,
+    options: &IngestOptions,
+    progress: &dyn Progress,
+) -> Result<IngestSummary, IngestError> {
+    if !root.is_dir() {
+        return Err(IngestError::NotAFolder {
+            path: root.to_path_buf(),
+        });
+    }
+    let products = store.products().await?;
+    if products.is_empty() {
+        return Err(IngestError::NoCatalogue);
+    }
+    let mut summary = IngestSummary::default();
+
+    // Volunteers' declarations come first: a photo without EXIF takes its phone from them.
+    let mut volunteers = HashMap::new();
+    if kind == TreeKind::Queries {
+        for (volunteer, path) in volunteer_files(root) {
+            match layout::read_volunteer_file(&volunteer, &path) {
+                Ok(declared) => {
+                    store.upsert_volunteer(&declared).await?;
+                    volunteers.insert(volunteer, declared);
+                }
+                Err(reason) => summary.rejected.push(Rejection {
+                    path: path.display().to_string(),
+                    line: None,
+                    reason,
+                }),
+            }
+        }
+    }
+
+    let total = walk(root)
+        .filter(|entry| entry.as_ref().map_or(true, |e| e.file_type().is_file()))
+        .count();
+    progress.start(total as u64);
+
+    let jobs = options.jobs.max(1);
+    let (path_sender, path_receiver) =
+        crossbeam_channel::bounded::<walkdir::Result<walkdir::DirEntry>>(jobs * 64);
+    let (outcome_sender, outcome_receiver) = crossbeam_channel::bounded::<Outcome>(jobs * 64);
+    let context = WorkerContext {
+        store,
+        kind,
+        root,
+        products: &products,
+        volunteers: &volunteers,
+    };
+
+    let result = std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for entry in walk(root) {
+                if path_sender.send(entry).is_err() {
+                    break;
+                }
+            }
+        });
+        for _ in 0..jobs {
+            let receiver = path_receiver.clone();
+            let sender = outcome_sender.clone();
+            let context = &context;
+            scope.spawn(move || {
+                for entry in receiver {
+                    let Some(outcome) = context.examine(entry) else {
+                        continue;
+                    };
+                    let bytes = match &outcome {
+                        Outcome::Ready { asset, .. } => asset.bytes,
+                        _ => 0,
+                    };
+                    if sender.send(outcome).is_err() {
+                        break;
+                    }
+                    progress.advance(1, bytes);
+                }
+            });
+        }
+        drop(outcome_sender);
+        drop(path_receiver);
+        // The writer runs on this thread; the scope's workers feed it.
+        let handle = tokio::runtime::Handle::current();
+        let result = tokio::task::block_in_place(|| {
+            handle.block_on(write_outcomes(
+                store,
+                outcome_receiver,
+                options,
+                &mut summary,
+            ))
+        });
+        result
+    });
+    progress.finish();
+    result?;
+    summary.rejected.sort_by(|a, b| a.path.cmp(&b.path));
+    summary.ignored.sort();
+    Ok(summary)
+}
+
+fn walk(root: &Path) -> impl Iterator<Item = walkdir::Result<walkdir::DirEntry>> {
+    walkdir::WalkDir::new(root)
+        .follow_links(false)
+        .sort_by_file_name()
+        .into_iter()
+}
+
+/// `(volunteer, path)` of every `<root>/<volunteer>/volunteer.toml`.
+fn volunteer_files(root: &Path) -> Vec<(String, PathBuf)> {
+    let Ok(entries) = fs::read_dir(root) else {
+        return Vec::new();
+    };
+    let mut found: Vec<(String, PathBuf)> = entries
+        .filter_map(Result::ok)
+        .filter_map(|entry| {
+            let path = entry.path().join(VOLUNTEER_FILE);
+            let name = entry.file_name().to_str()?.to_string();
+            path.is_file().then_some((name, path))
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+struct WorkerContext<'a> {
+    store: &'a Store,
+    kind: TreeKind,
+    root: &'a Path,
+    products: &'a HashMap<ProductId, Product>,
+    volunteers: &'a HashMap<String, Volunteer>,
+}
+
+impl WorkerContext<'_> {
+    /// Reads one walked entry and decides what becomes of it. Folders yield nothing.
+    fn examine(&self, entry: walkdir::Result<walkdir::DirEntry>) -> Option<Outcome> {
+        let entry = match entry {
+            Ok(entry) => entry,
+            Err(error) => {
+                let path = error
+                    .path()
+                    .map_or_else(|| self.root.to_path_buf(), Path::to_path_buf);
+                return Some(Outcome::Rejected(Rejection {
+                    path: path.display().to_string(),
+                    line: None,
+                    reason: format!(
+                        "cannot read: {}",
+                        error
+                            .io_error()
+                            .map_or_else(|| error.to_string(), ToString::to_string)
+                    ),
+                }));
+            }
+        };
+        let path = entry.path();
+        let reject = |reason: String| {
+            Some(Outcome::Rejected(Rejection {
+                path: path.display().to_string(),
+                line: None,
+                reason,
+            }))
+        };
+        if entry.file_type().is_dir() {
+            return None;
+        }
+        if entry.file_type().is_symlink() {
+            return reject("is a symbolic link: copy the file itself into the tree".into());
+        }
+        let file_name = entry.file_name().to_string_lossy();
+        if layout::is_clutter(&file_name) {
+            return Some(Outcome::Ignored(path.display().to_string()));
+        }
+        let Some(relative) = relative_path(self.root, path) else {
+            return reject("the path is not valid UTF-8".into());
+        };
+        if self.kind == TreeKind::Queries
+            && relative.ends_with(VOLUNTEER_FILE)
+            && relative.matches('/').count() == 1
+        {
+            // Already read before the walk.
+            return None;
+        }
+        let place = match self.place(&relative) {
+            Ok(place) => place,
+            Err(reason) => return reject(reason),
+        };
+        let read = match read_and_describe(path) {
+            Ok(read) => read,
+            Err(error) => return reject(format!("cannot read: {error}")),
+        };
+        if let Some(error) = &read.metadata.error {
+            return reject(error.clone());
+        }
+        let (role, product_id) = match &place {
+            Placement::Model {
+                role, product_id, ..
+            }
+            | Placement::Query {
+                role, product_id, ..
+            } => (*role, *product_id),
+        };
+        if !self.products.contains_key(&product_id) {
+            return reject(format!("product {product_id} is not in the catalogue"));
+        }
+        if let Err(reason) =
+            layout::check_content(&relative, role, read.metadata.media_type.as_deref())
+        {
+            return reject(reason);
+        }
+        let placement = self.with_device(place, &read.metadata);
+        // Content the store already has is not copied again: that is what makes a re-run cheap.
+        let staged = if self.store.blobs().contains(&read.sha256) {
+            None
+        } else {
+            match self.stage(path, read.content.as_deref()) {
+                Ok(staged) if staged.sha256 == read.sha256 => Some(staged),
+                Ok(_) => return reject("the file changed while it was being read".into()),
+                Err(error) => return reject(format!("cannot copy into the store: {error}")),
+            }
+        };
+        Some(Outcome::Ready {
+            asset: Box::new(NewAsset {
+                sha256: read.sha256,
+                bytes: read.bytes,
+                metadata: read.metadata,
+                source_path: relative,
+                placement,
+            }),
+            staged,
+        })
+    }
+
+    fn place(&self, relative: &str) -> Result<Placement, String> {
+        match self.kind {
+            TreeKind::Models => {
+                let place = layout::parse_model_path(relative)?;
+                Ok(Placement::Model {
+                    role: place.role,
+                    product_id: place.product_id,
+                    elevation: place.elevation,
+                    rotation: place.rotation,
+                })
+            }
+            TreeKind::Queries => {
+                let place = layout::parse_query_path(relative)?;
+                Ok(Placement::Query {
+                    role: place.role,
+                    product_id: place.product_id,
+                    volunteer: place.volunteer,
+                    condition: place.condition,
+                    device_make: None,
+                    device_model: None,
+                    device_source: None,
+                })
+            }
+        }
+    }
+
+    /// Fills a query's phone from its metadata, or from the volunteer's declaration.
+    fn with_device(&self, placement: Placement, metadata: &MediaMetadata) -> Placement {
+        let Placement::Query {
+            role,
+            product_id,
+            volunteer,
+            condition,
+            ..
+        } = placement
+        else {
+            return placement;
+        };
+        let (device_make, device_model, device_source) =
+            if metadata.camera_make.is_some() || metadata.camera_model.is_some() {
+                (
+                    metadata.camera_make.clone(),
+                    metadata.camera_model.clone(),
+                    Some(DeviceSource::Metadata),
+                )
+            } else if let Some(declared) = self
+                .volunteers
+                .get(&volunteer)
+                .filter(|v| v.phone_make.is_some() || v.phone_model.is_some())
+            {
+                (
+                    declared.phone_make.clone(),
+                    declared.phone_model.clone(),
+                    Some(DeviceSource::Declared),
+                )
+            } else {
+                (None, None, None)
+            };
+        Placement::Query {
+            role,
+            product_id,
+            volunteer,
+            condition,
+            device_make,
+            device_model,
+            device_source,
+        }
+    }
+
+    /// Copies the file into staging: from memory when it was read whole, else streamed again.
+    fn stage(&self, path: &Path, content: Option<&[u8]>) -> std::io::Result<Staged> {
+        let blobs = self.store.blobs();
+        match content {
+            Some(bytes) => blobs.stage_bytes(bytes),
+            None => {
+                // Only files above IN_MEMORY_LIMIT get here; the staged copy is hashed again as
+                // it is written, and a mismatch means the file changed under us.
+                debug_assert!(fs::metadata(path).map_or(true, |m| m.len() > IN_MEMORY_LIMIT));
+                let mut staging = blobs.stage()?;
+                std::io::copy(&mut fs::File::open(path)?, &mut staging)?;
+                staging.finish()
+            }
+        }
+    }
+}
+
+/// `root`-relative path with `/` separators, or `None` when it is not UTF-8.
+fn relative_path(root: &Path, path: &Path) -> Option<String> {
+    let relative = path.strip_prefix(root).ok()?;
+    let mut parts = Vec::new();
+    for component in relative.components() {
+        parts.push(component.as_os_str().to_str()?);
+    }
+    Some(parts.join("/"))
+}
+
+/// The single writer: batches outcomes, publishes their blobs, then commits their rows.
+async fn write_outcomes(
+    store: &Store,
+    receiver: crossbeam_channel::Receiver<Outcome>,
+    options: &IngestOptions,
+    summary: &mut IngestSummary,
+) -> Result<(), IngestError> {
+    let mut batch = Batch::default();
+    loop {
+        match receiver.recv_timeout(Duration::from_millis(250)) {
+            Ok(Outcome::Ready { asset, staged }) => {
+                if let Some(staged) = &staged {
+                    batch.staged_bytes += staged.bytes;
+                }
+                batch.items.push((*asset, staged));
+                if batch.items.len() >= options.batch_files
+                    || batch.staged_bytes >= options.batch_bytes
+                {
+                    batch.flush(store, summary).await?;
+                }
+            }
+            Ok(Outcome::Rejected(rejection)) => summary.rejected.push(rejection),
+            Ok(Outcome::Ignored(path)) => summary.ignored.push(path),
+            // A quiet spell (slow disk, a huge file): commit what is ready so that a kill loses
+            // little work.
+            Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                batch.flush(store, summary).await?
+            }
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
+        }
+    }
+    batch.flush(store, summary).await
+}
+
+#[derive(Default)]
+struct Batch {
+    items: Vec<(NewAsset, Option<Staged>)>,
+    staged_bytes: u64,
+}
+
+impl Batch {
+    async fn flush(
+        &mut self,
+        store: &Store,
+        summary: &mut IngestSummary,
+    ) -> Result<(), IngestError> {
+        if self.items.is_empty() {
+            return Ok(());
+        }
+        let items = std::mem::take(&mut self.items);
+        self.staged_bytes = 0;
+        let mut assets = Vec::with_capacity(items.len());
+        let mut staged = Vec::new();
+        for (asset, stage) in items {
+            if let Some(stage) = stage {
+                staged.push(stage);
+            }
+            assets.push(asset);
+        }
+        let sizes: Vec<u64> = staged.iter().map(|s| s.bytes).collect();
+        let fresh = store
+            .blobs()
+            .publish(staged)
+            .map_err(|source| IngestError::Blobs {
+                store: store.root().to_path_buf(),
+                source,
+            })?;
+        for (is_new, bytes) in fresh.iter().zip(sizes) {
+            if *is_new {
+                summary.blobs_written += 1;
+                summary.bytes_written += bytes;
+            }
+        }
+        // Rows commit only now that every blob they name is durable under its name.
+        let added = store.insert_assets(&assets).await?;
+        for was_added in added {
+            if was_added {
+                summary.added += 1;
+            } else {
+                summary.duplicates += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether a role is one that a tree of this kind may hold (used by callers that list records).
+pub fn roles_of(kind: TreeKind) -> &'static [AssetRole] {
+    match kind {
+        TreeKind::Models => &[AssetRole::ModelView, AssetRole::ModelMask],
+        TreeKind::Queries => &[AssetRole::QueryStill, AssetRole::QueryVideo],
+    }
+}

@@ -1,0 +1,22 @@
+//! Domain types of curator, the SQLite store and the content-addressed blob folder.
+//!
+//! This crate owns every SQL statement and the on-disk layout of a store. It depends on no
+//! other crate of the workspace, and knows nothing of command lines or HTTP.
+
+mod blobs;
+mod media;
+mod records;
+mod sha256;
+mod short;
+mod store;
+
+pub use blobs::{BlobStore, Staged, StagingFile};
+pub use media::MediaMetadata;
+pub use records::{
+    AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
+};
+pub use sha256::{Hasher, ParseSha256Error, Sha256};
+pub use short::{
+    AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ProductId, Rotation,
+};
+pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};

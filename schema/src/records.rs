@@ -1,0 +1,429 @@
+//! The store's queries: the product catalogue, volunteers, and batched writes and listing of
+//! dataset records.
+
+use std::collections::HashMap;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use serde::Serialize;
+use sqlx::Row;
+
+use crate::blobs::BlobStore;
+use crate::media::MediaMetadata;
+use crate::sha256::Sha256;
+use crate::short::{AssetRole, Condition, Elevation, FirstRelease, ProductId, Rotation};
+use crate::store::{Store, StoreError};
+
+/// A row of the product catalogue.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Product {
+    pub product_id: ProductId,
+    pub name: String,
+    pub first_release: FirstRelease,
+}
+
+/// What writing the catalogue changed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct CatalogueChange {
+    pub added: usize,
+    pub updated: usize,
+    pub unchanged: usize,
+}
+
+/// A volunteer's declarations from `volunteer.toml`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct Volunteer {
+    pub volunteer: String,
+    pub consent: Option<String>,
+    pub phone_make: Option<String>,
+    pub phone_model: Option<String>,
+}
+
+/// Where a record's phone make and model came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceSource {
+    /// The file's own EXIF or container metadata.
+    Metadata,
+    /// The volunteer's declaration, for files without metadata.
+    Declared,
+}
+
+impl DeviceSource {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Metadata => "metadata",
+            Self::Declared => "declared",
+        }
+    }
+}
+
+/// The dataset role of a new record.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Placement {
+    Model {
+        role: AssetRole,
+        product_id: ProductId,
+        elevation: Elevation,
+        rotation: Rotation,
+    },
+    Query {
+        role: AssetRole,
+        product_id: ProductId,
+        volunteer: String,
+        condition: Condition,
+        device_make: Option<String>,
+        device_model: Option<String>,
+        device_source: Option<DeviceSource>,
+    },
+}
+
+/// A record to write, with its blob already published.
+#[derive(Debug, Clone)]
+pub struct NewAsset {
+    pub sha256: Sha256,
+    pub bytes: u64,
+    pub metadata: MediaMetadata,
+    /// The file's path relative to the ingested folder, with `/` separators.
+    pub source_path: String,
+    pub placement: Placement,
+}
+
+/// A stored record with its blob's metadata, as `curator list assets` prints it.
+#[derive(Debug, Clone, Serialize)]
+pub struct AssetRecord {
+    pub asset_id: i64,
+    /// The path the file had inside the folder it was ingested from.
+    pub path: String,
+    pub sha256: Sha256,
+    pub bytes: u64,
+    #[serde(flatten)]
+    pub metadata: MediaMetadata,
+    pub role: AssetRole,
+    pub product_id: ProductId,
+    pub elevation_cm: Option<u16>,
+    pub rotation_deg: Option<u16>,
+    pub group: Option<String>,
+    pub volunteer: Option<String>,
+    pub condition: Option<Condition>,
+    pub device_make: Option<String>,
+    pub device_model: Option<String>,
+    pub device_source: Option<DeviceSource>,
+    pub frames_state: Option<String>,
+    /// The blob's path relative to the store folder.
+    pub blob_path: String,
+}
+
+fn now_unix_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+        .unwrap_or(0)
+}
+
+impl Store {
+    /// Writes the product catalogue: new products are added, changed names or releases updated.
+    pub async fn upsert_products(
+        &self,
+        products: &[Product],
+    ) -> Result<CatalogueChange, StoreError> {
+        let existing = self.products().await?;
+        let mut change = CatalogueChange::default();
+        let mut tx = self
+            .pool()
+            .begin()
+            .await
+            .map_err(|e| self.database_error(e))?;
+        for product in products {
+            match existing.get(&product.product_id) {
+                Some(old) if old == product => change.unchanged += 1,
+                found => {
+                    sqlx::query(
+                        "INSERT INTO products (product_id, name, first_release) VALUES (?, ?, ?)
+                         ON CONFLICT (product_id) DO UPDATE SET name = excluded.name,
+                             first_release = excluded.first_release",
+                    )
+                    .bind(product.product_id.to_string())
+                    .bind(&product.name)
+                    .bind(product.first_release.as_str())
+                    .execute(&mut *tx)
+                    .await
+                    .map_err(|e| self.database_error(e))?;
+                    if found.is_some() {
+                        change.updated += 1;
+                    } else {
+                        change.added += 1;
+                    }
+                }
+            }
+        }
+        tx.commit().await.map_err(|e| self.database_error(e))?;
+        Ok(change)
+    }
+
+    /// The whole product catalogue.
+    pub async fn products(&self) -> Result<HashMap<ProductId, Product>, StoreError> {
+        let rows = sqlx::query("SELECT product_id, name, first_release FROM products")
+            .fetch_all(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
+        let mut products = HashMap::with_capacity(rows.len());
+        for row in rows {
+            let id: String = row.get(0);
+            let release: String = row.get(2);
+            // The CHECK constraints guarantee both parse; a row that does not is skipped
+            // rather than crashing a reader of a hand-edited database.
+            let (Ok(product_id), Some(first_release)) = (id.parse(), FirstRelease::parse(&release))
+            else {
+                tracing::warn!(product_id = id, "skipping a malformed product row");
+                continue;
+            };
+            products.insert(
+                product_id,
+                Product {
+                    product_id,
+                    name: row.get(1),
+                    first_release,
+                },
+            );
+        }
+        Ok(products)
+    }
+
+    /// Records or updates a volunteer's declarations.
+    pub async fn upsert_volunteer(&self, volunteer: &Volunteer) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO volunteers (volunteer, consent, phone_make, phone_model) VALUES (?, ?, ?, ?)
+             ON CONFLICT (volunteer) DO UPDATE SET consent = excluded.consent,
+                 phone_make = excluded.phone_make, phone_model = excluded.phone_model",
+        )
+        .bind(&volunteer.volunteer)
+        .bind(&volunteer.consent)
+        .bind(&volunteer.phone_make)
+        .bind(&volunteer.phone_model)
+        .execute(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(())
+    }
+
+    /// Writes a batch of records in one transaction. Their blobs must already be published.
+    /// Returns, per record, whether it was added (`false`: the same file at the same place was
+    /// stored before).
+    pub async fn insert_assets(&self, assets: &[NewAsset]) -> Result<Vec<bool>, StoreError> {
+        let now = now_unix_ns();
+        let mut added = Vec::with_capacity(assets.len());
+        let mut tx = self
+            .pool()
+            .begin()
+            .await
+            .map_err(|e| self.database_error(e))?;
+        for asset in assets {
+            let sha = asset.sha256.to_hex();
+            let m = &asset.metadata;
+            let warnings = serde_json::to_string(&m.warnings).unwrap_or_else(|_| "[]".into());
+            sqlx::query(
+                "INSERT INTO blobs (sha256, bytes, media_type, width, height, orientation,
+                     camera_make, camera_model, captured_at, captured_at_offset, captured_at_utc,
+                     gps_latitude, gps_longitude, gps_altitude_m, warnings, first_stored_unix_ns)
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
+                 ON CONFLICT (sha256) DO NOTHING",
+            )
+            .bind(&sha)
+            .bind(i64::try_from(asset.bytes).unwrap_or(i64::MAX))
+            .bind(&m.media_type)
+            .bind(m.width)
+            .bind(m.height)
+            .bind(m.orientation)
+            .bind(&m.camera_make)
+            .bind(&m.camera_model)
+            .bind(&m.captured_at)
+            .bind(&m.captured_at_offset)
+            .bind(&m.captured_at_utc)
+            .bind(m.gps_latitude)
+            .bind(m.gps_longitude)
+            .bind(m.gps_altitude_m)
+            .bind(warnings)
+            .bind(now)
+            .execute(&mut *tx)
+            .await
+            .map_err(|e| self.database_error(e))?;
+
+            let mut query = sqlx::query(
+                "INSERT INTO assets (sha256, role, source_path, product_id, elevation_index,
+                     rotation_index, volunteer, condition, device_make, device_model,
+                     device_source, frames_state, ingested_unix_ns)
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
+                 ON CONFLICT (role, source_path, sha256) DO NOTHING",
+            )
+            .bind(&sha);
+            query = match &asset.placement {
+                Placement::Model {
+                    role,
+                    product_id,
+                    elevation,
+                    rotation,
+                } => query
+                    .bind(role.as_str())
+                    .bind(&asset.source_path)
+                    .bind(product_id.to_string())
+                    .bind(elevation.index())
+                    .bind(rotation.index())
+                    .bind(None::<String>)
+                    .bind(None::<String>)
+                    .bind(None::<String>)
+                    .bind(None::<String>)
+                    .bind(None::<String>)
+                    .bind(None::<String>),
+                Placement::Query {
+                    role,
+                    product_id,
+                    volunteer,
+                    condition,
+                    device_make,
+                    device_model,
+                    device_source,
+                } => query
+                    .bind(role.as_str())
+                    .bind(&asset.source_path)
+                    .bind(product_id.to_string())
+                    .bind(None::<u8>)
+                    .bind(None::<u8>)
+                    .bind(volunteer)
+                    .bind(condition.as_str())
+                    .bind(device_make)
+                    .bind(device_model)
+                    .bind(device_source.map(DeviceSource::as_str))
+                    .bind((*role == AssetRole::QueryVideo).then_some("pending")),
+            };
+            let result = query
+                .bind(now)
+                .execute(&mut *tx)
+                .await
+                .map_err(|e| self.database_error(e))?;
+            added.push(result.rows_affected() == 1);
+        }
+        tx.commit().await.map_err(|e| self.database_error(e))?;
+        Ok(added)
+    }
+
+    /// Whether the store already holds this file at this place, so that a re-run can skip it
+    /// without copying its bytes again.
+    pub async fn has_asset(
+        &self,
+        role: AssetRole,
+        source_path: &str,
+        sha256: &Sha256,
+    ) -> Result<bool, StoreError> {
+        let found: Option<(i64,)> = sqlx::query_as(
+            "SELECT asset_id FROM assets WHERE role = ? AND source_path = ? AND sha256 = ?",
+        )
+        .bind(role.as_str())
+        .bind(source_path)
+        .bind(sha256.to_hex())
+        .fetch_optional(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(found.is_some())
+    }
+
+    /// Whether the database has a row for this blob.
+    pub async fn has_blob_row(&self, sha256: &Sha256) -> Result<bool, StoreError> {
+        let found: Option<(i64,)> = sqlx::query_as("SELECT 1 FROM blobs WHERE sha256 = ?")
+            .bind(sha256.to_hex())
+            .fetch_optional(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
+        Ok(found.is_some())
+    }
+
+    /// Up to `limit` records with `asset_id > after`, in id order; page through with the last id.
+    pub async fn list_assets(
+        &self,
+        after: i64,
+        limit: u32,
+    ) -> Result<Vec<AssetRecord>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT a.asset_id, a.source_path, a.sha256, b.bytes, b.media_type, b.width, b.height,
+                    b.orientation, b.camera_make, b.camera_model, b.captured_at,
+                    b.captured_at_offset, b.captured_at_utc, b.gps_latitude, b.gps_longitude,
+                    b.gps_altitude_m, b.warnings, a.role, a.product_id, a.elevation_index,
+                    a.rotation_index, a.volunteer, a.condition, a.device_make, a.device_model,
+                    a.device_source, a.frames_state
+             FROM assets a JOIN blobs b ON b.sha256 = a.sha256
+             WHERE a.asset_id > ? ORDER BY a.asset_id LIMIT ?",
+        )
+        .bind(after)
+        .bind(limit)
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        let mut records = Vec::with_capacity(rows.len());
+        for row in rows {
+            let sha_text: String = row.get("sha256");
+            let role_text: String = row.get("role");
+            let product_text: String = row.get("product_id");
+            let (Ok(sha256), Some(role), Ok(product_id)) = (
+                sha_text.parse::<Sha256>(),
+                AssetRole::parse(&role_text),
+                product_text.parse::<ProductId>(),
+            ) else {
+                tracing::warn!(
+                    asset_id = row.get::<i64, _>("asset_id"),
+                    "skipping a malformed asset row"
+                );
+                continue;
+            };
+            let warnings: String = row.get("warnings");
+            let condition = row
+                .get::<Option<String>, _>("condition")
+                .as_deref()
+                .and_then(Condition::parse);
+            let elevation = row
+                .get::<Option<u8>, _>("elevation_index")
+                .and_then(Elevation::from_index);
+            let rotation = row
+                .get::<Option<u8>, _>("rotation_index")
+                .and_then(Rotation::from_index);
+            let device_source = match row.get::<Option<String>, _>("device_source").as_deref() {
+                Some("metadata") => Some(DeviceSource::Metadata),
+                Some("declared") => Some(DeviceSource::Declared),
+                _ => None,
+            };
+            records.push(AssetRecord {
+                asset_id: row.get("asset_id"),
+                path: row.get("source_path"),
+                blob_path: BlobStore::relative_path_for(&sha256),
+                sha256,
+                bytes: u64::try_from(row.get::<i64, _>("bytes")).unwrap_or(0),
+                metadata: MediaMetadata {
+                    media_type: row.get("media_type"),
+                    width: row.get("width"),
+                    height: row.get("height"),
+                    orientation: row.get("orientation"),
+                    camera_make: row.get("camera_make"),
+                    camera_model: row.get("camera_model"),
+                    captured_at: row.get("captured_at"),
+                    captured_at_offset: row.get("captured_at_offset"),
+                    captured_at_utc: row.get("captured_at_utc"),
+                    gps_latitude: row.get("gps_latitude"),
+                    gps_longitude: row.get("gps_longitude"),
+                    gps_altitude_m: row.get("gps_altitude_m"),
+                    warnings: serde_json::from_str(&warnings).unwrap_or_default(),
+                    error: None,
+                },
+                role,
+                product_id,
+                elevation_cm: elevation.map(Elevation::height_cm),
+                rotation_deg: rotation.map(Rotation::degrees),
+                group: condition.and_then(|c| role.query_group(c)),
+                volunteer: row.get("volunteer"),
+                condition,
+                device_make: row.get("device_make"),
+                device_model: row.get("device_model"),
+                device_source,
+                frames_state: row.get("frames_state"),
+            });
+        }
+        Ok(records)
+    }
+}

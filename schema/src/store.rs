@@ -1,0 +1,344 @@
+//! The store: a folder holding `curator.db` (SQLite) and the blob folder.
+//!
+//! Every command that opens a store checks its schema version against the migrations compiled
+//! into this binary. Writers take an exclusive lock on `curator.lock` for as long as they run,
+//! which is also what makes it safe for them to clear the staging folder left by a killed run.
+
+use std::fs::{self, File, TryLockError};
+use std::io;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Duration;
+
+use sqlx::sqlite::{
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
+};
+
+use crate::blobs::BlobStore;
+
+/// The migrations of `migrations/`, compiled in.
+pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../migrations");
+
+/// The file name of the database inside a store.
+pub const DATABASE_FILE: &str = "curator.db";
+const LOCK_FILE: &str = "curator.lock";
+
+/// Whether a command only reads the store or may change it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    /// No lock; the schema must be exactly the one this binary knows.
+    Read,
+    /// Holds the writer lock; an older schema is upgraded in place.
+    Write,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("no curator store at {path}: run `curator init` to create one (or pass --store)")]
+    NotAStore { path: PathBuf },
+    #[error(
+        "store at {path} has schema version {found}, newer than this curator understands ({supported}): use a newer curator"
+    )]
+    SchemaTooNew {
+        path: PathBuf,
+        found: i64,
+        supported: i64,
+    },
+    #[error(
+        "store at {path} has schema version {found}, older than this curator's {supported}: run `curator init` to upgrade it"
+    )]
+    SchemaTooOld {
+        path: PathBuf,
+        found: i64,
+        supported: i64,
+    },
+    #[error("store at {path} is in use by another curator process that is writing to it")]
+    Locked { path: PathBuf },
+    #[error("{action} {path}: {source}")]
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        source: io::Error,
+    },
+    #[error("database {path}: {source}")]
+    Database { path: PathBuf, source: sqlx::Error },
+    #[error("upgrading the schema of {path}: {source}")]
+    Migrate {
+        path: PathBuf,
+        source: sqlx::migrate::MigrateError,
+    },
+}
+
+/// An open store.
+#[derive(Debug)]
+pub struct Store {
+    root: PathBuf,
+    pool: SqlitePool,
+    blobs: BlobStore,
+    _lock: Option<File>,
+}
+
+impl Store {
+    /// Creates a store at `root`, or upgrades the schema of an existing one. Returns the store
+    /// and whether it was newly created.
+    pub async fn init(root: &Path) -> Result<(Self, bool), StoreError> {
+        fs::create_dir_all(root).map_err(|source| StoreError::Io {
+            action: "creating the store folder",
+            path: root.to_path_buf(),
+            source,
+        })?;
+        let created = !root.join(DATABASE_FILE).exists();
+        let store = Self::connect(root, Access::Write, true).await?;
+        Ok((store, created))
+    }
+
+    /// Opens an existing store.
+    pub async fn open(root: &Path, access: Access) -> Result<Self, StoreError> {
+        if !root.join(DATABASE_FILE).is_file() {
+            return Err(StoreError::NotAStore {
+                path: root.to_path_buf(),
+            });
+        }
+        Self::connect(root, access, false).await
+    }
+
+    async fn connect(root: &Path, access: Access, create: bool) -> Result<Self, StoreError> {
+        let io_error = |action, path: &Path| {
+            let path = path.to_path_buf();
+            move |source| StoreError::Io {
+                action,
+                path,
+                source,
+            }
+        };
+        let lock = match access {
+            Access::Read => None,
+            Access::Write => {
+                let lock_path = root.join(LOCK_FILE);
+                let file = File::options()
+                    .create(true)
+                    .truncate(false)
+                    .write(true)
+                    .open(&lock_path)
+                    .map_err(io_error("opening the lock file", &lock_path))?;
+                match file.try_lock() {
+                    Ok(()) => Some(file),
+                    Err(TryLockError::WouldBlock) => {
+                        return Err(StoreError::Locked {
+                            path: root.to_path_buf(),
+                        });
+                    }
+                    Err(TryLockError::Error(source)) => {
+                        return Err(StoreError::Io {
+                            action: "locking",
+                            path: lock_path,
+                            source,
+                        });
+                    }
+                }
+            }
+        };
+        let database_path = root.join(DATABASE_FILE);
+        let database_error = |source| StoreError::Database {
+            path: database_path.clone(),
+            source,
+        };
+        // WAL lets readers (`list`, the service) run beside one writer. `synchronous = FULL`
+        // because a committed row promises its blob and its facts survive a power cut; writers
+        // commit in batches, so the extra sync per commit costs little.
+        let options = SqliteConnectOptions::from_str("sqlite:")
+            .map_err(database_error)?
+            .filename(&database_path)
+            .create_if_missing(create)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Full)
+            .foreign_keys(true)
+            .busy_timeout(Duration::from_secs(10))
+            .read_only(access == Access::Read);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(if access == Access::Write { 1 } else { 4 })
+            .connect_with(options)
+            .await
+            .map_err(database_error)?;
+
+        let blobs = BlobStore::new(root);
+        let store = Self {
+            root: root.to_path_buf(),
+            pool,
+            blobs,
+            _lock: lock,
+        };
+        store.check_schema(access, create).await?;
+        if access == Access::Write {
+            store
+                .blobs
+                .create_dirs()
+                .map_err(io_error("creating the blob folders in", root))?;
+            let removed = store
+                .blobs
+                .clean_staging()
+                .map_err(io_error("cleaning the staging folder of", root))?;
+            if removed > 0 {
+                tracing::info!(
+                    removed,
+                    "removed files left in staging by an unfinished run"
+                );
+            }
+        }
+        Ok(store)
+    }
+
+    async fn check_schema(&self, access: Access, create: bool) -> Result<(), StoreError> {
+        let supported = Self::supported_schema_version();
+        let found = self.schema_version().await?;
+        if found > supported {
+            return Err(StoreError::SchemaTooNew {
+                path: self.root.clone(),
+                found,
+                supported,
+            });
+        }
+        if found == 0 && !create {
+            return Err(StoreError::NotAStore {
+                path: self.root.clone(),
+            });
+        }
+        if found < supported {
+            if access == Access::Read {
+                return Err(StoreError::SchemaTooOld {
+                    path: self.root.clone(),
+                    found,
+                    supported,
+                });
+            }
+            MIGRATOR
+                .run(&self.pool)
+                .await
+                .map_err(|source| StoreError::Migrate {
+                    path: self.root.clone(),
+                    source,
+                })?;
+            if found > 0 {
+                tracing::info!(from = found, to = supported, "upgraded the store schema");
+            }
+        }
+        Ok(())
+    }
+
+    /// The newest schema version this binary knows.
+    pub fn supported_schema_version() -> i64 {
+        MIGRATOR.iter().map(|m| m.version).max().unwrap_or(0)
+    }
+
+    /// The schema version recorded in the database (0 for an empty database).
+    pub async fn schema_version(&self) -> Result<i64, StoreError> {
+        let has_table: Option<(String,)> = sqlx::query_as(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
+        )
+        .fetch_optional(&self.pool)
+        .await
+        .map_err(|source| self.database_error(source))?;
+        if has_table.is_none() {
+            return Ok(0);
+        }
+        let (version,): (Option<i64>,) =
+            sqlx::query_as("SELECT MAX(version) FROM _sqlx_migrations WHERE success = 1")
+                .fetch_one(&self.pool)
+                .await
+                .map_err(|source| self.database_error(source))?;
+        Ok(version.unwrap_or(0))
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn blobs(&self) -> &BlobStore {
+        &self.blobs
+    }
+
+    pub fn pool(&self) -> &SqlitePool {
+        &self.pool
+    }
+
+    pub(crate) fn database_error(&self, source: sqlx::Error) -> StoreError {
+        StoreError::Database {
+            path: self.root.join(DATABASE_FILE),
+            source,
+        }
+    }
+
+    /// Closes the database cleanly (checkpointing the WAL).
+    pub async fn close(self) {
+        self.pool.close().await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn runtime() -> tokio::runtime::Runtime {
+        tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap()
+    }
+
+    #[test]
+    fn init_creates_and_open_checks_the_schema() {
+        runtime().block_on(async {
+            let dir = tempfile::tempdir().unwrap();
+            let root = dir.path().join("store");
+            let missing = Store::open(&root, Access::Read).await.unwrap_err();
+            assert!(matches!(missing, StoreError::NotAStore { .. }), "{missing}");
+            assert!(missing.to_string().contains("run `curator init`"));
+
+            let (store, created) = Store::init(&root).await.unwrap();
+            assert!(created);
+            assert_eq!(store.schema_version().await.unwrap(), Store::supported_schema_version());
+            assert!(root.join("blobs/sha256").is_dir() && root.join("tmp").is_dir());
+            // A second writer is refused while the first holds the lock.
+            let locked = Store::open(&root, Access::Write).await.unwrap_err();
+            assert!(matches!(locked, StoreError::Locked { .. }), "{locked}");
+            // Readers do not need the lock.
+            Store::open(&root, Access::Read).await.unwrap().close().await;
+
+            // A store written by a newer curator is refused, not misread.
+            sqlx::query(
+                "INSERT INTO _sqlx_migrations (version, description, success, checksum, execution_time)
+                 VALUES (9999, 'from the future', 1, x'00', 0)",
+            )
+            .execute(store.pool())
+            .await
+            .unwrap();
+            store.close().await;
+            for access in [Access::Read, Access::Write] {
+                let error = Store::open(&root, access).await.unwrap_err();
+                assert!(
+                    matches!(error, StoreError::SchemaTooNew { found: 9999, .. }),
+                    "{error}"
+                );
+            }
+        });
+    }
+
+    #[test]
+    fn a_writer_clears_staging_left_by_a_killed_run() {
+        runtime().block_on(async {
+            let dir = tempfile::tempdir().unwrap();
+            let (store, _) = Store::init(dir.path()).await.unwrap();
+            std::fs::write(dir.path().join("tmp/stage-leftover"), b"partial").unwrap();
+            store.close().await;
+            let reader = Store::open(dir.path(), Access::Read).await.unwrap();
+            assert!(
+                dir.path().join("tmp/stage-leftover").exists(),
+                "readers leave staging alone"
+            );
+            reader.close().await;
+            let writer = Store::open(dir.path(), Access::Write).await.unwrap();
+            assert!(!dir.path().join("tmp/stage-leftover").exists());
+            writer.close().await;
+        });
+    }
+}

@@ -1,0 +1,414 @@
+//! The `curator` command line: parse arguments, resolve settings, call the libraries, print.
+
+use std::io::{self, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use curator_ingest::{IngestOptions, IngestSummary, InspectReport, TreeKind};
+use curator_schema::{Access, Store};
+
+mod demo;
+mod progress;
+
+/// Exit status when a run finished but rejected some input.
+const EXIT_REJECTED: u8 = 3;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "curator",
+    version,
+    about = "Dataset toolkit and curation service for the RSM and SHORT benchmarks"
+)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Args)]
+struct Global {
+    /// The store folder: curator.db and the blob folder.
+    #[arg(
+        long,
+        global = true,
+        env = "CURATOR_STORE",
+        default_value = "./curator-store"
+    )]
+    store: PathBuf,
+    /// Reader threads (default: one per core).
+    #[arg(long, global = true)]
+    jobs: Option<usize>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Create a store (or upgrade an existing store's schema).
+    Init,
+    /// Print what curator reads from files: hash, type, pixel size, camera, capture time, GPS.
+    Inspect {
+        /// Print one JSON object per file per line.
+        #[arg(long)]
+        json: bool,
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Add files to the store.
+    #[command(subcommand)]
+    Ingest(IngestCommand),
+    /// List what is stored.
+    #[command(subcommand)]
+    List(ListCommand),
+    /// Build a sample store from the files shipped in the repository and show what happened.
+    Demo {
+        /// Where the sample files are (default: the `sample/` folder of this checkout).
+        #[arg(long)]
+        sample: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum IngestCommand {
+    /// The SHORT product catalogue: products.csv with product_id,name,first_release.
+    Products {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// SHORT model views: DIR/prdNNN/prdNNN_eE_rRR.jpg with prdNNN_eE_rRR_mask.png beside.
+    Models {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// SHORT queries: DIR/<volunteer>/<sighted|blindfolded>/prdNNN/<photo or video>.
+    Queries {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ListCommand {
+    /// Every stored record with its metadata and dataset role.
+    Assets {
+        /// One JSON object per line (the default prints a table).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    progress::init_logging();
+    match run(cli) {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let jobs = cli
+        .global
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .max(1);
+    if let Command::Inspect { json, files } = &cli.command {
+        return inspect(files, *json, jobs);
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(run_async(cli, jobs))
+}
+
+async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
+    let store_path = &cli.global.store;
+    match cli.command {
+        Command::Inspect { .. } => unreachable!("handled without a runtime"),
+        Command::Init => {
+            let (store, created) = Store::init(store_path)
+                .await
+                .with_context(|| format!("creating the store at {}", store_path.display()))?;
+            let version = store.schema_version().await?;
+            println!(
+                "{} store at {} (schema version {version})",
+                if created { "created" } else { "opened" },
+                store_path.display()
+            );
+            store.close().await;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Ingest(command) => {
+            let store = open(store_path, Access::Write).await?;
+            let code = ingest(&store, command, jobs).await;
+            store.close().await;
+            code
+        }
+        Command::List(ListCommand::Assets { json }) => {
+            let store = open(store_path, Access::Read).await?;
+            list_assets(&store, json).await?;
+            store.close().await;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Demo { sample } => demo::run(store_path, sample.as_deref(), jobs).await,
+    }
+}
+
+async fn open(path: &Path, access: Access) -> Result<Store> {
+    Store::open(path, access)
+        .await
+        .with_context(|| format!("opening the store at {}", path.display()))
+}
+
+async fn ingest(store: &Store, command: IngestCommand, jobs: usize) -> Result<ExitCode> {
+    let (kind, dir, json) = match command {
+        IngestCommand::Products { file, json } => {
+            let summary = curator_ingest::ingest_products(store, &file)
+                .await
+                .with_context(|| format!("ingesting the product catalogue {}", file.display()))?;
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                println!(
+                    "products: {} added, {} updated, {} unchanged, {} rejected",
+                    summary.added,
+                    summary.updated,
+                    summary.unchanged,
+                    summary.rejected.len()
+                );
+                for rejection in &summary.rejected {
+                    eprintln!(
+                        "rejected {}:{}: {}",
+                        rejection.path,
+                        rejection.line.unwrap_or(0),
+                        rejection.reason
+                    );
+                }
+            }
+            return Ok(exit_for(summary.rejected.is_empty()));
+        }
+        IngestCommand::Models { dir, json } => (TreeKind::Models, dir, json),
+        IngestCommand::Queries { dir, json } => (TreeKind::Queries, dir, json),
+    };
+    let summary = ingest_tree(store, kind, &dir, jobs).await?;
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        print_summary(&summary, kind);
+    }
+    Ok(exit_for(summary.rejected.is_empty()))
+}
+
+/// Ingests one tree with a progress bar on a terminal.
+async fn ingest_tree(
+    store: &Store,
+    kind: TreeKind,
+    dir: &Path,
+    jobs: usize,
+) -> Result<IngestSummary> {
+    let options = IngestOptions {
+        jobs,
+        ..IngestOptions::default()
+    };
+    let bar = progress::Bar::new(match kind {
+        TreeKind::Models => "model views",
+        TreeKind::Queries => "queries",
+    });
+    curator_ingest::ingest_tree(store, kind, dir, &options, &bar)
+        .await
+        .with_context(|| format!("ingesting {}", dir.display()))
+}
+
+fn print_summary(summary: &IngestSummary, kind: TreeKind) {
+    let what = match kind {
+        TreeKind::Models => "model views and masks",
+        TreeKind::Queries => "queries",
+    };
+    println!(
+        "{what}: {} added, {} already stored, {} rejected ({} new blobs, {:.1} MB written)",
+        summary.added,
+        summary.duplicates,
+        summary.rejected.len(),
+        summary.blobs_written,
+        summary.bytes_written as f64 / 1e6
+    );
+    if !summary.ignored.is_empty() {
+        println!(
+            "ignored {} files that are not contributions (hidden files, Thumbs.db)",
+            summary.ignored.len()
+        );
+    }
+    for rejection in &summary.rejected {
+        eprintln!("rejected {}: {}", rejection.path, rejection.reason);
+    }
+}
+
+fn exit_for(clean: bool) -> ExitCode {
+    if clean {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_REJECTED)
+    }
+}
+
+fn inspect(files: &[PathBuf], json: bool, jobs: usize) -> Result<ExitCode> {
+    let stdout = io::stdout();
+    let mut out = io::BufWriter::new(stdout.lock());
+    let mut failed = false;
+    let mut write_error = None;
+    curator_ingest::inspect_files(files, jobs, |report| {
+        if write_error.is_some() {
+            return;
+        }
+        failed |= report.metadata.error.is_some();
+        let written = if json {
+            serde_json::to_writer(&mut out, &report)
+                .map_err(io::Error::from)
+                .and_then(|()| out.write_all(b"\n"))
+        } else {
+            write_inspect_text(&mut out, &report)
+        };
+        if let Err(error) = written {
+            write_error = Some(error);
+        }
+    });
+    if let Some(error) = write_error {
+        // A closed pipe (`curator inspect … | head`) is the reader's choice, not a failure.
+        if error.kind() != io::ErrorKind::BrokenPipe {
+            return Err(error).context("writing the report");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    match out.flush() {
+        Err(error) if error.kind() != io::ErrorKind::BrokenPipe => {
+            return Err(error).context("writing the report");
+        }
+        _ => {}
+    }
+    Ok(exit_for(!failed))
+}
+
+fn write_inspect_text(out: &mut impl Write, report: &InspectReport) -> io::Result<()> {
+    let m = &report.metadata;
+    let text = |v: &Option<String>| v.clone().unwrap_or_else(|| "-".into());
+    writeln!(out, "{}", report.path.display())?;
+    if let Some(error) = &m.error {
+        writeln!(out, "  error:        {error}")?;
+    }
+    writeln!(
+        out,
+        "  sha256:       {}",
+        report.sha256.map_or_else(|| "-".into(), |s| s.to_hex())
+    )?;
+    writeln!(
+        out,
+        "  bytes:        {}",
+        report.bytes.map_or_else(|| "-".into(), |b| b.to_string())
+    )?;
+    writeln!(out, "  type:         {}", text(&m.media_type))?;
+    if let (Some(w), Some(h)) = (m.width, m.height) {
+        writeln!(out, "  size:         {w}×{h}")?;
+    }
+    if let Some(o) = m.orientation {
+        writeln!(out, "  orientation:  {o}")?;
+    }
+    if m.camera_make.is_some() || m.camera_model.is_some() {
+        writeln!(
+            out,
+            "  camera:       {} / {}",
+            text(&m.camera_make),
+            text(&m.camera_model)
+        )?;
+    }
+    if let Some(at) = &m.captured_at {
+        let offset = m.captured_at_offset.as_deref().unwrap_or("");
+        let utc = m
+            .captured_at_utc
+            .as_ref()
+            .map(|u| format!(" ({u})"))
+            .unwrap_or_default();
+        writeln!(out, "  captured:     {at}{offset}{utc}")?;
+    }
+    if let (Some(lat), Some(lon)) = (m.gps_latitude, m.gps_longitude) {
+        let alt = m
+            .gps_altitude_m
+            .map(|a| format!(", {a:.1} m"))
+            .unwrap_or_default();
+        writeln!(out, "  gps:          {lat:.6}, {lon:.6}{alt}")?;
+    }
+    for warning in &m.warnings {
+        writeln!(out, "  warning:      {warning}")?;
+    }
+    Ok(())
+}
+
+async fn list_assets(store: &Store, json: bool) -> Result<()> {
+    let stdout = io::stdout();
+    let mut out = io::BufWriter::new(stdout.lock());
+    let mut after = 0;
+    let mut result = Ok(());
+    if !json {
+        result = writeln!(
+            out,
+            "{:>6}  {:<11}  {:<7}  {:<10}  {:<9}  {:<64}  path",
+            "id", "role", "product", "cell/group", "size", "sha256"
+        );
+    }
+    while result.is_ok() {
+        let page = store.list_assets(after, 1000).await?;
+        let Some(last) = page.last() else { break };
+        after = last.asset_id;
+        for record in &page {
+            result = if json {
+                serde_json::to_writer(&mut out, record)
+                    .map_err(io::Error::from)
+                    .and_then(|()| out.write_all(b"\n"))
+            } else {
+                let cell = match (record.elevation_cm, record.rotation_deg, &record.group) {
+                    (Some(e), Some(r), _) => format!("{e}cm/{r}°"),
+                    (_, _, Some(group)) => group.clone(),
+                    _ => "-".into(),
+                };
+                let size = match (record.metadata.width, record.metadata.height) {
+                    (Some(w), Some(h)) => format!("{w}×{h}"),
+                    _ => "-".into(),
+                };
+                writeln!(
+                    out,
+                    "{:>6}  {:<11}  {:<7}  {:<10}  {:<9}  {}  {}",
+                    record.asset_id,
+                    record.role.as_str(),
+                    record.product_id,
+                    cell,
+                    size,
+                    record.sha256,
+                    record.path
+                )
+            };
+            if result.is_err() {
+                break;
+            }
+        }
+    }
+    let result = result.and_then(|()| out.flush());
+    match result {
+        Err(error) if error.kind() != io::ErrorKind::BrokenPipe => {
+            Err(error).context("writing the listing")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether stderr is a terminal (progress bars only go there).
+pub(crate) fn stderr_is_terminal() -> bool {
+    io::stderr().is_terminal()
+}

@@ -1,0 +1,363 @@
+//! `curator ingest`: SHORT trees in, every bad file named, nothing half-stored, re-runs and
+//! killed runs converge on the same store.
+
+use std::fs;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+use crate::support::*;
+
+fn ingest_json(store: &Path, kind: &str, dir: &Path, code: i32) -> Value {
+    let output = run_expecting(
+        curator(store).args(["ingest", kind, "--json"]).arg(dir),
+        code,
+    );
+    serde_json::from_str(stdout(&output).trim()).expect("one JSON summary")
+}
+
+fn rejected_reason<'a>(summary: &'a Value, path_suffix: &str) -> &'a str {
+    summary["rejected"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["path"].as_str().unwrap().ends_with(path_suffix))
+        .unwrap_or_else(|| panic!("{path_suffix} is not among the rejected: {summary}"))["reason"]
+        .as_str()
+        .unwrap()
+}
+
+#[test]
+fn model_views_are_stored_once_and_a_second_run_adds_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1, 2, 3]);
+    let models = dir.path().join("models");
+    let written = curator_testdata::write_model_tree(&models, &[1, 2, 3], 64, 48).unwrap();
+    assert_eq!(written, 3 * 72);
+
+    let first = ingest_json(&store, "models", &models, 0);
+    assert_eq!(first["added"], 216, "{first}");
+    assert_eq!(first["duplicates"], 0);
+    assert_eq!(first["rejected"], Value::Array(vec![]));
+
+    let records = json_lines(&stdout(&run_expecting(
+        curator(&store).args(["list", "assets", "--json"]),
+        0,
+    )));
+    assert_eq!(records.len(), 216);
+    let view = records
+        .iter()
+        .find(|r| r["path"] == "prd002/prd002_e3_r07.jpg")
+        .expect("the view is listed");
+    assert_eq!(view["role"], "model_view");
+    assert_eq!(view["product_id"], "prd002");
+    assert_eq!(view["elevation_cm"], 68);
+    assert_eq!(view["rotation_deg"], 210);
+    assert_eq!(view["media_type"], "image/jpeg");
+    assert_eq!(
+        (view["width"].as_u64(), view["height"].as_u64()),
+        (Some(64), Some(48))
+    );
+    assert_eq!(view["camera_model"], "NIKON D7000");
+    let bytes = fs::read(models.join("prd002/prd002_e3_r07.jpg")).unwrap();
+    assert_eq!(view["bytes"], bytes.len());
+    let blob = store.join(view["blob_path"].as_str().unwrap());
+    assert_eq!(
+        fs::read(blob).unwrap(),
+        bytes,
+        "the blob holds the file's exact bytes"
+    );
+    let masks = records.iter().filter(|r| r["role"] == "model_mask").count();
+    assert_eq!(masks, 108);
+
+    let before = stored_records(&store);
+    let blobs_before = verified_blobs(&store);
+    let second = ingest_json(&store, "models", &models, 0);
+    assert_eq!(second["added"], 0, "{second}");
+    assert_eq!(second["duplicates"], 216);
+    assert_eq!(second["blobs_written"], 0);
+    assert_eq!(stored_records(&store), before);
+    assert_eq!(verified_blobs(&store), blobs_before);
+    assert_eq!(staging_files(&store), 0);
+}
+
+#[test]
+fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1, 2]);
+    let queries = dir.path().join("queries");
+    let put = |relative: &str, fixture: &str| {
+        let target = queries.join(relative);
+        fs::create_dir_all(target.parent().unwrap()).unwrap();
+        fs::copy(fixtures().join(fixture), target).unwrap();
+    };
+    put(
+        "v01/sighted/prd001/tower.jpg",
+        "image-rs-jpeg-decoder/benches/tower.jpg",
+    );
+    put(
+        "v01/sighted/prd001/nokia.jpg",
+        "ianare-exif-samples/jpg/mobile/HMD_Nokia_8.3_5G.jpg",
+    );
+    put(
+        "v01/sighted/prd001/cut.jpg",
+        "python-pillow-Pillow/Tests/images/truncated_jpeg.jpg",
+    );
+    put(
+        "v01/sighted/prd001/empty.jpg",
+        "image-rs-jpeg-decoder/tests/crashtest/images/empty.jpg",
+    );
+    put(
+        "v01/sighted/prd001/huge.jpg",
+        "image-rs-jpeg-decoder/tests/crashtest/images/max_size.jpg",
+    );
+    put(
+        "v01/blindfolded/prd002/iphone.jpg",
+        "ianare-exif-py/tests/resources/heic/heic_hdlr_box.jpg",
+    );
+    put(
+        "v01/blindfolded/prd099/tower.jpg",
+        "image-rs-jpeg-decoder/benches/tower.jpg",
+    );
+    put(
+        "v01/napping/prd002/tower.jpg",
+        "image-rs-jpeg-decoder/benches/tower.jpg",
+    );
+    put(
+        "v01/sighted/prd002/clip.mp4",
+        "drewnoakes-metadata-extractor-images/mp4/with-gps.mp4",
+    );
+    fs::write(
+        queries.join("v01/sighted/prd001/notes.jpg"),
+        "not a photo at all\n",
+    )
+    .unwrap();
+    fs::write(queries.join("v01/sighted/prd001/.DS_Store"), [0u8; 16]).unwrap();
+
+    let summary = ingest_json(&store, "queries", &queries, 3);
+    assert_eq!(summary["added"], 3, "{summary}");
+    for (file, needle) in [
+        ("cut.jpg", "truncated"),
+        ("empty.jpg", "empty"),
+        ("huge.jpg", "truncated"),
+        ("iphone.jpg", "content is image/heic"),
+        ("prd099/tower.jpg", "prd099 is not in the catalogue"),
+        (
+            "napping/prd002/tower.jpg",
+            "neither \"sighted\" nor \"blindfolded\"",
+        ),
+        ("notes.jpg", "not an image"),
+    ] {
+        let reason = rejected_reason(&summary, file);
+        assert!(reason.contains(needle), "{file}: {reason}");
+    }
+    assert_eq!(summary["rejected"].as_array().unwrap().len(), 7);
+    assert_eq!(summary["ignored"].as_array().unwrap().len(), 1);
+
+    // The text form names each rejected file on stderr, and exits 3 as well.
+    let text = run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 3);
+    assert!(
+        stderr(&text).contains("cut.jpg: truncated"),
+        "{}",
+        stderr(&text)
+    );
+
+    // Nothing of a rejected file reached the store: no blob, no row, no staged leftover.
+    let blobs = verified_blobs(&store);
+    assert_eq!(blobs.len(), 3, "tower, nokia and the video");
+    assert_eq!(staging_files(&store), 0);
+    let records = json_lines(&stdout(&run_expecting(
+        curator(&store).args(["list", "assets", "--json"]),
+        0,
+    )));
+    let video = records.iter().find(|r| r["role"] == "query_video").unwrap();
+    assert_eq!(video["frames_state"], "pending");
+    assert_eq!(video["group"], "VF-SG");
+    assert_eq!(video["media_type"], "video/mp4");
+    let nokia = records
+        .iter()
+        .find(|r| r["path"] == "v01/sighted/prd001/nokia.jpg")
+        .unwrap();
+    assert_eq!(nokia["group"], "ST-SG");
+    assert_eq!(nokia["volunteer"], "v01");
+    assert_eq!(nokia["device_source"], "metadata");
+    assert_eq!(nokia["device_make"], "HMD Global");
+    assert_eq!(nokia["captured_at_offset"], "+03:00");
+}
+
+#[test]
+fn identical_bytes_are_one_blob_and_declared_phones_fill_in_missing_exif() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1, 2]);
+    let queries = dir.path().join("queries");
+    // The orientation test images carry EXIF but no Make or Model.
+    let plain = fixtures().join("ianare-exif-samples/jpg/orientation/landscape_1.jpg");
+    for relative in ["v07/sighted/prd001/a.jpg", "v07/blindfolded/prd002/b.jpg"] {
+        let target = queries.join(relative);
+        fs::create_dir_all(target.parent().unwrap()).unwrap();
+        fs::copy(&plain, target).unwrap();
+    }
+    fs::write(
+        queries.join("v07/volunteer.toml"),
+        "consent = \"2014-v2\"\nphone_make = \"LGE\"\nphone_model = \"Nexus 4\"\n",
+    )
+    .unwrap();
+    let summary = ingest_json(&store, "queries", &queries, 0);
+    assert_eq!(summary["added"], 2, "{summary}");
+    assert_eq!(summary["blobs_written"], 1);
+    assert_eq!(verified_blobs(&store).len(), 1);
+    let records = json_lines(&stdout(&run_expecting(
+        curator(&store).args(["list", "assets", "--json"]),
+        0,
+    )));
+    assert_eq!(records.len(), 2);
+    for record in &records {
+        assert_eq!(record["device_source"], "declared", "{record}");
+        assert_eq!(record["device_model"], "Nexus 4");
+        assert_eq!(
+            record["camera_model"],
+            Value::Null,
+            "the file itself says nothing"
+        );
+    }
+
+    // A volunteer file with a key it does not know is rejected by name, and the photos still go in.
+    fs::write(queries.join("v07/volunteer.toml"), "phone = \"Nexus 4\"\n").unwrap();
+    let summary = ingest_json(&store, "queries", &queries, 3);
+    let reason = rejected_reason(&summary, "v07/volunteer.toml");
+    assert!(reason.contains("phone"), "{reason}");
+    assert_eq!(summary["duplicates"], 2);
+}
+
+#[test]
+fn fatal_problems_exit_1_with_a_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nowhere");
+    let output = run_expecting(
+        curator(&missing).args(["ingest", "models"]).arg(dir.path()),
+        1,
+    );
+    assert!(
+        stderr(&output).contains("run `curator init`"),
+        "{}",
+        stderr(&output)
+    );
+    assert!(!missing.exists(), "a failed open creates nothing");
+
+    let store = dir.path().join("store");
+    run_expecting(curator(&store).arg("init"), 0);
+    let output = run_expecting(
+        curator(&store).args(["ingest", "queries"]).arg(dir.path()),
+        1,
+    );
+    assert!(
+        stderr(&output).contains("catalogue is empty"),
+        "{}",
+        stderr(&output)
+    );
+
+    let output = run_expecting(
+        curator(&store)
+            .args(["ingest", "models"])
+            .arg(dir.path().join("absent")),
+        1,
+    );
+    assert!(
+        stderr(&output).contains("not a folder"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn catalogue_rows_are_rejected_by_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("store");
+    run_expecting(curator(&store).arg("init"), 0);
+    let csv = dir.path().join("products.csv");
+    fs::write(
+        &csv,
+        "product_id,name,first_release\nprd001,Beans,SHORT-30\nprd002,Rice,SHORT-3O\nprd003,Tea,SHORT-100\n",
+    )
+    .unwrap();
+    let output = run_expecting(
+        curator(&store)
+            .args(["ingest", "products", "--json"])
+            .arg(&csv),
+        3,
+    );
+    let summary: Value = serde_json::from_str(stdout(&output).trim()).unwrap();
+    assert_eq!(summary["added"], 2);
+    assert_eq!(summary["rejected"][0]["line"], 3);
+    assert!(
+        summary["rejected"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("SHORT-3O")
+    );
+
+    fs::write(&csv, "id;name\n").unwrap();
+    let output = run_expecting(curator(&store).args(["ingest", "products"]).arg(&csv), 1);
+    assert!(
+        stderr(&output).contains("line 1: expected the header"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+/// Kills ingest with SIGKILL at several points of a run, runs it again, and requires the
+/// same records and blobs as an uninterrupted run, every blob hashing to its name.
+#[test]
+fn a_killed_ingest_run_again_ends_with_the_same_store() {
+    let dir = tempfile::tempdir().unwrap();
+    let products: Vec<u32> = (1..=12).collect();
+    let models = dir.path().join("models");
+    curator_testdata::write_model_tree(&models, &products, 320, 212).unwrap();
+
+    let reference_dir = dir.path().join("reference");
+    fs::create_dir_all(&reference_dir).unwrap();
+    let reference = store_with_products(&reference_dir, &products);
+    let started = Instant::now();
+    ingest_json(&reference, "models", &models, 0);
+    let full_run = started.elapsed();
+    let expected = stored_records(&reference);
+    let expected_blobs = verified_blobs(&reference);
+    assert_eq!(expected.len(), 12 * 72);
+
+    let mut interrupted = 0;
+    for (trial, fraction) in [0.05, 0.2, 0.4, 0.6, 0.8, 0.95].into_iter().enumerate() {
+        let trial_dir = dir.path().join(format!("trial-{trial}"));
+        fs::create_dir_all(&trial_dir).unwrap();
+        let store = store_with_products(&trial_dir, &products);
+        let mut child = curator(&store)
+            .args(["ingest", "models", "--json"])
+            .arg(&models)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(full_run.mul_f64(fraction).max(Duration::from_millis(5)));
+        // `Child::kill` is SIGKILL on Unix: no destructor, no cleanup runs.
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        if status.code().is_none() {
+            interrupted += 1;
+        }
+        let summary = ingest_json(&store, "models", &models, 0);
+        let added = summary["added"].as_u64().unwrap();
+        let duplicates = summary["duplicates"].as_u64().unwrap();
+        assert_eq!(added + duplicates, 12 * 72, "trial {trial}: {summary}");
+        assert_eq!(
+            stored_records(&store),
+            expected,
+            "trial {trial} ({fraction} of a run)"
+        );
+        assert_eq!(verified_blobs(&store), expected_blobs, "trial {trial}");
+        assert_eq!(staging_files(&store), 0, "trial {trial}");
+    }
+    assert!(
+        interrupted > 0,
+        "no trial was killed before it finished ({full_run:?} per run)"
+    );
+}

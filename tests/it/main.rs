@@ -1,0 +1,6 @@
+//! End-to-end tests of the `curator` binary, one test binary with a module per capability.
+
+mod demo;
+mod ingest;
+mod inspect;
+mod support;
