@@ -10,11 +10,12 @@
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 use curator_schema::{
-    AssetRole, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Staged, Store,
-    StoreError, Volunteer,
+    AssetRole, BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId,
+    Staged, Store, StoreError, Volunteer,
 };
 use serde::Serialize;
 
@@ -184,65 +185,68 @@ pub async fn ingest_tree(
         }
     }
 
+    // Counting first costs one cheap walk and gives the progress bar its length.
     let total = walk(root)
-        .filter(|entry| entry.as_ref().map_or(true, |e| e.file_type().is_file()))
+        .filter(|entry| entry.as_ref().map_or(true, |e| !e.file_type().is_dir()))
         .count();
     progress.start(total as u64);
 
+    // Walker thread → bounded channel → reader threads → bounded channel → this task, the only
+    // writer. The bounds keep memory flat whatever the size of the tree.
     let jobs = options.jobs.max(1);
     let (path_sender, path_receiver) =
         crossbeam_channel::bounded::<walkdir::Result<walkdir::DirEntry>>(jobs * 64);
-    let (outcome_sender, outcome_receiver) = crossbeam_channel::bounded::<Outcome>(jobs * 64);
-    let context = WorkerContext {
-        store,
+    let (outcome_sender, mut outcome_receiver) = tokio::sync::mpsc::channel::<Outcome>(jobs * 64);
+    let context = Arc::new(WorkerContext {
+        blobs: store.blobs().clone(),
         kind,
-        root,
-        products: &products,
-        volunteers: &volunteers,
-    };
-
-    let result = std::thread::scope(|scope| {
-        scope.spawn(move || {
-            for entry in walk(root) {
-                if path_sender.send(entry).is_err() {
+        root: root.to_path_buf(),
+        products,
+        volunteers,
+    });
+    let mut threads = Vec::with_capacity(jobs + 1);
+    let walk_root = root.to_path_buf();
+    threads.push(std::thread::spawn(move || {
+        for entry in walk(&walk_root) {
+            if path_sender.send(entry).is_err() {
+                break;
+            }
+        }
+    }));
+    for _ in 0..jobs {
+        let receiver = path_receiver.clone();
+        let sender = outcome_sender.clone();
+        let context = Arc::clone(&context);
+        threads.push(std::thread::spawn(move || {
+            for entry in receiver {
+                let Some(outcome) = context.examine(entry) else {
+                    continue;
+                };
+                if sender.blocking_send(outcome).is_err() {
                     break;
                 }
             }
-        });
-        for _ in 0..jobs {
-            let receiver = path_receiver.clone();
-            let sender = outcome_sender.clone();
-            let context = &context;
-            scope.spawn(move || {
-                for entry in receiver {
-                    let Some(outcome) = context.examine(entry) else {
-                        continue;
-                    };
-                    let bytes = match &outcome {
-                        Outcome::Ready { asset, .. } => asset.bytes,
-                        _ => 0,
-                    };
-                    if sender.send(outcome).is_err() {
-                        break;
-                    }
-                    progress.advance(1, bytes);
-                }
-            });
+        }));
+    }
+    drop(outcome_sender);
+    drop(path_receiver);
+
+    let result = write_outcomes(
+        store,
+        &mut outcome_receiver,
+        options,
+        progress,
+        &mut summary,
+    )
+    .await;
+    // On failure, closing the channel stops the readers at their next file; their staged files
+    // are temporary files and vanish with them.
+    drop(outcome_receiver);
+    for thread in threads {
+        if thread.join().is_err() {
+            tracing::error!("a reader thread panicked");
         }
-        drop(outcome_sender);
-        drop(path_receiver);
-        // The writer runs on this thread; the scope's workers feed it.
-        let handle = tokio::runtime::Handle::current();
-        let result = tokio::task::block_in_place(|| {
-            handle.block_on(write_outcomes(
-                store,
-                outcome_receiver,
-                options,
-                &mut summary,
-            ))
-        });
-        result
-    });
+    }
     progress.finish();
     result?;
     summary.rejected.sort_by(|a, b| a.path.cmp(&b.path));
@@ -274,15 +278,15 @@ fn volunteer_files(root: &Path) -> Vec<(String, PathBuf)> {
     found
 }
 
-struct WorkerContext<'a> {
-    store: &'a Store,
+struct WorkerContext {
+    blobs: BlobStore,
     kind: TreeKind,
-    root: &'a Path,
-    products: &'a HashMap<ProductId, Product>,
-    volunteers: &'a HashMap<String, Volunteer>,
+    root: PathBuf,
+    products: HashMap<ProductId, Product>,
+    volunteers: HashMap<String, Volunteer>,
 }
 
-impl WorkerContext<'_> {
+impl WorkerContext {
     /// Reads one walked entry and decides what becomes of it. Folders yield nothing.
     fn examine(&self, entry: walkdir::Result<walkdir::DirEntry>) -> Option<Outcome> {
         let entry = match entry {
@@ -321,7 +325,7 @@ impl WorkerContext<'_> {
         if layout::is_clutter(&file_name) {
             return Some(Outcome::Ignored(path.display().to_string()));
         }
-        let Some(relative) = relative_path(self.root, path) else {
+        let Some(relative) = relative_path(&self.root, path) else {
             return reject("the path is not valid UTF-8".into());
         };
         if self.kind == TreeKind::Queries
@@ -360,7 +364,7 @@ impl WorkerContext<'_> {
         }
         let placement = self.with_device(place, &read.metadata);
         // Content the store already has is not copied again: that is what makes a re-run cheap.
-        let staged = if self.store.blobs().contains(&read.sha256) {
+        let staged = if self.blobs.contains(&read.sha256) {
             None
         } else {
             match self.stage(path, read.content.as_deref()) {
@@ -452,7 +456,7 @@ impl WorkerContext<'_> {
 
     /// Copies the file into staging: from memory when it was read whole, else streamed again.
     fn stage(&self, path: &Path, content: Option<&[u8]>) -> std::io::Result<Staged> {
-        let blobs = self.store.blobs();
+        let blobs = &self.blobs;
         match content {
             Some(bytes) => blobs.stage_bytes(bytes),
             None => {
@@ -480,14 +484,26 @@ fn relative_path(root: &Path, path: &Path) -> Option<String> {
 /// The single writer: batches outcomes, publishes their blobs, then commits their rows.
 async fn write_outcomes(
     store: &Store,
-    receiver: crossbeam_channel::Receiver<Outcome>,
+    receiver: &mut tokio::sync::mpsc::Receiver<Outcome>,
     options: &IngestOptions,
+    progress: &dyn Progress,
     summary: &mut IngestSummary,
 ) -> Result<(), IngestError> {
     let mut batch = Batch::default();
     loop {
-        match receiver.recv_timeout(Duration::from_millis(250)) {
-            Ok(Outcome::Ready { asset, staged }) => {
+        let outcome = match tokio::time::timeout(QUIET_SPELL, receiver.recv()).await {
+            Ok(Some(outcome)) => outcome,
+            Ok(None) => break,
+            // A quiet spell (slow disk, a huge file): commit what is ready so that a kill loses
+            // little work.
+            Err(_elapsed) => {
+                batch.flush(store, summary).await?;
+                continue;
+            }
+        };
+        match outcome {
+            Outcome::Ready { asset, staged } => {
+                progress.advance(1, asset.bytes);
                 if let Some(staged) = &staged {
                     batch.staged_bytes += staged.bytes;
                 }
@@ -498,18 +514,21 @@ async fn write_outcomes(
                     batch.flush(store, summary).await?;
                 }
             }
-            Ok(Outcome::Rejected(rejection)) => summary.rejected.push(rejection),
-            Ok(Outcome::Ignored(path)) => summary.ignored.push(path),
-            // A quiet spell (slow disk, a huge file): commit what is ready so that a kill loses
-            // little work.
-            Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
-                batch.flush(store, summary).await?
+            Outcome::Rejected(rejection) => {
+                progress.advance(1, 0);
+                summary.rejected.push(rejection);
             }
-            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
+            Outcome::Ignored(path) => {
+                progress.advance(1, 0);
+                summary.ignored.push(path);
+            }
         }
     }
     batch.flush(store, summary).await
 }
+
+/// How long the writer waits for more files before committing a partial batch.
+const QUIET_SPELL: Duration = Duration::from_millis(250);
 
 #[derive(Default)]
 struct Batch {
@@ -537,9 +556,14 @@ impl Batch {
             assets.push(asset);
         }
         let sizes: Vec<u64> = staged.iter().map(|s| s.bytes).collect();
-        let fresh = store
-            .blobs()
-            .publish(staged)
+        let blobs = store.blobs().clone();
+        // Publishing syncs the filesystem: keep it off the async workers.
+        let fresh = tokio::task::spawn_blocking(move || blobs.publish(staged))
+            .await
+            .map_err(|error| IngestError::Blobs {
+                store: store.root().to_path_buf(),
+                source: std::io::Error::other(error),
+            })?
             .map_err(|source| IngestError::Blobs {
                 store: store.root().to_path_buf(),
                 source,
@@ -552,13 +576,8 @@ impl Batch {
         }
         // Rows commit only now that every blob they name is durable under its name.
         let added = store.insert_assets(&assets).await?;
-        for was_added in added {
-            if was_added {
-                summary.added += 1;
-            } else {
-                summary.duplicates += 1;
-            }
-        }
+        summary.added += added;
+        summary.duplicates += assets.len() - added;
         Ok(())
     }
 }

@@ -158,6 +158,7 @@ impl StagingFile {
     /// The digest and size of the bytes written so far, after flushing them to the OS.
     pub fn finish(mut self) -> io::Result<Staged> {
         self.file.flush()?;
+        start_writeback(self.file.as_file());
         let (sha256, bytes) = self.hasher.finish();
         Ok(Staged {
             sha256,
@@ -189,6 +190,20 @@ impl Write for StagingFile {
     fn flush(&mut self) -> io::Result<()> {
         self.file.flush()
     }
+}
+
+/// Asks the kernel to start writing a staged file to disk now, without waiting for it, so that
+/// the batch's sync later finds little left to do and the disk works while files are read.
+/// On Linux `POSIX_FADV_DONTNEED` starts writeback of dirty pages (and drops the clean ones
+/// from the page cache, which a copy nobody reads soon does not need). Only an optimisation:
+/// durability still comes from [`sync_filesystem`].
+fn start_writeback(file: &File) {
+    #[cfg(target_os = "linux")]
+    {
+        let _ = rustix::fs::fadvise(file, 0, None, rustix::fs::Advice::DontNeed);
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = file;
 }
 
 /// Makes all written data and metadata of the filesystem holding `folder` durable.

@@ -207,133 +207,113 @@ impl Store {
     }
 
     /// Writes a batch of records in one transaction. Their blobs must already be published.
-    /// Returns, per record, whether it was added (`false`: the same file at the same place was
-    /// stored before).
-    pub async fn insert_assets(&self, assets: &[NewAsset]) -> Result<Vec<bool>, StoreError> {
+    /// Returns how many records were added; the others (the same file at the same place with
+    /// the same bytes) were stored before.
+    pub async fn insert_assets(&self, assets: &[NewAsset]) -> Result<usize, StoreError> {
+        // Multi-row statements: one round trip per chunk instead of two per record, which is
+        // most of the writer's time on a large tree. 100 rows × 16 columns stays far below
+        // SQLite's limit on bound parameters.
+        const ROWS_PER_STATEMENT: usize = 100;
         let now = now_unix_ns();
-        let mut added = Vec::with_capacity(assets.len());
+        let mut added = 0;
         let mut tx = self
             .pool()
             .begin()
             .await
             .map_err(|e| self.database_error(e))?;
-        for asset in assets {
-            let sha = asset.sha256.to_hex();
-            let m = &asset.metadata;
-            let warnings = serde_json::to_string(&m.warnings).unwrap_or_else(|_| "[]".into());
-            sqlx::query(
+        for chunk in assets.chunks(ROWS_PER_STATEMENT) {
+            let mut blobs = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
                 "INSERT INTO blobs (sha256, bytes, media_type, width, height, orientation,
                      camera_make, camera_model, captured_at, captured_at_offset, captured_at_utc,
-                     gps_latitude, gps_longitude, gps_altitude_m, warnings, first_stored_unix_ns)
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
-                 ON CONFLICT (sha256) DO NOTHING",
-            )
-            .bind(&sha)
-            .bind(i64::try_from(asset.bytes).unwrap_or(i64::MAX))
-            .bind(&m.media_type)
-            .bind(m.width)
-            .bind(m.height)
-            .bind(m.orientation)
-            .bind(&m.camera_make)
-            .bind(&m.camera_model)
-            .bind(&m.captured_at)
-            .bind(&m.captured_at_offset)
-            .bind(&m.captured_at_utc)
-            .bind(m.gps_latitude)
-            .bind(m.gps_longitude)
-            .bind(m.gps_altitude_m)
-            .bind(warnings)
-            .bind(now)
-            .execute(&mut *tx)
-            .await
-            .map_err(|e| self.database_error(e))?;
-
-            let mut query = sqlx::query(
-                "INSERT INTO assets (sha256, role, source_path, product_id, elevation_index,
-                     rotation_index, volunteer, condition, device_make, device_model,
-                     device_source, frames_state, ingested_unix_ns)
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)
-                 ON CONFLICT (role, source_path, sha256) DO NOTHING",
-            )
-            .bind(&sha);
-            query = match &asset.placement {
-                Placement::Model {
-                    role,
-                    product_id,
-                    elevation,
-                    rotation,
-                } => query
-                    .bind(role.as_str())
-                    .bind(&asset.source_path)
-                    .bind(product_id.to_string())
-                    .bind(elevation.index())
-                    .bind(rotation.index())
-                    .bind(None::<String>)
-                    .bind(None::<String>)
-                    .bind(None::<String>)
-                    .bind(None::<String>)
-                    .bind(None::<String>)
-                    .bind(None::<String>),
-                Placement::Query {
-                    role,
-                    product_id,
-                    volunteer,
-                    condition,
-                    device_make,
-                    device_model,
-                    device_source,
-                } => query
-                    .bind(role.as_str())
-                    .bind(&asset.source_path)
-                    .bind(product_id.to_string())
-                    .bind(None::<u8>)
-                    .bind(None::<u8>)
-                    .bind(volunteer)
-                    .bind(condition.as_str())
-                    .bind(device_make)
-                    .bind(device_model)
-                    .bind(device_source.map(DeviceSource::as_str))
-                    .bind((*role == AssetRole::QueryVideo).then_some("pending")),
-            };
-            let result = query
-                .bind(now)
+                     gps_latitude, gps_longitude, gps_altitude_m, warnings, first_stored_unix_ns) ",
+            );
+            blobs.push_values(chunk, |mut row, asset| {
+                let m = &asset.metadata;
+                let warnings = serde_json::to_string(&m.warnings).unwrap_or_else(|_| "[]".into());
+                row.push_bind(asset.sha256.to_hex())
+                    .push_bind(i64::try_from(asset.bytes).unwrap_or(i64::MAX))
+                    .push_bind(m.media_type.clone())
+                    .push_bind(m.width)
+                    .push_bind(m.height)
+                    .push_bind(m.orientation)
+                    .push_bind(m.camera_make.clone())
+                    .push_bind(m.camera_model.clone())
+                    .push_bind(m.captured_at.clone())
+                    .push_bind(m.captured_at_offset.clone())
+                    .push_bind(m.captured_at_utc.clone())
+                    .push_bind(m.gps_latitude)
+                    .push_bind(m.gps_longitude)
+                    .push_bind(m.gps_altitude_m)
+                    .push_bind(warnings)
+                    .push_bind(now);
+            });
+            blobs.push(" ON CONFLICT (sha256) DO NOTHING");
+            blobs
+                .build()
                 .execute(&mut *tx)
                 .await
                 .map_err(|e| self.database_error(e))?;
-            added.push(result.rows_affected() == 1);
+
+            let mut records = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
+                "INSERT INTO assets (sha256, role, source_path, product_id, elevation_index,
+                     rotation_index, volunteer, condition, device_make, device_model,
+                     device_source, frames_state, ingested_unix_ns) ",
+            );
+            records.push_values(chunk, |mut row, asset| {
+                row.push_bind(asset.sha256.to_hex());
+                match &asset.placement {
+                    Placement::Model {
+                        role,
+                        product_id,
+                        elevation,
+                        rotation,
+                    } => {
+                        row.push_bind(role.as_str())
+                            .push_bind(asset.source_path.clone())
+                            .push_bind(product_id.to_string())
+                            .push_bind(elevation.index())
+                            .push_bind(rotation.index())
+                            .push_bind(None::<String>)
+                            .push_bind(None::<String>)
+                            .push_bind(None::<String>)
+                            .push_bind(None::<String>)
+                            .push_bind(None::<String>)
+                            .push_bind(None::<String>);
+                    }
+                    Placement::Query {
+                        role,
+                        product_id,
+                        volunteer,
+                        condition,
+                        device_make,
+                        device_model,
+                        device_source,
+                    } => {
+                        row.push_bind(role.as_str())
+                            .push_bind(asset.source_path.clone())
+                            .push_bind(product_id.to_string())
+                            .push_bind(None::<u8>)
+                            .push_bind(None::<u8>)
+                            .push_bind(volunteer.clone())
+                            .push_bind(condition.as_str())
+                            .push_bind(device_make.clone())
+                            .push_bind(device_model.clone())
+                            .push_bind(device_source.map(DeviceSource::as_str))
+                            .push_bind((*role == AssetRole::QueryVideo).then_some("pending"));
+                    }
+                }
+                row.push_bind(now);
+            });
+            records.push(" ON CONFLICT (role, source_path, sha256) DO NOTHING");
+            let result = records
+                .build()
+                .execute(&mut *tx)
+                .await
+                .map_err(|e| self.database_error(e))?;
+            added += usize::try_from(result.rows_affected()).unwrap_or(usize::MAX);
         }
         tx.commit().await.map_err(|e| self.database_error(e))?;
         Ok(added)
-    }
-
-    /// Whether the store already holds this file at this place, so that a re-run can skip it
-    /// without copying its bytes again.
-    pub async fn has_asset(
-        &self,
-        role: AssetRole,
-        source_path: &str,
-        sha256: &Sha256,
-    ) -> Result<bool, StoreError> {
-        let found: Option<(i64,)> = sqlx::query_as(
-            "SELECT asset_id FROM assets WHERE role = ? AND source_path = ? AND sha256 = ?",
-        )
-        .bind(role.as_str())
-        .bind(source_path)
-        .bind(sha256.to_hex())
-        .fetch_optional(self.pool())
-        .await
-        .map_err(|e| self.database_error(e))?;
-        Ok(found.is_some())
-    }
-
-    /// Whether the database has a row for this blob.
-    pub async fn has_blob_row(&self, sha256: &Sha256) -> Result<bool, StoreError> {
-        let found: Option<(i64,)> = sqlx::query_as("SELECT 1 FROM blobs WHERE sha256 = ?")
-            .bind(sha256.to_hex())
-            .fetch_optional(self.pool())
-            .await
-            .map_err(|e| self.database_error(e))?;
-        Ok(found.is_some())
     }
 
     /// Up to `limit` records with `asset_id > after`, in id order; page through with the last id.

@@ -40,8 +40,10 @@ pub(super) fn apply(tiff: Vec<u8>, meta: &mut MediaMetadata) -> Option<Exif> {
             exif
         }
         Err(e) => {
-            meta.warnings
-                .push(format!("exif block cannot be read: {}", lower_first(&e.to_string())));
+            meta.warnings.push(format!(
+                "exif block cannot be read: {}",
+                lower_first(&e.to_string())
+            ));
             return None;
         }
     };
@@ -65,11 +67,14 @@ fn orientation(exif: &Exif, warnings: &mut Vec<String>) -> Option<u16> {
     match value.get_uint(0) {
         Some(v @ 1..=8) => Some(v as u16),
         Some(v) => {
-            warnings.push(format!("Orientation is {v}, expected 1 to 8; ignored"));
+            warnings.push(format!("exif Orientation is {v}, expected 1 to 8; ignored"));
             None
         }
         None => {
-            warnings.push(format!("Orientation has type {}, expected SHORT; ignored", type_name(value)));
+            warnings.push(format!(
+                "exif Orientation has type {}, expected SHORT; ignored",
+                type_name(value)
+            ));
             None
         }
     }
@@ -89,7 +94,7 @@ fn text(exif: &Exif, tag: Tag, warnings: &mut Vec<String>) -> Option<String> {
         Ok(s) if !s.chars().any(char::is_control) => Some(s.to_owned()),
         _ => {
             warnings.push(format!(
-                "{tag} is not text (bytes {}); ignored",
+                "exif {tag} is not text (bytes {}); ignored",
                 super::hex_bytes(trimmed, 16)
             ));
             None
@@ -103,20 +108,29 @@ fn ascii_first<'a>(tag: Tag, value: &'a Value, warnings: &mut Vec<String>) -> Op
     match value {
         Value::Ascii(parts) => parts.first().map(Vec::as_slice),
         other => {
-            warnings.push(format!("{tag} has type {}, expected ASCII; ignored", type_name(other)));
+            warnings.push(format!(
+                "exif {tag} has type {}, expected ASCII; ignored",
+                type_name(other)
+            ));
             None
         }
     }
 }
 
 fn trim_end(bytes: &[u8]) -> &[u8] {
-    let end = bytes.iter().rposition(|&b| b != b' ' && b != 0).map_or(0, |i| i + 1);
+    let end = bytes
+        .iter()
+        .rposition(|&b| b != b' ' && b != 0)
+        .map_or(0, |i| i + 1);
     &bytes[..end]
 }
 
 fn trim(bytes: &[u8]) -> &[u8] {
     let trimmed = trim_end(bytes);
-    let start = trimmed.iter().position(|&b| b != b' ').unwrap_or(trimmed.len());
+    let start = trimmed
+        .iter()
+        .position(|&b| b != b' ')
+        .unwrap_or(trimmed.len());
     &trimmed[start..]
 }
 
@@ -173,7 +187,7 @@ fn capture_time(exif: &Exif, meta: &mut MediaMetadata) {
             // Some Android phones write "17:46:33.847" into DateTimeOriginal itself; those
             // digits are the sub-seconds, and a second opinion from SubSecTimeOriginal is noted.
             Some(inline) if *inline != subsec => warnings.push(format!(
-                "DateTimeOriginal has sub-seconds .{inline} but SubSecTimeOriginal is {subsec}; kept .{inline}"
+                "exif DateTimeOriginal has sub-seconds .{inline} but SubSecTimeOriginal is {subsec}; kept .{inline}"
             )),
             Some(_) => {}
             None => local.fraction = Some(subsec),
@@ -199,11 +213,11 @@ fn capture_time(exif: &Exif, meta: &mut MediaMetadata) {
 fn parse_datetime(bytes: &[u8]) -> Result<LocalTime, String> {
     let text = trim(bytes);
     if text.iter().all(|&b| b == b' ' || b == b':') {
-        return Err("DateTimeOriginal is blank, treated as unknown".to_owned());
+        return Err("exif DateTimeOriginal is blank, treated as unknown".to_owned());
     }
     let wrong = || {
         format!(
-            "DateTimeOriginal is \"{}\", expected YYYY:MM:DD HH:MM:SS; ignored",
+            "exif DateTimeOriginal is \"{}\", expected YYYY:MM:DD HH:MM:SS; ignored",
             shown(text)
         )
     };
@@ -221,11 +235,15 @@ fn parse_datetime(bytes: &[u8]) -> Result<LocalTime, String> {
         return Err(wrong());
     }
     let number = |range: std::ops::Range<usize>| {
-        main[range].iter().fold(0u32, |n, &b| n * 10 + u32::from(b - b'0'))
+        main[range]
+            .iter()
+            .fold(0u32, |n, &b| n * 10 + u32::from(b - b'0'))
     };
     let fraction = match rest {
         [] => None,
-        [b'.', digits @ ..] if !digits.is_empty() && digits.len() <= 9 && digits.iter().all(u8::is_ascii_digit) => {
+        [b'.', digits @ ..]
+            if !digits.is_empty() && digits.len() <= 9 && digits.iter().all(u8::is_ascii_digit) =>
+        {
             Some(String::from_utf8_lossy(digits).into_owned())
         }
         _ => return Err(wrong()),
@@ -241,7 +259,7 @@ fn parse_datetime(bytes: &[u8]) -> Result<LocalTime, String> {
     };
     if local.year == 0 && local.month == 0 && local.day == 0 {
         return Err(format!(
-            "DateTimeOriginal is \"{}\", an unset clock; treated as unknown",
+            "exif DateTimeOriginal is \"{}\", an unset clock; treated as unknown",
             shown(text)
         ));
     }
@@ -253,7 +271,7 @@ fn parse_datetime(bytes: &[u8]) -> Result<LocalTime, String> {
         && local.second <= 59;
     if !valid {
         return Err(format!(
-            "DateTimeOriginal is \"{}\", which is not a valid date and time; ignored",
+            "exif DateTimeOriginal is \"{}\", which is not a valid date and time; ignored",
             shown(text)
         ));
     }
@@ -269,7 +287,7 @@ fn subsec(exif: &Exif, warnings: &mut Vec<String>) -> Option<String> {
     }
     if digits.len() > 9 || !digits.iter().all(u8::is_ascii_digit) {
         warnings.push(format!(
-            "SubSecTimeOriginal is \"{}\", expected 1 to 9 digits; ignored",
+            "exif SubSecTimeOriginal is \"{}\", expected 1 to 9 digits; ignored",
             shown(digits)
         ));
         return None;
@@ -280,9 +298,14 @@ fn subsec(exif: &Exif, warnings: &mut Vec<String>) -> Option<String> {
 /// OffsetTimeOriginal (`+03:00`) as minutes east of UTC; also sets `captured_at_offset`.
 fn offset(exif: &Exif, meta: &mut MediaMetadata) -> Option<i64> {
     let value = field(exif, Tag::OffsetTimeOriginal)?;
-    let text = trim(ascii_first(Tag::OffsetTimeOriginal, value, &mut meta.warnings)?);
+    let text = trim(ascii_first(
+        Tag::OffsetTimeOriginal,
+        value,
+        &mut meta.warnings,
+    )?);
     if text.iter().all(|&b| b == b' ' || b == b':') {
-        meta.warnings.push("OffsetTimeOriginal is blank, treated as unknown".to_owned());
+        meta.warnings
+            .push("exif OffsetTimeOriginal is blank, treated as unknown".to_owned());
         return None;
     }
     let parsed = match text {
@@ -306,7 +329,7 @@ fn offset(exif: &Exif, meta: &mut MediaMetadata) -> Option<i64> {
         }
         None => {
             meta.warnings.push(format!(
-                "OffsetTimeOriginal is \"{}\", expected +HH:MM or -HH:MM; ignored",
+                "exif OffsetTimeOriginal is \"{}\", expected +HH:MM or -HH:MM; ignored",
                 shown(text)
             ));
             None
@@ -378,8 +401,20 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
 }
 
 fn gps(exif: &Exif, meta: &mut MediaMetadata) {
-    let latitude = coordinate(exif, Tag::GPSLatitude, Tag::GPSLatitudeRef, (b'N', b'S'), 90.0);
-    let longitude = coordinate(exif, Tag::GPSLongitude, Tag::GPSLongitudeRef, (b'E', b'W'), 180.0);
+    let latitude = coordinate(
+        exif,
+        Tag::GPSLatitude,
+        Tag::GPSLatitudeRef,
+        (b'N', b'S'),
+        90.0,
+    );
+    let longitude = coordinate(
+        exif,
+        Tag::GPSLongitude,
+        Tag::GPSLongitudeRef,
+        (b'E', b'W'),
+        180.0,
+    );
     match (latitude, longitude) {
         (Ok(Some(lat)), Ok(Some(lon))) => {
             // Phones without a fix write zeros; 0,0 is in the Gulf of Guinea and no volunteer
@@ -427,23 +462,32 @@ fn coordinate(
         return Ok(None);
     };
     let Some(parts) = rationals(value) else {
-        return Err(format!("{tag} has type {}, expected RATIONAL", type_name(value)));
+        return Err(format!(
+            "exif {tag} has type {}, expected RATIONAL",
+            type_name(value)
+        ));
     };
-    let listed = || parts.iter().map(|(n, d)| format!("{n}/{d}")).collect::<Vec<_>>().join(" ");
+    let listed = || {
+        parts
+            .iter()
+            .map(|(n, d)| format!("{n}/{d}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     if parts.is_empty() || parts.len() > 3 {
         return Err(format!(
-            "{tag} has {} values ({}), expected degrees, minutes and seconds",
+            "exif {tag} has {} values ({}), expected degrees, minutes and seconds",
             parts.len(),
             listed()
         ));
     }
     if parts.iter().any(|&(_, d)| d == 0) {
-        return Err(format!("{tag} has a zero denominator ({})", listed()));
+        return Err(format!("exif {tag} has a zero denominator ({})", listed()));
     }
     // The sign belongs in the reference; a negative part would contradict it.
     if parts.iter().any(|&(n, d)| n < 0 || d < 0) {
         return Err(format!(
-            "{tag} has a negative part ({}), expected unsigned values and a hemisphere reference",
+            "exif {tag} has a negative part ({}), expected unsigned values and a hemisphere reference",
             listed()
         ));
     }
@@ -451,16 +495,20 @@ fn coordinate(
     let (degrees, minutes, seconds) = (part(0), part(1), part(2));
     if minutes >= 60.0 || seconds >= 60.0 {
         return Err(format!(
-            "{tag} is {}, expected minutes and seconds below 60",
+            "exif {tag} is {}, expected minutes and seconds below 60",
             listed()
         ));
     }
     let magnitude = degrees + minutes / 60.0 + seconds / 3600.0;
     if magnitude > max_degrees {
-        return Err(format!("{tag} is {magnitude}°, expected at most {max_degrees}°"));
+        return Err(format!(
+            "exif {tag} is {magnitude}°, expected at most {max_degrees}°"
+        ));
     }
     let Some(ref_value) = field(exif, ref_tag) else {
-        return Err(format!("{tag} has no {ref_tag}, so its hemisphere is unknown"));
+        return Err(format!(
+            "exif {tag} has no {ref_tag}, so its hemisphere is unknown"
+        ));
     };
     let hemisphere = match ref_value {
         Value::Ascii(parts) => parts.first().map(|p| trim(p).to_ascii_uppercase()),
@@ -470,7 +518,7 @@ fn coordinate(
         Some([b]) if *b == positive => Ok(Some(magnitude)),
         Some([b]) if *b == negative => Ok(Some(-magnitude)),
         _ => Err(format!(
-            "{ref_tag} is {}, expected \"{}\" or \"{}\"",
+            "exif {ref_tag} is {}, expected \"{}\" or \"{}\"",
             describe_value(ref_value),
             char::from(positive),
             char::from(negative)
@@ -485,17 +533,22 @@ fn altitude(exif: &Exif) -> Result<Option<f64>, String> {
         return Ok(None);
     };
     let Some(parts) = rationals(value) else {
-        return Err(format!("GPSAltitude has type {}, expected RATIONAL; ignored", type_name(value)));
+        return Err(format!(
+            "exif GPSAltitude has type {}, expected RATIONAL; ignored",
+            type_name(value)
+        ));
     };
     let Some(&(num, denom)) = parts.first() else {
-        return Err("GPSAltitude has no value; ignored".to_owned());
+        return Err("exif GPSAltitude has no value; ignored".to_owned());
     };
     if denom == 0 {
-        return Err(format!("GPSAltitude has a zero denominator ({num}/{denom}); ignored"));
+        return Err(format!(
+            "exif GPSAltitude has a zero denominator ({num}/{denom}); ignored"
+        ));
     }
     if num < 0 || denom < 0 {
         return Err(format!(
-            "GPSAltitude is negative ({num}/{denom}), expected an unsigned value and GPSAltitudeRef; ignored"
+            "exif GPSAltitude is negative ({num}/{denom}), expected an unsigned value and GPSAltitudeRef; ignored"
         ));
     }
     let metres = num as f64 / denom as f64;
@@ -506,7 +559,7 @@ fn altitude(exif: &Exif) -> Result<Option<f64>, String> {
             Some(1) => true,
             _ => {
                 return Err(format!(
-                    "GPSAltitudeRef is {}, expected 0 (above sea level) or 1 (below); altitude ignored",
+                    "exif GPSAltitudeRef is {}, expected 0 (above sea level) or 1 (below); altitude ignored",
                     describe_value(ref_value)
                 ));
             }
@@ -514,7 +567,9 @@ fn altitude(exif: &Exif) -> Result<Option<f64>, String> {
     };
     // Higher than any balloon a phone rides: a wrapped or garbage value.
     if metres > 100_000.0 {
-        return Err(format!("GPSAltitude is {metres} m, expected at most 100 km; ignored"));
+        return Err(format!(
+            "exif GPSAltitude is {metres} m, expected at most 100 km; ignored"
+        ));
     }
     Ok(Some(if below { -metres } else { metres }))
 }
@@ -523,8 +578,16 @@ fn altitude(exif: &Exif) -> Result<Option<f64>, String> {
 /// tags, but some phones (the Nokia 8.3 among them) write SRATIONAL; exiftool reads both.
 fn rationals(value: &Value) -> Option<Vec<(i64, i64)>> {
     match value {
-        Value::Rational(v) => Some(v.iter().map(|r| (i64::from(r.num), i64::from(r.denom))).collect()),
-        Value::SRational(v) => Some(v.iter().map(|r| (i64::from(r.num), i64::from(r.denom))).collect()),
+        Value::Rational(v) => Some(
+            v.iter()
+                .map(|r| (i64::from(r.num), i64::from(r.denom)))
+                .collect(),
+        ),
+        Value::SRational(v) => Some(
+            v.iter()
+                .map(|r| (i64::from(r.num), i64::from(r.denom)))
+                .collect(),
+        ),
         _ => None,
     }
 }
@@ -594,11 +657,29 @@ mod unit {
 
     #[test]
     fn datetime_forms() {
-        assert_eq!(parse_datetime(b"2018:06:26 17:46:33.847").unwrap().format(), "2018-06-26T17:46:33.847");
-        assert_eq!(parse_datetime(b"2018-06-26T17:46:33").unwrap().format(), "2018-06-26T17:46:33");
-        assert!(parse_datetime(b"0000:00:00 00:00:00").unwrap_err().contains("unset"));
-        assert!(parse_datetime(b"    :  :     :  :  ").unwrap_err().contains("blank"));
-        assert!(parse_datetime(b"2019:02:29 10:00:00").unwrap_err().contains("not a valid"));
+        assert_eq!(
+            parse_datetime(b"2018:06:26 17:46:33.847").unwrap().format(),
+            "2018-06-26T17:46:33.847"
+        );
+        assert_eq!(
+            parse_datetime(b"2018-06-26T17:46:33").unwrap().format(),
+            "2018-06-26T17:46:33"
+        );
+        assert!(
+            parse_datetime(b"0000:00:00 00:00:00")
+                .unwrap_err()
+                .contains("unset")
+        );
+        assert!(
+            parse_datetime(b"    :  :     :  :  ")
+                .unwrap_err()
+                .contains("blank")
+        );
+        assert!(
+            parse_datetime(b"2019:02:29 10:00:00")
+                .unwrap_err()
+                .contains("not a valid")
+        );
         assert!(parse_datetime(b"2019:02:20 10:00:00+02:00").is_err());
         assert!(parse_datetime(b"2019:02:20").is_err());
     }

@@ -145,15 +145,35 @@ pub(super) fn describe<R: Read + Seek>(
     src: &mut Source<'_, R>,
     meta: &mut MediaMetadata,
 ) -> Result<(), String> {
-    let meta_box = top_level_meta(src, meta)?;
+    // A damaged or cut-off box after `meta` (usually `mdat`) is an error, but only after the
+    // metadata before it has been read: the caller gets both.
+    let (meta_box, walk_error) = top_level_meta(src, meta)?;
     let Some(meta_box) = meta_box else {
-        return Err("not a valid HEIF: no meta box, so no primary image".to_owned());
+        return Err(walk_error
+            .unwrap_or_else(|| "not a valid HEIF: no meta box, so no primary image".to_owned()));
     };
     let parsed = parse_meta(&meta_box, meta)?;
-    check_item_data(src.len(), &parsed)?;
-    if let Some(exif_data) = exif_item(src, &parsed, meta)? {
-        exif::apply(exif_data, meta);
+    match exif_item(src, &parsed, meta) {
+        Ok(Some(exif_data)) => {
+            exif::apply(exif_data, meta);
+        }
+        Ok(None) => {}
+        Err(message) => meta
+            .warnings
+            .push(format!("HEIF EXIF item cannot be read: {message}")),
     }
+    let size = primary_size(&parsed).and_then(|(width, height)| {
+        set_dimensions(meta, "HEIF primary item (ispe)", width, height)
+    });
+    if let Some(message) = walk_error {
+        return Err(message);
+    }
+    check_item_data(src.len(), &parsed)?;
+    size
+}
+
+/// The primary item's `ispe` size.
+fn primary_size(parsed: &Meta<'_>) -> Result<(u32, u32), String> {
     let Some(primary) = parsed.primary else {
         return Err("not a valid HEIF: no primary item (pitm box)".to_owned());
     };
@@ -171,16 +191,15 @@ pub(super) fn describe<R: Read + Seek>(
     };
     let mut bytes = Bytes::new(ispe, "ispe");
     bytes.take(4)?; // version and flags
-    let width = bytes.u32()?;
-    let height = bytes.u32()?;
-    set_dimensions(meta, "HEIF primary item (ispe)", width, height)
+    Ok((bytes.u32()?, bytes.u32()?))
 }
 
-/// Walks the top-level boxes and returns the `meta` box's content.
+/// Walks the top-level boxes and returns the `meta` box's content, and the error that stopped
+/// the walk if a box was damaged or ran past the end of the file.
 fn top_level_meta<R: Read + Seek>(
     src: &mut Source<'_, R>,
     meta: &mut MediaMetadata,
-) -> Result<Option<Vec<u8>>, String> {
+) -> Result<(Option<Vec<u8>>, Option<String>), String> {
     let len = src.len();
     let mut pos: u64 = 0;
     let mut found: Option<Vec<u8>> = None;
@@ -199,25 +218,28 @@ fn top_level_meta<R: Read + Seek>(
         let kind: FourCc = [header[4], header[5], header[6], header[7]];
         let (header_len, size) = match size32 {
             0 => (8, len - pos),
-            1 => {
+            1 if len - pos >= 16 => {
                 let mut large = [0u8; 8];
                 src.read_at(pos + 8, &mut large)?;
                 (16, u64::from_be_bytes(large))
             }
+            1 => (16, u64::MAX),
             n => (8, u64::from(n)),
         };
         if size < header_len {
-            return Err(format!(
+            let message = format!(
                 "damaged HEIF: the {} box at byte {pos} declares {size} bytes, less than its header",
                 fourcc(&kind)
-            ));
+            );
+            return Ok((found, Some(message)));
         }
         if size > len - pos {
-            return Err(format!(
+            let message = format!(
                 "truncated HEIF: the {} box at byte {pos} declares {size} bytes but only {} remain",
                 fourcc(&kind),
                 len - pos
-            ));
+            );
+            return Ok((found, Some(message)));
         }
         if &kind == b"meta" {
             if found.is_some() {
@@ -235,7 +257,7 @@ fn top_level_meta<R: Read + Seek>(
         }
         pos += size;
     }
-    Ok(found)
+    Ok((found, None))
 }
 
 fn parse_meta<'a>(meta_box: &'a [u8], meta: &mut MediaMetadata) -> Result<Meta<'a>, String> {

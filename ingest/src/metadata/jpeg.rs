@@ -95,6 +95,114 @@ pub(super) fn describe<R: Read + Seek>(
     src: &mut Source<'_, R>,
     meta: &mut MediaMetadata,
 ) -> Result<(), String> {
+    let Walk {
+        stop,
+        frame,
+        exif_segments,
+        junk,
+    } = walk(src, meta)?;
+
+    if let Some(frame) = &frame
+        && frame.width != 0
+        && frame.height != 0
+    {
+        meta.width = Some(frame.width.into());
+        meta.height = Some(frame.height.into());
+    }
+    if junk.places > 0 {
+        meta.warnings.push(format!(
+            "skipped {} stray bytes between JPEG segments in {} place(s), first at byte {} (a segment length is probably wrong)",
+            junk.bytes, junk.places, junk.first_at
+        ));
+    }
+    apply_exif(exif_segments, meta);
+
+    let (scan_at, data_start) = match stop {
+        Stop::Scan { at, data_start } => (at, data_start),
+        Stop::Eoi(at) => {
+            return Err(format!(
+                "truncated JPEG: end-of-image marker at byte {at} before any scan (SOS), the file has headers but no image data"
+            ));
+        }
+        Stop::EndOfFile => {
+            return Err(format!(
+                "truncated JPEG: the file ends at byte {} before any scan (SOS)",
+                src.len()
+            ));
+        }
+        Stop::PastEnd {
+            marker,
+            at,
+            declared,
+            remaining,
+        } => {
+            return Err(format!(
+                "truncated JPEG: {} segment at byte {at} declares {declared} bytes but only {remaining} remain",
+                marker_name(marker)
+            ));
+        }
+        Stop::BadLength { marker, at, length } => {
+            meta.warnings.push(format!(
+                "{} segment at byte {at} has length {length}, expected at least 2; stopped reading segments",
+                marker_name(marker)
+            ));
+            return Err(format!(
+                "truncated JPEG: no scan (SOS) found before the unreadable segment at byte {at}"
+            ));
+        }
+        Stop::TooManySegments(at) => {
+            meta.warnings.push(format!(
+                "more than {MAX_SEGMENTS} JPEG segments before byte {at}; stopped reading segments"
+            ));
+            return Err(format!(
+                "truncated JPEG: no scan (SOS) found before byte {at}"
+            ));
+        }
+    };
+    let Some(frame) = frame else {
+        return Err(format!(
+            "not a valid JPEG: the scan (SOS) at byte {scan_at} comes before any frame header (SOFn)"
+        ));
+    };
+    if frame.width == 0 || frame.height == 0 {
+        // Height 0 is legal in theory (a DNL marker gives it after the first scan), but no
+        // common decoder supports it, and width 0 never is.
+        return Err(format!(
+            "JPEG frame header ({}) declares {}x{}, expected a width and a height of at least 1",
+            marker_name(frame.marker),
+            frame.width,
+            frame.height
+        ));
+    }
+    let Some(eoi_at) = last_eoi(src, data_start)? else {
+        return Err(format!(
+            "truncated JPEG: no end-of-image marker (FF D9) after the scan that starts at byte {scan_at}"
+        ));
+    };
+    if let Some(minimum) = minimum_scan_bytes(&frame) {
+        let found = eoi_at - data_start;
+        if found < minimum {
+            return Err(format!(
+                "truncated JPEG: a {}x{} image needs at least {minimum} bytes of scan data, found {found} between byte {data_start} and the end-of-image marker at byte {eoi_at}",
+                frame.width, frame.height
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// What the marker walk found.
+#[derive(Debug)]
+struct Walk {
+    stop: Stop,
+    frame: Option<Frame>,
+    exif_segments: ExifSegments,
+    junk: Junk,
+}
+
+/// Follows the marker segments from the start of the file to the first scan (or to where they
+/// cannot be followed any more).
+fn walk<R: Read + Seek>(src: &mut Source<'_, R>, meta: &mut MediaMetadata) -> Result<Walk, String> {
     let mut pos: u64 = 2;
     let mut frame: Option<Frame> = None;
     let mut exif_segments = ExifSegments::default();
@@ -220,94 +328,12 @@ pub(super) fn describe<R: Read + Seek>(
         }
         pos = end;
     };
-
-    if let Some(frame) = &frame
-        && frame.width != 0
-        && frame.height != 0
-    {
-        meta.width = Some(frame.width.into());
-        meta.height = Some(frame.height.into());
-    }
-    if junk.places > 0 {
-        meta.warnings.push(format!(
-            "skipped {} stray bytes between JPEG segments in {} place(s), first at byte {} (a segment length is probably wrong)",
-            junk.bytes, junk.places, junk.first_at
-        ));
-    }
-    apply_exif(exif_segments, meta);
-
-    let (scan_at, data_start) = match stop {
-        Stop::Scan { at, data_start } => (at, data_start),
-        Stop::Eoi(at) => {
-            return Err(format!(
-                "truncated JPEG: end-of-image marker at byte {at} before any scan (SOS), the file has headers but no image data"
-            ));
-        }
-        Stop::EndOfFile => {
-            return Err(format!(
-                "truncated JPEG: the file ends at byte {} before any scan (SOS)",
-                src.len()
-            ));
-        }
-        Stop::PastEnd {
-            marker,
-            at,
-            declared,
-            remaining,
-        } => {
-            return Err(format!(
-                "truncated JPEG: {} segment at byte {at} declares {declared} bytes but only {remaining} remain",
-                marker_name(marker)
-            ));
-        }
-        Stop::BadLength { marker, at, length } => {
-            meta.warnings.push(format!(
-                "{} segment at byte {at} has length {length}, expected at least 2; stopped reading segments",
-                marker_name(marker)
-            ));
-            return Err(format!(
-                "truncated JPEG: no scan (SOS) found before the unreadable segment at byte {at}"
-            ));
-        }
-        Stop::TooManySegments(at) => {
-            meta.warnings.push(format!(
-                "more than {MAX_SEGMENTS} JPEG segments before byte {at}; stopped reading segments"
-            ));
-            return Err(format!(
-                "truncated JPEG: no scan (SOS) found before byte {at}"
-            ));
-        }
-    };
-    let Some(frame) = frame else {
-        return Err(format!(
-            "not a valid JPEG: the scan (SOS) at byte {scan_at} comes before any frame header (SOFn)"
-        ));
-    };
-    if frame.width == 0 || frame.height == 0 {
-        // Height 0 is legal in theory (a DNL marker gives it after the first scan), but no
-        // common decoder supports it, and width 0 never is.
-        return Err(format!(
-            "JPEG frame header ({}) declares {}x{}, expected a width and a height of at least 1",
-            marker_name(frame.marker),
-            frame.width,
-            frame.height
-        ));
-    }
-    let Some(eoi_at) = last_eoi(src, data_start)? else {
-        return Err(format!(
-            "truncated JPEG: no end-of-image marker (FF D9) after the scan that starts at byte {scan_at}"
-        ));
-    };
-    if let Some(minimum) = minimum_scan_bytes(&frame) {
-        let found = eoi_at - data_start;
-        if found < minimum {
-            return Err(format!(
-                "truncated JPEG: a {}x{} image needs at least {minimum} bytes of scan data, found {found} between byte {data_start} and the end-of-image marker at byte {eoi_at}",
-                frame.width, frame.height
-            ));
-        }
-    }
-    Ok(())
+    Ok(Walk {
+        stop,
+        frame,
+        exif_segments,
+        junk,
+    })
 }
 
 /// Collects an APP1 segment if it carries EXIF. A segment right after the EXIF one that also
@@ -494,5 +520,53 @@ fn marker_name(code: u8) -> String {
         0xE0..=0xEF => format!("APP{}", code - 0xE0),
         0xFE => "COM".to_owned(),
         other => format!("marker FF {other:02X}"),
+    }
+}
+
+#[cfg(test)]
+mod unit {
+    use std::io::Cursor;
+
+    use super::*;
+
+    /// exiftool reads multiple_exif.jpg's ImageDescription as "firstsecond": the second APP1
+    /// segment continues the first. The joined block must say the same.
+    #[test]
+    fn split_exif_is_joined_as_exiftool_joins_it() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/fixtures/third-party/python-pillow-Pillow/Tests/images/multiple_exif.jpg"
+        );
+        let bytes = std::fs::read(path).expect("fixture reads");
+        let mut reader = Cursor::new(&bytes[..]);
+        let mut src = Source::new(&mut reader, bytes.len() as u64);
+        let mut meta = MediaMetadata::default();
+        let walked = walk(&mut src, &mut meta).expect("walk reads the file");
+        assert_eq!(walked.exif_segments.continuations, 1);
+        let block = walked.exif_segments.data.expect("an exif block");
+        let parsed = ::exif::Reader::new()
+            .read_raw(block)
+            .expect("joined block parses");
+        let description = parsed
+            .get_field(::exif::Tag::ImageDescription, ::exif::In::PRIMARY)
+            .map(|f| f.display_value().to_string());
+        assert_eq!(description.as_deref(), Some("\"firstsecond\""));
+    }
+
+    #[test]
+    fn minimum_scan_size_counts_blocks_per_component() {
+        // 4:2:0 colour: a 64x64 luma plane is 64 blocks, each chroma plane 16: 96 bits.
+        let frame = Frame {
+            marker: 0xC0,
+            width: 64,
+            height: 64,
+            sampling: vec![(2, 2), (1, 1), (1, 1)],
+        };
+        assert_eq!(minimum_scan_bytes(&frame), Some(12));
+        let arithmetic = Frame {
+            marker: 0xC9,
+            ..frame
+        };
+        assert_eq!(minimum_scan_bytes(&arithmetic), None);
     }
 }

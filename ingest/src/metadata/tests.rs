@@ -773,6 +773,37 @@ fn malformed_fixtures_finish_with_an_error_or_warning() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// SOURCES.md must name every fixture, and its malformed ones ("c") must be exactly those
+/// listed in [`MALFORMED`], so that a new fixture cannot slip past the tests or the attribution.
+#[test]
+fn sources_lists_every_fixture() {
+    let sources = std::fs::read_to_string(fixture("SOURCES.md")).expect("SOURCES.md reads");
+    let rows: Vec<(String, String)> = sources
+        .lines()
+        .filter(|line| line.starts_with("| `"))
+        .map(|line| {
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            (cells[1].trim_matches('`').to_owned(), cells[4].to_owned())
+        })
+        .collect();
+    let mut listed: Vec<&str> = rows.iter().map(|(path, _)| path.as_str()).collect();
+    listed.sort_unstable();
+    let present: Vec<String> = all_fixtures().iter().map(|p| name_of(p)).collect();
+    assert_eq!(listed, present, "SOURCES.md rows and fixture files differ");
+    let mut malformed: Vec<&str> = rows
+        .iter()
+        .filter(|(_, kind)| kind == "c")
+        .map(|(path, _)| path.as_str())
+        .collect();
+    malformed.sort_unstable();
+    let mut tested: Vec<&str> = MALFORMED.iter().map(|(name, _)| *name).collect();
+    tested.sort_unstable();
+    assert_eq!(
+        malformed, tested,
+        "kind c rows of SOURCES.md and MALFORMED differ"
+    );
+}
+
 /// A small xorshift generator: deterministic, no dependency.
 struct XorShift(u64);
 
@@ -859,11 +890,21 @@ fn mutated_files_never_panic() {
     seeds.push(("built HEIF".to_owned(), build::heif(&build::sample_tiff())));
     seeds.push(("built TIFF".to_owned(), build::sample_tiff()));
 
-    let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
+    // CURATOR_FUZZ_ITERATIONS=100000 and CURATOR_FUZZ_SEED=n (in a release build) make a
+    // deeper or different run by hand.
+    let iterations: usize = std::env::var("CURATOR_FUZZ_ITERATIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(400);
+    let seed: u64 = std::env::var("CURATOR_FUZZ_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0x9E37_79B9_7F4A_7C15);
+    let mut rng = XorShift(seed.max(1));
     let mut runs = 0;
     let started = Instant::now();
     for (name, original) in &seeds {
-        for iteration in 0..400 {
+        for iteration in 0..iterations {
             let data = mutate(&mut rng, original);
             // Sometimes the stated length is wrong too, as when a file shrinks while read.
             let len = match rng.below(10) {
@@ -1293,20 +1334,50 @@ fn built_containers_give_size_and_exif() {
 
 #[test]
 fn built_containers_cut_short_are_errors() {
+    // The error comes with what could be read before the cut: the size always, and the EXIF
+    // fields where the EXIF block comes before the missing bytes.
     let tiff = build::sample_tiff();
     let cases = [
-        ("jpeg", build::jpeg(&tiff), "truncated JPEG"),
-        ("png", build::png(&tiff), "truncated PNG"),
-        ("webp", build::webp_lossless(&tiff), "truncated WebP"),
-        ("heif", build::heif(&tiff), "truncated HEIF"),
+        (
+            "jpeg",
+            build::jpeg(&tiff),
+            "truncated JPEG",
+            16,
+            Some("Fairphone"),
+        ),
+        (
+            "png",
+            build::png(&tiff),
+            "truncated PNG",
+            20,
+            Some("Fairphone"),
+        ),
+        (
+            "webp",
+            build::webp_lossless(&tiff),
+            "truncated WebP",
+            300,
+            None,
+        ),
+        ("heif", build::heif(&tiff), "truncated HEIF", 4032, None),
     ];
-    for (name, bytes, error) in cases {
+    for (name, bytes, error, width, make) in cases {
         let cut = &bytes[..bytes.len() - 3];
         let meta = describe_bytes(cut);
         assert!(
             meta.error.as_deref().is_some_and(|e| e.starts_with(error)),
             "{name} cut by 3 bytes: expected an error starting {error:?}, got {:?}",
             meta.error
+        );
+        assert_eq!(
+            meta.width,
+            Some(width),
+            "{name} cut by 3 bytes: width read before the cut"
+        );
+        assert_eq!(
+            meta.camera_make.as_deref(),
+            make,
+            "{name} cut by 3 bytes: EXIF before the cut"
         );
     }
 }

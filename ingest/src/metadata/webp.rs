@@ -15,12 +15,12 @@ pub(super) fn describe<R: Read + Seek>(
     let len = src.len();
     let mut riff = [0u8; 4];
     src.read_at(4, &mut riff)?;
-    let riff_end = 8 + u64::from(u32::from_le_bytes(riff));
-    if riff_end > len {
-        return Err(format!(
-            "truncated WebP: the RIFF header declares {riff_end} bytes, the file has {len}"
-        ));
-    }
+    let declared_end = 8 + u64::from(u32::from_le_bytes(riff));
+    // A file cut short is an error, but the chunks that are there are still read first.
+    let truncated = (declared_end > len).then(|| {
+        format!("truncated WebP: the RIFF header declares {declared_end} bytes, the file has {len}")
+    });
+    let riff_end = declared_end.min(len);
     let mut canvas: Option<(u32, u32)> = None;
     let mut bitstream: Option<(u32, u32)> = None;
     let mut has_image = false;
@@ -104,13 +104,17 @@ pub(super) fn describe<R: Read + Seek>(
     if let Some(data) = exif_data {
         exif::apply(data, meta);
     }
+    // The canvas is the displayed size; a still without VP8X has only the bitstream's.
+    let size = match canvas.or(bitstream) {
+        Some((width, height)) => set_dimensions(meta, "WebP header", width, height),
+        None => Err("not a valid WebP: no readable image size".to_owned()),
+    };
     result?;
+    if let Some(message) = truncated {
+        return Err(message);
+    }
     if !has_image {
         return Err("not a valid WebP: no image data (VP8, VP8L or ANMF chunk)".to_owned());
     }
-    // The canvas is the displayed size; a still without VP8X has only the bitstream's.
-    match canvas.or(bitstream) {
-        Some((width, height)) => set_dimensions(meta, "WebP header", width, height),
-        None => Err("not a valid WebP: no readable image size".to_owned()),
-    }
+    size
 }
