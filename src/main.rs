@@ -52,6 +52,9 @@ enum Command {
         /// Print one JSON object per file per line.
         #[arg(long)]
         json: bool,
+        /// Descend into folders (files in name order).
+        #[arg(short, long)]
+        recursive: bool,
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
@@ -119,8 +122,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
         .max(1);
-    if let Command::Inspect { json, files } = &cli.command {
-        return inspect(files, *json, jobs);
+    if let Command::Inspect {
+        json,
+        recursive,
+        files,
+    } = &cli.command
+    {
+        let files = if *recursive {
+            expand_folders(files)
+        } else {
+            files.clone()
+        };
+        return inspect(&files, *json, jobs);
     }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -258,6 +271,38 @@ fn exit_for(clean: bool) -> ExitCode {
     } else {
         ExitCode::from(EXIT_REJECTED)
     }
+}
+
+/// Replaces each folder by the files under it, in name order.
+fn expand_folders(paths: &[PathBuf]) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for path in paths {
+        if !path.is_dir() {
+            files.push(path.clone());
+            continue;
+        }
+        let mut stack = vec![path.clone()];
+        let mut found = Vec::new();
+        while let Some(folder) = stack.pop() {
+            match std::fs::read_dir(&folder) {
+                Ok(entries) => {
+                    for entry in entries.flatten() {
+                        let entry_path = entry.path();
+                        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+                            stack.push(entry_path);
+                        } else {
+                            found.push(entry_path);
+                        }
+                    }
+                }
+                // Reported as an unreadable file by inspect itself.
+                Err(_) => found.push(folder),
+            }
+        }
+        found.sort();
+        files.extend(found);
+    }
+    files
 }
 
 fn inspect(files: &[PathBuf], json: bool, jobs: usize) -> Result<ExitCode> {

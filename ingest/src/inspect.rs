@@ -13,7 +13,7 @@ use crate::metadata;
 
 /// Files up to this size are read into memory once, then hashed and described from memory;
 /// larger ones are streamed through the hasher and described with seeks.
-pub const IN_MEMORY_LIMIT: u64 = 64 * 1024 * 1024;
+pub const IN_MEMORY_LIMIT: u64 = 16 * 1024 * 1024;
 
 /// What `curator inspect` reports for one file.
 #[derive(Debug, Clone, Serialize)]
@@ -81,7 +81,9 @@ pub fn inspect_file(path: &Path) -> InspectReport {
             sha256: None,
             bytes: None,
             metadata: MediaMetadata {
-                error: Some("is a folder, not a file".into()),
+                error: Some(
+                    "is a folder, not a file (inspect --recursive descends into folders)".into(),
+                ),
                 ..MediaMetadata::default()
             },
         };

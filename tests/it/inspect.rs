@@ -127,3 +127,43 @@ fn phone_photo_fields_and_the_text_form() {
     );
     assert!(stdout(&output).contains("error:"), "{}", stdout(&output));
 }
+
+#[test]
+fn folders_need_recursive_and_then_list_their_files_in_order() {
+    let folder = fixtures().join("ianare-exif-samples/jpg/orientation");
+    let output = run_expecting(
+        curator(std::path::Path::new("unused"))
+            .args(["inspect", "--json"])
+            .arg(&folder),
+        3,
+    );
+    let report = &json_lines(&stdout(&output))[0];
+    assert!(
+        report["error"].as_str().unwrap().contains("--recursive"),
+        "{report}"
+    );
+
+    let output = run_expecting(
+        curator(std::path::Path::new("unused"))
+            .args(["inspect", "--json", "--recursive"])
+            .arg(&folder),
+        0,
+    );
+    let paths: Vec<String> = json_lines(&stdout(&output))
+        .iter()
+        .map(|r| r["path"].as_str().unwrap().to_string())
+        .collect();
+    let mut sorted = paths.clone();
+    sorted.sort();
+    assert_eq!(paths, sorted);
+    assert_eq!(
+        paths.len(),
+        12,
+        "landscape 1-8 and portrait 1, 3, 6, 8: {paths:?}"
+    );
+    let orientations: Vec<u64> = json_lines(&stdout(&output))
+        .iter()
+        .filter_map(|r| r["orientation"].as_u64())
+        .collect();
+    assert_eq!(&orientations[..8], &[1, 2, 3, 4, 5, 6, 7, 8]);
+}
