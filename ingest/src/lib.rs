@@ -5,10 +5,13 @@
 //! belong to `curator-schema`. It knows nothing of command lines, terminals or HTTP: progress is
 //! reported through the [`Progress`] trait.
 
+pub mod align;
 pub mod inspect;
 pub mod layout;
 pub mod metadata;
 mod pipeline;
+pub mod video;
+pub mod wheel;
 
 pub use inspect::{InspectReport, inspect_file, inspect_files};
 pub use pipeline::{
