@@ -60,6 +60,15 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
             let shown = path.strip_prefix(&sample).unwrap_or(path);
             println!("   rejected {}: {}", shown.display(), rejection.reason);
         }
+        if summary.video_frames > 0 {
+            println!(
+                "   extracted {} frames from query videos (VF queries)",
+                summary.video_frames
+            );
+        }
+        for pending in &summary.videos_pending {
+            println!("   frames pending for {}: {}", pending.path, pending.reason);
+        }
     }
 
     let mut by_role: BTreeMap<String, usize> = BTreeMap::new();

@@ -10,6 +10,7 @@ use curator_ingest::{IngestOptions, IngestSummary, InspectReport, TreeKind};
 use curator_schema::{Access, Store};
 
 mod demo;
+mod journeys;
 mod progress;
 
 /// Exit status when a run finished but rejected some input.
@@ -55,6 +56,9 @@ enum Command {
         /// Descend into folders (files in name order).
         #[arg(short, long)]
         recursive: bool,
+        /// For videos, list every frame's presentation time (`video.frames_pts_s`).
+        #[arg(long)]
+        frames: bool,
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
@@ -64,6 +68,41 @@ enum Command {
     /// List what is stored.
     #[command(subcommand)]
     List(ListCommand),
+    /// Align a journey's frames to its wheel log: a stored journey's id, or a journey folder.
+    ///
+    /// Prints `index,pts_s,t_wheel_unix_s,position_m,uncertainty_m,status` as CSV (or one JSON
+    /// report with --json). The clock offset comes from --offset, else the journey's sync
+    /// events, else its clock_offset_s, else it is estimated from the video's motion.
+    Align {
+        journey: String,
+        /// Use exactly this offset (phone clock minus wheel clock, seconds): wheel-clock time of
+        /// frame i = the container's start time + pts_i − S.
+        #[arg(long, allow_hyphen_values = true)]
+        offset: Option<f64>,
+        /// Rescale distances to the corridor's surveyed length (from the corridors catalogue).
+        #[arg(long)]
+        scale_to_length: bool,
+        /// A corridors catalogue (corridor,length_m), added to the store's.
+        #[arg(long)]
+        corridors: Option<PathBuf>,
+        /// Half-width of the window searched when estimating the offset, seconds.
+        #[arg(long, default_value_t = 5.0)]
+        search_window: f64,
+        /// Longest gap between wheel samples still interpolated across, seconds.
+        #[arg(long, default_value_t = 1.0)]
+        max_gap: f64,
+        #[arg(long)]
+        json: bool,
+        /// Write the CSV or JSON here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also draw the alignment plot (SVG) here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Stored RSM journeys.
+    #[command(subcommand)]
+    Journey(JourneyCommand),
     /// Build a sample store from the files shipped in the repository and show what happened.
     Demo {
         /// Where the sample files are (default: the `sample/` folder of this checkout).
@@ -91,6 +130,33 @@ enum IngestCommand {
         dir: PathBuf,
         #[arg(long)]
         json: bool,
+    },
+    /// RSM corridors catalogue: corridors.csv with corridor,length_m (surveyed lengths).
+    Corridors { file: PathBuf },
+    /// RSM journey folders: journey.toml, video.mp4 (or frames/ with frames.csv), wheel.csv.
+    Journey {
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum JourneyCommand {
+    /// Every stored journey with its alignment state.
+    List {
+        #[arg(long)]
+        json: bool,
+    },
+    /// One journey: its facts, alignment, findings, and optionally the alignment plot.
+    Show {
+        id: i64,
+        #[arg(long)]
+        json: bool,
+        /// Draw the alignment plot (SVG) here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -125,6 +191,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
     if let Command::Inspect {
         json,
         recursive,
+        frames,
         files,
     } = &cli.command
     {
@@ -133,7 +200,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } else {
             files.clone()
         };
-        return inspect(&files, *json, jobs);
+        let options = curator_ingest::InspectOptions { frames: *frames };
+        return inspect(&files, *json, options, jobs);
     }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -173,10 +241,61 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Demo { sample } => demo::run(store_path, sample.as_deref(), jobs).await,
+        Command::Align {
+            journey,
+            offset,
+            scale_to_length,
+            corridors,
+            search_window,
+            max_gap,
+            json,
+            out,
+            plot,
+        } => {
+            let args = journeys::AlignArgs {
+                journey,
+                offset,
+                scale_to_length,
+                corridors,
+                search_window_s: search_window,
+                max_gap_s: max_gap,
+                json,
+                out,
+                plot,
+            };
+            journeys::align(store_path, &args).await
+        }
+        Command::Journey(command) => {
+            let store = open(store_path, Access::Read).await?;
+            let code = match command {
+                JourneyCommand::List { json } => journeys::list(&store, json).await,
+                JourneyCommand::Show { id, json, plot } => {
+                    journeys::show(&store, id, json, plot.as_deref()).await
+                }
+            };
+            store.close().await;
+            code
+        }
     }
 }
 
-async fn open(path: &Path, access: Access) -> Result<Store> {
+/// Writes a file whole or not at all: a temporary file beside it, synced, then renamed.
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let folder = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    let mut file = tempfile::NamedTempFile::new_in(folder)
+        .with_context(|| format!("creating a temporary file in {}", folder.display()))?;
+    file.write_all(bytes)
+        .and_then(|()| file.as_file().sync_all())
+        .with_context(|| format!("writing {}", path.display()))?;
+    file.persist(path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+pub(crate) async fn open(path: &Path, access: Access) -> Result<Store> {
     Store::open(path, access)
         .await
         .with_context(|| format!("opening the store at {}", path.display()))
@@ -208,6 +327,12 @@ async fn ingest(store: &Store, command: IngestCommand, jobs: usize) -> Result<Ex
                 }
             }
             return Ok(exit_for(summary.rejected.is_empty()));
+        }
+        IngestCommand::Corridors { file } => {
+            return journeys::ingest_corridors(store, &file).await;
+        }
+        IngestCommand::Journey { dirs, json } => {
+            return journeys::ingest_journeys(store, &dirs, json).await;
         }
         IngestCommand::Models { dir, json } => (TreeKind::Models, dir, json),
         IngestCommand::Queries { dir, json } => (TreeKind::Queries, dir, json),
@@ -260,12 +385,21 @@ fn print_summary(summary: &IngestSummary, kind: TreeKind) {
             summary.ignored.len()
         );
     }
+    if summary.video_frames > 0 {
+        println!(
+            "extracted {} frames from query videos (the VF queries)",
+            summary.video_frames
+        );
+    }
+    for pending in &summary.videos_pending {
+        eprintln!("frames pending for {}: {}", pending.path, pending.reason);
+    }
     for rejection in &summary.rejected {
         eprintln!("rejected {}: {}", rejection.path, rejection.reason);
     }
 }
 
-fn exit_for(clean: bool) -> ExitCode {
+pub(crate) fn exit_for(clean: bool) -> ExitCode {
     if clean {
         ExitCode::SUCCESS
     } else {
@@ -305,12 +439,17 @@ fn expand_folders(paths: &[PathBuf]) -> Vec<PathBuf> {
     files
 }
 
-fn inspect(files: &[PathBuf], json: bool, jobs: usize) -> Result<ExitCode> {
+fn inspect(
+    files: &[PathBuf],
+    json: bool,
+    options: curator_ingest::InspectOptions,
+    jobs: usize,
+) -> Result<ExitCode> {
     let stdout = io::stdout();
     let mut out = io::BufWriter::new(stdout.lock());
     let mut failed = false;
     let mut write_error = None;
-    curator_ingest::inspect_files(files, jobs, |report| {
+    curator_ingest::inspect_files(files, jobs, options, |report| {
         if write_error.is_some() {
             return;
         }
@@ -389,6 +528,29 @@ fn write_inspect_text(out: &mut impl Write, report: &InspectReport) -> io::Resul
             .map(|a| format!(", {a:.1} m"))
             .unwrap_or_default();
         writeln!(out, "  gps:          {lat:.6}, {lon:.6}{alt}")?;
+    }
+    if let Some(video) = &report.video {
+        writeln!(
+            out,
+            "  video:        {} frames over {:.3} s ({}, timescale {}){}",
+            video.frame_count,
+            video.duration_s,
+            video.codec.as_deref().unwrap_or("?"),
+            video.timescale,
+            video
+                .rotation_deg
+                .filter(|r| *r != 0)
+                .map(|r| format!(", rotated {r}°"))
+                .unwrap_or_default()
+        )?;
+        if let Some(created) = &video.creation_time {
+            writeln!(out, "  created:      {created} (container creation_time)")?;
+        }
+        if let Some(frames) = &video.frames_pts_s {
+            for (index, pts) in frames.iter().enumerate() {
+                writeln!(out, "  frame {index:>6}: {pts:.6} s")?;
+            }
+        }
     }
     for warning in &m.warnings {
         writeln!(out, "  warning:      {warning}")?;

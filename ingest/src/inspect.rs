@@ -23,6 +23,100 @@ pub struct InspectReport {
     pub bytes: Option<u64>,
     #[serde(flatten)]
     pub metadata: MediaMetadata,
+    /// For a video: what its container says (absent for stills).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video: Option<VideoReport>,
+}
+
+/// The container facts of a video, as `inspect` prints them.
+#[derive(Debug, Clone, Serialize)]
+pub struct VideoReport {
+    pub codec: Option<String>,
+    pub timescale: u32,
+    pub frame_count: usize,
+    pub duration_s: f64,
+    /// `creation_time` of the container, UTC, whole seconds (phones differ on whether it marks
+    /// the start or the end of the recording).
+    pub creation_time: Option<String>,
+    pub rotation_deg: Option<u16>,
+    pub software: Option<String>,
+    /// Every frame's presentation time, with `--frames`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames_pts_s: Option<Vec<f64>>,
+}
+
+/// What `inspect` adds beyond the always-present fields.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct InspectOptions {
+    /// List every video frame's presentation time.
+    pub frames: bool,
+}
+
+/// Fills the still-image fields a video also has (size, camera, place, time) from its
+/// container, and returns the video's own facts.
+fn describe_video<R: Read + std::io::Seek>(
+    reader: &mut R,
+    len: u64,
+    metadata: &mut MediaMetadata,
+    options: InspectOptions,
+) -> Option<VideoReport> {
+    let info = match crate::video::read_video(reader, len) {
+        Ok(info) => info,
+        Err(error) => {
+            metadata.error = Some(error.to_string());
+            return None;
+        }
+    };
+    metadata.width = info.width;
+    metadata.height = info.height;
+    metadata.camera_make = info.make.clone();
+    metadata.camera_model = info.model.clone();
+    if let Some((lat, lon, alt)) = info.location {
+        metadata.gps_latitude = Some(lat);
+        metadata.gps_longitude = Some(lon);
+        metadata.gps_altitude_m = alt;
+    }
+    // The phone's local creation date, when the container has one, is the capture time as
+    // for a still; otherwise the container's creation_time (UTC, whole seconds) is all there is.
+    if let Some((local, offset)) = info.local_creation.as_deref().and_then(split_local_time) {
+        metadata.captured_at_utc = metadata::local_to_utc(&local, &offset);
+        metadata.captured_at = Some(local);
+        metadata.captured_at_offset = Some(offset);
+    } else if let Some(created) = info.creation_time_unix_s {
+        metadata.captured_at_utc = Some(metadata::format_unix_utc(created));
+    }
+    metadata.warnings.extend(info.warnings.iter().cloned());
+    Some(VideoReport {
+        codec: info.codec,
+        timescale: info.timescale,
+        frame_count: info.frame_count,
+        duration_s: info.duration_s,
+        creation_time: info.creation_time_unix_s.map(metadata::format_unix_utc),
+        rotation_deg: info.rotation_deg,
+        software: info.software,
+        frames_pts_s: options.frames.then_some(info.frames_pts_s),
+    })
+}
+
+/// Splits a phone's local creation date (`2019-06-11T17:53:13+0300`) into the local time and
+/// the `+03:00` offset; anything else is left alone.
+fn split_local_time(text: &str) -> Option<(String, String)> {
+    let text = text.trim();
+    if text.len() < 24 || !text.is_char_boundary(19) {
+        return None;
+    }
+    let (local, offset) = text.split_at(19);
+    let offset = offset.replace(':', "");
+    let valid = local.as_bytes().get(10) == Some(&b'T')
+        && offset.len() == 5
+        && matches!(offset.as_bytes()[0], b'+' | b'-')
+        && offset[1..].bytes().all(|b| b.is_ascii_digit());
+    valid.then(|| {
+        (
+            local.to_string(),
+            format!("{}:{}", &offset[..3], &offset[3..]),
+        )
+    })
 }
 
 /// A file's bytes, hash and metadata, read with a single pass over its content.
@@ -74,7 +168,7 @@ pub fn read_and_describe(path: &Path) -> io::Result<ReadFile> {
 }
 
 /// Inspects one file; an unreadable file yields a report with `error` set.
-pub fn inspect_file(path: &Path) -> InspectReport {
+pub fn inspect_file(path: &Path, options: InspectOptions) -> InspectReport {
     if path.is_dir() {
         return InspectReport {
             path: path.to_path_buf(),
@@ -86,15 +180,40 @@ pub fn inspect_file(path: &Path) -> InspectReport {
                 ),
                 ..MediaMetadata::default()
             },
+            video: None,
         };
     }
     match read_and_describe(path) {
-        Ok(read) => InspectReport {
-            path: path.to_path_buf(),
-            sha256: Some(read.sha256),
-            bytes: Some(read.bytes),
-            metadata: read.metadata,
-        },
+        Ok(mut read) => {
+            let video = if read.metadata.is_video() {
+                match &read.content {
+                    Some(content) => describe_video(
+                        &mut Cursor::new(&content[..]),
+                        read.bytes,
+                        &mut read.metadata,
+                        options,
+                    ),
+                    None => match File::open(path) {
+                        Ok(mut file) => {
+                            describe_video(&mut file, read.bytes, &mut read.metadata, options)
+                        }
+                        Err(error) => {
+                            read.metadata.error = Some(format!("cannot read the file: {error}"));
+                            None
+                        }
+                    },
+                }
+            } else {
+                None
+            };
+            InspectReport {
+                path: path.to_path_buf(),
+                sha256: Some(read.sha256),
+                bytes: Some(read.bytes),
+                metadata: read.metadata,
+                video,
+            }
+        }
         Err(error) => InspectReport {
             path: path.to_path_buf(),
             sha256: None,
@@ -103,12 +222,18 @@ pub fn inspect_file(path: &Path) -> InspectReport {
                 error: Some(format!("cannot read the file: {error}")),
                 ..MediaMetadata::default()
             },
+            video: None,
         },
     }
 }
 
 /// Inspects `paths` on `jobs` threads and hands each report to `emit` in the order of `paths`.
-pub fn inspect_files(paths: &[PathBuf], jobs: usize, mut emit: impl FnMut(InspectReport)) {
+pub fn inspect_files(
+    paths: &[PathBuf],
+    jobs: usize,
+    options: InspectOptions,
+    mut emit: impl FnMut(InspectReport),
+) {
     let jobs = jobs.clamp(1, paths.len().max(1));
     let next = AtomicUsize::new(0);
     // A bounded channel keeps memory flat however many files are named: workers wait when the
@@ -122,7 +247,7 @@ pub fn inspect_files(paths: &[PathBuf], jobs: usize, mut emit: impl FnMut(Inspec
                 loop {
                     let index = next.fetch_add(1, Ordering::Relaxed);
                     let Some(path) = paths.get(index) else { break };
-                    if sender.send((index, inspect_file(path))).is_err() {
+                    if sender.send((index, inspect_file(path, options))).is_err() {
                         break;
                     }
                 }

@@ -7,13 +7,14 @@
 
 pub mod align;
 pub mod inspect;
+pub mod journey;
 pub mod layout;
 pub mod metadata;
 mod pipeline;
 pub mod video;
 pub mod wheel;
 
-pub use inspect::{InspectReport, inspect_file, inspect_files};
+pub use inspect::{InspectOptions, InspectReport, VideoReport, inspect_file, inspect_files};
 pub use pipeline::{
     CatalogueSummary, IngestError, IngestOptions, IngestSummary, NoProgress, Progress, Rejection,
     TreeKind, ingest_products, ingest_tree, roles_of,

@@ -54,6 +54,11 @@ pub struct IngestSummary {
     pub blobs_written: usize,
     /// Bytes of the blobs written.
     pub bytes_written: u64,
+    /// Frames extracted from query videos (the VF queries) by this run.
+    pub video_frames: usize,
+    /// Query videos whose frames could not be extracted yet, and why (they stay pending and
+    /// the next run tries again).
+    pub videos_pending: Vec<Rejection>,
 }
 
 /// Progress reports for a terminal bar; every method has a do-nothing default.
@@ -249,6 +254,9 @@ pub async fn ingest_tree(
     }
     progress.finish();
     result?;
+    if kind == TreeKind::Queries {
+        extract_query_video_frames(store, &mut summary).await?;
+    }
     summary.rejected.sort_by(|a, b| a.path.cmp(&b.path));
     summary.ignored.sort();
     Ok(summary)
@@ -580,6 +588,99 @@ impl Batch {
         summary.duplicates += assets.len() - added;
         Ok(())
     }
+}
+
+/// Extracts the frames of every query video still pending (from this run or an earlier one):
+/// each frame becomes a blob at the video's coded size, linked to its video and index. A video
+/// that cannot be decoded (no ffmpeg, a damaged stream) stays pending with the reason.
+async fn extract_query_video_frames(
+    store: &Store,
+    summary: &mut IngestSummary,
+) -> Result<(), IngestError> {
+    let pending = store.videos_pending_frames().await?;
+    if pending.is_empty() {
+        return Ok(());
+    }
+    let paths: HashMap<i64, String> = store
+        .asset_paths(&pending.iter().map(|(id, _)| *id).collect::<Vec<_>>())
+        .await?;
+    let blob_error = |source| IngestError::Blobs {
+        store: store.root().to_path_buf(),
+        source,
+    };
+    for (asset_id, sha256) in pending {
+        let label = paths
+            .get(&asset_id)
+            .cloned()
+            .unwrap_or_else(|| format!("asset {asset_id}"));
+        let video_path = store.blobs().path_for(&sha256);
+        let blobs = store.blobs().clone();
+        let extracted =
+            tokio::task::spawn_blocking(move || extract_video_blobs(&blobs, &video_path))
+                .await
+                .map_err(|e| blob_error(std::io::Error::other(e)))?;
+        match extracted {
+            Ok((frames, staged)) => {
+                let publish_blobs = store.blobs().clone();
+                tokio::task::spawn_blocking(move || publish_blobs.publish(staged))
+                    .await
+                    .map_err(|e| blob_error(std::io::Error::other(e)))?
+                    .map_err(blob_error)?;
+                store.insert_video_frames(asset_id, &frames).await?;
+                summary.video_frames += frames.len();
+            }
+            Err(reason) => summary.videos_pending.push(Rejection {
+                path: label,
+                line: None,
+                reason,
+            }),
+        }
+    }
+    Ok(())
+}
+
+/// Decodes one stored video into staged frame blobs. Runs on a blocking thread.
+fn extract_video_blobs(
+    blobs: &BlobStore,
+    video_path: &Path,
+) -> Result<(Vec<curator_schema::NewFrame>, Vec<Staged>), String> {
+    let info = crate::video::read_video_path(video_path).map_err(|e| e.to_string())?;
+    let (Some(width), Some(height)) = (info.width, info.height) else {
+        return Err("the video track does not give its pixel size".into());
+    };
+    let scratch = tempfile::Builder::new()
+        .prefix("frames-")
+        .tempdir_in(blobs.tmp_dir())
+        .map_err(|e| format!("cannot create a scratch folder: {e}"))?;
+    let extracted = crate::video::extract_frames(video_path, scratch.path(), width, height)
+        .map_err(|e| e.to_string())?;
+    let mut frames = Vec::with_capacity(extracted.len());
+    let mut staged = Vec::new();
+    for frame in extracted {
+        let bytes =
+            fs::read(&frame.path).map_err(|e| format!("cannot read a decoded frame: {e}"))?;
+        let sha256 = curator_schema::Sha256::of_bytes(&bytes);
+        let metadata =
+            crate::metadata::describe(&mut std::io::Cursor::new(&bytes[..]), bytes.len() as u64);
+        if !blobs.contains(&sha256) {
+            staged.push(
+                blobs
+                    .stage_bytes(&bytes)
+                    .map_err(|e| format!("cannot stage a frame: {e}"))?,
+            );
+        }
+        frames.push(curator_schema::NewFrame {
+            index: frame.index,
+            pts_s: frame.pts_s,
+            blob: curator_schema::BlobRef {
+                sha256,
+                bytes: bytes.len() as u64,
+                metadata,
+            },
+            motion_energy: None,
+        });
+    }
+    Ok((frames, staged))
 }
 
 /// Whether a role is one that a tree of this kind may hold (used by callers that list records).

@@ -4,6 +4,7 @@
 //! other crate of the workspace, and knows nothing of command lines or HTTP.
 
 mod blobs;
+mod journeys;
 mod media;
 mod records;
 mod sha256;
@@ -11,6 +12,10 @@ mod short;
 mod store;
 
 pub use blobs::{BlobStore, Staged, StagingFile};
+pub use journeys::{
+    BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,
+    StoredFrame, StoredJourney, StoredPosition, StoredWheelSample,
+};
 pub use media::MediaMetadata;
 pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,

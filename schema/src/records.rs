@@ -113,7 +113,20 @@ pub struct AssetRecord {
     pub blob_path: String,
 }
 
-fn now_unix_ns() -> i64 {
+/// Rows per multi-row statement: one round trip per chunk instead of one or two per row, which
+/// is most of the writer's time on a large tree. 100 rows × 16 columns stays far below SQLite's
+/// limit on bound parameters.
+pub(crate) const ROWS_PER_STATEMENT: usize = 100;
+
+/// A blob's row: its identity, size and what its bytes say.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BlobRow<'a> {
+    pub sha256: &'a Sha256,
+    pub bytes: u64,
+    pub metadata: &'a MediaMetadata,
+}
+
+pub(crate) fn now_unix_ns() -> i64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map(|d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
@@ -206,32 +219,25 @@ impl Store {
         Ok(())
     }
 
-    /// Writes a batch of records in one transaction. Their blobs must already be published.
-    /// Returns how many records were added; the others (the same file at the same place with
-    /// the same bytes) were stored before.
-    pub async fn insert_assets(&self, assets: &[NewAsset]) -> Result<usize, StoreError> {
-        // Multi-row statements: one round trip per chunk instead of two per record, which is
-        // most of the writer's time on a large tree. 100 rows × 16 columns stays far below
-        // SQLite's limit on bound parameters.
-        const ROWS_PER_STATEMENT: usize = 100;
-        let now = now_unix_ns();
-        let mut added = 0;
-        let mut tx = self
-            .pool()
-            .begin()
-            .await
-            .map_err(|e| self.database_error(e))?;
-        for chunk in assets.chunks(ROWS_PER_STATEMENT) {
+    /// Inserts blob rows that are not there yet (a blob's row never changes once written,
+    /// since it only describes the bytes). Chunked into multi-row statements.
+    pub(crate) async fn insert_blob_rows(
+        &self,
+        tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+        rows: &[BlobRow<'_>],
+        now: i64,
+    ) -> Result<(), StoreError> {
+        for chunk in rows.chunks(ROWS_PER_STATEMENT) {
             let mut blobs = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
                 "INSERT INTO blobs (sha256, bytes, media_type, width, height, orientation,
                      camera_make, camera_model, captured_at, captured_at_offset, captured_at_utc,
                      gps_latitude, gps_longitude, gps_altitude_m, warnings, first_stored_unix_ns) ",
             );
-            blobs.push_values(chunk, |mut row, asset| {
-                let m = &asset.metadata;
+            blobs.push_values(chunk, |mut row, blob| {
+                let m = blob.metadata;
                 let warnings = serde_json::to_string(&m.warnings).unwrap_or_else(|_| "[]".into());
-                row.push_bind(asset.sha256.to_hex())
-                    .push_bind(i64::try_from(asset.bytes).unwrap_or(i64::MAX))
+                row.push_bind(blob.sha256.to_hex())
+                    .push_bind(i64::try_from(blob.bytes).unwrap_or(i64::MAX))
                     .push_bind(m.media_type.clone())
                     .push_bind(m.width)
                     .push_bind(m.height)
@@ -250,9 +256,34 @@ impl Store {
             blobs.push(" ON CONFLICT (sha256) DO NOTHING");
             blobs
                 .build()
-                .execute(&mut *tx)
+                .execute(&mut **tx)
                 .await
                 .map_err(|e| self.database_error(e))?;
+        }
+        Ok(())
+    }
+
+    /// Writes a batch of records in one transaction. Their blobs must already be published.
+    /// Returns how many records were added; the others (the same file at the same place with
+    /// the same bytes) were stored before.
+    pub async fn insert_assets(&self, assets: &[NewAsset]) -> Result<usize, StoreError> {
+        let now = now_unix_ns();
+        let mut added = 0;
+        let mut tx = self
+            .pool()
+            .begin()
+            .await
+            .map_err(|e| self.database_error(e))?;
+        for chunk in assets.chunks(ROWS_PER_STATEMENT) {
+            let rows: Vec<BlobRow<'_>> = chunk
+                .iter()
+                .map(|asset| BlobRow {
+                    sha256: &asset.sha256,
+                    bytes: asset.bytes,
+                    metadata: &asset.metadata,
+                })
+                .collect();
+            self.insert_blob_rows(&mut tx, &rows, now).await?;
 
             let mut records = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
                 "INSERT INTO assets (sha256, role, source_path, product_id, elevation_index,

@@ -1,6 +1,5 @@
-//! Coverage and quality checks over a store: the SHORT 36-view grid, masks, duplicates and
-//! query checks, and RSM plausibility. It reads records through `curator-schema` and reports
-//! findings; it never changes what ingest stored.
-//!
-//! The checks arrive with the SHORT validation work; until then this crate holds no code, so
-//! that the workspace already has the shape and the dependency direction it will keep.
+//! Checks and pictures over what the store holds: today the journey alignment plot; the SHORT
+//! coverage, mask, duplicate and query checks arrive with the SHORT validation work. It reads
+//! records through `curator-schema` types and never changes what ingest stored.
+
+pub mod journey_plot;

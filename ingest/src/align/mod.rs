@@ -1,10 +1,47 @@
 //! Time alignment of video frames to the wheel log (SPEC §5), and the journey checks.
 //!
-//! frame time on the wheel clock = video start (phone clock) + pts − offset (+ drift × pts).
+//! frame time on the wheel clock `t_i = video_start_unix_s + pts_i − offset + drift × pts_i`
+//! (`drift_ppm = drift × 1e6`). The offset is phone clock minus wheel clock, and it absorbs
+//! any error of the video's start: an offset measured for a whole-second `creation_time` is
+//! only right for that start.
+//!
+//! - Where the offset comes from, in order of preference: [`offset`].
+//! - How it is estimated from motion when nothing gives it: [`estimate`].
+//! - Interpolation, gaps and the treatment of per-tick logs: [`interpolate`].
+//! - The plausibility checks and their codes: [`checks`] and [`FINDING_CODES`].
+//!
+//! **Position** is the wheel log's distance, linearly interpolated at `t_i`, as logged (not
+//! re-zeroed). With `scale_to_length`, `factor = corridor_length_m / (last − first logged
+//! distance)` and `position = first + (distance − first) × factor`, so the journey's measured
+//! span becomes the corridor's length without moving its start.
+//!
+//! **Uncertainty** of a positioned frame, metres:
+//! `sqrt(0.10² + (speed × σ_t)²)` with `σ_t = sqrt(σ_offset² + (interval / 2)²)`, where
+//! `speed` is the wheel's mean speed over ±0.25 s around `t_i`, `interval` the mean of the
+//! frame's intervals to its neighbours (the instant a frame stands for is known to about half
+//! an interval), and `σ_offset` is 0 for `--offset`, `video_start_uncertainty_s` for
+//! `clock_offset_s`, the fit's residual RMS for three or more sync events (0 for one or two),
+//! and the estimate's σ for an estimated offset. The wheel's ±5 % scale error is not in it:
+//! it is a bias of the whole journey, flagged by the length check, not a per-frame scatter.
+
+mod checks;
+mod estimate;
+mod interpolate;
+mod offset;
+#[cfg(test)]
+mod tests;
 
 use serde::Serialize;
 
 use crate::wheel::WheelLog;
+
+pub use checks::FINDING_CODES;
+use interpolate::{Located, Track};
+
+/// The wheel's precision, metres (SPEC §3): the floor of every frame's uncertainty.
+pub const WHEEL_PRECISION_M: f64 = 0.10;
+/// Half-width of the window the local speed is measured over, seconds.
+const SPEED_HALF_WINDOW_S: f64 = 0.25;
 
 /// A moment seen on both clocks: the frame with this presentation time was taken at this
 /// wheel-clock instant (a clap, a light, a marked tick), from `[[sync]]` in `journey.toml`.
@@ -128,6 +165,10 @@ pub struct Alignment {
     pub scale: f64,
     /// Residuals of the sync-event fit, seconds (empty for other sources).
     pub residuals_s: Vec<f64>,
+    /// Standard uncertainty of the offset, seconds (see the module docs for each source).
+    pub offset_uncertainty_s: f64,
+    /// Last minus first logged distance, metres, before any scaling.
+    pub measured_length_m: f64,
     pub frames: Vec<AlignedFrame>,
     pub findings: Vec<JourneyFinding>,
 }
@@ -141,13 +182,204 @@ pub enum AlignError {
 }
 
 /// Aligns every frame to the wheel log.
-pub fn align(_input: &AlignInput<'_>, _options: &AlignOptions) -> Result<Alignment, AlignError> {
-    Err(AlignError::Input("alignment is not built yet".into()))
+pub fn align(input: &AlignInput<'_>, options: &AlignOptions) -> Result<Alignment, AlignError> {
+    check_input(input, options)?;
+    let track = Track::new(input.wheel, options.max_gap_s);
+    let clock = offset::choose(input, options, &track)?;
+
+    let first_m = track.distance_m[0];
+    let measured_length_m = track.distance_m[track.distance_m.len() - 1] - first_m;
+    let scale = if options.scale_to_length {
+        let Some(length_m) = input.corridor_length_m else {
+            return Err(AlignError::Input(
+                "scaling to the corridor's length needs its surveyed length".into(),
+            ));
+        };
+        if measured_length_m <= 0.0 {
+            return Err(AlignError::Input(format!(
+                "cannot scale to the corridor's length: the wheel log measures {measured_length_m:.2} m \
+                 from its first row to its last"
+            )));
+        }
+        length_m / measured_length_m
+    } else {
+        1.0
+    };
+
+    let pts = input.frames_pts_s;
+    let origin_s = track.origin_ns as f64 * 1e-9;
+    let relative_start_s = input.video_start_unix_s - origin_s;
+    let frames = pts
+        .iter()
+        .enumerate()
+        .map(|(index, &pts_s)| {
+            let shift_s = pts_s - clock.offset_s + clock.drift * pts_s;
+            let t = relative_start_s + shift_s;
+            let (status, position_m, uncertainty_m) = match track.locate(t) {
+                Located::Before => (FrameStatus::BeforeLog, None, None),
+                Located::After => (FrameStatus::AfterLog, None, None),
+                Located::InGap => (FrameStatus::InGap, None, None),
+                Located::At(distance_m) => {
+                    let speed = track.speed_around(t, SPEED_HALF_WINDOW_S).abs() * scale;
+                    let interval = frame_interval_s(pts, index);
+                    let sigma_t = (clock.sigma_s.powi(2) + (0.5 * interval).powi(2)).sqrt();
+                    let uncertainty =
+                        (WHEEL_PRECISION_M.powi(2) + (speed * sigma_t).powi(2)).sqrt();
+                    (
+                        FrameStatus::Ok,
+                        Some(first_m + (distance_m - first_m) * scale),
+                        Some(uncertainty),
+                    )
+                }
+            };
+            AlignedFrame {
+                index,
+                pts_s,
+                t_wheel_unix_s: input.video_start_unix_s + shift_s,
+                position_m,
+                uncertainty_m,
+                status,
+            }
+        })
+        .collect::<Vec<_>>();
+
+    let frame_times_s: Vec<f64> = pts
+        .iter()
+        .map(|&pts_s| relative_start_s + pts_s - clock.offset_s + clock.drift * pts_s)
+        .collect();
+    let findings = checks::run(&checks::Context {
+        input,
+        options,
+        track: &track,
+        clock: &clock,
+        frames: &frames,
+        frame_times_s: &frame_times_s,
+        scale,
+        measured_length_m,
+    });
+    Ok(Alignment {
+        offset_s: clock.offset_s,
+        offset_source: clock.source,
+        drift_ppm: clock.drift * 1e6,
+        confidence: clock.confidence,
+        scale,
+        residuals_s: clock.residuals_s,
+        offset_uncertainty_s: clock.sigma_s,
+        measured_length_m,
+        frames,
+        findings,
+    })
+}
+
+/// The mean of a frame's intervals to its neighbours (the one there is at either end).
+fn frame_interval_s(pts: &[f64], index: usize) -> f64 {
+    let before = index
+        .checked_sub(1)
+        .map(|previous| pts[index] - pts[previous]);
+    let after = pts.get(index + 1).map(|next| next - pts[index]);
+    match (before, after) {
+        (Some(a), Some(b)) => 0.5 * (a + b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => 0.0,
+    }
+}
+
+fn check_input(input: &AlignInput<'_>, options: &AlignOptions) -> Result<(), AlignError> {
+    let input_error = |message: String| Err(AlignError::Input(message));
+    let pts = input.frames_pts_s;
+    if pts.is_empty() {
+        return input_error("the journey has no frames".into());
+    }
+    if input.wheel.samples.is_empty() {
+        return input_error("the wheel log has no samples".into());
+    }
+    if let Some(index) = pts.iter().position(|pts_s| !pts_s.is_finite()) {
+        return input_error(format!(
+            "frame {index} has a presentation time that is not finite"
+        ));
+    }
+    if let Some(index) = pts.windows(2).position(|pair| pair[1] <= pair[0]) {
+        return input_error(format!(
+            "frame times must increase: frame {} is at {} s, frame {} at {} s",
+            index,
+            pts[index],
+            index + 1,
+            pts[index + 1]
+        ));
+    }
+    if !input.video_start_unix_s.is_finite() {
+        return input_error("the video's start time is not finite".into());
+    }
+    if !(input.video_start_uncertainty_s >= 0.0) {
+        return input_error("the video's start uncertainty must be zero or more seconds".into());
+    }
+    if let Some(energy) = input.motion_energy
+        && energy.len() != pts.len()
+    {
+        return input_error(format!(
+            "{} motion energies for {} frames",
+            energy.len(),
+            pts.len()
+        ));
+    }
+    if let Some(length_m) = input.corridor_length_m
+        && !(length_m > 0.0 && length_m.is_finite())
+    {
+        return input_error(format!("corridor length {length_m} m is not positive"));
+    }
+    if !(options.max_gap_s > 0.0) {
+        return input_error(format!("max gap {} s must be positive", options.max_gap_s));
+    }
+    if !(options.search_window_s >= 0.0 && options.search_window_s <= 600.0) {
+        return input_error(format!(
+            "search window {} s must be between 0 and 600 s",
+            options.search_window_s
+        ));
+    }
+    Ok(())
 }
 
 /// Frame-difference energy of a sequence of grey frames of equal size (`width`×`height`,
 /// row-major): for each frame, the mean absolute difference to the previous one (0 for the
 /// first).
-pub fn motion_energy(_frames: &[Vec<u8>], _width: usize, _height: usize) -> Vec<f64> {
-    Vec::new()
+///
+/// It is per frame, not per second: [`align`] divides by each frame's interval itself, because
+/// it has the presentation times and a variable-rate video's long intervals would otherwise
+/// look like bursts of speed.
+///
+/// # Panics
+/// When a frame does not hold `width × height` bytes: that is a bug of the caller, not a fact
+/// about the journey.
+pub fn motion_energy(frames: &[Vec<u8>], width: usize, height: usize) -> Vec<f64> {
+    let size = width * height;
+    for (index, frame) in frames.iter().enumerate() {
+        assert_eq!(
+            frame.len(),
+            size,
+            "frame {index} holds {} bytes, not {width}×{height}",
+            frame.len()
+        );
+    }
+    let mut energy = Vec::with_capacity(frames.len());
+    if frames.is_empty() {
+        return energy;
+    }
+    energy.push(0.0);
+    for pair in frames.windows(2) {
+        energy.push(frame_difference(&pair[0], &pair[1]));
+    }
+    energy
+}
+
+/// Mean absolute difference of two equal-sized grey frames.
+pub fn frame_difference(previous: &[u8], frame: &[u8]) -> f64 {
+    if frame.is_empty() {
+        return 0.0;
+    }
+    let total: u64 = previous
+        .iter()
+        .zip(frame)
+        .map(|(a, b)| u64::from(a.abs_diff(*b)))
+        .sum();
+    total as f64 / frame.len() as f64
 }

@@ -32,6 +32,39 @@ use curator_schema::MediaMetadata;
 use sniff::Format;
 use source::Source;
 
+/// Unix seconds as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn format_unix_utc(seconds: i64) -> String {
+    let days = seconds.div_euclid(86_400);
+    let of_day = seconds.rem_euclid(86_400);
+    let (year, month, day) = exif::civil_from_days(days);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        of_day / 3600,
+        of_day % 3600 / 60,
+        of_day % 60
+    )
+}
+
+/// `YYYY-MM-DDTHH:MM:SS` local time at `+HH:MM` offset, as UTC `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn local_to_utc(local: &str, offset: &str) -> Option<String> {
+    let number = |range: std::ops::Range<usize>| local.get(range)?.parse::<i64>().ok();
+    let (year, month, day) = (number(0..4)?, number(5..7)?, number(8..10)?);
+    let (hour, minute, second) = (number(11..13)?, number(14..16)?, number(17..19)?);
+    let sign = match offset.as_bytes().first()? {
+        b'+' => 1,
+        b'-' => -1,
+        _ => return None,
+    };
+    let offset_minutes = sign
+        * (offset.get(1..3)?.parse::<i64>().ok()? * 60 + offset.get(4..6)?.parse::<i64>().ok()?);
+    if !(1..=12).contains(&month) || !(1..=31).contains(&day) {
+        return None;
+    }
+    let days = exif::days_from_civil(year, month as u32, day as u32);
+    let seconds = days * 86_400 + hour * 3600 + minute * 60 + second - offset_minutes * 60;
+    Some(format_unix_utc(seconds))
+}
+
 /// The largest metadata block (EXIF, HEIF `meta` box) read into memory. Real EXIF blocks are
 /// at most a few hundred KiB; anything larger is hostile or broken and is not worth the memory.
 const MAX_METADATA_BLOCK: u64 = 16 * 1024 * 1024;

@@ -1,0 +1,601 @@
+//! The RSM commands: `ingest corridors`, `ingest journey`, `align`, `journey list|show`.
+
+use std::collections::HashMap;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use curator_ingest::align::{
+    self, AlignInput, AlignOptions, Alignment, FrameStatus, JourneyFinding, Severity,
+};
+use curator_ingest::journey::{self, JourneyFolder};
+use curator_ingest::wheel::{self, WheelLog};
+use curator_schema::{Store, StoredAlignment, StoredFinding, StoredJourney, StoredPosition};
+use serde::Serialize;
+
+/// Options of `curator align`.
+#[derive(Debug, Clone)]
+pub struct AlignArgs {
+    pub journey: String,
+    pub offset: Option<f64>,
+    pub scale_to_length: bool,
+    pub corridors: Option<PathBuf>,
+    pub search_window_s: f64,
+    pub max_gap_s: f64,
+    pub json: bool,
+    pub out: Option<PathBuf>,
+    pub plot: Option<PathBuf>,
+}
+
+/// Nominal frame rates by device name, for the frame-rate check. The Nexus 4 records at a
+/// variable 24–30 fps, so its nominal rate sits in the middle of that range.
+fn device_fps(device: &str) -> Option<f64> {
+    match device.to_ascii_lowercase().as_str() {
+        "glass" => Some(30.0),
+        "nexus4" => Some(27.0),
+        _ => None,
+    }
+}
+
+/// Reads `corridors.csv` (`corridor,length_m`).
+pub fn read_corridors_csv(path: &Path) -> Result<Vec<(String, f64)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, header))
+            if header.trim().trim_start_matches('\u{feff}') == "corridor,length_m" => {}
+        found => bail!(
+            "{}:1: expected the header \"corridor,length_m\", found {:?}",
+            path.display(),
+            found.map_or("", |(_, l)| l)
+        ),
+    }
+    let mut corridors = Vec::new();
+    for (number, line) in lines {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let Some((corridor, length)) = line.split_once(',') else {
+            bail!(
+                "{}:{}: expected corridor,length_m, found {line:?}",
+                path.display(),
+                number + 1
+            );
+        };
+        let length: f64 = length
+            .trim()
+            .parse()
+            .ok()
+            .filter(|l: &f64| l.is_finite() && *l > 0.0)
+            .with_context(|| {
+                format!(
+                    "{}:{}: length_m {length:?} is not a positive number of metres",
+                    path.display(),
+                    number + 1
+                )
+            })?;
+        corridors.push((corridor.trim().to_string(), length));
+    }
+    Ok(corridors)
+}
+
+pub async fn ingest_corridors(store: &Store, path: &Path) -> Result<ExitCode> {
+    let corridors = read_corridors_csv(path)?;
+    store.upsert_corridors(&corridors).await?;
+    println!("corridors: {} written", corridors.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Debug, Serialize)]
+struct JourneyRejection {
+    path: String,
+    reason: String,
+}
+
+#[derive(Debug, Default, Serialize)]
+struct JourneySummary {
+    added: usize,
+    duplicates: usize,
+    journeys: Vec<journey::JourneyOutcome>,
+    rejected: Vec<JourneyRejection>,
+}
+
+/// `curator ingest journey DIR...`: each folder whole or not at all; a bad one is reported and
+/// the others still go in.
+pub async fn ingest_journeys(store: &Store, dirs: &[PathBuf], json: bool) -> Result<ExitCode> {
+    let mut summary = JourneySummary::default();
+    for dir in dirs {
+        match journey::ingest_journey(store, dir).await {
+            Ok(outcome) => {
+                if outcome.added {
+                    summary.added += 1;
+                } else {
+                    summary.duplicates += 1;
+                }
+                if !json {
+                    println!(
+                        "{} journey {} from {} ({} frames)",
+                        if outcome.added {
+                            "stored"
+                        } else {
+                            "already stored:"
+                        },
+                        outcome.journey_id,
+                        dir.display(),
+                        outcome.frames
+                    );
+                    for note in &outcome.notes {
+                        println!("  note: {note}");
+                    }
+                }
+                summary.journeys.push(outcome);
+            }
+            Err(journey::JourneyError::Store(error)) => {
+                return Err(error).context("writing the journey to the store");
+            }
+            Err(error) => {
+                if !json {
+                    eprintln!("rejected {}: {error}", dir.display());
+                }
+                summary.rejected.push(JourneyRejection {
+                    path: dir.display().to_string(),
+                    reason: error.to_string(),
+                });
+            }
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!(
+            "journeys: {} added, {} already stored, {} rejected",
+            summary.added,
+            summary.duplicates,
+            summary.rejected.len()
+        );
+    }
+    Ok(crate::exit_for(summary.rejected.is_empty()))
+}
+
+/// Everything needed to align, from a stored journey or a folder.
+struct Loaded {
+    journey_id: Option<i64>,
+    corridor: String,
+    device: String,
+    video_start_unix_s: f64,
+    start_uncertainty_s: f64,
+    start_rule: String,
+    frames_pts_s: Vec<f64>,
+    motion_energy: Option<Vec<f64>>,
+    wheel: WheelLog,
+    sync: Vec<align::SyncEvent>,
+    clock_offset_s: Option<f64>,
+    notes: Vec<String>,
+}
+
+/// The stored wheel log, parsed again from its blob: the blob is the record, the sample rows
+/// are its queryable copy.
+fn wheel_from_store(store: &Store, journey: &StoredJourney) -> Result<WheelLog> {
+    let path = store.blobs().path_for(&journey.wheel_sha256);
+    let bytes = std::fs::read(&path)
+        .with_context(|| format!("reading the stored wheel log {}", path.display()))?;
+    Ok(wheel::parse_wheel_log(&path, &bytes)?)
+}
+
+fn loaded_from_store(store: &Store, journey: StoredJourney) -> Result<Loaded> {
+    let sync = journey::sync_events_from_json(&journey.fields.sync_events)
+        .context("reading the stored sync events")?;
+    let wheel = wheel_from_store(store, &journey)?;
+    Ok(Loaded {
+        journey_id: Some(journey.journey_id),
+        corridor: journey.fields.corridor.clone(),
+        device: journey.fields.device.clone(),
+        video_start_unix_s: journey.fields.video_start_unix_ns as f64 / 1e9,
+        start_uncertainty_s: journey.fields.start_uncertainty_s,
+        start_rule: journey.fields.start_rule.clone(),
+        frames_pts_s: journey.frames.iter().map(|f| f.pts_s).collect(),
+        motion_energy: journey.frames.iter().map(|f| f.motion_energy).collect(),
+        wheel,
+        sync,
+        clock_offset_s: journey.fields.clock_offset_s,
+        notes: Vec::new(),
+    })
+}
+
+fn loaded_from_folder(folder: JourneyFolder, need_motion: bool) -> Result<Loaded> {
+    let motion_energy = if need_motion {
+        let scratch = tempfile::tempdir().context("creating a scratch folder for frames")?;
+        let frames = journey::decode_frames(&folder, scratch.path())?;
+        Some(frames.iter().map(|f| f.motion_energy).collect())
+    } else {
+        None
+    };
+    Ok(Loaded {
+        journey_id: None,
+        corridor: folder.manifest.corridor.clone(),
+        device: folder.manifest.device.clone(),
+        video_start_unix_s: folder.video_start_unix_s,
+        start_uncertainty_s: folder.start_uncertainty_s,
+        start_rule: folder.start_rule.clone(),
+        frames_pts_s: folder.frames_pts_s.clone(),
+        motion_energy,
+        wheel: folder.wheel.clone(),
+        sync: folder.sync.clone(),
+        clock_offset_s: folder.manifest.clock_offset_s,
+        notes: folder.start_notes.clone(),
+    })
+}
+
+/// The JSON report of `curator align`.
+#[derive(Debug, Serialize)]
+struct AlignReport<'a> {
+    journey_id: Option<i64>,
+    corridor: &'a str,
+    video_start_unix_s: f64,
+    start_rule: &'a str,
+    #[serde(flatten)]
+    alignment: &'a Alignment,
+}
+
+/// `curator align JOURNEY`: a stored journey's id (the result is stored too), or a folder.
+pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
+    let stored_id: Option<i64> = args.journey.parse().ok();
+    let folder = Path::new(&args.journey);
+    let (loaded, store) = if folder.is_dir() {
+        let journey = journey::read_journey_folder(folder)?;
+        let need_motion = args.offset.is_none()
+            && journey.sync.is_empty()
+            && journey.manifest.clock_offset_s.is_none();
+        (loaded_from_folder(journey, need_motion)?, None)
+    } else if let Some(id) = stored_id {
+        let store = crate::open(store_path, curator_schema::Access::Write).await?;
+        let journey = store
+            .journey(id)
+            .await?
+            .with_context(|| format!("no journey {id} in the store at {}", store_path.display()))?;
+        (loaded_from_store(&store, journey)?, Some(store))
+    } else {
+        bail!(
+            "{}: neither a journey folder nor the id of a stored journey",
+            args.journey
+        );
+    };
+
+    let mut corridors: HashMap<String, f64> = HashMap::new();
+    if let Some(store) = &store {
+        corridors = store.corridors().await?;
+    }
+    if let Some(path) = &args.corridors {
+        corridors.extend(read_corridors_csv(path)?);
+    }
+    let corridor_length_m = corridors.get(&loaded.corridor).copied();
+    if args.scale_to_length && corridor_length_m.is_none() {
+        bail!(
+            "--scale-to-length needs the surveyed length of {}: give --corridors FILE (corridor,length_m) or run `curator ingest corridors`",
+            loaded.corridor
+        );
+    }
+    let input = AlignInput {
+        video_start_unix_s: loaded.video_start_unix_s,
+        video_start_uncertainty_s: loaded.start_uncertainty_s,
+        frames_pts_s: &loaded.frames_pts_s,
+        motion_energy: loaded.motion_energy.as_deref(),
+        wheel: &loaded.wheel,
+        sync: &loaded.sync,
+        clock_offset_s: loaded.clock_offset_s,
+        corridor_length_m,
+        device_fps: device_fps(&loaded.device),
+    };
+    let options = AlignOptions {
+        offset_override_s: args.offset,
+        search_window_s: args.search_window_s,
+        max_gap_s: args.max_gap_s,
+        scale_to_length: args.scale_to_length,
+    };
+    let mut alignment =
+        align::align(&input, &options).with_context(|| format!("aligning {}", args.journey))?;
+    for note in &loaded.notes {
+        alignment.findings.push(JourneyFinding {
+            code: "start-rule-assumed",
+            severity: Severity::Warning,
+            message: note.clone(),
+            first_frame: None,
+            last_frame: None,
+        });
+    }
+    let stored = to_stored(&alignment);
+    if let (Some(store), Some(id)) = (&store, loaded.journey_id) {
+        store.save_alignment(id, &stored).await?;
+    }
+    if let Some(plot) = &args.plot {
+        let svg = curator_validate::journey_plot::render_svg(
+            &format!(
+                "{} {}",
+                loaded.corridor,
+                loaded
+                    .journey_id
+                    .map_or_else(|| args.journey.clone(), |id| format!("journey {id}"))
+            ),
+            &plot_wheel(&loaded.wheel),
+            &stored,
+        );
+        crate::write_atomically(plot, svg.as_bytes())?;
+    }
+
+    let mut out: Box<dyn Write> = match &args.out {
+        Some(path) => Box::new(io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+        )),
+        None => Box::new(io::BufWriter::new(io::stdout().lock())),
+    };
+    if args.json {
+        let report = AlignReport {
+            journey_id: loaded.journey_id,
+            corridor: &loaded.corridor,
+            video_start_unix_s: loaded.video_start_unix_s,
+            start_rule: &loaded.start_rule,
+            alignment: &alignment,
+        };
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        write_csv(&mut out, &alignment)?;
+    }
+    out.flush()?;
+    eprintln!(
+        "offset {:.3} s ({}, confidence {:.2}), drift {:.1} ppm, scale {:.4}; {} of {} frames placed; {} findings",
+        alignment.offset_s,
+        serde_json::to_value(alignment.offset_source)?
+            .as_str()
+            .unwrap_or("?"),
+        alignment.confidence,
+        alignment.drift_ppm,
+        alignment.scale,
+        alignment
+            .frames
+            .iter()
+            .filter(|f| f.status == FrameStatus::Ok)
+            .count(),
+        alignment.frames.len(),
+        alignment.findings.len()
+    );
+    for finding in &alignment.findings {
+        eprintln!(
+            "  {:?} {}: {}",
+            finding.severity, finding.code, finding.message
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn status_text(status: FrameStatus) -> String {
+    serde_json::to_value(status)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+fn severity_text(severity: Severity) -> String {
+    serde_json::to_value(severity)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+fn to_stored(alignment: &Alignment) -> StoredAlignment {
+    StoredAlignment {
+        offset_s: alignment.offset_s,
+        offset_source: serde_json::to_value(alignment.offset_source)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        drift_ppm: alignment.drift_ppm,
+        confidence: alignment.confidence,
+        scale: alignment.scale,
+        residuals_s: alignment.residuals_s.clone(),
+        frames: alignment
+            .frames
+            .iter()
+            .map(|f| {
+                (
+                    StoredPosition {
+                        index: f.index,
+                        t_wheel_unix_s: f.t_wheel_unix_s,
+                        position_m: f.position_m,
+                        uncertainty_m: f.uncertainty_m,
+                    },
+                    status_text(f.status),
+                )
+            })
+            .collect(),
+        findings: alignment
+            .findings
+            .iter()
+            .map(|f| StoredFinding {
+                code: f.code.to_string(),
+                severity: severity_text(f.severity),
+                message: f.message.clone(),
+                first_frame: f.first_frame,
+                last_frame: f.last_frame,
+            })
+            .collect(),
+    }
+}
+
+fn plot_wheel(wheel: &WheelLog) -> Vec<(f64, f64)> {
+    wheel
+        .samples
+        .iter()
+        .map(|s| (s.t_unix_ns as f64 / 1e9, s.distance_m))
+        .collect()
+}
+
+fn write_csv(out: &mut dyn Write, alignment: &Alignment) -> io::Result<()> {
+    writeln!(
+        out,
+        "index,pts_s,t_wheel_unix_s,position_m,uncertainty_m,status"
+    )?;
+    for frame in &alignment.frames {
+        let optional = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_default();
+        writeln!(
+            out,
+            "{},{:.6},{:.6},{},{},{}",
+            frame.index,
+            frame.pts_s,
+            frame.t_wheel_unix_s,
+            optional(frame.position_m),
+            optional(frame.uncertainty_m),
+            status_text(frame.status)
+        )?;
+    }
+    Ok(())
+}
+
+/// `curator journey list`.
+pub async fn list(store: &Store, json: bool) -> Result<ExitCode> {
+    let journeys = store.list_journeys().await?;
+    let mut out = io::BufWriter::new(io::stdout().lock());
+    if !json {
+        writeln!(
+            out,
+            "{:>4}  {:<8}  {:>4}  {:<10}  {:<10}  {:>6}  {:<10}  findings",
+            "id", "corridor", "pass", "device", "volunteer", "frames", "offset"
+        )?;
+    }
+    for j in &journeys {
+        if json {
+            serde_json::to_writer(&mut out, j)?;
+            writeln!(out)?;
+        } else {
+            let offset = match (&j.offset_source, j.offset_s) {
+                (Some(source), Some(offset)) => format!("{offset:.3} s {source}"),
+                _ => "not aligned".into(),
+            };
+            writeln!(
+                out,
+                "{:>4}  {:<8}  {:>4}  {:<10}  {:<10}  {:>6}  {:<10}  {}",
+                j.journey_id,
+                j.corridor,
+                j.pass,
+                j.device,
+                j.volunteer,
+                j.frame_count,
+                offset,
+                j.findings
+            )?;
+        }
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Debug, Serialize)]
+struct ShowReport<'a> {
+    journey_id: i64,
+    corridor: &'a str,
+    pass: u32,
+    device: &'a str,
+    volunteer: &'a str,
+    consent: Option<&'a str>,
+    frames: usize,
+    duration_s: f64,
+    wheel_samples: usize,
+    measured_length_m: Option<f64>,
+    start_rule: &'a str,
+    alignment: Option<&'a StoredAlignment>,
+}
+
+/// `curator journey show ID`: the journey, its alignment and findings, and the plot.
+pub async fn show(store: &Store, id: i64, json: bool, plot: Option<&Path>) -> Result<ExitCode> {
+    let journey = store
+        .journey(id)
+        .await?
+        .with_context(|| format!("no journey {id} in the store"))?;
+    let alignment = store.alignment(id).await?;
+    let distances: Vec<f64> = journey.wheel_samples.iter().map(|s| s.distance_m).collect();
+    let measured_length_m = match (distances.first(), distances.last()) {
+        (Some(first), Some(last)) => Some(last - first),
+        _ => None,
+    };
+    let duration_s = match (journey.frames.first(), journey.frames.last()) {
+        (Some(first), Some(last)) => last.pts_s - first.pts_s,
+        _ => 0.0,
+    };
+    if let Some(plot) = plot {
+        let Some(alignment) = &alignment else {
+            bail!("journey {id} is not aligned yet: run `curator align {id}` first");
+        };
+        let svg = curator_validate::journey_plot::render_svg(
+            &format!(
+                "{} pass {} (journey {id})",
+                journey.fields.corridor, journey.fields.pass
+            ),
+            &plot_wheel(&wheel_from_store(store, &journey)?),
+            alignment,
+        );
+        crate::write_atomically(plot, svg.as_bytes())?;
+    }
+    let report = ShowReport {
+        journey_id: id,
+        corridor: &journey.fields.corridor,
+        pass: journey.fields.pass,
+        device: &journey.fields.device,
+        volunteer: &journey.fields.volunteer,
+        consent: journey.fields.consent.as_deref(),
+        frames: journey.frames.len(),
+        duration_s,
+        wheel_samples: journey.wheel_samples.len(),
+        measured_length_m,
+        start_rule: &journey.fields.start_rule,
+        alignment: alignment.as_ref(),
+    };
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "journey {id}: {} pass {}, {} by {} (consent {})",
+        report.corridor,
+        report.pass,
+        report.device,
+        report.volunteer,
+        report.consent.unwrap_or("none recorded")
+    );
+    println!(
+        "  {} frames over {:.2} s; wheel log of {} samples, {:.2} m; start: {}",
+        report.frames,
+        duration_s,
+        report.wheel_samples,
+        measured_length_m.unwrap_or(0.0),
+        report.start_rule
+    );
+    match &alignment {
+        None => println!("  not aligned: run `curator align {id}`"),
+        Some(a) => {
+            let placed = a.frames.iter().filter(|(_, s)| s == "ok").count();
+            println!(
+                "  aligned: offset {:.3} s ({}), confidence {:.2}, drift {:.1} ppm, scale {:.4}; {placed} of {} frames placed",
+                a.offset_s,
+                a.offset_source,
+                a.confidence,
+                a.drift_ppm,
+                a.scale,
+                a.frames.len()
+            );
+            for f in &a.findings {
+                let span = match (f.first_frame, f.last_frame) {
+                    (Some(first), Some(last)) => format!(" (frames {first}–{last})"),
+                    _ => String::new(),
+                };
+                println!("  {} {}: {}{span}", f.severity, f.code, f.message);
+            }
+        }
+    }
+    if let Some(plot) = plot {
+        println!("  plot written to {}", plot.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

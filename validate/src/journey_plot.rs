@@ -1,0 +1,310 @@
+//! The alignment plot of a journey, as SVG: the wheel's distance over wheel-clock time with every
+//! frame's aligned time marked (green placed, red without a position), the walking speed below,
+//! and the spans that findings flag shaded. Plain SVG text, so that the command line writes it
+//! to a file and the service can inline it in a page.
+
+use std::fmt::Write as _;
+
+use curator_schema::StoredAlignment;
+
+const WIDTH: f64 = 960.0;
+const HEIGHT: f64 = 560.0;
+const LEFT: f64 = 70.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 40.0;
+/// Height of the distance panel and of the speed panel.
+const DISTANCE_PANEL: f64 = 300.0;
+const SPEED_TOP: f64 = TOP + DISTANCE_PANEL + 60.0;
+const SPEED_PANEL: f64 = 120.0;
+/// Walking speed above which SPEC §5 flags a journey, m/s.
+const SPEED_LIMIT: f64 = 2.5;
+
+/// Renders the plot. `wheel` holds the log's `(t_unix_s, distance_m)` samples in time order.
+pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment) -> String {
+    let frame_times: Vec<f64> = alignment
+        .frames
+        .iter()
+        .map(|(p, _)| p.t_wheel_unix_s)
+        .collect();
+    let all_times = wheel
+        .iter()
+        .map(|(t, _)| *t)
+        .chain(frame_times.iter().copied());
+    let (mut t0, mut t1) = all_times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+        (lo.min(t), hi.max(t))
+    });
+    if !t0.is_finite() || !t1.is_finite() {
+        t0 = 0.0;
+        t1 = 1.0;
+    }
+    if t1 - t0 < 1e-6 {
+        t1 = t0 + 1.0;
+    }
+    let d_max = wheel
+        .iter()
+        .map(|(_, d)| *d)
+        .chain(alignment.frames.iter().filter_map(|(p, _)| p.position_m))
+        .fold(1.0_f64, f64::max);
+    let d_min = wheel.iter().map(|(_, d)| *d).fold(0.0_f64, f64::min);
+    let speeds = speed_series(wheel, 0.5);
+    let v_max = speeds
+        .iter()
+        .map(|(_, v)| v.abs())
+        .fold(SPEED_LIMIT * 1.2, f64::max);
+
+    let plot_width = WIDTH - LEFT - RIGHT;
+    let x = |t: f64| LEFT + (t - t0) / (t1 - t0) * plot_width;
+    let y_distance = |d: f64| TOP + DISTANCE_PANEL - (d - d_min) / (d_max - d_min) * DISTANCE_PANEL;
+    let y_speed = |v: f64| SPEED_TOP + SPEED_PANEL / 2.0 - v / v_max * (SPEED_PANEL / 2.0);
+
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"##
+    );
+    let _ = writeln!(svg, r##"<title>{}</title>"##, escape(title));
+    let _ = writeln!(
+        svg,
+        r##"<rect width="100%" height="100%" fill="#ffffff"/>"##
+    );
+    let _ = writeln!(
+        svg,
+        r##"<text x="{LEFT}" y="22" font-size="15" font-weight="bold">{} — offset {:.3} s ({}), drift {:.1} ppm, scale {:.4}</text>"##,
+        escape(title),
+        alignment.offset_s,
+        escape(&alignment.offset_source),
+        alignment.drift_ppm,
+        alignment.scale
+    );
+
+    // Flagged spans first, so that the curves draw over them.
+    for finding in &alignment.findings {
+        let (Some(first), Some(last)) = (finding.first_frame, finding.last_frame) else {
+            continue;
+        };
+        let (Some(start), Some(end)) = (frame_times.get(first), frame_times.get(last)) else {
+            continue;
+        };
+        let colour = if finding.severity == "error" {
+            "#f4b4b4"
+        } else {
+            "#f7e2a6"
+        };
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{:.1}" y="{TOP}" width="{:.1}" height="{:.1}" fill="{colour}" opacity="0.7"><title>{}: {}</title></rect>"##,
+            x(*start),
+            (x(*end) - x(*start)).max(2.0),
+            SPEED_TOP + SPEED_PANEL - TOP,
+            escape(&finding.code),
+            escape(&finding.message)
+        );
+    }
+
+    // Axes and grid.
+    for (top, height, label) in [
+        (TOP, DISTANCE_PANEL, "distance (m)"),
+        (SPEED_TOP, SPEED_PANEL, "speed (m/s)"),
+    ] {
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{LEFT}" y="{top}" width="{plot_width}" height="{height}" fill="none" stroke="#444"/>"##
+        );
+        let _ = writeln!(
+            svg,
+            r##"<text x="14" y="{:.1}" transform="rotate(-90 14 {:.1})" text-anchor="middle">{label}</text>"##,
+            top + height / 2.0,
+            top + height / 2.0
+        );
+    }
+    for i in 0..=5 {
+        let d = d_min + (d_max - d_min) * f64::from(i) / 5.0;
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{d:.0}</text>"##,
+            LEFT + plot_width,
+            y_distance(d),
+            y_distance(d),
+            LEFT - 6.0,
+            y_distance(d) + 4.0
+        );
+    }
+    for v in [-v_max, 0.0, SPEED_LIMIT, v_max] {
+        let _ = writeln!(
+            svg,
+            r##"<text x="{:.1}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
+            LEFT - 6.0,
+            y_speed(v) + 4.0
+        );
+    }
+    let _ = writeln!(
+        svg,
+        r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#c00" stroke-dasharray="4 3"><title>2.5 m/s</title></line>"##,
+        LEFT + plot_width,
+        y_speed(SPEED_LIMIT),
+        y_speed(SPEED_LIMIT)
+    );
+    let seconds = t1 - t0;
+    let step = [1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0, 300.0]
+        .into_iter()
+        .find(|s| seconds / s <= 12.0)
+        .unwrap_or(600.0);
+    let mut tick = 0.0;
+    while tick <= seconds + 1e-9 {
+        let tx = x(t0 + tick);
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{tx:.1}" x2="{tx:.1}" y1="{:.1}" y2="{:.1}" stroke="#444"/><text x="{tx:.1}" y="{:.1}" text-anchor="middle">{tick:.0}</text>"##,
+            SPEED_TOP + SPEED_PANEL,
+            SPEED_TOP + SPEED_PANEL + 5.0,
+            SPEED_TOP + SPEED_PANEL + 18.0
+        );
+        tick += step;
+    }
+    let _ = writeln!(
+        svg,
+        r##"<text x="{:.1}" y="{:.1}" text-anchor="middle">seconds on the wheel clock from {t0:.3} (Unix)</text>"##,
+        LEFT + plot_width / 2.0,
+        HEIGHT - 14.0
+    );
+
+    // The wheel log.
+    let mut points = String::new();
+    for (t, d) in wheel {
+        let _ = write!(points, "{:.1},{:.1} ", x(*t), y_distance(*d));
+    }
+    let _ = writeln!(
+        svg,
+        r##"<polyline points="{points}" fill="none" stroke="#1f5fbf" stroke-width="1.5"><title>wheel log</title></polyline>"##
+    );
+    // Frames: a dot on the curve when placed, a red mark on the axis when not.
+    for (position, status) in &alignment.frames {
+        match position.position_m {
+            Some(d) if status == "ok" => {
+                let _ = writeln!(
+                    svg,
+                    r##"<circle cx="{:.1}" cy="{:.1}" r="1.2" fill="#2a9d3a"/>"##,
+                    x(position.t_wheel_unix_s),
+                    y_distance(d)
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    svg,
+                    r##"<line x1="{0:.1}" x2="{0:.1}" y1="{1:.1}" y2="{2:.1}" stroke="#d62828"><title>frame {3}: {4}</title></line>"##,
+                    x(position.t_wheel_unix_s),
+                    TOP + DISTANCE_PANEL - 10.0,
+                    TOP + DISTANCE_PANEL,
+                    position.index,
+                    escape(status)
+                );
+            }
+        }
+    }
+    // Speed.
+    let mut points = String::new();
+    for (t, v) in &speeds {
+        let _ = write!(points, "{:.1},{:.1} ", x(*t), y_speed(*v));
+    }
+    let _ = writeln!(
+        svg,
+        r##"<polyline points="{points}" fill="none" stroke="#7a3db8" stroke-width="1.2"><title>speed</title></polyline>"##
+    );
+    // Legend.
+    let legend_y = TOP + DISTANCE_PANEL + 30.0;
+    let _ = writeln!(
+        svg,
+        r##"<g transform="translate({LEFT} {legend_y})"><line x1="0" x2="20" y1="0" y2="0" stroke="#1f5fbf" stroke-width="2"/><text x="26" y="4">wheel distance</text><circle cx="150" cy="0" r="3" fill="#2a9d3a"/><text x="158" y="4">frame with a position</text><line x1="320" x2="320" y1="-6" y2="6" stroke="#d62828" stroke-width="2"/><text x="328" y="4">frame without (before/after the log, in a gap)</text><rect x="640" y="-6" width="14" height="12" fill="#f7e2a6"/><text x="660" y="4">flagged span</text></g>"##
+    );
+    svg.push_str("</svg>\n");
+    svg
+}
+
+/// Speed from the distance samples, each sample against the one `window_s` earlier, which keeps
+/// per-tick logs (a step of one tick at a time) from looking like spikes.
+fn speed_series(wheel: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
+    let mut speeds = Vec::new();
+    let mut start = 0;
+    for (i, &(t, d)) in wheel.iter().enumerate() {
+        while start < i && t - wheel[start].0 > window_s {
+            start += 1;
+        }
+        let (t_prev, d_prev) = wheel[start.saturating_sub(1).min(i)];
+        if t - t_prev > 1e-9 {
+            speeds.push((t, (d - d_prev) / (t - t_prev)));
+        }
+    }
+    speeds
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use curator_schema::{StoredFinding, StoredPosition};
+
+    #[test]
+    fn plot_marks_frames_spans_and_escapes_text() {
+        let wheel: Vec<(f64, f64)> = (0..=100)
+            .map(|i| (100.0 + f64::from(i) * 0.1, f64::from(i) * 0.12))
+            .collect();
+        let frames = (0..30)
+            .map(|i| {
+                let t = 99.5 + f64::from(i) * 0.4;
+                let placed = (100.0..=110.0).contains(&t);
+                (
+                    StoredPosition {
+                        index: i as usize,
+                        t_wheel_unix_s: t,
+                        position_m: placed.then_some((t - 100.0) * 1.2),
+                        uncertainty_m: placed.then_some(0.1),
+                    },
+                    if placed {
+                        "ok"
+                    } else if t < 100.0 {
+                        "before-log"
+                    } else {
+                        "after-log"
+                    }
+                    .to_string(),
+                )
+            })
+            .collect();
+        let alignment = StoredAlignment {
+            offset_s: 2.5,
+            offset_source: "given".into(),
+            drift_ppm: 0.0,
+            confidence: 1.0,
+            scale: 1.0,
+            residuals_s: vec![],
+            frames,
+            findings: vec![StoredFinding {
+                code: "too-fast".into(),
+                severity: "warning".into(),
+                message: "speed <3 m/s> & more".into(),
+                first_frame: Some(5),
+                last_frame: Some(9),
+            }],
+        };
+        let svg = render_svg("C3 <test>", &wheel, &alignment);
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(svg.contains("C3 &lt;test&gt;"));
+        assert!(svg.contains("speed &lt;3 m/s&gt; &amp; more"));
+        assert_eq!(
+            svg.matches(r##"r="1.2" fill="#2a9d3a"/>"##).count(),
+            25,
+            "placed frames are dots"
+        );
+        assert_eq!(
+            svg.matches("before-log").count() + svg.matches("after-log").count(),
+            5
+        );
+        assert!(svg.contains("too-fast"));
+    }
+}
