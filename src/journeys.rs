@@ -240,37 +240,12 @@ struct AlignReport<'a> {
     alignment: &'a Alignment,
 }
 
-/// `curator align JOURNEY`: a stored journey's id (the result is stored too), or a folder.
-pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
-    let stored_id: Option<i64> = args.journey.parse().ok();
-    let folder = Path::new(&args.journey);
-    let (loaded, store) = if folder.is_dir() {
-        let journey = journey::read_journey_folder(folder)?;
-        let need_motion = args.offset.is_none()
-            && journey.sync.is_empty()
-            && journey.manifest.clock_offset_s.is_none();
-        (loaded_from_folder(journey, need_motion)?, None)
-    } else if let Some(id) = stored_id {
-        let store = crate::open(store_path, curator_schema::Access::Write).await?;
-        let journey = store
-            .journey(id)
-            .await?
-            .with_context(|| format!("no journey {id} in the store at {}", store_path.display()))?;
-        (loaded_from_store(&store, journey)?, Some(store))
-    } else {
-        bail!(
-            "{}: neither a journey folder nor the id of a stored journey",
-            args.journey
-        );
-    };
-
-    let mut corridors: HashMap<String, f64> = HashMap::new();
-    if let Some(store) = &store {
-        corridors = store.corridors().await?;
-    }
-    if let Some(path) = &args.corridors {
-        corridors.extend(read_corridors_csv(path)?);
-    }
+/// Runs the alignment of one loaded journey with the command's options.
+fn run_alignment(
+    loaded: &Loaded,
+    corridors: &HashMap<String, f64>,
+    args: &AlignArgs,
+) -> Result<Alignment> {
     let corridor_length_m = corridors.get(&loaded.corridor).copied();
     if args.scale_to_length && corridor_length_m.is_none() {
         bail!(
@@ -295,8 +270,7 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
         max_gap_s: args.max_gap_s,
         scale_to_length: args.scale_to_length,
     };
-    let mut alignment =
-        align::align(&input, &options).with_context(|| format!("aligning {}", args.journey))?;
+    let mut alignment = align::align(&input, &options)?;
     for note in &loaded.notes {
         alignment.findings.push(JourneyFinding {
             code: "start-rule-assumed",
@@ -306,22 +280,67 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
             last_frame: None,
         });
     }
+    Ok(alignment)
+}
+
+async fn corridor_lengths(store: Option<&Store>, args: &AlignArgs) -> Result<HashMap<String, f64>> {
+    let mut corridors = match store {
+        Some(store) => store.corridors().await?,
+        None => HashMap::new(),
+    };
+    if let Some(path) = &args.corridors {
+        corridors.extend(read_corridors_csv(path)?);
+    }
+    Ok(corridors)
+}
+
+fn source_text(alignment: &Alignment) -> String {
+    serde_json::to_value(alignment.offset_source)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// `curator align JOURNEY`: a stored journey's id (the result is stored too), or a folder.
+pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
+    if args.journey == "all" && !Path::new("all").is_dir() {
+        return align_all(store_path, args).await;
+    }
+    let stored_id: Option<i64> = args.journey.parse().ok();
+    let folder = Path::new(&args.journey);
+    let (loaded, store) = if folder.is_dir() {
+        let journey = journey::read_journey_folder(folder)?;
+        let need_motion = args.offset.is_none()
+            && journey.sync.is_empty()
+            && journey.manifest.clock_offset_s.is_none();
+        (loaded_from_folder(journey, need_motion)?, None)
+    } else if let Some(id) = stored_id {
+        let store = crate::open(store_path, curator_schema::Access::Write).await?;
+        let journey = store
+            .journey(id)
+            .await?
+            .with_context(|| format!("no journey {id} in the store at {}", store_path.display()))?;
+        (loaded_from_store(&store, journey)?, Some(store))
+    } else {
+        bail!(
+            "{}: neither a journey folder, nor the id of a stored journey, nor `all`",
+            args.journey
+        );
+    };
+    let corridors = corridor_lengths(store.as_ref(), args).await?;
+    let alignment = run_alignment(&loaded, &corridors, args)
+        .with_context(|| format!("aligning {}", args.journey))?;
     let stored = to_stored(&alignment);
     if let (Some(store), Some(id)) = (&store, loaded.journey_id) {
         store.save_alignment(id, &stored).await?;
     }
     if let Some(plot) = &args.plot {
-        let svg = curator_validate::journey_plot::render_svg(
-            &format!(
-                "{} {}",
-                loaded.corridor,
-                loaded
-                    .journey_id
-                    .map_or_else(|| args.journey.clone(), |id| format!("journey {id}"))
-            ),
-            &plot_wheel(&loaded.wheel),
-            &stored,
-        );
+        let title = match loaded.journey_id {
+            Some(id) => format!("{} journey {id}", loaded.corridor),
+            None => format!("{} {}", loaded.corridor, args.journey),
+        };
+        let svg =
+            curator_validate::journey_plot::render_svg(&title, &plot_wheel(&loaded.wheel), &stored);
         crate::write_atomically(plot, svg.as_bytes())?;
     }
 
@@ -348,9 +367,7 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
     eprintln!(
         "offset {:.3} s ({}, confidence {:.2}), drift {:.1} ppm, scale {:.4}; {} of {} frames placed; {} findings",
         alignment.offset_s,
-        serde_json::to_value(alignment.offset_source)?
-            .as_str()
-            .unwrap_or("?"),
+        source_text(&alignment),
         alignment.confidence,
         alignment.drift_ppm,
         alignment.scale,
@@ -364,11 +381,116 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
     );
     for finding in &alignment.findings {
         eprintln!(
-            "  {:?} {}: {}",
-            finding.severity, finding.code, finding.message
+            "  {} {}: {}",
+            severity_text(finding.severity),
+            finding.code,
+            finding.message
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Debug, Serialize)]
+struct AlignAllLine {
+    journey_id: i64,
+    corridor: String,
+    pass: u32,
+    offset_s: Option<f64>,
+    offset_source: Option<String>,
+    confidence: Option<f64>,
+    frames: usize,
+    placed: usize,
+    findings: usize,
+    error: Option<String>,
+}
+
+/// `curator align all`: every stored journey, each result stored; one that cannot be aligned
+/// is reported and the others still are.
+async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
+    let store = crate::open(store_path, curator_schema::Access::Write).await?;
+    let corridors = corridor_lengths(Some(&store), args).await?;
+    let started = std::time::Instant::now();
+    let mut lines = Vec::new();
+    for summary in store.list_journeys().await? {
+        let id = summary.journey_id;
+        let journey = store
+            .journey(id)
+            .await?
+            .with_context(|| format!("journey {id} vanished while aligning"))?;
+        let loaded = loaded_from_store(&store, journey)?;
+        let line = match run_alignment(&loaded, &corridors, args) {
+            Ok(alignment) => {
+                store.save_alignment(id, &to_stored(&alignment)).await?;
+                AlignAllLine {
+                    journey_id: id,
+                    corridor: summary.corridor,
+                    pass: summary.pass,
+                    offset_s: Some(alignment.offset_s),
+                    offset_source: Some(source_text(&alignment)),
+                    confidence: Some(alignment.confidence),
+                    frames: alignment.frames.len(),
+                    placed: alignment
+                        .frames
+                        .iter()
+                        .filter(|f| f.status == FrameStatus::Ok)
+                        .count(),
+                    findings: alignment.findings.len(),
+                    error: None,
+                }
+            }
+            Err(error) => AlignAllLine {
+                journey_id: id,
+                corridor: summary.corridor,
+                pass: summary.pass,
+                offset_s: None,
+                offset_source: None,
+                confidence: None,
+                frames: summary.frame_count,
+                placed: 0,
+                findings: 0,
+                error: Some(format!("{error:#}")),
+            },
+        };
+        lines.push(line);
+    }
+    let elapsed = started.elapsed();
+    let mut out = io::BufWriter::new(io::stdout().lock());
+    for line in &lines {
+        if args.json {
+            serde_json::to_writer(&mut out, line)?;
+            writeln!(out)?;
+        } else if let Some(error) = &line.error {
+            writeln!(
+                out,
+                "journey {} ({} pass {}): not aligned: {error}",
+                line.journey_id, line.corridor, line.pass
+            )?;
+        } else {
+            writeln!(
+                out,
+                "journey {} ({} pass {}): offset {:.3} s ({}, confidence {:.2}), {} of {} frames placed, {} findings",
+                line.journey_id,
+                line.corridor,
+                line.pass,
+                line.offset_s.unwrap_or(0.0),
+                line.offset_source.as_deref().unwrap_or("?"),
+                line.confidence.unwrap_or(0.0),
+                line.placed,
+                line.frames,
+                line.findings
+            )?;
+        }
+    }
+    out.flush()?;
+    let failed = lines.iter().filter(|l| l.error.is_some()).count();
+    eprintln!(
+        "aligned {} of {} journeys in {:.2} s",
+        lines.len() - failed,
+        lines.len(),
+        elapsed.as_secs_f64()
+    );
+    store.close().await;
+    Ok(crate::exit_for(failed == 0))
 }
 
 fn status_text(status: FrameStatus) -> String {

@@ -68,7 +68,8 @@ enum Command {
     /// List what is stored.
     #[command(subcommand)]
     List(ListCommand),
-    /// Align a journey's frames to its wheel log: a stored journey's id, or a journey folder.
+    /// Align a journey's frames to its wheel log: a stored journey's id, a journey folder, or
+    /// `all` (every stored journey).
     ///
     /// Prints `index,pts_s,t_wheel_unix_s,position_m,uncertainty_m,status` as CSV (or one JSON
     /// report with --json). The clock offset comes from --offset, else the journey's sync

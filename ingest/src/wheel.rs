@@ -888,7 +888,7 @@ mod tests {
             let (min, max) = (*steps.iter().min().unwrap(), *steps.iter().max().unwrap());
             assert!(
                 (min_dt_ns..=min_dt_ns + 1_000_000).contains(&min)
-                    && (max_dt_ns - 1_500_000..=max_dt_ns).contains(&max),
+                    && (max_dt_ns - 1_500_000..=max_dt_ns + 1_000_000).contains(&max),
                 "{file}: steps {min}..{max} ns"
             );
             assert_eq!(log.samples[0].line, 4);

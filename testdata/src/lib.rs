@@ -9,7 +9,9 @@
 
 mod exif;
 mod images;
+pub mod journey;
 mod trees;
+pub mod video;
 
 pub use exif::{Exif, exif_app1, exif_tiff};
 pub use images::{

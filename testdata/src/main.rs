@@ -19,6 +19,25 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Write RSM journey folders (frames/, frames.csv, wheel.csv, journey.toml) with known truth
+    Journeys {
+        /// How many journeys (passes over the corridors C1..C6, ten each)
+        #[arg(long, default_value_t = 1)]
+        count: usize,
+        /// First seed; journey k uses seed + k
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Corridor length in metres (default: each corridor's published average length)
+        #[arg(long)]
+        length: Option<f64>,
+        /// Folder to write the journeys into, one sub-folder each (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+        /// Encode each journey's frames into video.mp4 (H.264 with B-frames, timescale 90000)
+        /// with the ffmpeg command, instead of leaving frames/ and frames.csv
+        #[arg(long)]
+        video: bool,
+    },
     /// Write the small built-in sample (products.csv and models/) used by `curator demo`
     Sample {
         /// Folder to write into (created if missing)
@@ -82,10 +101,57 @@ fn parse_products(text: &str) -> Result<Vec<u32>> {
     Ok(products)
 }
 
+/// Average surveyed lengths of RSM's corridors C1..C6 (SPEC §3), metres.
+const CORRIDOR_LENGTHS_M: [f64; 6] = [57.9, 31.0, 52.7, 49.3, 54.3, 55.9];
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     let started = Instant::now();
     match cli.command {
+        Command::Journeys {
+            count,
+            seed,
+            length,
+            out,
+            video,
+        } => {
+            let mut truths = String::from("journey,truth_offset_s,frames\n");
+            for k in 0..count {
+                let corridor = k / 10 % 6;
+                let pass = k % 10 + 1;
+                let spec = curator_testdata::journey::JourneySpec {
+                    seed: seed + k as u64,
+                    corridor: format!("C{}", corridor + 1),
+                    pass: pass as u32,
+                    device: if k % 2 == 0 { "nexus4" } else { "glass" }.into(),
+                    corridor_length_m: length.unwrap_or(CORRIDOR_LENGTHS_M[corridor]),
+                    // H.264 needs even sizes: a video is rendered at twice the published
+                    // 208×117, as a phone records more than the published size.
+                    width: if video { 416 } else { 208 },
+                    height: if video { 234 } else { 117 },
+                    ..Default::default()
+                };
+                let name = format!("C{}-P{pass:02}", corridor + 1);
+                let dir = out.join(&name);
+                let journey = curator_testdata::journey::write_journey_folder(&dir, &spec)
+                    .with_context(|| format!("writing the journey {}", dir.display()))?;
+                if video {
+                    curator_testdata::video::frames_folder_to_video(&dir, 90_000)
+                        .with_context(|| format!("encoding the video of {}", dir.display()))?;
+                }
+                truths.push_str(&format!(
+                    "{name},{:.6},{}\n",
+                    journey.truth_offset_s,
+                    journey.frames_pts_s.len()
+                ));
+            }
+            std::fs::write(out.join("truth.csv"), truths)?;
+            println!(
+                "wrote {count} journeys to {} in {:.2} s (true offsets in truth.csv)",
+                out.display(),
+                started.elapsed().as_secs_f64()
+            );
+        }
         Command::Sample { out } => {
             let files = curator_testdata::write_sample(&out)
                 .with_context(|| format!("writing the sample to {}", out.display()))?;

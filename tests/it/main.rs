@@ -3,4 +3,5 @@
 mod demo;
 mod ingest;
 mod inspect;
+mod journey;
 mod support;

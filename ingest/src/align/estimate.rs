@@ -14,9 +14,10 @@
 //!    around the best, and a parabola through the best three points.
 //!    Cost: frames × candidates, about 1,500 × 600 multiply-adds a journey.
 //! 4. Confidence is the peak's prominence, `(best − second) / (1 − second)`, where `second` is
-//!    the highest correlation outside the main lobe (the run of falling values on either side of
-//!    the peak): 1 for an unrivalled perfect match, 0 when another offset matches as well.
-//! 5. Uncertainty (σ) is half the width of the main lobe 0.02 below its top: a sharp peak means
+//!    the highest correlation outside the main lobe (the run of offsets around the peak whose
+//!    correlation stays within 0.1 of it): 1 for an unrivalled perfect match, 0 when another
+//!    offset, reached only after the curve dips, matches as well.
+//! 5. Uncertainty (σ) is half the width of the main lobe 0.002 below its top: a sharp peak means
 //!    the signals only match at that offset. It is floored at 10 ms.
 //!
 //! It refuses rather than guesses: no energy, a wheel whose speed hardly changes (a journey at
@@ -36,7 +37,9 @@ const FINE_STEP_S: f64 = 0.002;
 const MIN_SPEED_STD: f64 = 0.05;
 const MIN_BEST_R: f64 = 0.3;
 const MIN_PROMINENCE: f64 = 0.05;
-const LOBE_DROP: f64 = 0.02;
+const LOBE_DROP: f64 = 0.002;
+/// How far below the peak the main lobe extends, in correlation.
+const LOBE_DEPTH: f64 = 0.1;
 const MIN_SIGMA_S: f64 = 0.01;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -131,7 +134,7 @@ pub(crate) fn estimate_offset(
         .sum::<f64>()
         / smoothed.len() as f64)
         .sqrt();
-    if !(energy_std > 1e-9 * energy_mean.abs().max(1.0)) {
+    if energy_std.is_nan() || energy_std <= 1e-9 * energy_mean.abs().max(1.0) {
         return Err(AlignError::Estimation(
             "the frames' motion energy does not change over the video, so it has nothing to \
              match the wheel's speed against"
@@ -198,16 +201,15 @@ pub(crate) fn estimate_offset(
     let best_r = coarse[best].1.unwrap_or(f64::NAN);
     let value = |k: usize| coarse[k].1.unwrap_or(f64::NEG_INFINITY);
 
-    // The main lobe: values falling away from the peak on both sides.
+    // The main lobe: the run of offsets around the peak within LOBE_DEPTH of it. A rival is
+    // the best offset outside it, which the curve reaches only after dipping below the lobe.
+    let lobe_floor = best_r - LOBE_DEPTH;
     let mut left = best;
-    while left > 0 && value(left - 1) <= value(left) && value(left - 1).is_finite() {
+    while left > 0 && value(left - 1) >= lobe_floor {
         left -= 1;
     }
     let mut right = best;
-    while right + 1 < coarse.len()
-        && value(right + 1) <= value(right)
-        && value(right + 1).is_finite()
-    {
+    while right + 1 < coarse.len() && value(right + 1) >= lobe_floor {
         right += 1;
     }
     let rival = (0..coarse.len())
@@ -221,7 +223,8 @@ pub(crate) fn estimate_offset(
     if best_r < MIN_BEST_R {
         return Err(AlignError::Estimation(format!(
             "no offset within ±{window_s:.1} s matches the wheel's speed to the video's motion \
-             (best correlation {best_r:.2} at {:.2} s, at least {MIN_BEST_R} is needed)",
+             (best correlation {best_r:.2} at {:.2} s, at least {MIN_BEST_R} is needed); a journey \
+             whose speed hardly changes leaves no signature to match",
             coarse[best].0
         )));
     }

@@ -310,7 +310,7 @@ fn check_input(input: &AlignInput<'_>, options: &AlignOptions) -> Result<(), Ali
     if !input.video_start_unix_s.is_finite() {
         return input_error("the video's start time is not finite".into());
     }
-    if !(input.video_start_uncertainty_s >= 0.0) {
+    if input.video_start_uncertainty_s.is_nan() || input.video_start_uncertainty_s < 0.0 {
         return input_error("the video's start uncertainty must be zero or more seconds".into());
     }
     if let Some(energy) = input.motion_energy
@@ -327,7 +327,7 @@ fn check_input(input: &AlignInput<'_>, options: &AlignOptions) -> Result<(), Ali
     {
         return input_error(format!("corridor length {length_m} m is not positive"));
     }
-    if !(options.max_gap_s > 0.0) {
+    if options.max_gap_s.is_nan() || options.max_gap_s <= 0.0 {
         return input_error(format!("max gap {} s must be positive", options.max_gap_s));
     }
     if !(options.search_window_s >= 0.0 && options.search_window_s <= 600.0) {

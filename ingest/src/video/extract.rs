@@ -21,12 +21,17 @@
 //!
 //! Frames the edit list leaves out are decoded but dropped by FFmpeg, exactly as ffprobe drops
 //! them, so the files match `read_video`'s frames one to one; any other difference is an error.
+//! Two limits follow from naming files by timestamp: the image2 muxer formats the number as a
+//! 32-bit int, so a timestamp past 2^31 ticks (6.6 hours at 90 kHz) cannot be matched, and two
+//! frames at the same timestamp (an edit list that shows a frame twice) would share a name;
+//! both end in the frame-count or timestamp error, never in mismatched frames.
 
 use std::collections::BTreeSet;
 use std::fs;
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::{ExtractedFrame, VideoError, read_video_path};
 
@@ -36,6 +41,17 @@ use super::{ExtractedFrame, VideoError, read_video_path};
 /// Writes into `out_dir` only, and on error removes everything it wrote there. Refuses to
 /// overwrite files already in `out_dir`.
 pub fn extract_frames(
+    video: &Path,
+    out_dir: &Path,
+    width: u32,
+    height: u32,
+) -> Result<Vec<ExtractedFrame>, VideoError> {
+    run_with(Path::new("ffmpeg"), video, out_dir, width, height)
+}
+
+/// [`extract_frames`] with the ffmpeg program named (tests use a missing one).
+pub(super) fn run_with(
+    program: &Path,
     video: &Path,
     out_dir: &Path,
     width: u32,
@@ -56,8 +72,10 @@ pub fn extract_frames(
             existing.display()
         )));
     }
-    let staging = out_dir.join(format!(".curator-frames-{}", std::process::id()));
-    // A staging folder left by a crashed earlier run of this same process id is ours to reuse.
+    // The process id and a counter keep two extractions into one folder apart.
+    let run = RUNS.fetch_add(1, Ordering::Relaxed);
+    let staging = out_dir.join(format!(".curator-frames-{}-{run}", std::process::id()));
+    // A staging folder of this name was left by a crashed process that had our id: reuse it.
     if staging.exists() {
         fs::remove_dir_all(&staging)?;
     }
@@ -67,7 +85,7 @@ pub fn extract_frames(
         written: Vec::new(),
     };
 
-    run_ffmpeg(video, &staging, width, height)?;
+    run_ffmpeg(program, video, &staging, width, height)?;
     let decoded = decoded_frames(&staging)?;
     if decoded.len() != info.frame_count {
         return Err(VideoError::Decoder(format!(
@@ -101,6 +119,8 @@ pub fn extract_frames(
     Ok(frames)
 }
 
+static RUNS: AtomicUsize = AtomicUsize::new(0);
+
 fn frame_name(index: usize) -> String {
     format!("{index:06}.jpg")
 }
@@ -121,8 +141,14 @@ impl Drop for Cleanup {
     }
 }
 
-fn run_ffmpeg(video: &Path, staging: &Path, width: u32, height: u32) -> Result<(), VideoError> {
-    let output = Command::new("ffmpeg")
+fn run_ffmpeg(
+    program: &Path,
+    video: &Path,
+    staging: &Path,
+    width: u32,
+    height: u32,
+) -> Result<(), VideoError> {
+    let output = Command::new(program)
         .args([
             "-nostdin",
             "-hide_banner",

@@ -42,11 +42,13 @@ pub struct VideoInfo {
     pub frame_count: usize,
     /// Samples in the video track, including any the edit list leaves out.
     pub sample_count: usize,
-    /// Presentation duration of the video track, seconds.
+    /// Presentation duration of the video track, seconds, as ffprobe reports the stream's
+    /// duration (the smaller of mdhd and the stts total, cut to the edit list).
     pub duration_s: f64,
     /// `mvhd` creation time as Unix seconds (whole seconds, UTC); `None` when the file has 0.
     pub creation_time_unix_s: Option<i64>,
-    /// Display rotation from the track header matrix: 0, 90, 180 or 270.
+    /// Display rotation, degrees clockwise, from the track header matrix: 0, 90, 180 or 270
+    /// (ffprobe's display-matrix `rotation` negated: an upright iPhone video is 90).
     pub rotation_deg: Option<u16>,
     /// Coded size of the video track (from the sample entry; the track header's display size
     /// when the sample entry has none).
@@ -228,17 +230,18 @@ pub fn read_video<R: Read + Seek>(reader: &mut R, len: u64) -> Result<VideoInfo,
         info.warnings
             .push("the edit list leaves none of the video track's frames shown".to_owned());
     }
-    let duration_ticks = match edited_duration {
-        Some(d) => d,
-        None if media_duration > 0 => i64::try_from(media_duration).unwrap_or(i64::MAX),
-        None => {
-            // No duration anywhere: the last frame's decode time plus its delta.
-            let n = samples.dts.len();
-            let last = samples.dts[n - 1];
-            let delta = if n > 1 { last - samples.dts[n - 2] } else { 0 };
-            last + delta
-        }
+    // FFmpeg's stream duration, which ffprobe reports: the smaller of the mdhd duration and the
+    // sum of the stts deltas (phones round the mdhd one differently), then no more than the
+    // edit list's total.
+    let media_duration = i64::try_from(media_duration).unwrap_or(i64::MAX);
+    let mut duration_ticks = match (media_duration, samples.end_dts) {
+        (0, stts) => stts,
+        (mdhd, 0) => mdhd,
+        (mdhd, stts) => mdhd.min(stts),
     };
+    if let Some(edited) = edited_duration {
+        duration_ticks = duration_ticks.min(edited);
+    }
     info.duration_s = duration_ticks as f64 / f64::from(timescale);
     info.frames_pts_s = ticks
         .iter()

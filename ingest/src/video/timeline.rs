@@ -30,7 +30,7 @@ use super::boxes::Bytes;
 pub(super) const MAX_SAMPLES: usize = 4_000_000;
 
 /// The most edit list entries applied (real files have one to three).
-const MAX_EDITS: usize = 1_000;
+const MAX_EDITS: usize = 64;
 
 /// FFmpeg ignores a whole `ctts` box when an entry (other than the last two) has an offset of
 /// more than 2^28 ticks, taking it for garbage.
@@ -56,6 +56,8 @@ pub(super) struct Samples {
     /// Whether a `ctts` box with entries was found (FFmpeg's edit-list walk waits for a second
     /// key frame after an edit's end only then).
     pub has_ctts: bool,
+    /// The decode time after the last sample: the sum of all its deltas.
+    pub end_dts: i64,
 }
 
 impl Samples {
@@ -236,6 +238,8 @@ pub(super) fn read_samples(
             dts += last_delta;
         }
     }
+
+    samples.end_dts = dts;
 
     if let Some(ctts) = tables.ctts {
         let mut b = Bytes::new(ctts, "ctts");
