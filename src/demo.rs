@@ -1,5 +1,6 @@
 //! `curator demo`: builds a store from the small sample shipped in the repository, so that a
-//! newcomer sees every step of SHORT ingest (and its error reports) without any setup.
+//! newcomer sees every step of SHORT ingest (and its error reports) and of RSM journey ingest
+//! and alignment, without any setup.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,17 +12,17 @@ use curator_schema::Store;
 
 /// The sample folder of the checkout this binary was built from.
 fn default_sample() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("sample")
-        .join("short")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("sample")
 }
 
 pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Result<ExitCode> {
-    let sample = sample.map_or_else(default_sample, Path::to_path_buf);
-    if !sample.join("products.csv").is_file() {
+    let root = sample.map_or_else(default_sample, Path::to_path_buf);
+    let sample = root.join("short");
+    let rsm = root.join("rsm");
+    if !sample.join("products.csv").is_file() || !rsm.join("corridors.csv").is_file() {
         bail!(
-            "no sample at {}: expected products.csv, models/ and queries/ there (pass --sample DIR)",
-            sample.display()
+            "no sample at {}: expected short/ (products.csv, models/, queries/) and rsm/ (corridors.csv, journey folders) there (pass --sample DIR)",
+            root.display()
         );
     }
     println!("curator demo: SHORT sample from {}", sample.display());
@@ -100,8 +101,66 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
             phones.keys().cloned().collect::<Vec<_>>().join(", ")
         );
     }
+
+    // RSM: the sample journey, aligned with an estimated clock offset.
+    println!("curator demo: RSM sample from {}", rsm.display());
+    let corridors = crate::journeys::read_corridors_csv(&rsm.join("corridors.csv"))?;
+    store.upsert_corridors(&corridors).await?;
+    let mut journeys: Vec<PathBuf> = std::fs::read_dir(&rsm)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("journey.toml").is_file())
+        .collect();
+    journeys.sort();
+    let reports = store_path.join("reports");
+    std::fs::create_dir_all(&reports).with_context(|| format!("creating {}", reports.display()))?;
+    for (step, dir) in (6..).zip(&journeys) {
+        let name = dir
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let outcome = curator_ingest::journey::ingest_journey(&store, dir)
+            .await
+            .with_context(|| format!("ingesting the sample journey {}", dir.display()))?;
+        println!(
+            "{step}. journey {name}: {} as journey {} ({} frames at 208×117)",
+            if outcome.added {
+                "stored"
+            } else {
+                "already stored"
+            },
+            outcome.journey_id,
+            outcome.frames
+        );
+        let csv = reports.join(format!("{name}-alignment.csv"));
+        let plot = reports.join(format!("{name}-alignment.svg"));
+        let args = crate::journeys::AlignArgs {
+            journey: outcome.journey_id.to_string(),
+            offset: None,
+            scale_to_length: false,
+            corridors: None,
+            search_window_s: 5.0,
+            max_gap_s: 1.0,
+            json: false,
+            out: Some(csv.clone()),
+            plot: Some(plot.clone()),
+            quiet: true,
+        };
+        crate::journeys::align_stored(&store, &args).await?;
+        if let Some(alignment) = store.alignment(outcome.journey_id).await? {
+            let placed = alignment.frames.iter().filter(|(_, s)| s == "ok").count();
+            println!(
+                "   aligned: clock offset {:.3} s ({}, confidence {:.2}); {placed} of {} frames placed; {} findings",
+                alignment.offset_s,
+                alignment.offset_source,
+                alignment.confidence,
+                alignment.frames.len(),
+                alignment.findings.len()
+            );
+        }
+        println!("   alignment report: {}", csv.display());
+        println!("   alignment plot:   {}", plot.display());
+    }
     println!(
-        "next: `curator --store {0} list assets --json`, `curator inspect sample/short/queries/*/*/*/*`",
+        "next: `curator --store {0} list assets --json`, `curator --store {0} journey show 1`, `curator inspect sample/short/queries/*/*/*/*`",
         store_path.display()
     );
     store.close().await;

@@ -26,6 +26,8 @@ pub struct AlignArgs {
     pub json: bool,
     pub out: Option<PathBuf>,
     pub plot: Option<PathBuf>,
+    /// Print no summary on stderr (the caller reports).
+    pub quiet: bool,
 }
 
 /// Nominal frame rates by device name, for the frame-rate check. The Nexus 4 records at a
@@ -308,30 +310,51 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
     }
     let stored_id: Option<i64> = args.journey.parse().ok();
     let folder = Path::new(&args.journey);
+    if !folder.is_dir()
+        && let Some(id) = stored_id
+    {
+        let store = crate::open(store_path, curator_schema::Access::Write).await?;
+        if store.journey(id).await?.is_none() {
+            bail!("no journey {id} in the store at {}", store_path.display());
+        }
+        let code = align_stored(&store, args).await;
+        store.close().await;
+        return code;
+    }
+    align_with(None, args).await
+}
+
+/// `curator align ID` on an open store (the result is stored).
+pub async fn align_stored(store: &Store, args: &AlignArgs) -> Result<ExitCode> {
+    align_with(Some(store), args).await
+}
+
+async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<ExitCode> {
+    let stored_id: Option<i64> = args.journey.parse().ok();
+    let folder = Path::new(&args.journey);
     let (loaded, store) = if folder.is_dir() {
         let journey = journey::read_journey_folder(folder)?;
         let need_motion = args.offset.is_none()
             && journey.sync.is_empty()
             && journey.manifest.clock_offset_s.is_none();
         (loaded_from_folder(journey, need_motion)?, None)
-    } else if let Some(id) = stored_id {
-        let store = crate::open(store_path, curator_schema::Access::Write).await?;
+    } else if let (Some(id), Some(store)) = (stored_id, open_store) {
         let journey = store
             .journey(id)
             .await?
-            .with_context(|| format!("no journey {id} in the store at {}", store_path.display()))?;
-        (loaded_from_store(&store, journey)?, Some(store))
+            .with_context(|| format!("no journey {id} in the store"))?;
+        (loaded_from_store(store, journey)?, Some(store))
     } else {
         bail!(
             "{}: neither a journey folder, nor the id of a stored journey, nor `all`",
             args.journey
         );
     };
-    let corridors = corridor_lengths(store.as_ref(), args).await?;
+    let corridors = corridor_lengths(store, args).await?;
     let alignment = run_alignment(&loaded, &corridors, args)
         .with_context(|| format!("aligning {}", args.journey))?;
     let stored = to_stored(&alignment);
-    if let (Some(store), Some(id)) = (&store, loaded.journey_id) {
+    if let (Some(store), Some(id)) = (store, loaded.journey_id) {
         store.save_alignment(id, &stored).await?;
     }
     if let Some(plot) = &args.plot {
@@ -364,6 +387,9 @@ pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
         write_csv(&mut out, &alignment)?;
     }
     out.flush()?;
+    if args.quiet {
+        return Ok(ExitCode::SUCCESS);
+    }
     eprintln!(
         "offset {:.3} s ({}, confidence {:.2}), drift {:.1} ppm, scale {:.4}; {} of {} frames placed; {} findings",
         alignment.offset_s,

@@ -263,6 +263,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
                 json,
                 out,
                 plot,
+                quiet: false,
             };
             journeys::align(store_path, &args).await
         }

@@ -30,6 +30,9 @@ enum Command {
         /// Corridor length in metres (default: each corridor's published average length)
         #[arg(long)]
         length: Option<f64>,
+        /// Name every journey's corridor so (default: C1..C6, ten passes each)
+        #[arg(long)]
+        corridor: Option<String>,
         /// Folder to write the journeys into, one sub-folder each (created if missing)
         #[arg(long)]
         out: PathBuf,
@@ -37,6 +40,9 @@ enum Command {
         /// with the ffmpeg command, instead of leaving frames/ and frames.csv
         #[arg(long)]
         video: bool,
+        /// Store the frames as JPEG (quality 85) instead of PNG, to keep a sample small
+        #[arg(long, conflicts_with = "video")]
+        jpeg: bool,
     },
     /// Write the small built-in sample (products.csv and models/) used by `curator demo`
     Sample {
@@ -101,6 +107,26 @@ fn parse_products(text: &str) -> Result<Vec<u32>> {
     Ok(products)
 }
 
+/// Re-encodes every PNG frame of `frames` as a JPEG of the same index.
+fn frames_to_jpeg(frames: &std::path::Path) -> Result<()> {
+    for entry in std::fs::read_dir(frames)? {
+        let path = entry?.path();
+        if path.extension().is_none_or(|e| e != "png") {
+            continue;
+        }
+        let image = image::open(&path)
+            .with_context(|| format!("reading {}", path.display()))?
+            .to_rgb8();
+        let mut jpeg = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 85)
+            .encode_image(&image)
+            .with_context(|| format!("encoding {}", path.display()))?;
+        std::fs::write(path.with_extension("jpg"), jpeg)?;
+        std::fs::remove_file(&path)?;
+    }
+    Ok(())
+}
+
 /// Average surveyed lengths of RSM's corridors C1..C6 (SPEC §3), metres.
 const CORRIDOR_LENGTHS_M: [f64; 6] = [57.9, 31.0, 52.7, 49.3, 54.3, 55.9];
 
@@ -112,8 +138,10 @@ fn main() -> Result<()> {
             count,
             seed,
             length,
+            corridor: corridor_name,
             out,
             video,
+            jpeg,
         } => {
             let mut truths = String::from("journey,truth_offset_s,frames\n");
             for k in 0..count {
@@ -121,7 +149,9 @@ fn main() -> Result<()> {
                 let pass = k % 10 + 1;
                 let spec = curator_testdata::journey::JourneySpec {
                     seed: seed + k as u64,
-                    corridor: format!("C{}", corridor + 1),
+                    corridor: corridor_name
+                        .clone()
+                        .unwrap_or_else(|| format!("C{}", corridor + 1)),
                     pass: pass as u32,
                     device: if k % 2 == 0 { "nexus4" } else { "glass" }.into(),
                     corridor_length_m: length.unwrap_or(CORRIDOR_LENGTHS_M[corridor]),
@@ -131,10 +161,13 @@ fn main() -> Result<()> {
                     height: if video { 234 } else { 117 },
                     ..Default::default()
                 };
-                let name = format!("C{}-P{pass:02}", corridor + 1);
+                let name = format!("{}-P{pass:02}", spec.corridor);
                 let dir = out.join(&name);
                 let journey = curator_testdata::journey::write_journey_folder(&dir, &spec)
                     .with_context(|| format!("writing the journey {}", dir.display()))?;
+                if jpeg {
+                    frames_to_jpeg(&dir.join("frames"))?;
+                }
                 if video {
                     curator_testdata::video::frames_folder_to_video(&dir, 90_000)
                         .with_context(|| format!("encoding the video of {}", dir.display()))?;

@@ -14,6 +14,17 @@ fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
         text.contains("rejected"),
         "the sample holds a broken photo to show the report: {text}"
     );
+    assert!(
+        text.contains("journey C7-P01: stored as journey 1"),
+        "{text}"
+    );
+    assert!(text.contains("(estimated, confidence"), "{text}");
+    for report in ["C7-P01-alignment.csv", "C7-P01-alignment.svg"] {
+        assert!(
+            store.join("reports").join(report).is_file(),
+            "{report} is written"
+        );
+    }
     let records = stored_records(&store);
     assert!(records.len() > 214, "{} records", records.len());
     verified_blobs(&store);
