@@ -74,7 +74,7 @@ cat "$work/offsets.txt"
 
 if command -v ffmpeg >/dev/null; then
     if [[ ! -f "$work/video/truth.csv" ]]; then
-        "$testdata" journeys --count 1 --length 73 --video --out "$work/video" >/dev/null
+        "$testdata" journeys --count 1 --length 80 --video --out "$work/video" >/dev/null
     fi
     video_frames=$(awk -F, 'NR > 1 { print $3 }' "$work/video/truth.csv")
     t3=$(now)

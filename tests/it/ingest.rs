@@ -164,15 +164,40 @@ fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
     );
 
     // Nothing of a rejected file reached the store: no blob, no row, no staged leftover.
+    // The video's three frames become VF queries when ffmpeg is there to decode them; without
+    // it the video stays pending, with the reason in the summary.
+    let decoder = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok();
     let blobs = verified_blobs(&store);
-    assert_eq!(blobs.len(), 3, "tower, nokia and the video");
+    assert_eq!(
+        blobs.len(),
+        if decoder { 6 } else { 3 },
+        "tower, nokia, the video (and its frames)"
+    );
     assert_eq!(staging_files(&store), 0);
     let records = json_lines(&stdout(&run_expecting(
         curator(&store).args(["list", "assets", "--json"]),
         0,
     )));
     let video = records.iter().find(|r| r["role"] == "query_video").unwrap();
-    assert_eq!(video["frames_state"], "pending");
+    if decoder {
+        assert_eq!(video["frames_state"], "extracted");
+        assert_eq!(summary["video_frames"], 3, "{summary}");
+    } else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have ffmpeg installed"
+        );
+        assert_eq!(video["frames_state"], "pending");
+        assert!(
+            summary["videos_pending"][0]["reason"]
+                .as_str()
+                .unwrap()
+                .contains("ffmpeg")
+        );
+    }
     assert_eq!(video["group"], "VF-SG");
     assert_eq!(video["media_type"], "video/mp4");
     let nokia = records

@@ -365,10 +365,49 @@ pub fn motion_energy(frames: &[Vec<u8>], width: usize, height: usize) -> Vec<f64
         return energy;
     }
     energy.push(0.0);
-    for pair in frames.windows(2) {
-        energy.push(frame_difference(&pair[0], &pair[1]));
+    // Differences are taken between block means, not pixels: a wall's fine texture makes the
+    // pixel difference saturate once the picture moves by a pixel or two per frame, so that a
+    // slow walk and a fast one look alike; over 8×8 blocks the difference keeps growing with
+    // the shift through walking speeds, and follows the wheel's speed much more closely.
+    let blocks: Vec<Vec<f32>> = frames
+        .iter()
+        .map(|frame| block_means(frame, width, height, MOTION_BLOCK))
+        .collect();
+    for pair in blocks.windows(2) {
+        let total: f64 = pair[0]
+            .iter()
+            .zip(&pair[1])
+            .map(|(a, b)| f64::from((a - b).abs()))
+            .sum();
+        energy.push(total / pair[1].len().max(1) as f64);
     }
     energy
+}
+
+/// Side of the square blocks whose mean grey levels [`motion_energy`] compares.
+const MOTION_BLOCK: usize = 8;
+
+/// Mean of each `block`×`block` tile of a grey frame (partial tiles at the edges dropped).
+fn block_means(frame: &[u8], width: usize, height: usize, block: usize) -> Vec<f32> {
+    let (columns, rows) = (width / block, height / block);
+    if columns == 0 || rows == 0 {
+        return frame.iter().map(|&v| f32::from(v)).collect();
+    }
+    let mut means = Vec::with_capacity(columns * rows);
+    for row in 0..rows {
+        for column in 0..columns {
+            let mut sum = 0u32;
+            for y in row * block..(row + 1) * block {
+                let start = y * width + column * block;
+                sum += frame[start..start + block]
+                    .iter()
+                    .map(|&v| u32::from(v))
+                    .sum::<u32>();
+            }
+            means.push(sum as f32 / (block * block) as f32);
+        }
+    }
+    means
 }
 
 /// Mean absolute difference of two equal-sized grey frames.

@@ -635,13 +635,24 @@ fn align_timing_60_journeys() {
         started.elapsed().as_secs_f64()
     );
     let started = Instant::now();
-    let mut worst = 0f64;
+    let mut offset_errors = Vec::new();
     for case in &cases {
         let pts = &case.journey.frames_pts_s;
         let alignment = align(&input(case, pts, &[]), &AlignOptions::default()).unwrap();
-        worst = worst.max((alignment.offset_s - case.journey.truth_offset_s).abs());
+        offset_errors.push((alignment.offset_s - case.journey.truth_offset_s).abs());
     }
     let estimated = started.elapsed().as_secs_f64();
+    let mut sorted = offset_errors.clone();
+    sorted.sort_by(f64::total_cmp);
+    let worst = sorted[sorted.len() - 1];
+    println!(
+        "offset errors over 60 seeds: median {:.3} s, p95 {:.3} s, max {worst:.3} s; {} above 0.1 s, \
+         {} above 0.15 s",
+        quantile(&sorted, 0.5),
+        quantile(&sorted, 0.95),
+        sorted.iter().filter(|e| **e > 0.1).count(),
+        sorted.iter().filter(|e| **e > 0.15).count()
+    );
     let started = Instant::now();
     for case in &cases {
         let pts = &case.journey.frames_pts_s;

@@ -786,7 +786,12 @@ fn sources_lists_every_fixture() {
             (cells[1].trim_matches('`').to_owned(), cells[4].to_owned())
         })
         .collect();
-    let mut listed: Vec<&str> = rows.iter().map(|(path, _)| path.as_str()).collect();
+    // Timestamped logs ("d") belong to the wheel-log tests, not to the image and video fixtures.
+    let mut listed: Vec<&str> = rows
+        .iter()
+        .filter(|(_, kind)| kind != "d")
+        .map(|(path, _)| path.as_str())
+        .collect();
     listed.sort_unstable();
     let present: Vec<String> = all_fixtures().iter().map(|p| name_of(p)).collect();
     assert_eq!(listed, present, "SOURCES.md rows and fixture files differ");
