@@ -369,3 +369,75 @@ fn walk_files(root: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+#[test]
+fn sync_events_fix_the_offset_and_scaling_reports_its_factor() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("synced");
+    // The wheel reads 8 % long, so the measured length disagrees with the survey.
+    let spec = JourneySpec {
+        wheel_scale: 1.08,
+        ..short_spec(15)
+    };
+    let journey = write_journey_folder(&folder, &spec).unwrap();
+    // Two claps seen on both clocks: frames 40 and 300 at their true wheel-clock times.
+    let mut manifest = fs::read_to_string(folder.join("journey.toml")).unwrap();
+    for frame in [40, 300] {
+        manifest.push_str(&format!(
+            "\n[[sync]]\nframe = {frame}\nwheel_unix_s = {:.9}\n",
+            journey.true_wheel_unix_ns(frame) as f64 / 1e9
+        ));
+    }
+    fs::write(folder.join("journey.toml"), manifest).unwrap();
+    let corridors = dir.path().join("corridors.csv");
+    fs::write(
+        &corridors,
+        format!("corridor,length_m\nC2,{}\n", spec.corridor_length_m),
+    )
+    .unwrap();
+
+    let report = json_of(&run_expecting(
+        curator(&dir.path().join("no-store"))
+            .args(["align", "--json", "--scale-to-length", "--corridors"])
+            .arg(&corridors)
+            .arg(&folder),
+        0,
+    ));
+    assert_eq!(report["offset_source"], "sync");
+    let offset_error = (report["offset_s"].as_f64().unwrap() - journey.truth_offset_s).abs();
+    assert!(offset_error < 0.01, "offset off by {offset_error} s");
+    assert_eq!(report["residuals_s"].as_array().unwrap().len(), 2);
+    let scale = report["scale"].as_f64().unwrap();
+    assert!((scale - 1.0 / 1.08).abs() < 0.01, "scale {scale}");
+    let codes: Vec<&str> = report["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["code"].as_str().unwrap())
+        .collect();
+    assert!(codes.contains(&"length-mismatch"), "{codes:?}");
+    // Scaled positions end at the surveyed length.
+    let last = report["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["position_m"].as_f64())
+        .fold(0.0_f64, f64::max);
+    assert!(
+        (last - spec.corridor_length_m).abs() < 0.3,
+        "last position {last}"
+    );
+
+    // Without a catalogue, scaling cannot be done and says why.
+    let output = run_expecting(
+        curator(&dir.path().join("no-store"))
+            .args(["align", "--scale-to-length"])
+            .arg(&folder),
+        1,
+    );
+    assert!(
+        stderr(&output).contains("surveyed length of C2"),
+        "{}",
+        stderr(&output)
+    );
+}
