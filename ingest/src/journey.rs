@@ -145,7 +145,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
     let manifest: JourneyManifest = toml::from_str(&manifest_text).map_err(|e| {
         invalid(
             &manifest_path,
-            e.to_string().replace('\n', " ").trim().to_string(),
+            crate::layout::toml_error(&manifest_text, &e),
         )
     })?;
     check_manifest(&manifest_path, &manifest)?;

@@ -279,6 +279,19 @@ pub fn read_products_csv(path: &Path) -> Result<(Vec<Product>, Vec<LineError>), 
     Ok((products, errors))
 }
 
+/// A TOML error on one line: `line N: what is wrong` (toml's own message spans several lines
+/// with a drawing of the source).
+pub(crate) fn toml_error(text: &str, error: &toml::de::Error) -> String {
+    let message = error.message().trim();
+    match error.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {message}")
+        }
+        None => message.to_string(),
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct VolunteerFile {
@@ -290,10 +303,7 @@ struct VolunteerFile {
 /// Reads `<volunteer>/volunteer.toml`: optional `consent`, `phone_make`, `phone_model`.
 pub fn read_volunteer_file(volunteer: &str, path: &Path) -> Result<Volunteer, String> {
     let text = fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
-    let parsed: VolunteerFile = toml::from_str(&text).map_err(|e| {
-        // toml's message already names the line and the key; keep it on one line.
-        e.to_string().replace('\n', " ").trim().to_string()
-    })?;
+    let parsed: VolunteerFile = toml::from_str(&text).map_err(|e| toml_error(&text, &e))?;
     let clean = |value: Option<String>| {
         value
             .map(|v| v.trim().to_string())
