@@ -14,8 +14,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use curator_schema::{
-    AssetRole, BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId,
-    Staged, Store, StoreError, Volunteer,
+    BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Staged, Store,
+    StoreError, Volunteer,
 };
 use serde::Serialize;
 
@@ -681,12 +681,4 @@ fn extract_video_blobs(
         });
     }
     Ok((frames, staged))
-}
-
-/// Whether a role is one that a tree of this kind may hold (used by callers that list records).
-pub fn roles_of(kind: TreeKind) -> &'static [AssetRole] {
-    match kind {
-        TreeKind::Models => &[AssetRole::ModelView, AssetRole::ModelMask],
-        TreeKind::Queries => &[AssetRole::QueryStill, AssetRole::QueryVideo],
-    }
 }
