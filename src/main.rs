@@ -104,6 +104,9 @@ enum Command {
     /// Stored RSM journeys.
     #[command(subcommand)]
     Journey(JourneyCommand),
+    /// Figures of what is stored, in the shape of the published tables.
+    #[command(subcommand)]
+    Stats(StatsCommand),
     /// Build a sample store from the files shipped in the repository and show what happened.
     Demo {
         /// Where the sample files are (default: the `sample/` folder of this checkout).
@@ -158,6 +161,16 @@ enum JourneyCommand {
         /// Draw the alignment plot (SVG) here.
         #[arg(long)]
         plot: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum StatsCommand {
+    /// SHORT queries per group (ST-SG, VF-SG, ST-BF, VF-BF, all): images, and per product
+    /// min / max / mean over the SHORT-30 products, as in SPEC §2.
+    Short {
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -266,6 +279,12 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
                 quiet: false,
             };
             journeys::align(store_path, &args).await
+        }
+        Command::Stats(StatsCommand::Short { json }) => {
+            let store = open(store_path, Access::Read).await?;
+            let code = stats_short(&store, json).await;
+            store.close().await;
+            code
         }
         Command::Journey(command) => {
             let store = open(store_path, Access::Read).await?;
@@ -558,6 +577,47 @@ fn write_inspect_text(out: &mut impl Write, report: &InspectReport) -> io::Resul
         writeln!(out, "  warning:      {warning}")?;
     }
     Ok(())
+}
+
+async fn stats_short(store: &Store, json: bool) -> Result<ExitCode> {
+    let (counts, pending) = store.query_image_counts().await?;
+    let catalogue = store.products().await?;
+    // The query set covers the SHORT-30 products (SPEC §2); a catalogue without them falls back
+    // to the products that have queries.
+    let mut products: Vec<String> = catalogue
+        .values()
+        .filter(|p| p.first_release == curator_schema::FirstRelease::Short30)
+        .map(|p| p.product_id.to_string())
+        .collect();
+    if products.is_empty() {
+        products = counts.iter().map(|(p, _, _)| p.clone()).collect();
+        products.dedup();
+    }
+    products.sort();
+    products.dedup();
+    let stats = curator_validate::short_stats::short_stats(&counts, &products, pending);
+    if json {
+        println!("{}", serde_json::to_string(&stats)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "{:<6}  {:>9}  {:>8}  {:>8}  {:>9}   (per product, over {} products)",
+        "group", "images", "min", "max", "mean", stats.products
+    );
+    for group in curator_validate::short_stats::GROUPS.iter().chain(&["all"]) {
+        let g = &stats.groups[*group];
+        println!(
+            "{group:<6}  {:>9}  {:>8}  {:>8}  {:>9.2}",
+            g.images, g.per_product_min, g.per_product_max, g.per_product_mean
+        );
+    }
+    if stats.videos_pending_frames > 0 {
+        println!(
+            "note: {} query videos have their frames pending, so their VF images are not counted",
+            stats.videos_pending_frames
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 async fn list_assets(store: &Store, json: bool) -> Result<()> {

@@ -629,6 +629,41 @@ impl Store {
         tx.commit().await.map_err(error)
     }
 
+    /// Query images per product and group: stills (ST) and extracted video frames (VF), by
+    /// condition. Returns `(product_id, group, images)` rows, and the number of query videos
+    /// whose frames are still pending.
+    pub async fn query_image_counts(
+        &self,
+    ) -> Result<(Vec<(String, String, u64)>, u64), StoreError> {
+        let error = |e| self.database_error(e);
+        let rows: Vec<(String, String, i64)> = sqlx::query_as(
+            "SELECT product_id,
+                    CASE condition WHEN 'sighted' THEN 'ST-SG' ELSE 'ST-BF' END,
+                    COUNT(*)
+             FROM assets WHERE role = 'query_still' GROUP BY 1, 2
+             UNION ALL
+             SELECT a.product_id,
+                    CASE a.condition WHEN 'sighted' THEN 'VF-SG' ELSE 'VF-BF' END,
+                    COUNT(*)
+             FROM video_frames f JOIN assets a ON a.asset_id = f.asset_id GROUP BY 1, 2",
+        )
+        .fetch_all(self.pool())
+        .await
+        .map_err(error)?;
+        let (pending,): (i64,) = sqlx::query_as(
+            "SELECT COUNT(*) FROM assets WHERE role = 'query_video' AND frames_state = 'pending'",
+        )
+        .fetch_one(self.pool())
+        .await
+        .map_err(error)?;
+        Ok((
+            rows.into_iter()
+                .map(|(p, g, n)| (p, g, u64::try_from(n).unwrap_or(0)))
+                .collect(),
+            u64::try_from(pending).unwrap_or(0),
+        ))
+    }
+
     /// How many frames each query video has: `asset_id → frames`.
     pub async fn video_frame_counts(&self) -> Result<HashMap<i64, usize>, StoreError> {
         let rows: Vec<(i64, i64)> =

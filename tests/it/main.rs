@@ -4,4 +4,5 @@ mod demo;
 mod ingest;
 mod inspect;
 mod journey;
+mod stats;
 mod support;
