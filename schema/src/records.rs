@@ -109,6 +109,8 @@ pub struct AssetRecord {
     pub device_model: Option<String>,
     pub device_source: Option<DeviceSource>,
     pub frames_state: Option<String>,
+    /// For a query video: how many frames (VF queries) are stored.
+    pub frames: Option<u64>,
     /// The blob's path relative to the store folder.
     pub blob_path: String,
 }
@@ -359,7 +361,10 @@ impl Store {
                     b.captured_at_offset, b.captured_at_utc, b.gps_latitude, b.gps_longitude,
                     b.gps_altitude_m, b.warnings, a.role, a.product_id, a.elevation_index,
                     a.rotation_index, a.volunteer, a.condition, a.device_make, a.device_model,
-                    a.device_source, a.frames_state
+                    a.device_source, a.frames_state,
+                    CASE a.role WHEN 'query_video' THEN
+                        (SELECT COUNT(*) FROM video_frames f WHERE f.asset_id = a.asset_id)
+                    END AS frames
              FROM assets a JOIN blobs b ON b.sha256 = a.sha256
              WHERE a.asset_id > ? ORDER BY a.asset_id LIMIT ?",
         )
@@ -433,6 +438,9 @@ impl Store {
                 device_model: row.get("device_model"),
                 device_source,
                 frames_state: row.get("frames_state"),
+                frames: row
+                    .get::<Option<i64>, _>("frames")
+                    .and_then(|n| u64::try_from(n).ok()),
             });
         }
         Ok(records)

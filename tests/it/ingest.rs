@@ -184,6 +184,7 @@ fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
     let video = records.iter().find(|r| r["role"] == "query_video").unwrap();
     if decoder {
         assert_eq!(video["frames_state"], "extracted");
+        assert_eq!(video["frames"], 3);
         assert_eq!(summary["video_frames"], 3, "{summary}");
     } else {
         assert!(
