@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use curator_schema::StoredAlignment;
 
 const WIDTH: f64 = 960.0;
-const HEIGHT: f64 = 560.0;
+const HEIGHT: f64 = 580.0;
 const LEFT: f64 = 70.0;
 const RIGHT: f64 = 20.0;
 const TOP: f64 = 40.0;
@@ -117,19 +117,36 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
             top + height / 2.0
         );
     }
-    for i in 0..=5 {
-        let d = d_min + (d_max - d_min) * f64::from(i) / 5.0;
+    // Distance grid at a round step: 1, 2 or 5 times a power of ten, at most six lines.
+    let span = d_max - d_min;
+    let step_m = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0]
+        .into_iter()
+        .find(|step| span / step <= 6.0)
+        .unwrap_or(1000.0);
+    let mut d = (d_min / step_m).ceil() * step_m;
+    while d <= d_max + 1e-9 {
+        let label = if step_m < 1.0 {
+            format!("{d:.1}")
+        } else {
+            format!("{d:.0}")
+        };
         let _ = writeln!(
             svg,
-            r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{d:.0}</text>"##,
+            r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{label}</text>"##,
             LEFT + plot_width,
             y_distance(d),
             y_distance(d),
             LEFT - 6.0,
             y_distance(d) + 4.0
         );
+        d += step_m;
     }
-    for v in [-v_max, 0.0, SPEED_LIMIT, v_max] {
+    // Speed labels: zero, the limit, and the panel's ends unless they would crowd the limit.
+    let mut speed_labels = vec![-v_max, 0.0, SPEED_LIMIT];
+    if v_max - SPEED_LIMIT > 0.8 {
+        speed_labels.push(v_max);
+    }
+    for v in speed_labels {
         let _ = writeln!(
             svg,
             r##"<text x="{:.1}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
@@ -165,7 +182,7 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
         svg,
         r##"<text x="{:.1}" y="{:.1}" text-anchor="middle">seconds on the wheel clock from {t0:.3} (Unix)</text>"##,
         LEFT + plot_width / 2.0,
-        HEIGHT - 14.0
+        HEIGHT - 10.0
     );
 
     // The wheel log.
