@@ -191,7 +191,12 @@ pub(crate) fn estimate_offset(
         .collect();
     let Some(best) = (0..coarse.len())
         .filter(|&k| coarse[k].1.is_some())
-        .max_by(|&a, &b| coarse[a].1.partial_cmp(&coarse[b].1).expect("finite"))
+        .max_by(|&a, &b| {
+            coarse[a]
+                .1
+                .unwrap_or(f64::NEG_INFINITY)
+                .total_cmp(&coarse[b].1.unwrap_or(f64::NEG_INFINITY))
+        })
     else {
         return Err(AlignError::Estimation(format!(
             "for no offset within ±{window_s:.1} s do the frames overlap the wheel log by half \
@@ -215,7 +220,7 @@ pub(crate) fn estimate_offset(
     let rival = (0..coarse.len())
         .filter(|k| *k < left || *k > right)
         .filter_map(|k| coarse[k].1.map(|r| (coarse[k].0, r)))
-        .max_by(|a, b| a.1.partial_cmp(&b.1).expect("finite"));
+        .max_by(|a, b| a.1.total_cmp(&b.1));
     // Without a rival (one lobe fills the window), the lobe's lower end stands in for it.
     let (rival_offset_s, second_r) =
         rival.unwrap_or_else(|| (coarse[left].0, value(left).min(value(right))));
@@ -246,7 +251,7 @@ pub(crate) fn estimate_offset(
         })
         .collect();
     let fine_best = (0..fine.len())
-        .max_by(|&a, &b| fine[a].1.partial_cmp(&fine[b].1).expect("finite"))
+        .max_by(|&a, &b| fine[a].1.total_cmp(&fine[b].1))
         .unwrap_or(0);
     let mut offset_s = fine.get(fine_best).map_or(centre, |point| point.0);
     let mut peak_r = fine
