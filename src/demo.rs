@@ -102,6 +102,36 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         );
     }
 
+    // Validation of the SHORT sample: its views are a tenth of the 986×653 rendition.
+    let reports = store_path.join("reports");
+    std::fs::create_dir_all(&reports).with_context(|| format!("creating {}", reports.display()))?;
+    let args = crate::validate::ShortArgs {
+        json: false,
+        picture: None,
+        view_sizes: vec!["99x65".into()],
+        mask_levels: None,
+        min_stills: 5,
+        dhash_threshold: 6,
+        jobs,
+    };
+    let report = crate::validate::run_short(&store, &args).await?;
+    let picture = reports.join("coverage.svg");
+    crate::validate::write_picture(&picture, &report)?;
+    println!(
+        "   validation: {} products, {} covered (all 36 views sound), {} findings:",
+        report.products,
+        report.covered,
+        report.findings.len()
+    );
+    let mut codes: BTreeMap<&str, usize> = BTreeMap::new();
+    for finding in &report.findings {
+        *codes.entry(finding.code).or_default() += 1;
+    }
+    for (code, count) in &codes {
+        println!("   {count:>4}  {code}");
+    }
+    println!("   coverage picture: {}", picture.display());
+
     // RSM: the sample journey, aligned with an estimated clock offset.
     println!("curator demo: RSM sample from {}", rsm.display());
     let corridors = crate::journeys::read_corridors_csv(&rsm.join("corridors.csv"))?;
@@ -111,8 +141,6 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         .filter(|p| p.join("journey.toml").is_file())
         .collect();
     journeys.sort();
-    let reports = store_path.join("reports");
-    std::fs::create_dir_all(&reports).with_context(|| format!("creating {}", reports.display()))?;
     for (step, dir) in (6..).zip(&journeys) {
         let name = dir
             .file_name()

@@ -12,6 +12,7 @@ use curator_schema::{Access, Store};
 mod demo;
 mod journeys;
 mod progress;
+mod validate;
 
 /// Exit status when a run finished but rejected some input.
 const EXIT_REJECTED: u8 = 3;
@@ -104,6 +105,14 @@ enum Command {
     /// Stored RSM journeys.
     #[command(subcommand)]
     Journey(JourneyCommand),
+    /// Check what is stored: SHORT coverage, views, masks, duplicates and queries.
+    Validate {
+        /// Explain a finding code and exit.
+        #[arg(long, value_name = "CODE")]
+        explain: Option<String>,
+        #[command(subcommand)]
+        what: Option<ValidateCommand>,
+    },
     /// Figures of what is stored, in the shape of the published tables.
     #[command(subcommand)]
     Stats(StatsCommand),
@@ -161,6 +170,32 @@ enum JourneyCommand {
         /// Draw the alignment plot (SVG) here.
         #[arg(long)]
         plot: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum ValidateCommand {
+    /// SHORT: every product's 3 × 12 grid of model views, view and mask soundness, exact and
+    /// perceptual duplicates (views against views and against queries), and the query checks.
+    /// Exits 3 when a finding blocks a release.
+    Short {
+        #[arg(long)]
+        json: bool,
+        /// Draw the coverage picture (SVG) here.
+        #[arg(long)]
+        picture: Option<PathBuf>,
+        /// An accepted model-view size, WIDTHxHEIGHT (repeatable; default 4928x3264 and 986x653).
+        #[arg(long = "view-size")]
+        view_sizes: Vec<String>,
+        /// Accepted mask grey levels, comma-separated (default 0,255).
+        #[arg(long)]
+        mask_levels: Option<String>,
+        /// Stills requested per volunteer, product and session.
+        #[arg(long, default_value_t = 5)]
+        min_stills: usize,
+        /// Largest Hamming distance of difference hashes that counts as the same picture.
+        #[arg(long, default_value_t = 6)]
+        dhash_threshold: u32,
     },
 }
 
@@ -280,6 +315,39 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             };
             journeys::align(store_path, &args).await
         }
+        Command::Validate { explain, what } => match (explain, what) {
+            (Some(code), _) => validate::explain(&code),
+            (
+                None,
+                Some(ValidateCommand::Short {
+                    json,
+                    picture,
+                    view_sizes,
+                    mask_levels,
+                    min_stills,
+                    dhash_threshold,
+                }),
+            ) => {
+                let store = open(store_path, Access::Write).await?;
+                let args = validate::ShortArgs {
+                    json,
+                    picture,
+                    view_sizes,
+                    mask_levels,
+                    min_stills,
+                    dhash_threshold,
+                    jobs,
+                };
+                let code = validate::short(&store, &args).await;
+                store.close().await;
+                code
+            }
+            (None, None) => {
+                anyhow::bail!(
+                    "say what to validate (`curator validate short`) or give --explain CODE"
+                )
+            }
+        },
         Command::Stats(StatsCommand::Short { json }) => {
             let store = open(store_path, Access::Read).await?;
             let code = stats_short(&store, json).await;

@@ -3,6 +3,7 @@
 //! This crate owns every SQL statement and the on-disk layout of a store. It depends on no
 //! other crate of the workspace, and knows nothing of command lines or HTTP.
 
+mod analysis;
 mod blobs;
 mod journeys;
 mod media;
@@ -11,6 +12,7 @@ mod sha256;
 mod short;
 mod store;
 
+pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
 pub use journeys::{
     BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,

@@ -350,19 +350,29 @@ pub fn model_view_jpeg(view: View, width: u32, height: u32) -> Vec<u8> {
     } else {
         [30.0, 70.0, 190.0]
     };
-    let product: [f64; 3] = std::array::from_fn(|_| 60.0 + colour_rng.unit() * 180.0);
-    let label: [f64; 3] = std::array::from_fn(|_| 40.0 + colour_rng.unit() * 200.0);
-    // The label's stripes move with the rotation so that views of one product differ.
-    let phase = f64::from(view.rotation) / 12.0;
+    let product: [f64; 3] = std::array::from_fn(|_| 70.0 + colour_rng.unit() * 100.0);
+    // The print's colours differ from the packet's in brightness too, as a label's do, so that
+    // faces stay apart in grey, where perceptual hashes look.
+    let label: [f64; 3] = product.map(|channel| 0.3 * channel + 178.0);
+    let ink: [f64; 3] = product.map(|channel| 0.25 * channel);
+    // Each view shows another face of the packet: a coarse 4 × 4 print whose blocks take the
+    // product's three colours in an order drawn from the view. Views of one product then differ
+    // as much as the faces of a real box do, so that a perceptual hash tells them apart.
+    let mut face_rng = Rng::new(view.seed() ^ 0x5EED_FACE);
+    let face: Vec<[f64; 3]> = (0..16)
+        .map(|_| match face_rng.below(3) {
+            0 => product,
+            1 => label,
+            _ => ink,
+        })
+        .collect();
     let mut image = RgbImage::new(width, height);
     for (x, y, pixel) in image.enumerate_pixels_mut() {
         let colour = if ellipse.contains(x, y) {
-            let u = (f64::from(x) + 0.5 - ellipse.cx) / ellipse.rx;
-            if ((u + 1.0) * 2.0 + phase).fract() < 0.3 {
-                label
-            } else {
-                product
-            }
+            let u = (f64::from(x) + 0.5 - (ellipse.cx - ellipse.rx)) / (2.0 * ellipse.rx);
+            let v = (f64::from(y) + 0.5 - (ellipse.cy - ellipse.ry)) / (2.0 * ellipse.ry);
+            let block = (u * 4.0).clamp(0.0, 3.0) as usize + 4 * (v * 4.0).clamp(0.0, 3.0) as usize;
+            face[block]
         } else {
             // Studio lights make the cloth brighter towards the top.
             let shade = 1.1 - 0.3 * f64::from(y) / f64::from(height.max(1));

@@ -6,3 +6,4 @@ mod inspect;
 mod journey;
 mod stats;
 mod support;
+mod validate;

@@ -4,4 +4,5 @@
 //! records through `curator-schema` types and never changes what ingest stored.
 
 pub mod journey_plot;
+pub mod short;
 pub mod short_stats;

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# SHORT validation benchmark: 3,600 model views at the 986×653 rendition with their masks (100
+# generated products) and 10,000 generated phone-sized query stills are ingested, then
+# `curator validate short` runs cold (every blob's pixels analysed), and again after one view
+# changed (only that blob is analysed; the checks run over everything).
+#
+# usage: bench/validate.sh [--work DIR] [--no-build]
+#   --work DIR   keep generated files in DIR and reuse them on the next run
+#   --no-build   use the release binaries already built
+#
+# Targets on a 2-core machine: under 30 s cold, under 1 s after one change.
+set -euo pipefail
+
+work=""
+build=1
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --work) work="${2:?--work needs a folder}"; shift 2 ;;
+        --no-build) build=0; shift ;;
+        -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "bench/validate.sh: unknown argument $1 (try --help)" >&2; exit 2 ;;
+    esac
+done
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+target_dir="${CARGO_TARGET_DIR:-$root/target}"
+curator="$target_dir/release/curator"
+testdata="$target_dir/release/curator-testdata"
+if [[ $build -eq 1 ]]; then
+    (cd "$root" && cargo build --release -q -p curator -p curator-testdata)
+fi
+if [[ -z "$work" ]]; then
+    work="$(mktemp -d /tmp/curator-validate-bench.XXXXXX)"
+    trap 'rm -rf "$work"' EXIT
+fi
+mkdir -p "$work"
+now() { date +%s.%N; }
+elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
+
+if [[ ! -d "$work/models/prd100" ]]; then
+    echo "generating 100 products × 36 views at 986×653 with masks"
+    "$testdata" models --products 1-100 --width 986 --height 653 --out "$work/models" >/dev/null
+fi
+if [[ ! -f "$work/products.csv" || ! -d "$work/queries" ]]; then
+    echo "generating 10,000 query stills"
+    "$testdata" phone-jpegs --count 10000 --out "$work/queries" --products "$work/products-30.csv" >/dev/null
+    python3 - "$work/products.csv" <<'PY'
+import sys
+with open(sys.argv[1], "w") as out:
+    out.write("product_id,name,first_release\n")
+    for n in range(1, 101):
+        out.write(f"prd{n:03},Product {n:03},{'SHORT-30' if n <= 30 else 'SHORT-100'}\n")
+PY
+fi
+rm -rf "$work/store"
+"$curator" --store "$work/store" init >/dev/null
+"$curator" --store "$work/store" ingest products "$work/products.csv" >/dev/null
+t0=$(now)
+"$curator" --store "$work/store" ingest models "$work/models" >/dev/null
+"$curator" --store "$work/store" ingest queries "$work/queries" >/dev/null || true
+t1=$(now)
+"$curator" --store "$work/store" validate short --json >"$work/cold.json" || true
+t2=$(now)
+# One view changes: the same picture saved again is new bytes, so one new blob to analyse.
+python3 - "$work/models/prd050/prd050_e2_r06.jpg" <<'PY'
+import sys
+path = sys.argv[1]
+data = open(path, "rb").read()
+# Append a JPEG comment segment after SOI: different bytes, same picture.
+open(path, "wb").write(data[:2] + b"\xff\xfe\x00\x08changed" + data[2:])
+PY
+"$curator" --store "$work/store" ingest models "$work/models" >/dev/null || true
+t3=$(now)
+"$curator" --store "$work/store" validate short --json >"$work/warm.json" || true
+t4=$(now)
+findings=$(python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print(r['products'], 'products,', r['covered'], 'covered,', len(r['findings']), 'findings')" "$work/cold.json")
+
+printf '%-52s %10s\n' "step" "seconds"
+printf '%-52s %10s\n' "ingest 7,200 model files and 10,000 queries" "$(elapsed "$t0" "$t1")"
+printf '%-52s %10s\n' "validate short, cold ($findings)" "$(elapsed "$t1" "$t2")"
+printf '%-52s %10s\n' "validate short after one view changed" "$(elapsed "$t3" "$t4")"
+awk -v c="$(elapsed "$t1" "$t2")" -v w="$(elapsed "$t3" "$t4")" 'BEGIN {
+    printf "targets: cold under 30 s: %s; after one change under 1 s: %s\n",
+        (c < 30 ? "met" : "MISSED"), (w < 1 ? "met" : "MISSED") }'

@@ -1,0 +1,539 @@
+//! Pixel-level analysis of one blob (SPEC §2): whether a model view, mask or query still
+//! decodes, its pixel size, a perceptual hash of pictures and the statistics of masks.
+//!
+//! A blob's bytes never change, so its analysis is computed once and cached in the store
+//! ([`BlobAnalysis`]); [`analyse_pending`] only decodes blobs without an analysis of
+//! [`ANALYSIS_VERSION`]. Bump the version whenever what [`analyse`] computes changes, so that
+//! stores re-analyse.
+
+use std::io::Cursor;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use image::imageops::{FilterType, resize};
+use image::{ImageError, ImageReader, Limits};
+use serde::Serialize;
+
+use curator_schema::{AnalysisKind, BlobAnalysis, MaskStats, Sha256, Store, StoreError};
+
+/// The version of what [`analyse`] computes, stored with each analysis.
+pub const ANALYSIS_VERSION: u32 = 2;
+
+/// Largest width or height decoded. SHORT's largest pictures are 4928 × 3264; the default
+/// `Limits` of the image crate cap memory but not dimensions, so a header claiming an absurd
+/// size would otherwise be trusted up to the allocation cap.
+const MAX_SIDE: u32 = 20_000;
+
+/// Largest allocation a decoder may make (the image crate's own default, stated explicitly).
+const MAX_ALLOC: u64 = 512 * 1024 * 1024;
+
+/// Analyses saved per transaction: large enough to be quick, small enough that an interrupted
+/// run keeps most of its work.
+const SAVE_BATCH: usize = 500;
+
+/// Analyses one blob's bytes. Never panics: anything that stops decoding (a truncated or corrupt
+/// file, an unknown format, a size beyond the limits) gives `decoded: false` and a reason.
+pub fn analyse(sha256: Sha256, bytes: &[u8], kind: AnalysisKind) -> BlobAnalysis {
+    let mut out = BlobAnalysis {
+        sha256,
+        version: ANALYSIS_VERSION,
+        kind,
+        decoded: false,
+        error: None,
+        width: None,
+        height: None,
+        dhash: None,
+        thumbnail: None,
+        mask: None,
+    };
+    // Decoders are written for untrusted input, but a panic in one must not take down a
+    // validation run over thousands of files.
+    let result = catch_unwind(AssertUnwindSafe(|| analyse_pixels(bytes, kind)));
+    match result {
+        Ok(Ok(pixels)) => {
+            out.decoded = true;
+            out.width = Some(pixels.width);
+            out.height = Some(pixels.height);
+            out.dhash = pixels.dhash;
+            out.thumbnail = pixels.thumbnail;
+            out.mask = pixels.mask;
+        }
+        Ok(Err(reason)) => out.error = Some(reason),
+        Err(_) => out.error = Some("the image decoder failed unexpectedly".to_owned()),
+    }
+    out
+}
+
+/// The Hamming distance between two difference hashes: how many of the 64 bits differ.
+pub fn hamming(a: u64, b: u64) -> u32 {
+    (a ^ b).count_ones()
+}
+
+/// What a successful decode yields.
+struct Pixels {
+    width: u32,
+    height: u32,
+    dhash: Option<u64>,
+    thumbnail: Option<Vec<u8>>,
+    mask: Option<MaskStats>,
+}
+
+fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, String> {
+    let mut reader = ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("the image cannot be read: {}", lower_first(&e.to_string())))?;
+    if reader.format().is_none() {
+        return Err("the file is not a recognised image format".to_owned());
+    }
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    limits.max_alloc = Some(MAX_ALLOC);
+    reader.limits(limits);
+    let is_jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
+    let image = reader.decode().map_err(|e| decode_reason(&e))?;
+    // The JPEG decoder is lenient: a file cut short decodes, with the missing part filled in.
+    // A complete JPEG ends with the end-of-image marker, so its absence means truncation.
+    if is_jpeg && !ends_with_jpeg_eoi(bytes) {
+        return Err("the jpeg is truncated: it has no end-of-image marker".to_owned());
+    }
+    let (width, height) = (image.width(), image.height());
+    if width == 0 || height == 0 {
+        return Err("the image has no pixels".to_owned());
+    }
+    Ok(match kind {
+        AnalysisKind::Picture => {
+            let grey = shrink_for_hash(&image).to_luma8();
+            Pixels {
+                width,
+                height,
+                dhash: Some(dhash(&grey)),
+                thumbnail: Some(thumbnail(&grey)),
+                mask: None,
+            }
+        }
+        AnalysisKind::Mask => Pixels {
+            width,
+            height,
+            dhash: None,
+            thumbnail: None,
+            // An 8-bit grey PNG is moved, not copied.
+            mask: Some(mask_stats(&image.into_luma8())),
+        },
+    })
+}
+
+/// Whether an end-of-image marker (FF D9) follows the last start-of-scan marker (FF DA). Neither
+/// pair can occur inside entropy-coded data (an FF there is stuffed or a restart marker), and
+/// looking after the last scan rather than at the very end keeps files with a trailer appended
+/// after the image (some phones add one) from counting as truncated.
+fn ends_with_jpeg_eoi(bytes: &[u8]) -> bool {
+    let last_scan = bytes
+        .windows(2)
+        .rposition(|w| w == [0xFF, 0xDA])
+        .unwrap_or(0);
+    bytes[last_scan..].windows(2).any(|w| w == [0xFF, 0xD9])
+}
+
+/// A clear lower-case reason for a decoding failure.
+fn decode_reason(error: &ImageError) -> String {
+    match error {
+        ImageError::Limits(_) => format!(
+            "the image is beyond the decoding limits ({MAX_SIDE} pixels a side, {} MiB)",
+            MAX_ALLOC / (1024 * 1024)
+        ),
+        ImageError::Unsupported(e) => {
+            format!(
+                "the image format is not supported: {}",
+                lower_first(&e.to_string())
+            )
+        }
+        ImageError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "the image is truncated".to_owned()
+        }
+        other => format!(
+            "the pixels do not decode: {}",
+            lower_first(&other.to_string())
+        ),
+    }
+}
+
+/// Library messages start with a capital and may end with a period; ours do neither.
+fn lower_first(message: &str) -> String {
+    let message = message.trim().trim_end_matches('.');
+    let mut chars = message.chars();
+    match chars.next() {
+        Some(first) => first.to_lowercase().chain(chars).collect(),
+        None => String::new(),
+    }
+}
+
+/// Size a picture is box-averaged down to before the hash's own resize.
+const HASH_PRESHRINK: (u32, u32) = (9 * 16, 8 * 16);
+
+/// Shrinks a large picture by area averaging before it is made grey: on a 4928 × 3264 view,
+/// converting every pixel to grey and resizing it with a wide triangle filter cost more than
+/// the decode itself. Grey is a weighted sum of the channels and averaging is linear, so this
+/// gives the same hash up to rounding.
+fn shrink_for_hash(image: &image::DynamicImage) -> std::borrow::Cow<'_, image::DynamicImage> {
+    let (w, h) = HASH_PRESHRINK;
+    if image.width() <= w * 2 || image.height() <= h * 2 {
+        return std::borrow::Cow::Borrowed(image);
+    }
+    std::borrow::Cow::Owned(image.thumbnail_exact(w, h))
+}
+
+/// Side of the grey thumbnail kept to confirm a perceptual match.
+pub const THUMBNAIL_SIDE: u32 = 16;
+
+/// The grey picture shrunk to 16 × 16. Two pictures whose hashes are close are only the same
+/// picture when these also agree: the hash alone cannot tell the faces of one product on a
+/// turntable apart, whose outlines against the same cloth are alike.
+fn thumbnail(grey: &image::GrayImage) -> Vec<u8> {
+    resize(grey, THUMBNAIL_SIDE, THUMBNAIL_SIDE, FilterType::Triangle).into_raw()
+}
+
+/// Root-mean-square difference of two thumbnails, in grey levels (`None` when sizes differ).
+/// The square weighs a few strongly different pixels (another face of a packet) above many
+/// slightly different ones (the noise of re-encoding or resizing).
+pub fn thumbnail_difference(a: &[u8], b: &[u8]) -> Option<f64> {
+    (a.len() == b.len() && !a.is_empty()).then(|| {
+        let sum: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| f64::from(x.abs_diff(*y)).powi(2))
+            .sum();
+        (sum / a.len() as f64).sqrt()
+    })
+}
+
+/// The 64-bit difference hash: the grey picture shrunk to 9 × 8, one bit per horizontal pair of
+/// neighbours, set when brightness rises to the right. It survives re-encoding and resizing,
+/// which is what finding the same picture under two names needs.
+fn dhash(grey: &image::GrayImage) -> u64 {
+    let small = resize(grey, 9, 8, FilterType::Triangle);
+    let mut hash = 0u64;
+    for row in 0..8 {
+        for col in 0..8 {
+            let left = small.get_pixel(col, row).0[0];
+            let right = small.get_pixel(col + 1, row).0[0];
+            if left < right {
+                hash |= 1 << (row * 8 + col);
+            }
+        }
+    }
+    hash
+}
+
+/// Grey levels, object pixels, bounding box and touched edges of a mask (object = not 0).
+fn mask_stats(grey: &image::GrayImage) -> MaskStats {
+    let (width, height) = grey.dimensions();
+    let mut seen = [false; 256];
+    let mut object_pixels = 0u64;
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+    for (x, y, pixel) in grey.enumerate_pixels() {
+        let level = pixel.0[0];
+        seen[usize::from(level)] = true;
+        if level != 0 {
+            object_pixels += 1;
+            x0 = x0.min(x);
+            y0 = y0.min(y);
+            x1 = x1.max(x);
+            y1 = y1.max(y);
+        }
+    }
+    let levels = (0..=255u8).filter(|&l| seen[usize::from(l)]).collect();
+    let bbox = (object_pixels > 0).then_some((x0, y0, x1, y1));
+    let mut edges = String::new();
+    if let Some((x0, y0, x1, y1)) = bbox {
+        for (letter, touches) in [
+            ('t', y0 == 0),
+            ('b', y1 == height - 1),
+            ('l', x0 == 0),
+            ('r', x1 == width - 1),
+        ] {
+            if touches {
+                edges.push(letter);
+            }
+        }
+    }
+    MaskStats {
+        levels,
+        object_pixels,
+        bbox,
+        edges,
+    }
+}
+
+/// The outcome of [`analyse_pending`].
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct AnalysisRun {
+    /// Blobs analysed in this run (including those that did not decode or could not be read).
+    pub analysed: usize,
+    /// Blobs whose stored file could not be read, with the reason. They are also saved as
+    /// undecoded analyses, so validation reports them.
+    pub failed_to_read: Vec<(Sha256, String)>,
+    /// Analyses of the current version already in the store before this run. Counted over the
+    /// whole analysis table, so a blob no longer used by any asset still counts.
+    pub cached: usize,
+}
+
+/// Analyses every model view, mask and query still without a current analysis, on `jobs`
+/// threads, and saves the results in batches. Each worker holds one decoded image at a time.
+pub async fn analyse_pending(store: &Store, jobs: usize) -> Result<AnalysisRun, StoreError> {
+    let cached = store
+        .analyses()
+        .await?
+        .values()
+        .filter(|a| a.version >= ANALYSIS_VERSION)
+        .count();
+    let pending = store.blobs_to_analyse(ANALYSIS_VERSION).await?;
+    let mut run = AnalysisRun {
+        cached,
+        ..AnalysisRun::default()
+    };
+    if pending.is_empty() {
+        return Ok(run);
+    }
+    let jobs = jobs.clamp(1, pending.len());
+    let blobs = store.blobs().clone();
+    // A bounded channel keeps workers from running far ahead of the saving.
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<(BlobAnalysis, Option<String>)>(SAVE_BATCH * 2);
+    let workers = tokio::task::spawn_blocking(move || {
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|scope| {
+            for _ in 0..jobs {
+                let tx = tx.clone();
+                let (next, pending, blobs) = (&next, &pending, &blobs);
+                scope.spawn(move || {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(&(sha, kind)) = pending.get(i) else {
+                            break;
+                        };
+                        let path = blobs.path_for(&sha);
+                        let message = match std::fs::read(&path) {
+                            Ok(bytes) => (analyse(sha, &bytes, kind), None),
+                            Err(e) => {
+                                let reason = format!("the stored blob cannot be read: {e}");
+                                let mut a = analyse(sha, &[], kind);
+                                a.error = Some(reason.clone());
+                                (a, Some(reason))
+                            }
+                        };
+                        // The receiver is gone only when saving failed; stop then.
+                        if tx.blocking_send(message).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+        });
+    });
+    let mut batch = Vec::with_capacity(SAVE_BATCH);
+    while let Some((analysis, read_error)) = rx.recv().await {
+        if let Some(reason) = read_error {
+            tracing::warn!(sha256 = %analysis.sha256.to_hex(), %reason, "blob not analysed");
+            run.failed_to_read.push((analysis.sha256, reason));
+        }
+        batch.push(analysis);
+        run.analysed += 1;
+        if batch.len() >= SAVE_BATCH {
+            store.save_analyses(&batch).await?;
+            batch.clear();
+        }
+    }
+    if !batch.is_empty() {
+        store.save_analyses(&batch).await?;
+    }
+    workers.await.map_err(|e| StoreError::Io {
+        action: "analysing the blobs of",
+        path: store.root().to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    Ok(run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::{DynamicImage, GrayImage, ImageFormat, Luma};
+
+    fn sha(bytes: &[u8]) -> Sha256 {
+        Sha256::of_bytes(bytes)
+    }
+
+    fn picture(bytes: &[u8]) -> BlobAnalysis {
+        analyse(sha(bytes), bytes, AnalysisKind::Picture)
+    }
+
+    fn mask(bytes: &[u8]) -> BlobAnalysis {
+        analyse(sha(bytes), bytes, AnalysisKind::Mask)
+    }
+
+    fn png(image: &GrayImage) -> Vec<u8> {
+        let mut out = Cursor::new(Vec::new());
+        image.write_to(&mut out, ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn dhash_survives_reencoding_and_resizing_but_not_another_picture() {
+        let original = curator_testdata::jpeg_with_exif(640, 480, 7, 90, None);
+        let a = picture(&original);
+        assert!(a.decoded, "{:?}", a.error);
+        assert_eq!((a.width, a.height), (Some(640), Some(480)));
+
+        let decoded = image::load_from_memory(&original).unwrap();
+        let half = decoded.resize_exact(320, 240, FilterType::Triangle);
+        let mut reencoded = Cursor::new(Vec::new());
+        half.write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(
+            &mut reencoded,
+            60,
+        ))
+        .unwrap();
+        let b = picture(&reencoded.into_inner());
+        assert!(b.decoded, "{:?}", b.error);
+        assert_eq!(b.width, Some(320));
+        let near = hamming(a.dhash.unwrap(), b.dhash.unwrap());
+        assert!(near <= 6, "same picture at distance {near}");
+
+        let other = picture(&curator_testdata::jpeg_with_exif(640, 480, 8, 90, None));
+        let far = hamming(a.dhash.unwrap(), other.dhash.unwrap());
+        assert!(far > 20, "different pictures at distance {far}");
+        assert!(a.mask.is_none());
+    }
+
+    #[test]
+    fn preshrinking_keeps_the_hash() {
+        let bytes = curator_testdata::jpeg_with_exif(1200, 800, 11, 90, None);
+        let image = image::load_from_memory(&bytes).unwrap();
+        let direct = dhash(&image.to_luma8());
+        let shrunk = picture(&bytes).dhash.unwrap();
+        assert!(
+            hamming(direct, shrunk) <= 2,
+            "{direct:016x} vs {shrunk:016x}"
+        );
+    }
+
+    #[test]
+    fn hamming_counts_differing_bits() {
+        assert_eq!(hamming(0, 0), 0);
+        assert_eq!(hamming(0, u64::MAX), 64);
+        assert_eq!(hamming(0b1010, 0b0110), 2);
+    }
+
+    #[test]
+    fn generated_mask_is_binary_and_inside_the_frame() {
+        let a = mask(&curator_testdata::mask_png(200, 150, 3));
+        assert!(a.decoded, "{:?}", a.error);
+        assert_eq!((a.width, a.height), (Some(200), Some(150)));
+        assert!(a.dhash.is_none());
+        let m = a.mask.unwrap();
+        assert_eq!(m.levels, vec![0, 255]);
+        let (x0, y0, x1, y1) = m.bbox.unwrap();
+        assert!(x0 > 0 && y0 > 0 && x1 < 199 && y1 < 149, "{:?}", m.bbox);
+        assert!(m.object_pixels > 0);
+        assert_eq!(m.edges, "");
+    }
+
+    #[test]
+    fn full_empty_and_grey_masks() {
+        let white = mask(&png(&GrayImage::from_pixel(40, 30, Luma([255]))))
+            .mask
+            .unwrap();
+        assert_eq!(white.edges, "tblr");
+        assert_eq!(white.bbox, Some((0, 0, 39, 29)));
+        assert_eq!(white.object_pixels, 1200);
+        assert_eq!(white.levels, vec![255]);
+
+        let black = mask(&png(&GrayImage::new(40, 30))).mask.unwrap();
+        assert_eq!(black.object_pixels, 0);
+        assert_eq!(black.bbox, None);
+        assert_eq!(black.edges, "");
+        assert_eq!(black.levels, vec![0]);
+
+        let mut grey = GrayImage::new(40, 30);
+        grey.put_pixel(10, 0, Luma([128]));
+        grey.put_pixel(39, 12, Luma([255]));
+        let grey = mask(&png(&grey)).mask.unwrap();
+        assert_eq!(grey.levels, vec![0, 128, 255]);
+        assert_eq!(grey.object_pixels, 2);
+        assert_eq!(grey.bbox, Some((10, 0, 39, 12)));
+        assert_eq!(grey.edges, "tr");
+    }
+
+    #[test]
+    fn colour_mask_is_read_as_grey() {
+        let rgb = DynamicImage::ImageLuma8(GrayImage::from_pixel(8, 8, Luma([255]))).to_rgb8();
+        let mut out = Cursor::new(Vec::new());
+        rgb.write_to(&mut out, ImageFormat::Png).unwrap();
+        let m = mask(&out.into_inner()).mask.unwrap();
+        assert_eq!(m.levels, vec![255]);
+    }
+
+    #[test]
+    fn truncated_and_garbage_bytes_do_not_decode() {
+        let jpeg = curator_testdata::jpeg_with_exif(320, 240, 1, 90, None);
+        let cut = picture(&jpeg[..jpeg.len() / 2]);
+        assert!(!cut.decoded);
+        let reason = cut.error.unwrap();
+        assert!(!reason.is_empty() && !reason.ends_with('.'), "{reason}");
+        assert_eq!(reason, reason.to_lowercase());
+
+        let png_bytes = curator_testdata::mask_png(64, 48, 1);
+        let cut = mask(&png_bytes[..png_bytes.len() / 2]);
+        assert!(!cut.decoded);
+        assert!(cut.error.is_some());
+        assert!(cut.mask.is_none());
+
+        let garbage = picture(b"this is not an image at all, just some text");
+        assert!(!garbage.decoded);
+        assert_eq!(
+            garbage.error.as_deref(),
+            Some("the file is not a recognised image format")
+        );
+        let empty = picture(&[]);
+        assert!(!empty.decoded);
+    }
+
+    #[test]
+    fn absurd_dimensions_are_refused_without_allocating() {
+        // A PNG header claiming 60000 × 60000 pixels.
+        let mut bytes = png(&GrayImage::new(1, 1));
+        bytes[16..20].copy_from_slice(&60_000u32.to_be_bytes());
+        bytes[20..24].copy_from_slice(&60_000u32.to_be_bytes());
+        // Fix the IHDR checksum so that the limit, not the checksum, is what refuses it.
+        let crc = crc32(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        let a = picture(&bytes);
+        assert!(!a.decoded);
+        let reason = a.error.unwrap();
+        assert!(reason.contains("limits"), "{reason}");
+    }
+
+    fn crc32(data: &[u8]) -> u32 {
+        let mut crc = 0xFFFF_FFFFu32;
+        for &byte in data {
+            crc ^= u32::from(byte);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+
+    #[tokio::test]
+    async fn nothing_pending_in_an_empty_store() {
+        let dir = tempfile::tempdir().unwrap();
+        let (store, _) = Store::init(dir.path()).await.unwrap();
+        let run = analyse_pending(&store, 4).await.unwrap();
+        assert_eq!(run.analysed, 0);
+        assert_eq!(run.cached, 0);
+        assert!(run.failed_to_read.is_empty());
+    }
+}

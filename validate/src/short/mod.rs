@@ -1,0 +1,129 @@
+//! SHORT validation (SPEC §2): the 36-view coverage grid of every product, the soundness of
+//! views and masks, exact and perceptual duplicates, and the query checks; and the coverage
+//! picture. Pixel-level facts come from [`analyse`], cached per blob in the store, so that a
+//! run only decodes what is new.
+
+pub mod analyse;
+pub mod checks;
+pub mod codes;
+pub mod picture;
+
+use serde::Serialize;
+
+use curator_schema::{AssetRecord, Product};
+
+/// Everything validation looks at, read from the store.
+#[derive(Debug, Clone, Default)]
+pub struct ShortInventory {
+    /// The product catalogue.
+    pub products: Vec<Product>,
+    /// Every SHORT record: model views, masks, query stills and videos.
+    pub records: Vec<AssetRecord>,
+}
+
+/// Settings a maintainer may change.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShortConfig {
+    /// Accepted pixel sizes of a model view (width, height): the full size and the rendition.
+    pub view_sizes: Vec<(u32, u32)>,
+    /// Accepted grey levels of a mask.
+    pub mask_levels: Vec<u8>,
+    /// Stills requested per volunteer, product and session.
+    pub min_stills: usize,
+    /// Largest Hamming distance between difference hashes that counts as the same picture.
+    pub dhash_threshold: u32,
+    /// The published range of query resolutions: smallest and largest (width, height), either
+    /// orientation.
+    pub query_min: (u32, u32),
+    pub query_max: (u32, u32),
+}
+
+impl Default for ShortConfig {
+    fn default() -> Self {
+        Self {
+            view_sizes: vec![(4928, 3264), (986, 653)],
+            mask_levels: vec![0, 255],
+            min_stills: 5,
+            dhash_threshold: 6,
+            query_min: (320, 240),
+            query_max: (3264, 2448),
+        }
+    }
+}
+
+/// How much a finding matters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    /// Blocks a release.
+    Error,
+    /// Listed for review.
+    Warning,
+}
+
+/// One thing validation found, with a stable kebab-case code (see [`codes::FINDING_CODES`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Finding {
+    pub code: &'static str,
+    pub severity: Severity,
+    pub product_id: Option<String>,
+    pub elevation_cm: Option<u16>,
+    pub rotation_deg: Option<u16>,
+    /// The record's path as ingested, when the finding is about one file.
+    pub path: Option<String>,
+    pub message: String,
+}
+
+/// The state of one cell of a product's 3 × 12 grid, as the picture colours it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CellState {
+    /// Exactly one view, sound, with a sound mask.
+    Sound,
+    Missing,
+    /// Two or more files claim the cell.
+    Duplicate,
+    /// The view is sound but its mask is missing or bad.
+    BadMask,
+    /// The view's pixel size is not an accepted one.
+    WrongSize,
+    /// Another problem with the view (unreadable, other camera, a duplicate of another cell's
+    /// picture, ...).
+    Unsound,
+}
+
+/// The published training subsets a product can supply.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Subsets {
+    /// TS1: all 36 views.
+    pub ts1: bool,
+    /// TS2: the 18 views every 60° at all three elevations.
+    pub ts2: bool,
+    /// TS3: the 12 rotations at one elevation; the elevations (cm) that have them all.
+    pub ts3_elevations_cm: Vec<u16>,
+}
+
+/// One product's grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProductCoverage {
+    pub product_id: String,
+    pub first_release: String,
+    /// `cells[e][r]`: elevation index 0..3 (17, 47, 68 cm), rotation index 0..12 (× 30°).
+    pub cells: [[CellState; 12]; 3],
+    /// All 36 cells sound.
+    pub covered: bool,
+    pub subsets: Subsets,
+}
+
+/// The outcome of `validate short`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShortReport {
+    /// Products in the catalogue.
+    pub products: usize,
+    /// Products whose 36 cells are all sound.
+    pub covered: usize,
+    pub findings: Vec<Finding>,
+    pub coverage: Vec<ProductCoverage>,
+    /// The settings the checks ran with (the perceptual threshold among them).
+    pub config: ShortConfig,
+}
