@@ -21,8 +21,18 @@ pub struct ShortArgs {
     pub jobs: usize,
 }
 
-/// `curator validate --explain CODE`.
+/// `curator validate --explain CODE` (or `all`).
 pub fn explain(code: &str) -> Result<ExitCode> {
+    if code == "all" {
+        for (code, severity, text) in short::codes::FINDING_CODES {
+            let severity = match severity {
+                Severity::Error => "error",
+                Severity::Warning => "warning",
+            };
+            println!("{code} ({severity})\n  {text}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     match short::codes::explain(code) {
         Some((severity, text)) => {
             let severity = match severity {
