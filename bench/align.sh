@@ -11,30 +11,8 @@
 # Target: aligning all 60 journeys in under 5 s on a 2-core machine.
 set -euo pipefail
 
-work=""
-build=1
-while [[ $# -gt 0 ]]; do
-    case "$1" in
-        --work) work="${2:?--work needs a folder}"; shift 2 ;;
-        --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
-        *) echo "bench/align.sh: unknown argument $1 (try --help)" >&2; exit 2 ;;
-    esac
-done
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-target_dir="${CARGO_TARGET_DIR:-$root/target}"
-curator="$target_dir/release/curator"
-testdata="$target_dir/release/curator-testdata"
-if [[ $build -eq 1 ]]; then
-    (cd "$root" && cargo build --release -q -p curator -p curator-testdata)
-fi
-if [[ -z "$work" ]]; then
-    work="$(mktemp -d /tmp/curator-align-bench.XXXXXX)"
-    trap 'rm -rf "$work"' EXIT
-fi
-mkdir -p "$work"
-now() { date +%s.%N; }
-elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
+# shellcheck source=bench/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 if [[ ! -f "$work/journeys/truth.csv" ]]; then
     echo "generating 60 journeys into $work/journeys"
