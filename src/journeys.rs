@@ -98,7 +98,7 @@ struct JourneyRejection {
 }
 
 #[derive(Debug, Default, Serialize)]
-struct JourneySummary {
+struct JourneyIngestSummary {
     added: usize,
     duplicates: usize,
     journeys: Vec<journey::JourneyOutcome>,
@@ -108,7 +108,7 @@ struct JourneySummary {
 /// `curator ingest journey DIR...`: each folder whole or not at all; a bad one is reported and
 /// the others still go in.
 pub async fn ingest_journeys(store: &Store, dirs: &[PathBuf], json: bool) -> Result<ExitCode> {
-    let mut summary = JourneySummary::default();
+    let mut summary = JourneyIngestSummary::default();
     for dir in dirs {
         match journey::ingest_journey(store, dir).await {
             Ok(outcome) => {
@@ -231,6 +231,15 @@ fn loaded_from_folder(folder: JourneyFolder, need_motion: bool) -> Result<Loaded
     })
 }
 
+/// The name a value serialises to (`"estimated"`, `"before-log"`, `"warning"`): the report's
+/// words, taken from the one place that defines them.
+fn serde_name<T: Serialize>(value: &T) -> String {
+    serde_json::to_value(value)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
 /// The JSON report of `curator align`.
 #[derive(Debug, Serialize)]
 struct AlignReport<'a> {
@@ -294,13 +303,6 @@ async fn corridor_lengths(store: Option<&Store>, args: &AlignArgs) -> Result<Has
         corridors.extend(read_corridors_csv(path)?);
     }
     Ok(corridors)
-}
-
-fn source_text(alignment: &Alignment) -> String {
-    serde_json::to_value(alignment.offset_source)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
 }
 
 /// `curator align JOURNEY`: a stored journey's id (the result is stored too), or a folder.
@@ -393,7 +395,7 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
     eprintln!(
         "offset {:.3} s ({}, confidence {:.2}), drift {:.1} ppm, scale {:.4}; {} of {} frames placed; {} findings",
         alignment.offset_s,
-        source_text(&alignment),
+        serde_name(&alignment.offset_source),
         alignment.confidence,
         alignment.drift_ppm,
         alignment.scale,
@@ -408,7 +410,7 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
     for finding in &alignment.findings {
         eprintln!(
             "  {} {}: {}",
-            severity_text(finding.severity),
+            serde_name(&finding.severity),
             finding.code,
             finding.message
         );
@@ -452,7 +454,7 @@ async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
                     corridor: summary.corridor,
                     pass: summary.pass,
                     offset_s: Some(alignment.offset_s),
-                    offset_source: Some(source_text(&alignment)),
+                    offset_source: Some(serde_name(&alignment.offset_source)),
                     confidence: Some(alignment.confidence),
                     frames: alignment.frames.len(),
                     placed: alignment
@@ -519,27 +521,10 @@ async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
     Ok(crate::exit_for(failed == 0))
 }
 
-fn status_text(status: FrameStatus) -> String {
-    serde_json::to_value(status)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
-}
-
-fn severity_text(severity: Severity) -> String {
-    serde_json::to_value(severity)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
-}
-
 fn to_stored(alignment: &Alignment) -> StoredAlignment {
     StoredAlignment {
         offset_s: alignment.offset_s,
-        offset_source: serde_json::to_value(alignment.offset_source)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default(),
+        offset_source: serde_name(&alignment.offset_source),
         drift_ppm: alignment.drift_ppm,
         confidence: alignment.confidence,
         scale: alignment.scale,
@@ -555,7 +540,7 @@ fn to_stored(alignment: &Alignment) -> StoredAlignment {
                         position_m: f.position_m,
                         uncertainty_m: f.uncertainty_m,
                     },
-                    status_text(f.status),
+                    serde_name(&f.status),
                 )
             })
             .collect(),
@@ -564,7 +549,7 @@ fn to_stored(alignment: &Alignment) -> StoredAlignment {
             .iter()
             .map(|f| StoredFinding {
                 code: f.code.to_string(),
-                severity: severity_text(f.severity),
+                severity: serde_name(&f.severity),
                 message: f.message.clone(),
                 first_frame: f.first_frame,
                 last_frame: f.last_frame,
@@ -596,7 +581,7 @@ fn write_csv(out: &mut dyn Write, alignment: &Alignment) -> io::Result<()> {
             frame.t_wheel_unix_s,
             optional(frame.position_m),
             optional(frame.uncertainty_m),
-            status_text(frame.status)
+            serde_name(&frame.status)
         )?;
     }
     Ok(())

@@ -25,11 +25,7 @@ pub struct ShortArgs {
 pub fn explain(code: &str) -> Result<ExitCode> {
     if code == "all" {
         for (code, severity, text) in short::codes::FINDING_CODES {
-            let severity = match severity {
-                Severity::Error => "error",
-                Severity::Warning => "warning",
-            };
-            println!("{code} ({severity})\n  {text}");
+            println!("{code} ({})\n  {text}", severity.as_str());
         }
         return Ok(ExitCode::SUCCESS);
     }
@@ -174,11 +170,7 @@ fn print_report(report: &ShortReport, picture: Option<&Path>) {
             .1 += 1;
     }
     for (code, (severity, count)) in &by_code {
-        let severity = match severity {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-        };
-        println!("  {count:>6}  {severity:<7}  {code}");
+        println!("  {count:>6}  {:<7}  {code}", severity.as_str());
     }
     for finding in &report.findings {
         let cell = match (finding.elevation_cm, finding.rotation_deg) {

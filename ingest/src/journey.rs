@@ -543,7 +543,8 @@ fn published_rendition(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>), 
     let image = image::load_from_memory(bytes)
         .map_err(|e| invalid(path, format!("cannot decode the frame: {e}")))?;
     let is_jpeg = bytes.starts_with(&[0xFF, 0xD8]);
-    let sized = if image.width() == FRAME_WIDTH && image.height() == FRAME_HEIGHT {
+    let published_size = image.width() == FRAME_WIDTH && image.height() == FRAME_HEIGHT;
+    let sized = if published_size {
         image
     } else {
         image.resize_exact(
@@ -553,11 +554,7 @@ fn published_rendition(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>), 
         )
     };
     let grey = sized.to_luma8().into_raw();
-    let jpeg = if is_jpeg
-        && bytes.len() < 1 << 20
-        && sized.width() == FRAME_WIDTH
-        && image_dimensions(bytes) == Some((FRAME_WIDTH, FRAME_HEIGHT))
-    {
+    let jpeg = if is_jpeg && published_size {
         bytes.to_vec()
     } else {
         let mut out = Vec::new();
@@ -568,11 +565,6 @@ fn published_rendition(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Vec<u8>), 
         out
     };
     Ok((jpeg, grey))
-}
-
-fn image_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
-    let m = metadata::describe(&mut Cursor::new(bytes), bytes.len() as u64);
-    Some((m.width?, m.height?))
 }
 
 /// Sync events as stored: `[{"pts_s": …, "wheel_unix_s": …}, …]`.

@@ -30,25 +30,12 @@ const FIELDS: [&str; 18] = [
 ];
 
 fn image_fixtures() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = walk(&fixtures())
+    let mut files: Vec<PathBuf> = files_under(&fixtures())
         .into_iter()
         .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
         .collect();
     files.sort();
     files
-}
-
-fn walk(root: &std::path::Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for entry in std::fs::read_dir(root).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            out.extend(walk(&path));
-        } else {
-            out.push(path);
-        }
-    }
-    out
 }
 
 #[test]

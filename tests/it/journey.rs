@@ -225,7 +225,7 @@ fn bad_journeys_are_rejected_by_file_and_line_and_leave_nothing() {
     let copy = |name: &str| {
         let target = dir.path().join(name);
         fs::create_dir_all(target.join("frames")).unwrap();
-        for entry in walk_files(&good) {
+        for entry in files_under(&good) {
             let relative = entry.strip_prefix(&good).unwrap();
             fs::copy(&entry, target.join(relative)).unwrap();
         }
@@ -355,19 +355,6 @@ fn a_video_journey_has_the_container_times_and_aligns() {
     let offset_error = (estimated["offset_s"].as_f64().unwrap() - journey.truth_offset_s).abs();
     eprintln!("video journey, estimated offset off by {offset_error:.3} s");
     assert!(offset_error <= 0.15, "offset off by {offset_error} s");
-}
-
-fn walk_files(root: &Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for entry in fs::read_dir(root).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            out.extend(walk_files(&path));
-        } else {
-            out.push(path);
-        }
-    }
-    out
 }
 
 #[test]

@@ -118,3 +118,17 @@ pub fn verified_blobs(store: &Path) -> BTreeSet<String> {
 pub fn staging_files(store: &Path) -> usize {
     std::fs::read_dir(store.join("tmp")).map_or(0, |d| d.count())
 }
+
+/// Every file under `root`, at any depth.
+pub fn files_under(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(root).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(files_under(&path));
+        } else {
+            out.push(path);
+        }
+    }
+    out
+}

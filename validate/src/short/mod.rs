@@ -61,6 +61,16 @@ pub enum Severity {
     Warning,
 }
 
+impl Severity {
+    /// The word reports use: `error` or `warning`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Error => "error",
+            Self::Warning => "warning",
+        }
+    }
+}
+
 /// One thing validation found, with a stable kebab-case code (see [`codes::FINDING_CODES`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Finding {
