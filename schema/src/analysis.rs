@@ -64,19 +64,26 @@ pub struct BlobAnalysis {
 }
 
 impl Store {
-    /// Blobs of model views, masks and query stills without an analysis of `version` or newer.
+    /// Blobs of model views, masks and query stills (and, with `video_frames`, of the frames
+    /// of query videos) without an analysis of `version` or newer.
     pub async fn blobs_to_analyse(
         &self,
         version: u32,
+        video_frames: bool,
     ) -> Result<Vec<(Sha256, AnalysisKind)>, StoreError> {
         let rows: Vec<(String, String)> = sqlx::query_as(
-            "SELECT DISTINCT a.sha256, a.role FROM assets a
-             LEFT JOIN blob_analysis x ON x.sha256 = a.sha256
-             WHERE a.role IN ('model_view', 'model_mask', 'query_still')
-               AND (x.sha256 IS NULL OR x.version < ?)
-             ORDER BY a.sha256",
+            "SELECT sha256, role FROM (
+                 SELECT a.sha256, a.role FROM assets a
+                 WHERE a.role IN ('model_view', 'model_mask', 'query_still')
+                 UNION
+                 SELECT f.sha256, 'video_frame' FROM video_frames f WHERE ?2
+             ) AS wanted
+             WHERE NOT EXISTS (SELECT 1 FROM blob_analysis x
+                               WHERE x.sha256 = wanted.sha256 AND x.version >= ?1)
+             ORDER BY sha256, role",
         )
         .bind(version)
+        .bind(video_frames)
         .fetch_all(self.pool())
         .await
         .map_err(|e| self.database_error(e))?;

@@ -117,6 +117,9 @@ pub struct JourneySummary {
     pub offset_source: Option<String>,
     pub offset_s: Option<f64>,
     pub findings: usize,
+    /// The contribution under review that the journey is.
+    pub contribution_id: Option<i64>,
+    pub consent: Option<String>,
 }
 
 /// A frame's stored position.
@@ -246,6 +249,20 @@ impl Store {
         .await
         .map_err(|e| self.database_error(e))?;
         let journey_id = result.last_insert_rowid();
+        let contribution = sqlx::query(
+            "INSERT INTO contributions (kind, subject, created_unix_ns) VALUES ('journey', ?, ?)",
+        )
+        .bind(journey_id.to_string())
+        .bind(now)
+        .execute(&mut *tx)
+        .await
+        .map_err(|e| self.database_error(e))?;
+        sqlx::query("UPDATE journeys SET contribution_id = ? WHERE journey_id = ?")
+            .bind(contribution.last_insert_rowid())
+            .bind(journey_id)
+            .execute(&mut *tx)
+            .await
+            .map_err(|e| self.database_error(e))?;
 
         for chunk in journey.frames.chunks(ROWS_PER_STATEMENT) {
             let mut insert = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
@@ -407,7 +424,8 @@ impl Store {
         let rows = sqlx::query(
             "SELECT j.journey_id, j.corridor, j.pass, j.device, j.volunteer, j.frame_count,
                     a.offset_source, a.offset_s,
-                    (SELECT COUNT(*) FROM journey_findings f WHERE f.journey_id = j.journey_id)
+                    (SELECT COUNT(*) FROM journey_findings f WHERE f.journey_id = j.journey_id),
+                    j.contribution_id, j.consent
              FROM journeys j LEFT JOIN alignments a ON a.journey_id = j.journey_id
              ORDER BY j.journey_id",
         )
@@ -426,6 +444,8 @@ impl Store {
                 offset_source: row.get(6),
                 offset_s: row.get(7),
                 findings: usize::try_from(row.get::<i64, _>(8)).unwrap_or(0),
+                contribution_id: row.get(9),
+                consent: row.get(10),
             })
             .collect())
     }

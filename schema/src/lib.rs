@@ -8,6 +8,7 @@ mod blobs;
 mod journeys;
 mod media;
 mod records;
+mod review;
 mod sha256;
 mod short;
 mod store;
@@ -21,6 +22,10 @@ pub use journeys::{
 pub use media::MediaMetadata;
 pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
+};
+pub use review::{
+    Contribution, ContributionCounts, ContributionKind, NewRelease, ReleaseRow, ReviewError,
+    ReviewState,
 };
 pub use sha256::{Hasher, ParseSha256Error, Sha256};
 pub use short::{

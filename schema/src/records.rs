@@ -113,6 +113,8 @@ pub struct AssetRecord {
     pub frames: Option<u64>,
     /// The blob's path relative to the store folder.
     pub blob_path: String,
+    /// The contribution under review that the record arrived in.
+    pub contribution_id: Option<i64>,
 }
 
 /// Rows per multi-row statement: one round trip per chunk instead of one or two per row, which
@@ -345,6 +347,11 @@ impl Store {
                 .map_err(|e| self.database_error(e))?;
             added += usize::try_from(result.rows_affected()).unwrap_or(usize::MAX);
         }
+        if added > 0 {
+            assign_contributions(&mut tx, now)
+                .await
+                .map_err(|e| self.database_error(e))?;
+        }
         tx.commit().await.map_err(|e| self.database_error(e))?;
         Ok(added)
     }
@@ -361,7 +368,7 @@ impl Store {
                     b.captured_at_offset, b.captured_at_utc, b.gps_latitude, b.gps_longitude,
                     b.gps_altitude_m, b.warnings, a.role, a.product_id, a.elevation_index,
                     a.rotation_index, a.volunteer, a.condition, a.device_make, a.device_model,
-                    a.device_source, a.frames_state,
+                    a.device_source, a.frames_state, a.contribution_id,
                     CASE a.role WHEN 'query_video' THEN
                         (SELECT COUNT(*) FROM video_frames f WHERE f.asset_id = a.asset_id)
                     END AS frames
@@ -441,8 +448,38 @@ impl Store {
                 frames: row
                     .get::<Option<i64>, _>("frames")
                     .and_then(|n| u64::try_from(n).ok()),
+                contribution_id: row.get("contribution_id"),
             });
         }
         Ok(records)
     }
+}
+
+/// Puts every record without a contribution into its subject's pending contribution (a
+/// volunteer's queries, a product's model views), opening one where none is pending.
+async fn assign_contributions(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    now: i64,
+) -> Result<(), sqlx::Error> {
+    const KIND: &str = "CASE WHEN assets.role IN ('model_view', 'model_mask')
+                        THEN 'model_views' ELSE 'queries' END";
+    const SUBJECT: &str = "CASE WHEN assets.role IN ('model_view', 'model_mask')
+                           THEN assets.product_id ELSE assets.volunteer END";
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "INSERT INTO contributions (kind, subject, created_unix_ns)
+         SELECT DISTINCT {KIND}, {SUBJECT}, ? FROM assets WHERE assets.contribution_id IS NULL
+         ON CONFLICT (kind, subject) WHERE state = 'pending' DO NOTHING"
+    )))
+    .bind(now)
+    .execute(&mut **tx)
+    .await?;
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE assets SET contribution_id = (
+             SELECT c.contribution_id FROM contributions c
+             WHERE c.state = 'pending' AND c.kind = {KIND} AND c.subject = {SUBJECT})
+         WHERE assets.contribution_id IS NULL"
+    )))
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
 }

@@ -281,13 +281,32 @@ pub struct AnalysisRun {
 /// Analyses every model view, mask and query still without a current analysis, on `jobs`
 /// threads, and saves the results in batches. Each worker holds one decoded image at a time.
 pub async fn analyse_pending(store: &Store, jobs: usize) -> Result<AnalysisRun, StoreError> {
+    analyse_pending_in(store, jobs, false).await
+}
+
+/// As [`analyse_pending`], and also the frames of query videos (the VF queries), whose
+/// perceptual hashes a benchmark export compares across its splits.
+pub async fn analyse_pending_with_video_frames(
+    store: &Store,
+    jobs: usize,
+) -> Result<AnalysisRun, StoreError> {
+    analyse_pending_in(store, jobs, true).await
+}
+
+async fn analyse_pending_in(
+    store: &Store,
+    jobs: usize,
+    video_frames: bool,
+) -> Result<AnalysisRun, StoreError> {
     let cached = store
         .analyses()
         .await?
         .values()
         .filter(|a| a.version >= ANALYSIS_VERSION)
         .count();
-    let pending = store.blobs_to_analyse(ANALYSIS_VERSION).await?;
+    let pending = store
+        .blobs_to_analyse(ANALYSIS_VERSION, video_frames)
+        .await?;
     let mut run = AnalysisRun {
         cached,
         ..AnalysisRun::default()

@@ -359,7 +359,7 @@ fn find_view_duplicates(
 /// RMS grey-level difference of two 16 × 16 thumbnails up to which a close hash is confirmed
 /// as the same picture. On generated views of 99 × 65 and more, re-encoded and half-size copies
 /// differ by at most 2 levels, and different faces of one product by 4.5 or more.
-const THUMBNAIL_MAX_DIFFERENCE: f64 = 3.0;
+pub const THUMBNAIL_MAX_DIFFERENCE: f64 = 3.0;
 
 /// Whether two pictures with close hashes are also alike at 16 × 16. Without thumbnails (an
 /// older analysis), the hash alone decides.
@@ -955,6 +955,7 @@ pub(crate) mod tests {
             frames_state: None,
             frames: None,
             blob_path: String::new(),
+            contribution_id: None,
         }
     }
 
