@@ -108,10 +108,7 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
     let args = crate::validate::ShortArgs {
         json: false,
         picture: None,
-        view_sizes: vec!["99x65".into()],
-        mask_levels: None,
-        min_stills: 5,
-        dhash_threshold: 6,
+        checks: crate::validate::CheckOptions::sample(),
         jobs,
     };
     let report = crate::validate::run_short(&store, &args).await?;
@@ -187,10 +184,108 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         println!("   alignment report: {}", csv.display());
         println!("   alignment plot:   {}", plot.display());
     }
+
+    let step = 6 + journeys.len();
+    release_and_export(&store, store_path, step, jobs).await?;
     println!(
-        "next: `curator --store {0} list assets --json`, `curator --store {0} journey show 1`, `curator inspect sample/short/queries/*/*/*/*`",
+        "next: `curator --store {0} review list`, `curator --store {0} release show short-1.0.0`, `curator benchmarks`, `curator --store {0} journey show 1`",
         store_path.display()
     );
     store.close().await;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Review, release and export: every pending contribution with recorded consent is accepted,
+/// each dataset gets release 1.0.0, and one benchmark of each is exported.
+async fn release_and_export(
+    store: &Store,
+    store_path: &Path,
+    step: usize,
+    jobs: usize,
+) -> Result<()> {
+    use curator_export::Dataset;
+    use curator_export::release::{ReleaseRequest, create_release};
+    use curator_schema::ReviewState;
+
+    let pending = store.contributions(Some(ReviewState::Pending)).await?;
+    println!("{step}. review: {} contributions pending", pending.len());
+    for c in &pending {
+        if c.consented() {
+            store
+                .decide(
+                    c.contribution_id,
+                    ReviewState::Accepted,
+                    Some("demo: sample data"),
+                    "demo",
+                )
+                .await?;
+            println!("   accepted {} ({})", c.contribution_id, c.summary);
+        } else {
+            println!(
+                "   left pending {} ({}): no consent recorded",
+                c.contribution_id, c.summary
+            );
+        }
+    }
+
+    let existing = store.releases().await?;
+    let exports = store_path.join("exports");
+    for (n, dataset, benchmark) in [
+        (step + 1, Dataset::Short, "short30-st-sg"),
+        (step + 2, Dataset::Rsm, "rsm-loo"),
+    ] {
+        let name = format!("{}-1.0.0", dataset.as_str());
+        if existing.iter().any(|r| r.name == name) {
+            println!("{n}. release {name}: already made");
+        } else {
+            let request = ReleaseRequest {
+                dataset,
+                version: "1.0.0".into(),
+                notes: format!("{} sample release made by `curator demo`", dataset.title()),
+                license: Some("see sample/SOURCES.md (per file)".into()),
+                citation: None,
+                created_by: "demo".into(),
+                // The sample's prd002 lacks one view on purpose.
+                allow_findings: match dataset {
+                    Dataset::Short => vec!["view-missing".into()],
+                    Dataset::Rsm => Vec::new(),
+                },
+                short_config: crate::validate::config(&crate::validate::CheckOptions::sample())?,
+                jobs,
+            };
+            let created = create_release(store, &request)
+                .await
+                .with_context(|| format!("creating the sample release {name}"))?;
+            let allowed: Vec<String> = created
+                .manifest
+                .validation
+                .counts
+                .iter()
+                .filter(|c| c.severity == "error")
+                .map(|c| format!("{} × {}", c.count, c.code))
+                .collect();
+            println!(
+                "{n}. release {name}: {} records from {} contributions, manifest {}{}",
+                created.row.records,
+                created.manifest.contributions.len(),
+                &created.row.manifest_sha256.to_hex()[..16],
+                if allowed.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (allowed: {})", allowed.join(", "))
+                }
+            );
+        }
+        let out = exports.join(format!("{name}-{benchmark}"));
+        if out.exists() {
+            println!("   export {benchmark}: already at {}", out.display());
+            continue;
+        }
+        let summary = crate::release::export_with(store, &name, benchmark, &out, 0, false, jobs)
+            .await
+            .with_context(|| format!("exporting {benchmark} of {name}"))?;
+        print!("   ");
+        crate::release::print_export(&summary);
+    }
+    Ok(())
 }

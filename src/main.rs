@@ -12,10 +12,11 @@ use curator_schema::{Access, Store};
 mod demo;
 mod journeys;
 mod progress;
+mod release;
 mod validate;
 
 /// Exit status when a run finished but rejected some input.
-const EXIT_REJECTED: u8 = 3;
+pub(crate) const EXIT_REJECTED: u8 = 3;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -116,6 +117,24 @@ enum Command {
     /// Figures of what is stored, in the shape of the published tables.
     #[command(subcommand)]
     Stats(StatsCommand),
+    /// Review contributions: list them, accept or reject them.
+    #[command(subcommand)]
+    Review(release::ReviewCommand),
+    /// Releases: create (immutable), list, show, diff.
+    #[command(subcommand)]
+    Release(release::ReleaseCommand),
+    /// Write a benchmark's splits of a release to a folder, with files, ground truth,
+    /// documentation, published baselines and checksums.
+    Export(release::ExportArgs),
+    /// The benchmarks curator can export, with their protocols.
+    Benchmarks,
+    /// Re-check an export folder against its SHA256SUMS.
+    Verify {
+        dir: PathBuf,
+        /// Print the report as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Build a sample store from the files shipped in the repository and show what happened.
     Demo {
         /// Where the sample files are (default: the `sample/` folder of this checkout).
@@ -184,18 +203,8 @@ enum ValidateCommand {
         /// Draw the coverage picture (SVG) here.
         #[arg(long)]
         picture: Option<PathBuf>,
-        /// An accepted model-view size, WIDTHxHEIGHT (repeatable; default 4928x3264 and 986x653).
-        #[arg(long = "view-size")]
-        view_sizes: Vec<String>,
-        /// Accepted mask grey levels, comma-separated (default 0,255).
-        #[arg(long)]
-        mask_levels: Option<String>,
-        /// Stills requested per volunteer, product and session.
-        #[arg(long, default_value_t = 5)]
-        min_stills: usize,
-        /// Largest Hamming distance of difference hashes that counts as the same picture.
-        #[arg(long, default_value_t = 6)]
-        dhash_threshold: u32,
+        #[command(flatten)]
+        checks: validate::CheckOptions,
     },
 }
 
@@ -264,6 +273,11 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
     let store_path = &cli.global.store;
     match cli.command {
         Command::Inspect { .. } => unreachable!("handled without a runtime"),
+        Command::Review(command) => release::review(store_path, command).await,
+        Command::Release(command) => release::release(store_path, command, jobs).await,
+        Command::Export(args) => release::export(store_path, args, jobs).await,
+        Command::Benchmarks => Ok(release::list_benchmarks()),
+        Command::Verify { dir, json } => release::verify(&dir, json),
         Command::Init => {
             let (store, created) = Store::init(store_path)
                 .await
@@ -322,20 +336,14 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
                 Some(ValidateCommand::Short {
                     json,
                     picture,
-                    view_sizes,
-                    mask_levels,
-                    min_stills,
-                    dhash_threshold,
+                    checks,
                 }),
             ) => {
                 let store = open(store_path, Access::Write).await?;
                 let args = validate::ShortArgs {
                     json,
                     picture,
-                    view_sizes,
-                    mask_levels,
-                    min_stills,
-                    dhash_threshold,
+                    checks,
                     jobs,
                 };
                 let code = validate::short(&store, &args).await;

@@ -9,15 +9,41 @@ use anyhow::{Context, Result, bail};
 use curator_schema::Store;
 use curator_validate::short::{self, Severity, ShortConfig, ShortInventory, ShortReport};
 
+/// The settings of the SHORT checks, shared by `validate short` and `release create`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CheckOptions {
+    /// An accepted model-view size, WIDTHxHEIGHT (repeatable; default 4928x3264 and 986x653).
+    #[arg(long = "view-size")]
+    pub view_sizes: Vec<String>,
+    /// Accepted mask grey levels, comma-separated (default 0,255).
+    #[arg(long)]
+    pub mask_levels: Option<String>,
+    /// Stills requested per volunteer, product and session.
+    #[arg(long, default_value_t = 5)]
+    pub min_stills: usize,
+    /// Largest Hamming distance of difference hashes that counts as the same picture.
+    #[arg(long, default_value_t = 6)]
+    pub dhash_threshold: u32,
+}
+
+impl CheckOptions {
+    /// The settings for the shipped sample, whose views are a tenth of the 986×653 rendition.
+    pub fn sample() -> Self {
+        Self {
+            view_sizes: vec!["99x65".into()],
+            mask_levels: None,
+            min_stills: 5,
+            dhash_threshold: 6,
+        }
+    }
+}
+
 /// Options of `curator validate short`.
 #[derive(Debug, Clone)]
 pub struct ShortArgs {
     pub json: bool,
     pub picture: Option<PathBuf>,
-    pub view_sizes: Vec<String>,
-    pub mask_levels: Option<String>,
-    pub min_stills: usize,
-    pub dhash_threshold: u32,
+    pub checks: CheckOptions,
     pub jobs: usize,
 }
 
@@ -67,7 +93,7 @@ fn parse_size(text: &str) -> Result<(u32, u32)> {
     Ok((parse(w)?, parse(h)?))
 }
 
-fn config(args: &ShortArgs) -> Result<ShortConfig> {
+pub fn config(args: &CheckOptions) -> Result<ShortConfig> {
     let mut config = ShortConfig {
         min_stills: args.min_stills,
         dhash_threshold: args.dhash_threshold,
@@ -110,7 +136,7 @@ async fn inventory(store: &Store) -> Result<ShortInventory> {
 
 /// Analyses what is new, then checks everything. Returns the report.
 pub async fn run_short(store: &Store, args: &ShortArgs) -> Result<ShortReport> {
-    let config = config(args)?;
+    let config = config(&args.checks)?;
     let run = short::analyse::analyse_pending(store, args.jobs)
         .await
         .context("analysing the pixels of new blobs")?;

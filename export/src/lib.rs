@@ -1,5 +1,16 @@
 //! Releases, benchmark splits, manifests and baseline scores. It reads records through
 //! `curator-schema` and writes export folders; it never changes ingested records.
-//!
-//! The releases and export work fills this crate; until then it holds no code, so that the
-//! workspace already has the shape and the dependency direction it will keep.
+
+pub mod benchmarks;
+pub mod card;
+pub mod croissant;
+pub mod description;
+pub mod diff;
+pub mod manifest;
+pub mod privacy;
+pub mod published;
+pub mod release;
+pub mod verify;
+pub mod write;
+
+pub use description::{Column, ColumnType, Dataset, ExportDescription, ExportFile, SplitTable};

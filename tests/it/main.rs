@@ -4,6 +4,7 @@ mod demo;
 mod ingest;
 mod inspect;
 mod journey;
+mod release;
 mod stats;
 mod support;
 mod validate;

@@ -132,3 +132,47 @@ pub fn files_under(root: &Path) -> Vec<PathBuf> {
     }
     out
 }
+
+/// Loads an export's `metadata.json` with the reference Croissant loader, `mlcroissant`, and
+/// returns the records it reads per record set, or `None` when python3 cannot import it here
+/// (CI installs it, and there its absence fails the test).
+pub fn mlcroissant_records(metadata: &Path) -> Option<std::collections::BTreeMap<String, u64>> {
+    const LOAD: &str = "import json, sys\nimport mlcroissant as mlc\n\
+        ds = mlc.Dataset(sys.argv[1])\n\
+        counts = {rs.uuid: sum(1 for _ in ds.records(rs.uuid)) for rs in ds.metadata.record_sets}\n\
+        issues = ds.metadata.ctx.issues\n\
+        print(json.dumps({'counts': counts, 'errors': sorted(issues.errors)}))\n";
+    let available = Command::new("python3")
+        .args(["-c", "import mlcroissant"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !available {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have mlcroissant installed (.ci/run installs it)"
+        );
+        eprintln!("skipping the Croissant check: python3 cannot import mlcroissant");
+        return None;
+    }
+    let output = Command::new("python3")
+        .args(["-c", LOAD])
+        .arg(metadata)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        output.status.success(),
+        "mlcroissant could not load {}: {}",
+        metadata.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["errors"], serde_json::json!([]), "{report}");
+    Some(
+        report["counts"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
+            .collect(),
+    )
+}

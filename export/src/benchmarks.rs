@@ -1,0 +1,814 @@
+//! The named benchmarks: which records of a release go on which side of which fold, and the
+//! check that no file on one side is a copy or near-copy of a file on another.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use curator_schema::{BlobAnalysis, Sha256};
+use curator_validate::short::analyse::{hamming, thumbnail_difference};
+use curator_validate::short::checks::THUMBNAIL_MAX_DIFFERENCE;
+
+use crate::description::Dataset;
+use crate::manifest::Manifest;
+
+/// The SHORT query groups and the benchmark-name form of each.
+pub const GROUPS: [(&str, &str); 4] = [
+    ("ST-SG", "st-sg"),
+    ("VF-SG", "vf-sg"),
+    ("ST-BF", "st-bf"),
+    ("VF-BF", "vf-bf"),
+];
+
+/// Shares of the queries (by count) that `short-by-volunteer` aims for.
+pub const BY_VOLUNTEER_SHARES: [(&str, f64); 3] =
+    [("train", 0.6), ("validation", 0.2), ("test", 0.2)];
+
+/// A benchmark's name, dataset and protocol.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Benchmark {
+    pub name: String,
+    pub dataset: Dataset,
+    pub protocol: String,
+}
+
+/// Every benchmark curator knows, in a fixed order.
+pub fn benchmarks() -> Vec<Benchmark> {
+    let mut out = vec![
+        Benchmark {
+            name: "rsm-loo".into(),
+            dataset: Dataset::Rsm,
+            protocol: "Leave one journey out (the published RSM protocol): one fold per corridor \
+                       and pass, named like C3-P04; its query split is that journey's frames, its \
+                       database split the frames of the other passes of the same corridor. Only \
+                       frames with a ground-truth position are listed. Nothing learnt may see \
+                       the held-out journey."
+                .into(),
+        },
+        Benchmark {
+            name: "rsm-cross-device".into(),
+            dataset: Dataset::Rsm,
+            protocol: "Cross-device localisation: for each corridor and ordered pair of devices, \
+                       a fold named like C3-db-nexus4-query-glass whose database is every pass \
+                       of the corridor filmed with the first device and whose queries are the \
+                       passes filmed with the second. Only frames with a position are listed."
+                .into(),
+        },
+    ];
+    for (scope, products) in [
+        ("short30", "the 30 SHORT-30 products"),
+        ("short100", "all 100 products (70 of them distractors)"),
+    ] {
+        for (group, lower) in GROUPS {
+            out.push(Benchmark {
+                name: format!("{scope}-{lower}"),
+                dataset: Dataset::Short,
+                protocol: format!(
+                    "SHORT recognition, group {group}: one fold named {group}; its test split is \
+                     every {group} query of the SHORT-30 products, its train split the model \
+                     views of {products}. The columns ts1, ts2 and ts3 mark the published \
+                     training subsets: TS1 all 36 views, TS2 the 18 views every 60° at the three \
+                     elevations, TS3 the 12 rotations at the middle elevation (47 cm)."
+                ),
+            });
+        }
+    }
+    out.push(Benchmark {
+        name: "short-by-volunteer".into(),
+        dataset: Dataset::Short,
+        protocol: "SHORT queries of all four groups split into train, validation and test by \
+                   volunteer (about 60/20/20 of the queries), for methods that learn from \
+                   queries: volunteers who share a phone stay together, so no volunteer and no \
+                   phone is on two sides. The split is drawn with a seed; the fold is named \
+                   seed-N."
+            .into(),
+    });
+    out
+}
+
+/// One of the benchmark's records on one side of a fold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Row {
+    /// Journey index, frame index (positions in the manifest's vectors).
+    Frame(usize, usize),
+    /// View index.
+    View(usize),
+    /// Query index (a still).
+    Still(usize),
+    /// Query index (a video), frame position in its frame list.
+    VideoFrame(usize, usize),
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Side {
+    /// `query`, `database`, `train`, `validation`, `test`.
+    pub role: &'static str,
+    pub rows: Vec<Row>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Fold {
+    pub name: String,
+    pub sides: Vec<Side>,
+}
+
+/// Why a benchmark's splits cannot be made from a release.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchmarkError {
+    #[error("no benchmark {name:?}; the benchmarks are: {known}")]
+    Unknown { name: String, known: String },
+    #[error("{benchmark} is a benchmark of {expected}, and {release} is a {found} release")]
+    WrongDataset {
+        benchmark: String,
+        release: String,
+        expected: &'static str,
+        found: &'static str,
+    },
+    #[error("{benchmark} has no fold in {release}: {why}")]
+    Empty {
+        benchmark: String,
+        release: String,
+        why: String,
+    },
+    #[error(
+        "{benchmark} refused: {count} file(s) on one side are the same picture as a file on \
+         another side of the same fold; the first: {first}"
+    )]
+    Duplicates {
+        benchmark: String,
+        count: usize,
+        first: String,
+        pairs: Vec<String>,
+    },
+}
+
+/// Fold-name form of a device: lower case, letters and digits, `-` for anything else.
+pub fn device_slug(device: &str) -> String {
+    let mut slug = String::new();
+    for c in device.trim().chars() {
+        if c.is_ascii_alphanumeric() {
+            slug.push(c.to_ascii_lowercase());
+        } else if !slug.ends_with('-') {
+            slug.push('-');
+        }
+    }
+    let slug = slug.trim_matches('-').to_string();
+    if slug.is_empty() {
+        "unknown".into()
+    } else {
+        slug
+    }
+}
+
+/// The folds of `benchmark` over the release.
+pub fn folds(manifest: &Manifest, benchmark: &str, seed: u64) -> Result<Vec<Fold>, BenchmarkError> {
+    let Some(known) = benchmarks().into_iter().find(|b| b.name == benchmark) else {
+        return Err(BenchmarkError::Unknown {
+            name: benchmark.into(),
+            known: benchmarks()
+                .iter()
+                .map(|b| b.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+    };
+    if known.dataset != manifest.dataset {
+        return Err(BenchmarkError::WrongDataset {
+            benchmark: benchmark.into(),
+            release: manifest.name.clone(),
+            expected: known.dataset.title(),
+            found: manifest.dataset.title(),
+        });
+    }
+    let empty = |why: String| BenchmarkError::Empty {
+        benchmark: benchmark.into(),
+        release: manifest.name.clone(),
+        why,
+    };
+    let folds = match benchmark {
+        "rsm-loo" => rsm_loo(manifest),
+        "rsm-cross-device" => rsm_cross_device(manifest),
+        "short-by-volunteer" => by_volunteer(manifest, seed),
+        name => {
+            let (scope, lower) = name
+                .split_once('-')
+                .expect("SHORT benchmark names have a dash");
+            let group = GROUPS
+                .iter()
+                .find(|(_, l)| *l == lower)
+                .map(|(g, _)| *g)
+                .expect("known group");
+            short_group(manifest, group, scope == "short30")
+        }
+    };
+    if folds
+        .iter()
+        .all(|f| f.sides.iter().any(|s| s.rows.is_empty()))
+    {
+        return Err(empty(match benchmark {
+            "rsm-loo" => "every fold needs a journey with positions and another pass of the same \
+                          corridor"
+                .into(),
+            "rsm-cross-device" => "a fold needs a corridor walked with two devices".into(),
+            "short-by-volunteer" => "the queries of at least three volunteers (or phones) are \
+                                     needed for three sides"
+                .into(),
+            _ => "a fold needs queries of the group and model views of the products".into(),
+        }));
+    }
+    Ok(folds)
+}
+
+/// Frames with a position, per journey index.
+fn placed_frames(manifest: &Manifest, journey: usize) -> Vec<Row> {
+    let Some(rsm) = &manifest.rsm else {
+        return Vec::new();
+    };
+    rsm.journeys[journey]
+        .frames
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.position_m.is_some())
+        .map(|(i, _)| Row::Frame(journey, i))
+        .collect()
+}
+
+fn rsm_loo(manifest: &Manifest) -> Vec<Fold> {
+    let Some(rsm) = &manifest.rsm else {
+        return Vec::new();
+    };
+    let mut folds = Vec::new();
+    for (j, journey) in rsm.journeys.iter().enumerate() {
+        let database: Vec<Row> = rsm
+            .journeys
+            .iter()
+            .enumerate()
+            .filter(|(k, other)| *k != j && other.corridor == journey.corridor)
+            .flat_map(|(k, _)| placed_frames(manifest, k))
+            .collect();
+        folds.push(Fold {
+            name: journey.record_id.clone(),
+            sides: vec![
+                Side {
+                    role: "query",
+                    rows: placed_frames(manifest, j),
+                },
+                Side {
+                    role: "database",
+                    rows: database,
+                },
+            ],
+        });
+    }
+    folds
+}
+
+fn rsm_cross_device(manifest: &Manifest) -> Vec<Fold> {
+    let Some(rsm) = &manifest.rsm else {
+        return Vec::new();
+    };
+    let mut by_corridor: BTreeMap<&str, BTreeMap<String, Vec<usize>>> = BTreeMap::new();
+    for (j, journey) in rsm.journeys.iter().enumerate() {
+        by_corridor
+            .entry(journey.corridor.as_str())
+            .or_default()
+            .entry(device_slug(&journey.device))
+            .or_default()
+            .push(j);
+    }
+    let mut folds = Vec::new();
+    for (corridor, devices) in &by_corridor {
+        for (db_device, db_journeys) in devices {
+            for (query_device, query_journeys) in devices {
+                if db_device == query_device {
+                    continue;
+                }
+                let rows = |journeys: &[usize]| -> Vec<Row> {
+                    journeys
+                        .iter()
+                        .flat_map(|&j| placed_frames(manifest, j))
+                        .collect()
+                };
+                folds.push(Fold {
+                    name: format!("{corridor}-db-{db_device}-query-{query_device}"),
+                    sides: vec![
+                        Side {
+                            role: "query",
+                            rows: rows(query_journeys),
+                        },
+                        Side {
+                            role: "database",
+                            rows: rows(db_journeys),
+                        },
+                    ],
+                });
+            }
+        }
+    }
+    folds
+}
+
+/// The query rows of a query record: the still itself, or the video's frames.
+fn query_rows(manifest: &Manifest, q: usize) -> Vec<Row> {
+    let query = &manifest.short.as_ref().expect("SHORT release").queries[q];
+    if query.is_video() {
+        (0..query.frames.len())
+            .map(|f| Row::VideoFrame(q, f))
+            .collect()
+    } else {
+        vec![Row::Still(q)]
+    }
+}
+
+fn short_group(manifest: &Manifest, group: &str, short30_only: bool) -> Vec<Fold> {
+    let Some(short) = &manifest.short else {
+        return Vec::new();
+    };
+    let short30: BTreeSet<&str> = short
+        .products
+        .iter()
+        .filter(|p| p.first_release == "SHORT-30")
+        .map(|p| p.product_id.as_str())
+        .collect();
+    let test: Vec<Row> = short
+        .queries
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| q.group == group && short30.contains(q.product_id.as_str()))
+        .flat_map(|(i, _)| query_rows(manifest, i))
+        .collect();
+    let train: Vec<Row> = short
+        .views
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| !short30_only || short30.contains(v.product_id.as_str()))
+        .map(|(i, _)| Row::View(i))
+        .collect();
+    vec![Fold {
+        name: group.into(),
+        sides: vec![
+            Side {
+                role: "train",
+                rows: train,
+            },
+            Side {
+                role: "test",
+                rows: test,
+            },
+        ],
+    }]
+}
+
+/// A fixed 64-bit mix (SplitMix64's finaliser), for seeded orders that never change.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn seeded_key(seed: u64, text: &str) -> u64 {
+    // FNV-1a of the text, then mixed with the seed: stable across platforms and versions.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    mix(h ^ mix(seed))
+}
+
+fn by_volunteer(manifest: &Manifest, seed: u64) -> Vec<Fold> {
+    let Some(short) = &manifest.short else {
+        return Vec::new();
+    };
+    // Volunteers joined by a shared phone (make and model) form one group.
+    let volunteers: BTreeSet<&str> = short.queries.iter().map(|q| q.volunteer.as_str()).collect();
+    let index: HashMap<&str, usize> = volunteers
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (*v, i))
+        .collect();
+    let mut parent: Vec<usize> = (0..volunteers.len()).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut phone_owner: HashMap<String, usize> = HashMap::new();
+    for q in &short.queries {
+        let (Some(make), Some(model)) = (&q.device_make, &q.device_model) else {
+            continue;
+        };
+        let phone = format!(
+            "{} {}",
+            make.trim().to_lowercase(),
+            model.trim().to_lowercase()
+        );
+        let v = index[q.volunteer.as_str()];
+        match phone_owner.get(&phone) {
+            Some(&other) => {
+                let (a, b) = (find(&mut parent, v), find(&mut parent, other));
+                parent[a.max(b)] = a.min(b);
+            }
+            None => {
+                phone_owner.insert(phone, v);
+            }
+        }
+    }
+    let names: Vec<&str> = volunteers.iter().copied().collect();
+    let mut groups: BTreeMap<usize, Vec<&str>> = BTreeMap::new();
+    for (i, name) in names.iter().enumerate() {
+        let root = find(&mut parent, i);
+        groups.entry(root).or_default().push(name);
+    }
+    let mut rows_of: HashMap<&str, Vec<Row>> = HashMap::new();
+    for (i, q) in short.queries.iter().enumerate() {
+        rows_of
+            .entry(q.volunteer.as_str())
+            .or_default()
+            .extend(query_rows(manifest, i));
+    }
+    let mut ordered: Vec<(u64, Vec<&str>)> = groups
+        .into_values()
+        .map(|members| (seeded_key(seed, members[0]), members))
+        .collect();
+    ordered.sort();
+    let total: usize = rows_of.values().map(Vec::len).sum();
+    let mut sides: Vec<Side> = BY_VOLUNTEER_SHARES
+        .iter()
+        .map(|(role, _)| Side {
+            role,
+            rows: Vec::new(),
+        })
+        .collect();
+    for (n, (_, members)) in ordered.into_iter().enumerate() {
+        // The first three groups seed test, validation and train, so that no side is empty;
+        // after that the side furthest below its share takes the next group (ties: test
+        // first, then validation).
+        let (best, _) = if n < sides.len() {
+            (sides.len() - 1 - n, 0.0)
+        } else {
+            BY_VOLUNTEER_SHARES
+                .iter()
+                .enumerate()
+                .map(|(i, (_, share))| (i, share * total as f64 - sides[i].rows.len() as f64))
+                .rev()
+                .fold((usize::MAX, f64::NEG_INFINITY), |best, (i, deficit)| {
+                    if deficit > best.1 { (i, deficit) } else { best }
+                })
+        };
+        for member in members {
+            sides[best]
+                .rows
+                .extend(rows_of.remove(member).unwrap_or_default());
+        }
+    }
+    for side in &mut sides {
+        side.rows.sort();
+    }
+    vec![Fold {
+        name: format!("seed-{seed}"),
+        sides,
+    }]
+}
+
+/// The blob a row's file comes from.
+pub fn row_blob(manifest: &Manifest, row: Row) -> Sha256 {
+    match row {
+        Row::Frame(j, f) => manifest.rsm.as_ref().expect("RSM").journeys[j].frames[f].sha256,
+        Row::View(v) => manifest.short.as_ref().expect("SHORT").views[v].sha256,
+        Row::Still(q) => manifest.short.as_ref().expect("SHORT").queries[q].sha256,
+        Row::VideoFrame(q, f) => {
+            manifest.short.as_ref().expect("SHORT").queries[q].frames[f].sha256
+        }
+    }
+}
+
+/// A record id for messages.
+pub fn row_record_id(manifest: &Manifest, row: Row) -> String {
+    match row {
+        Row::Frame(j, f) => {
+            let journey = &manifest.rsm.as_ref().expect("RSM").journeys[j];
+            journey.frame_record_id(&journey.frames[f])
+        }
+        Row::View(v) => manifest.short.as_ref().expect("SHORT").views[v]
+            .record_id
+            .clone(),
+        Row::Still(q) => manifest.short.as_ref().expect("SHORT").queries[q]
+            .record_id
+            .clone(),
+        Row::VideoFrame(q, f) => {
+            let query = &manifest.short.as_ref().expect("SHORT").queries[q];
+            query.frame_record_id(&query.frames[f])
+        }
+    }
+}
+
+/// Refuses folds in which a file on one side is the same bytes as a file on another side, or,
+/// for SHORT, the same picture by difference hash (within the release's threshold) confirmed by
+/// the thumbnails. RSM frames are compared by bytes only: passes of one corridor are meant to
+/// look alike, which is what the benchmark measures.
+pub fn check_duplicates_across(
+    manifest: &Manifest,
+    benchmark: &str,
+    folds: &[Fold],
+    analyses: &HashMap<Sha256, BlobAnalysis>,
+) -> Result<(), BenchmarkError> {
+    let threshold = manifest.short.as_ref().map(|s| s.dhash_threshold);
+    let mut pairs = Vec::new();
+    for fold in folds {
+        let mut owner: HashMap<Sha256, (usize, Row)> = HashMap::new();
+        for (s, side) in fold.sides.iter().enumerate() {
+            for &row in &side.rows {
+                let sha = row_blob(manifest, row);
+                match owner.get(&sha) {
+                    Some(&(other, first)) if other != s => pairs.push(format!(
+                        "fold {}: {} ({}) and {} ({}) are the same bytes",
+                        fold.name,
+                        row_record_id(manifest, first),
+                        fold.sides[other].role,
+                        row_record_id(manifest, row),
+                        side.role
+                    )),
+                    Some(_) => {}
+                    None => {
+                        owner.insert(sha, (s, row));
+                    }
+                }
+            }
+        }
+        if let Some(threshold) = threshold {
+            pairs.extend(perceptual_pairs(manifest, fold, analyses, threshold));
+        }
+    }
+    if pairs.is_empty() {
+        return Ok(());
+    }
+    Err(BenchmarkError::Duplicates {
+        benchmark: benchmark.into(),
+        count: pairs.len(),
+        first: pairs[0].clone(),
+        pairs,
+    })
+}
+
+/// Pairs across sides within `threshold` bits, found through the pigeonhole principle: split
+/// the 64-bit hash into threshold + 1 bands; two hashes within the threshold agree exactly on
+/// at least one band, so only hashes sharing a band value are compared.
+fn perceptual_pairs(
+    manifest: &Manifest,
+    fold: &Fold,
+    analyses: &HashMap<Sha256, BlobAnalysis>,
+    threshold: u32,
+) -> Vec<String> {
+    let bands = (threshold + 1).min(64) as usize;
+    let band_of = |hash: u64, b: usize| -> (usize, u64) {
+        let start = b * 64 / bands;
+        let end = (b + 1) * 64 / bands;
+        let width = end - start;
+        let mask = if width == 64 {
+            u64::MAX
+        } else {
+            (1u64 << width) - 1
+        };
+        (b, (hash >> start) & mask)
+    };
+    let mut entries: Vec<(usize, Row, Sha256, u64)> = Vec::new();
+    for (s, side) in fold.sides.iter().enumerate() {
+        for &row in &side.rows {
+            let sha = row_blob(manifest, row);
+            if let Some(hash) = analyses
+                .get(&sha)
+                .filter(|a| a.decoded)
+                .and_then(|a| a.dhash)
+            {
+                entries.push((s, row, sha, hash));
+            }
+        }
+    }
+    let mut index: HashMap<(usize, u64), Vec<usize>> = HashMap::new();
+    for (i, entry) in entries.iter().enumerate() {
+        for b in 0..bands {
+            index.entry(band_of(entry.3, b)).or_default().push(i);
+        }
+    }
+    let mut found: BTreeSet<(usize, usize)> = BTreeSet::new();
+    for bucket in index.values() {
+        for (x, &i) in bucket.iter().enumerate() {
+            for &k in &bucket[x + 1..] {
+                let (a, b) = (&entries[i], &entries[k]);
+                if a.0 == b.0 || a.2 == b.2 || found.contains(&(i.min(k), i.max(k))) {
+                    continue;
+                }
+                if hamming(a.3, b.3) > threshold {
+                    continue;
+                }
+                let confirmed = match (
+                    analyses.get(&a.2).and_then(|x| x.thumbnail.as_deref()),
+                    analyses.get(&b.2).and_then(|x| x.thumbnail.as_deref()),
+                ) {
+                    (Some(ta), Some(tb)) => {
+                        thumbnail_difference(ta, tb).is_none_or(|d| d <= THUMBNAIL_MAX_DIFFERENCE)
+                    }
+                    _ => true,
+                };
+                if confirmed {
+                    found.insert((i.min(k), i.max(k)));
+                }
+            }
+        }
+    }
+    found
+        .into_iter()
+        .map(|(i, k)| {
+            let (a, b) = (&entries[i], &entries[k]);
+            format!(
+                "fold {}: {} ({}) and {} ({}) are the same picture (difference hashes {} bits \
+                 apart, threshold {threshold})",
+                fold.name,
+                row_record_id(manifest, a.1),
+                fold.sides[a.0].role,
+                row_record_id(manifest, b.1),
+                fold.sides[b.0].role,
+                hamming(a.3, b.3)
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SEEDED_V01: u64 = 7_297_307_302_103_549_212;
+
+    #[test]
+    fn device_slugs() {
+        assert_eq!(device_slug("nexus4"), "nexus4");
+        assert_eq!(
+            device_slug("Google Glass (Explorer)"),
+            "google-glass-explorer"
+        );
+        assert_eq!(device_slug("  "), "unknown");
+    }
+
+    #[test]
+    fn seeded_keys_are_stable() {
+        // A change here changes every published short-by-volunteer split.
+        assert_eq!(seeded_key(0, "v01"), SEEDED_V01);
+        assert_ne!(seeded_key(0, "v01"), seeded_key(1, "v01"));
+        assert_ne!(seeded_key(0, "v01"), seeded_key(0, "v02"));
+    }
+
+    use crate::manifest::{
+        MANIFEST_FORMAT, ReleasedProduct, ReleasedQuery, ReleasedView, ShortRelease,
+        ValidationSummary,
+    };
+    use curator_schema::AnalysisKind;
+
+    fn sha(n: u8) -> Sha256 {
+        Sha256::of_bytes(&[n])
+    }
+
+    /// Two SHORT-30 products' first view, and three ST-SG stills of three volunteers.
+    fn short_manifest() -> Manifest {
+        let view = |n: u8, product: &str| ReleasedView {
+            record_id: format!("{product}_e1_r00"),
+            contribution_id: 1,
+            product_id: product.into(),
+            elevation_cm: 17,
+            rotation_deg: 0,
+            sha256: sha(n),
+            media_type: "image/jpeg".into(),
+            width: Some(99),
+            height: Some(65),
+            mask_sha256: None,
+        };
+        let query = |n: u8, volunteer: &str| ReleasedQuery {
+            record_id: format!("{volunteer}/sighted/prd001/IMG_{n}.jpg"),
+            contribution_id: 2,
+            product_id: "prd001".into(),
+            group: "ST-SG".into(),
+            volunteer: volunteer.into(),
+            condition: "sighted".into(),
+            device_make: None,
+            device_model: Some(format!("phone of {volunteer}")),
+            sha256: sha(n),
+            media_type: "image/jpeg".into(),
+            width: Some(640),
+            height: Some(480),
+            frames: Vec::new(),
+        };
+        Manifest {
+            format: MANIFEST_FORMAT.into(),
+            dataset: Dataset::Short,
+            version: "1.0.0".into(),
+            name: "short-1.0.0".into(),
+            parent: None,
+            created: "2026-12-12T00:00:00Z".into(),
+            created_by: "test".into(),
+            tool_version: "0".into(),
+            notes: String::new(),
+            license: None,
+            citation: None,
+            validation: ValidationSummary {
+                settings: serde_json::Value::Null,
+                allowed: Vec::new(),
+                counts: Vec::new(),
+                findings: Vec::new(),
+            },
+            contributions: Vec::new(),
+            left_out: Vec::new(),
+            rsm: None,
+            short: Some(ShortRelease {
+                products: ["prd001", "prd002"]
+                    .iter()
+                    .map(|p| ReleasedProduct {
+                        product_id: (*p).into(),
+                        name: (*p).into(),
+                        first_release: "SHORT-30".into(),
+                    })
+                    .collect(),
+                views: vec![view(1, "prd001"), view(2, "prd002")],
+                queries: vec![query(10, "v01"), query(11, "v02"), query(12, "v03")],
+                dhash_threshold: 6,
+            }),
+            privacy: Vec::new(),
+        }
+    }
+
+    fn analysis(n: u8, dhash: u64, thumbnail: u8) -> (Sha256, BlobAnalysis) {
+        (
+            sha(n),
+            BlobAnalysis {
+                sha256: sha(n),
+                version: 2,
+                kind: AnalysisKind::Picture,
+                decoded: true,
+                error: None,
+                width: None,
+                height: None,
+                dhash: Some(dhash),
+                thumbnail: Some(vec![thumbnail; 256]),
+                mask: None,
+            },
+        )
+    }
+
+    #[test]
+    fn a_query_that_is_a_views_picture_refuses_the_export() {
+        let manifest = short_manifest();
+        let folds = folds(&manifest, "short30-st-sg", 0).unwrap();
+        let far = 0xffff_0000_ffff_0000u64;
+        let mut analyses: HashMap<Sha256, BlobAnalysis> = [
+            analysis(1, 0x0123_4567_89ab_cdef, 10),
+            analysis(2, 0x0f0f_0f0f_0f0f_0f0f, 200),
+            analysis(10, far, 50),
+            analysis(11, far ^ 0xff00, 90),
+            analysis(12, !far, 120),
+        ]
+        .into_iter()
+        .collect();
+        check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap();
+
+        // v02's still is prd001's view re-encoded: 3 bits apart, thumbnails agree.
+        analyses.insert(sha(11), analysis(11, 0x0123_4567_89ab_cdef ^ 0b1011, 11).1);
+        let error =
+            check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.contains("prd001_e1_r00 (train)") && text.contains("IMG_11.jpg (test)"),
+            "{text}"
+        );
+        assert!(text.contains("3 bits apart"), "{text}");
+
+        // A close hash whose thumbnail disagrees is a different picture.
+        analyses.insert(sha(11), analysis(11, 0x0123_4567_89ab_cdef ^ 0b1011, 240).1);
+        check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap();
+    }
+
+    #[test]
+    fn by_volunteer_keeps_each_volunteer_on_one_side_and_fills_all_three() {
+        let manifest = short_manifest();
+        for seed in 0..5 {
+            let folds = folds(&manifest, "short-by-volunteer", seed).unwrap();
+            assert_eq!(folds[0].name, format!("seed-{seed}"));
+            let sizes: Vec<usize> = folds[0].sides.iter().map(|s| s.rows.len()).collect();
+            assert_eq!(sizes, [1, 1, 1], "seed {seed}");
+        }
+        // The same bytes by two volunteers on two sides are refused.
+        let mut manifest = manifest;
+        manifest.short.as_mut().unwrap().queries[2].sha256 = sha(10);
+        let folds = folds(&manifest, "short-by-volunteer", 0).unwrap();
+        let error =
+            check_duplicates_across(&manifest, "short-by-volunteer", &folds, &HashMap::new())
+                .unwrap_err();
+        assert!(error.to_string().contains("the same bytes"), "{error}");
+    }
+
+    #[test]
+    fn every_benchmark_is_named_once() {
+        let names: BTreeSet<String> = benchmarks().into_iter().map(|b| b.name).collect();
+        assert_eq!(names.len(), 11);
+        assert!(names.contains("short30-vf-bf") && names.contains("short100-st-sg"));
+    }
+}

@@ -1,0 +1,121 @@
+//! What an export folder holds, as the writers of its documents (`metadata.json`, `README.md`,
+//! `baselines.json`) need to know it. Built by the exporter after every file is written, so
+//! sizes and hashes are those of the bytes in the folder.
+
+use std::collections::BTreeMap;
+
+use curator_schema::Sha256;
+use serde::{Deserialize, Serialize};
+
+/// The two datasets curator knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dataset {
+    Rsm,
+    Short,
+}
+
+impl Dataset {
+    /// `rsm` or `short`, as release names and the command line spell it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Rsm => "rsm",
+            Self::Short => "short",
+        }
+    }
+
+    /// `RSM` or `SHORT`, as people write it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Rsm => "RSM",
+            Self::Short => "SHORT",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "rsm" => Some(Self::Rsm),
+            "short" => Some(Self::Short),
+            _ => None,
+        }
+    }
+}
+
+/// The type of a CSV column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColumnType {
+    Text,
+    Integer,
+    Float,
+    Boolean,
+}
+
+/// One column of the split tables (every table of an export has the same columns).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Column {
+    pub name: &'static str,
+    pub data_type: ColumnType,
+    pub description: &'static str,
+}
+
+/// A file of the export, path relative to the export folder with `/` separators.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ExportFile {
+    pub path: String,
+    pub sha256: Sha256,
+    pub bytes: u64,
+    /// IANA media type: `image/jpeg`, `image/png`, `video/mp4`, `video/quicktime`, `text/csv`.
+    pub media_type: String,
+}
+
+/// One split table, `splits/<fold>/<role>.csv`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct SplitTable {
+    /// `C3-P04` (RSM), `ST-SG` (SHORT), ...
+    pub fold: String,
+    /// `query`, `database` (RSM); `train`, `validation`, `test` (SHORT).
+    pub role: String,
+    pub file: ExportFile,
+    /// Data rows (the header not counted).
+    pub rows: usize,
+}
+
+/// Everything the documents of an export say about it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExportDescription {
+    pub dataset: Dataset,
+    /// `rsm-1.0.0`.
+    pub release: String,
+    /// `1.0.0`.
+    pub version: String,
+    /// The parent release's name, if any.
+    pub parent: Option<String>,
+    /// When the release was created, RFC 3339 UTC (`2026-12-12T08:00:00Z`): the only date an
+    /// export carries, so the same release exports the same bytes on any day.
+    pub release_date: String,
+    /// SHA-256 of the release manifest (the release's identity).
+    pub manifest_sha256: Sha256,
+    /// The curator version that created the release.
+    pub tool_version: String,
+    /// The maintainers' release notes.
+    pub notes: String,
+    /// Licence text or SPDX identifier given at release time, if any.
+    pub license: Option<String>,
+    /// How to cite, as given at release time, if any.
+    pub citation: Option<String>,
+    /// Benchmark name, `rsm-loo`, `short30-st-sg`, ...
+    pub benchmark: String,
+    /// One paragraph: what the benchmark's splits are and the protocol they follow.
+    pub protocol: String,
+    /// The columns every split table has.
+    pub columns: Vec<Column>,
+    pub tables: Vec<SplitTable>,
+    /// Every file under `files/`, in path order.
+    pub files: Vec<ExportFile>,
+    /// Counts for the card: `corridor C3` → frames, `group ST-SG` → queries, `products`,
+    /// `volunteers`, `journeys`, ...
+    pub counts: BTreeMap<String, u64>,
+    /// The consent form versions the released contributions were given under.
+    pub consent_forms: Vec<String>,
+}
