@@ -14,10 +14,7 @@ set -euo pipefail
 # shellcheck source=bench/common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-if [[ ! -f "$work/journeys/truth.csv" ]]; then
-    echo "generating 60 journeys into $work/journeys"
-    "$testdata" journeys --count 60 --jpeg --out "$work/journeys" >/dev/null
-fi
+ensure_journeys
 frames=$(awk -F, 'NR > 1 { n += $3 } END { print n }' "$work/journeys/truth.csv")
 rm -rf "$work/store"
 "$curator" --store "$work/store" init >/dev/null

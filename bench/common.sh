@@ -1,6 +1,7 @@
 # Shared by the benchmark scripts: parses --work DIR and --no-build, builds the release
 # binaries, and prepares the work folder. Source it after `set -euo pipefail`; it sets
-# `root`, `curator`, `testdata` and `work`, and defines `now` and `elapsed`.
+# `root`, `curator`, `testdata` and `work`, and defines `now`, `elapsed`, `ensure_short_tree`
+# and `ensure_journeys`.
 
 bench_name="$(basename "$0")"
 work=""
@@ -27,3 +28,32 @@ fi
 mkdir -p "$work"
 now() { date +%s.%N; }
 elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
+
+# 100 products × 36 model views at the 986×653 rendition with masks, 10,000 phone-sized query
+# stills, and the catalogue, generated once into $work.
+ensure_short_tree() {
+    if [[ ! -d "$work/models/prd100" ]]; then
+        echo "generating 100 products × 36 views at 986×653 with masks"
+        "$testdata" models --products 1-100 --width 986 --height 653 --out "$work/models" >/dev/null
+    fi
+    if [[ ! -f "$work/products.csv" || ! -d "$work/queries" ]]; then
+        echo "generating 10,000 query stills"
+        "$testdata" phone-jpegs --count 10000 --out "$work/queries" --products "$work/products-30.csv" >/dev/null
+        python3 - "$work/products.csv" <<'PY'
+import sys
+with open(sys.argv[1], "w") as out:
+    out.write("product_id,name,first_release\n")
+    for n in range(1, 101):
+        out.write(f"prd{n:03},Product {n:03},{'SHORT-30' if n <= 30 else 'SHORT-100'}\n")
+PY
+    fi
+}
+
+# 60 journeys of about 1,500 frames (ten passes over six corridors of the published lengths),
+# generated once into $work/journeys.
+ensure_journeys() {
+    if [[ ! -f "$work/journeys/truth.csv" ]]; then
+        echo "generating 60 journeys into $work/journeys"
+        "$testdata" journeys --count 60 --jpeg --out "$work/journeys" >/dev/null
+    fi
+}

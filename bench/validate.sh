@@ -14,21 +14,7 @@ set -euo pipefail
 # shellcheck source=bench/common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-if [[ ! -d "$work/models/prd100" ]]; then
-    echo "generating 100 products × 36 views at 986×653 with masks"
-    "$testdata" models --products 1-100 --width 986 --height 653 --out "$work/models" >/dev/null
-fi
-if [[ ! -f "$work/products.csv" || ! -d "$work/queries" ]]; then
-    echo "generating 10,000 query stills"
-    "$testdata" phone-jpegs --count 10000 --out "$work/queries" --products "$work/products-30.csv" >/dev/null
-    python3 - "$work/products.csv" <<'PY'
-import sys
-with open(sys.argv[1], "w") as out:
-    out.write("product_id,name,first_release\n")
-    for n in range(1, 101):
-        out.write(f"prd{n:03},Product {n:03},{'SHORT-30' if n <= 30 else 'SHORT-100'}\n")
-PY
-fi
+ensure_short_tree
 rm -rf "$work/store"
 "$curator" --store "$work/store" init >/dev/null
 "$curator" --store "$work/store" ingest products "$work/products.csv" >/dev/null

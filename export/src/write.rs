@@ -61,6 +61,8 @@ pub enum ExportError {
     },
     #[error("{record}: {message}")]
     File { record: String, message: String },
+    #[error("{} file(s) could not be exported, so no export was written:\n  {}", .0.len(), .0.join("\n  "))]
+    Failed(Vec<String>),
 }
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
@@ -275,12 +277,6 @@ pub fn short_columns() -> Vec<Column> {
     ]
 }
 
-struct Plan {
-    files: BTreeMap<String, Planned>,
-    /// Per fold and role, the CSV rows (already as text fields).
-    tables: Vec<(String, &'static str, Vec<Vec<String>>)>,
-}
-
 fn fmt_f64(v: f64) -> String {
     // Shortest text that reads back as the same number: stable and exact.
     let text = format!("{v}");
@@ -291,23 +287,24 @@ fn fmt_f64(v: f64) -> String {
     }
 }
 
-fn plan(manifest: &Manifest, folds: &[Fold]) -> Result<Plan, ExportError> {
+/// Every file the folds name, by its path in the export. Rows are made again, one table at a
+/// time, when the tables are written, so that memory holds one table, not all of them.
+fn plan_files(
+    manifest: &Manifest,
+    folds: &[Fold],
+) -> Result<BTreeMap<String, Planned>, ExportError> {
     let mut files: BTreeMap<String, Planned> = BTreeMap::new();
     let mut add = |path: String, planned: Planned| {
         files.entry(path).or_insert(planned);
     };
-    let mut tables = Vec::new();
     for fold in folds {
         for side in &fold.sides {
-            let mut rows: Vec<Vec<String>> = Vec::with_capacity(side.rows.len());
             for &row in &side.rows {
-                rows.push(plan_row(manifest, row, &mut add)?);
+                plan_row(manifest, row, &mut add)?;
             }
-            rows.sort();
-            tables.push((fold.name.clone(), side.role, rows));
         }
     }
-    Ok(Plan { files, tables })
+    Ok(files)
 }
 
 fn plan_row(
@@ -751,14 +748,14 @@ pub fn write_export(
         .map_err(|e| io_error(&parent, e))?;
     let root = building.path().to_path_buf();
 
-    let plan = plan(manifest, folds)?;
+    let files = plan_files(manifest, folds)?;
     let columns = match manifest.dataset {
         Dataset::Rsm => rsm_columns(),
         Dataset::Short => short_columns(),
     };
 
     // The files, on `jobs` threads.
-    let planned: Vec<(&String, &Planned)> = plan.files.iter().collect();
+    let planned: Vec<(&String, &Planned)> = files.iter().collect();
     let next = AtomicUsize::new(0);
     let jobs = options.jobs.clamp(1, planned.len().max(1));
     let results: Vec<Result<Made, ExportError>> = std::thread::scope(|scope| {
@@ -771,12 +768,7 @@ pub fn write_export(
                         let Some((path, item)) = planned.get(i) else {
                             break;
                         };
-                        let result = make_file(blobs, &root, path, item, options.link);
-                        let failed = result.is_err();
-                        made.push(result);
-                        if failed {
-                            break;
-                        }
+                        made.push(make_file(blobs, &root, path, item, options.link));
                     }
                     made
                 })
@@ -787,9 +779,18 @@ pub fn write_export(
             .flat_map(|w| w.join().unwrap_or_default())
             .collect()
     });
+    // Every file is tried, so that one run names every file that cannot be exported.
     let mut made = Vec::with_capacity(results.len());
+    let mut failures = Vec::new();
     for result in results {
-        made.push(result?);
+        match result {
+            Ok(file) => made.push(file),
+            Err(e) => failures.push(e.to_string()),
+        }
+    }
+    if !failures.is_empty() {
+        failures.sort();
+        return Err(ExportError::Failed(failures));
     }
     made.sort_by(|a, b| a.path.cmp(&b.path));
     if made.len() != planned.len() {
@@ -803,9 +804,19 @@ pub fn write_export(
     let mut tables = Vec::new();
     let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
     let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
-    for (fold, role, rows) in &plan.tables {
+    for (fold, side) in folds
+        .iter()
+        .flat_map(|f| f.sides.iter().map(move |s| (&f.name, s)))
+    {
+        let role = &side.role;
+        let mut rows = side
+            .rows
+            .iter()
+            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
+            .collect::<Result<Vec<_>, _>>()?;
+        rows.sort();
         let name = format!("splits/{fold}/{role}.csv");
-        let bytes = csv_bytes(&columns, rows).map_err(|e| io_error(&root.join(&name), e))?;
+        let bytes = csv_bytes(&columns, &rows).map_err(|e| io_error(&root.join(&name), e))?;
         let file = write_document(&root, &name, &bytes)?;
         *rows_per_role.entry((*role).to_string()).or_default() += rows.len();
         let entry = fold_entries

@@ -442,6 +442,32 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
         "two exports of rsm-loo differ"
     );
 
+    // Hard-linked from the store, the same bytes.
+    let linked = w.root.join("exports/rsm-loo-linked");
+    let summary = serde_json::from_str::<Value>(
+        stdout(&run_expecting(
+            curator(&w.store)
+                .args([
+                    "export",
+                    "rsm-1.0.0",
+                    "--benchmark",
+                    "rsm-loo",
+                    "--link",
+                    "--json",
+                ])
+                .arg("--out")
+                .arg(&linked),
+            0,
+        ))
+        .trim(),
+    )
+    .unwrap();
+    assert_eq!(summary["linked"], summary["files"], "{summary}");
+    assert!(tree_bytes(&linked) == everything, "a linked export differs");
+    let frame = everything.keys().find(|p| p.starts_with("files/")).unwrap();
+    use std::os::unix::fs::MetadataExt;
+    assert!(fs::metadata(linked.join(frame)).unwrap().nlink() > 1);
+
     // verify: clean, then a changed and a missing file are named.
     run_expecting(curator(&w.store).arg("verify").arg(&again), 0);
     let victim = "splits/C1-P01/query.csv";
