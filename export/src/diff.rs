@@ -1968,7 +1968,7 @@ fn alignment_summary(journey: &JourneyMoves) -> String {
         PARAMETER_TOLERANCE,
     ) {
         parts.push(format!(
-            "offset {} s → {} s",
+            "offset {:.3} s → {:.3} s",
             journey.offset_s.from, journey.offset_s.to
         ));
     }
@@ -1980,13 +1980,13 @@ fn alignment_summary(journey: &JourneyMoves) -> String {
     }
     if differs(journey.scale.from, journey.scale.to, PARAMETER_TOLERANCE) {
         parts.push(format!(
-            "scale {} → {}",
+            "scale {:.4} → {:.4}",
             journey.scale.from, journey.scale.to
         ));
     }
     if parts.is_empty() {
         format!(
-            "unchanged (offset {} s, {}, scale {})",
+            "unchanged (offset {:.3} s, {}, scale {:.4})",
             journey.offset_s.to, journey.offset_source.to, journey.scale.to
         )
     } else {
@@ -2439,7 +2439,7 @@ mod tests {
         );
         let text = render_text(&d);
         assert!(
-            text.contains("offset 1.25 s → 1.5 s, source given → sync"),
+            text.contains("offset 1.250 s → 1.500 s, source given → sync"),
             "{text}"
         );
     }
