@@ -281,11 +281,53 @@ async fn release_and_export(
             println!("   export {benchmark}: already at {}", out.display());
             continue;
         }
-        let summary = crate::release::export_with(store, &name, benchmark, &out, 0, false, jobs)
+        let request = crate::release::ExportRequest {
+            release: &name,
+            benchmark,
+            out: &out,
+            seed: 0,
+            link: false,
+            with_baselines: true,
+            jobs,
+        };
+        let summary = crate::release::export_with(store, &request)
             .await
             .with_context(|| format!("exporting {benchmark} of {name}"))?;
         print!("   ");
         crate::release::print_export(&summary);
+        print_baselines(&out)?;
+    }
+    Ok(())
+}
+
+/// One line per baseline computed on an export, from its baselines.json.
+fn print_baselines(export: &Path) -> Result<()> {
+    let path = export.join("baselines.json");
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let baselines: serde_json::Value = serde_json::from_str(&text)?;
+    let published = baselines["published"].as_array().map_or(0, Vec::len);
+    for entry in baselines["computed"].as_array().into_iter().flatten() {
+        let pooled = &entry["scores"]["pooled"];
+        let figure = |key: &str| pooled[key].as_f64();
+        let line = if let Some(auc) = figure("auc") {
+            format!(
+                "median |ε| {} m, AUC {:.1} %",
+                figure("median_abs_error_m").map_or_else(|| "-".into(), |m| format!("{m:.2}")),
+                auc * 100.0
+            )
+        } else {
+            format!(
+                "mAP {}, top-1 {}",
+                figure("map").map_or_else(|| "-".into(), |m| format!("{:.1} %", m * 100.0)),
+                figure("top1_accuracy")
+                    .map_or_else(|| "-".into(), |m| format!("{:.1} %", m * 100.0))
+            )
+        };
+        println!(
+            "   baseline {}: {line} (computed by curator; {published} published figures beside it in baselines.json)",
+            entry["method"].as_str().unwrap_or("?")
+        );
     }
     Ok(())
 }

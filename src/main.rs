@@ -10,6 +10,7 @@ use curator_ingest::{IngestOptions, IngestSummary, InspectReport, TreeKind};
 use curator_schema::{Access, Store};
 
 mod demo;
+mod evaluate;
 mod journeys;
 mod progress;
 mod release;
@@ -128,6 +129,12 @@ enum Command {
     Export(release::ExportArgs),
     /// The benchmarks curator can export, with their protocols.
     Benchmarks,
+    /// Score a method's predictions against an export's ground truth with the pinned metrics
+    /// (SPEC §6), per fold, per corridor or group, and pooled.
+    Evaluate(evaluate::EvaluateArgs),
+    /// Run a reference method (random or appearance) on every fold of a release's benchmark,
+    /// score it, and keep the scores for the release's exports.
+    Baseline(evaluate::BaselineArgs),
     /// Re-check an export folder against its SHA256SUMS.
     Verify {
         dir: PathBuf,
@@ -277,6 +284,8 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Release(command) => release::release(store_path, command, jobs).await,
         Command::Export(args) => release::export(store_path, args, jobs).await,
         Command::Benchmarks => Ok(release::list_benchmarks()),
+        Command::Evaluate(args) => tokio::task::block_in_place(|| evaluate::run_evaluate(&args)),
+        Command::Baseline(args) => evaluate::run_baseline_command(store_path, &args, jobs).await,
         Command::Verify { dir, json } => release::verify(&dir, json),
         Command::Init => {
             let (store, created) = Store::init(store_path)

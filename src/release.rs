@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
+use curator_evaluate::run::Method;
 use curator_export::Dataset;
 use curator_export::benchmarks;
 use curator_export::manifest::Manifest;
@@ -122,6 +123,11 @@ pub struct ExportArgs {
     /// those bytes with the store: never edit such an export in place.
     #[arg(long)]
     link: bool,
+    /// Compute the reference baselines (random and appearance) on the export and put their
+    /// scores in baselines.json beside the published ones; scores the store already has for
+    /// this release and benchmark are reused (and are included even without this flag).
+    #[arg(long)]
+    with_baselines: bool,
     /// Print the export's summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -521,17 +527,23 @@ pub fn list_benchmarks() -> ExitCode {
 }
 
 pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<ExitCode> {
-    let store = crate::open(store_path, Access::Read).await?;
-    let summary = export_with(
-        &store,
-        &args.release,
-        &args.benchmark,
-        &args.out,
-        args.seed,
-        args.link,
+    // Computing baselines stores their scores, so it needs the writer's lock.
+    let access = if args.with_baselines {
+        Access::Write
+    } else {
+        Access::Read
+    };
+    let store = crate::open(store_path, access).await?;
+    let request = ExportRequest {
+        release: &args.release,
+        benchmark: &args.benchmark,
+        out: &args.out,
+        seed: args.seed,
+        link: args.link,
+        with_baselines: args.with_baselines,
         jobs,
-    )
-    .await;
+    };
+    let summary = export_with(&store, &request).await;
     store.close().await;
     let summary = summary?;
     if args.json {
@@ -567,18 +579,26 @@ pub fn print_export(summary: &ExportSummary) {
     println!("check it with `curator verify {}`", summary.out.display());
 }
 
-/// Makes one export (also used by the demo).
-pub async fn export_with(
-    store: &Store,
-    release: &str,
-    benchmark: &str,
-    out: &Path,
-    seed: u64,
-    link: bool,
-    jobs: usize,
-) -> Result<ExportSummary> {
-    let (row, manifest) = load(store, release).await?;
-    let folds = benchmarks::folds(&manifest, benchmark, seed)?;
+/// What to export, and how.
+#[derive(Debug, Clone)]
+pub struct ExportRequest<'a> {
+    pub release: &'a str,
+    pub benchmark: &'a str,
+    pub out: &'a Path,
+    pub seed: u64,
+    pub link: bool,
+    /// Compute the reference baselines that the store has no scores of for this release and
+    /// benchmark (stored ones are always included).
+    pub with_baselines: bool,
+    pub jobs: usize,
+}
+
+/// Makes one export (also used by the demo and by `curator baseline`). Computed baselines
+/// are stored, so the next export of the same release and benchmark reuses them.
+pub async fn export_with(store: &Store, request: &ExportRequest<'_>) -> Result<ExportSummary> {
+    let (row, manifest) = load(store, request.release).await?;
+    let benchmark = request.benchmark;
+    let folds = benchmarks::folds(&manifest, benchmark, request.seed)?;
     let analyses = if manifest.short.is_some() {
         store.analyses().await?
     } else {
@@ -589,19 +609,80 @@ pub async fn export_with(
         .into_iter()
         .find(|b| b.name == benchmark)
         .expect("folds() accepted the name");
+    let split_seed = if benchmark == "short-by-volunteer" {
+        request.seed
+    } else {
+        0
+    };
+    let stored = store
+        .baselines(row.release_id, benchmark, split_seed)
+        .await?;
+    let mut entries: Vec<(String, serde_json::Value)> = Vec::new();
+    for result in &stored {
+        let entry = serde_json::from_str(&result.entry).with_context(|| {
+            format!(
+                "the stored {} baseline of {} is not JSON",
+                result.method, row.name
+            )
+        })?;
+        entries.push((result.method.clone(), entry));
+    }
+    let missing: Vec<Method> = if request.with_baselines {
+        [Method::Random, Method::Appearance]
+            .into_iter()
+            .filter(|m| !stored.iter().any(|s| s.method == m.as_str()))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let blobs = store.blobs().clone();
     let options = ExportOptions {
-        out: out.to_path_buf(),
-        jobs,
-        link,
-        seed,
+        out: request.out.to_path_buf(),
+        jobs: request.jobs,
+        link: request.link,
+        seed: request.seed,
     };
     let sha = row.manifest_sha256;
-    let summary = tokio::task::spawn_blocking(move || {
-        curator_export::write::write_export(&blobs, &manifest, sha, &info, &folds, &options)
-    })
-    .await
-    .context("the export stopped")??;
+    let jobs = request.jobs;
+    let release_date = manifest.created.clone();
+    let fresh = std::sync::Mutex::new(Vec::<(String, serde_json::Value)>::new());
+    let known = entries.clone();
+    let summary = tokio::task::block_in_place(|| {
+        let computed = |root: &Path| -> Result<Vec<serde_json::Value>, String> {
+            let mut all = known.clone();
+            if !missing.is_empty() {
+                let set =
+                    curator_evaluate::export_dir::load_export(root).map_err(|e| e.to_string())?;
+                for &method in &missing {
+                    tracing::info!(method = method.as_str(), "computing a baseline");
+                    let entry = crate::evaluate::baseline_entry(&set, method, &release_date, jobs)
+                        .map_err(|e| e.to_string())?;
+                    fresh
+                        .lock()
+                        .expect("no panic while holding it")
+                        .push((method.as_str().to_string(), entry.clone()));
+                    all.push((method.as_str().to_string(), entry));
+                }
+            }
+            all.sort_by(|a, b| a.0.cmp(&b.0));
+            Ok(all.into_iter().map(|(_, e)| e).collect())
+        };
+        curator_export::write::write_export(
+            &blobs, &manifest, sha, &info, &folds, &options, &computed,
+        )
+    })?;
+    for (method, entry) in fresh.into_inner().expect("no panic while holding it") {
+        store
+            .save_baseline(&curator_schema::BaselineResult {
+                release_id: row.release_id,
+                benchmark: benchmark.to_string(),
+                split_seed,
+                method,
+                tool_version: env!("CARGO_PKG_VERSION").to_string(),
+                entry: serde_json::to_string(&entry)?,
+            })
+            .await?;
+    }
     Ok(summary)
 }
 

@@ -21,6 +21,11 @@ use crate::release::removed_fields;
 /// The published rendition of SHORT model views (SPEC §2).
 pub const VIEW_RENDITION: (u32, u32) = (986, 653);
 
+/// Gives the `computed` entries of `baselines.json`, given the folder being built (its files,
+/// split tables and `benchmark.json` are written when it is called).
+pub type ComputedBaselines<'a> =
+    dyn Fn(&Path) -> Result<Vec<serde_json::Value>, String> + Sync + 'a;
+
 /// Options of an export.
 #[derive(Debug, Clone)]
 pub struct ExportOptions {
@@ -729,6 +734,7 @@ pub fn write_export(
     benchmark: &Benchmark,
     folds: &[Fold],
     options: &ExportOptions,
+    computed: &ComputedBaselines<'_>,
 ) -> Result<ExportSummary, ExportError> {
     let out = &options.out;
     if out.exists() {
@@ -884,10 +890,14 @@ pub fn write_export(
         "privacy.json",
         pretty(&privacy_file).as_bytes(),
     )?);
+    // Scores computed by curator itself, on this very folder (its tables and files are
+    // complete by now), beside the published ones.
+    let computed = computed(&root)
+        .map_err(|message| io_error(&root, format!("computing the baselines: {message}")))?;
     documents.push(write_document(
         &root,
         "baselines.json",
-        crate::published::baselines_json(&benchmark.name, &[]).as_bytes(),
+        crate::published::baselines_json(&benchmark.name, &computed).as_bytes(),
     )?);
 
     let description = describe(

@@ -24,8 +24,8 @@ pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
 };
 pub use review::{
-    Contribution, ContributionCounts, ContributionKind, NewRelease, ReleaseRow, ReviewError,
-    ReviewState,
+    BaselineResult, Contribution, ContributionCounts, ContributionKind, NewRelease, ReleaseRow,
+    ReviewError, ReviewState,
 };
 pub use sha256::{Hasher, ParseSha256Error, Sha256};
 pub use short::{

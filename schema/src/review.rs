@@ -481,3 +481,70 @@ impl Store {
         Ok(out)
     }
 }
+
+/// A baseline's scores on a release, as stored.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BaselineResult {
+    pub release_id: i64,
+    pub benchmark: String,
+    pub split_seed: u64,
+    pub method: String,
+    pub tool_version: String,
+    /// The JSON object exports list under `computed`.
+    pub entry: String,
+}
+
+impl Store {
+    /// Keeps (or replaces) a baseline's scores on a release.
+    pub async fn save_baseline(&self, result: &BaselineResult) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO baseline_results (release_id, benchmark, split_seed, method, tool_version,
+                 entry, computed_unix_ns)
+             VALUES (?, ?, ?, ?, ?, ?, ?)
+             ON CONFLICT (release_id, benchmark, split_seed, method) DO UPDATE SET
+                 tool_version = excluded.tool_version, entry = excluded.entry,
+                 computed_unix_ns = excluded.computed_unix_ns",
+        )
+        .bind(result.release_id)
+        .bind(&result.benchmark)
+        .bind(to_i64(result.split_seed))
+        .bind(&result.method)
+        .bind(&result.tool_version)
+        .bind(&result.entry)
+        .bind(now_unix_ns())
+        .execute(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(())
+    }
+
+    /// The stored baseline scores of a release's benchmark, by method name.
+    pub async fn baselines(
+        &self,
+        release_id: i64,
+        benchmark: &str,
+        split_seed: u64,
+    ) -> Result<Vec<BaselineResult>, StoreError> {
+        let rows: Vec<(String, String, String)> = sqlx::query_as(
+            "SELECT method, tool_version, entry FROM baseline_results
+             WHERE release_id = ? AND benchmark = ? AND split_seed = ? ORDER BY method",
+        )
+        .bind(release_id)
+        .bind(benchmark)
+        .bind(to_i64(split_seed))
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(rows
+            .into_iter()
+            .map(|(method, tool_version, entry)| BaselineResult {
+                release_id,
+                benchmark: benchmark.into(),
+                split_seed,
+                method,
+                tool_version,
+                entry,
+            })
+            .collect())
+    }
+}

@@ -84,6 +84,17 @@ pub struct JourneySpec {
     pub log: WheelLogForm,
     pub width: u32,
     pub height: u32,
+    /// Paint the wall from this seed over the whole corridor, so that every pass of a
+    /// corridor generated with the same value walks past the same wall (as the passes of a
+    /// real corridor do). `None`: a wall of the journey's own, from its seed.
+    pub wall_seed: Option<u64>,
+}
+
+/// A wall seed shared by every pass of `corridor`.
+pub fn corridor_wall_seed(corridor: &str) -> u64 {
+    corridor.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 impl Default for JourneySpec {
@@ -114,6 +125,7 @@ impl Default for JourneySpec {
             },
             width: 208,
             height: 117,
+            wall_seed: None,
         }
     }
 }
@@ -487,13 +499,25 @@ pub fn generate_journey(spec: &JourneySpec) -> GeneratedJourney {
         .iter()
         .copied()
         .fold(f64::NEG_INFINITY, f64::max);
-    let wall = make_wall(
-        rng.next_u64(),
-        low - VIEW_M,
-        high + VIEW_M,
-        spec.width as usize,
-        spec.height as usize,
-    );
+    // The draw is made either way, so that everything after it stays the same.
+    let own_seed = rng.next_u64();
+    let wall = match spec.wall_seed {
+        None => make_wall(
+            own_seed,
+            low - VIEW_M,
+            high + VIEW_M,
+            spec.width as usize,
+            spec.height as usize,
+        ),
+        // One extent for every pass: from before the start to well past the surveyed end.
+        Some(seed) => make_wall(
+            seed,
+            (-2.0 * VIEW_M - 1.0).min(low - VIEW_M),
+            (spec.corridor_length_m * 1.25 + 2.0 * VIEW_M + 1.0).max(high + VIEW_M),
+            spec.width as usize,
+            spec.height as usize,
+        ),
+    };
     GeneratedJourney {
         spec: spec.clone(),
         truth_offset_s: truth_offset_ns as f64 * 1e-9,

@@ -43,6 +43,10 @@ enum Command {
         /// Store the frames as JPEG (quality 85) instead of PNG, to keep a sample small
         #[arg(long, conflicts_with = "video")]
         jpeg: bool,
+        /// Every pass of a corridor walks past the same wall (for appearance-based
+        /// localisation); without it each journey has a wall of its own
+        #[arg(long)]
+        shared_wall: bool,
     },
     /// Write the small built-in sample (products.csv and models/) used by `curator demo`
     Sample {
@@ -142,6 +146,7 @@ fn main() -> Result<()> {
             out,
             video,
             jpeg,
+            shared_wall,
         } => {
             let mut truths = String::from("journey,truth_offset_s,frames\n");
             for k in 0..count {
@@ -160,6 +165,11 @@ fn main() -> Result<()> {
                     width: if video { 416 } else { 208 },
                     height: if video { 234 } else { 117 },
                     ..Default::default()
+                };
+                let spec = curator_testdata::journey::JourneySpec {
+                    wall_seed: shared_wall
+                        .then(|| curator_testdata::journey::corridor_wall_seed(&spec.corridor)),
+                    ..spec
                 };
                 let name = format!("{}-P{pass:02}", spec.corridor);
                 let dir = out.join(&name);

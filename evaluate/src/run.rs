@@ -1,0 +1,571 @@
+//! Scoring an export's queries against predictions, per fold, per corridor or group, and
+//! pooled; and the reference baselines, which make predictions from the export's own files.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::Serialize;
+
+use crate::export_dir::{ExportSet, Fold, Row};
+use crate::predictions::{Estimate, Predictions, RsmPrediction, ShortPrediction};
+use crate::{
+    ApRule, Bootstrap, EvaluateError, RsmQuery, RsmScores, ShortQuery, ShortScores, appearance,
+    random,
+};
+
+/// How to score.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Options {
+    pub rule: ApRule,
+    pub bootstrap: Bootstrap,
+}
+
+/// The scores of one set of queries.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Scores {
+    Rsm(RsmScores),
+    Short(ShortScores),
+}
+
+/// `curator evaluate`'s result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    pub benchmark: String,
+    pub release: String,
+    pub dataset: String,
+    /// Where the definitions come from.
+    pub metrics: &'static str,
+    pub pooled: Scores,
+    pub folds: BTreeMap<String, Scores>,
+    /// RSM: per corridor; SHORT: per query group.
+    #[serde(rename = "by")]
+    pub by: BTreeMap<String, Scores>,
+    /// Predictions read, and queries that had none (counted as failures or as −∞ everywhere).
+    pub predictions: usize,
+    pub queries_without_prediction: usize,
+    /// RSM: every pooled query's |ε| (`None` for a failure), for the CDF picture.
+    #[serde(skip)]
+    pub abs_errors: Vec<Option<f64>>,
+}
+
+fn short_products(set: &ExportSet, fold: &Fold) -> Vec<String> {
+    let mut products: BTreeSet<String> = fold
+        .references
+        .iter()
+        .chain(&fold.queries)
+        .filter_map(|r| r.product_id.clone())
+        .collect();
+    if products.is_empty() {
+        products.extend(set.products.iter().cloned());
+    }
+    products.into_iter().collect()
+}
+
+/// Scores `predictions` against the export's ground truth.
+pub fn evaluate(
+    set: &ExportSet,
+    predictions: &Predictions,
+    options: Options,
+) -> Result<Evaluation, EvaluateError> {
+    // Where each record is a query: fold indices.
+    let mut query_folds: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (f, fold) in set.folds.iter().enumerate() {
+        for row in &fold.queries {
+            query_folds
+                .entry(row.record_id.as_str())
+                .or_default()
+                .push(f);
+        }
+    }
+    let fold_index: HashMap<&str, usize> = set
+        .folds
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (f.name.as_str(), i))
+        .collect();
+    let not_a_query = |line: u64, record: &str, fold: &Option<String>| EvaluateError::Prediction {
+        line,
+        message: match fold {
+            Some(f) => format!("{record} is not a query of fold {f} of {}", set.benchmark),
+            None => format!("{record} is not a query of {}", set.benchmark),
+        },
+    };
+    // The folds a prediction applies to.
+    let targets =
+        |line: u64, record: &str, fold: &Option<String>| -> Result<Vec<usize>, EvaluateError> {
+            let folds = query_folds
+                .get(record)
+                .ok_or_else(|| not_a_query(line, record, fold))?;
+            match fold {
+                None => Ok(folds.clone()),
+                Some(name) => {
+                    let index = *fold_index.get(name.as_str()).ok_or_else(|| {
+                        EvaluateError::Prediction {
+                            line,
+                            message: format!("{} has no fold {name}", set.benchmark),
+                        }
+                    })?;
+                    if folds.contains(&index) {
+                        Ok(vec![index])
+                    } else {
+                        Err(not_a_query(line, record, fold))
+                    }
+                }
+            }
+        };
+
+    match (set.dataset.as_str(), predictions) {
+        ("rsm", Predictions::Rsm(rows)) => evaluate_rsm(set, rows, options, &targets),
+        ("short", Predictions::Short(rows)) => evaluate_short(set, rows, options, &targets),
+        (dataset, _) => Err(EvaluateError::Prediction {
+            line: 1,
+            message: format!(
+                "these predictions are not of the {dataset} dataset's form (RSM: record_id,position_m or record_id,matched_record_id; SHORT: record_id,product_id,score)"
+            ),
+        }),
+    }
+}
+
+type Targets<'a> = dyn Fn(u64, &str, &Option<String>) -> Result<Vec<usize>, EvaluateError> + 'a;
+
+fn evaluate_rsm(
+    set: &ExportSet,
+    rows: &[RsmPrediction],
+    options: Options,
+    targets: &Targets<'_>,
+) -> Result<Evaluation, EvaluateError> {
+    // estimate[fold][record]
+    let mut estimates: Vec<HashMap<&str, f64>> = vec![HashMap::new(); set.folds.len()];
+    let databases: Vec<HashMap<&str, Option<f64>>> = set
+        .folds
+        .iter()
+        .map(|f| {
+            f.references
+                .iter()
+                .map(|r| (r.record_id.as_str(), r.position_m))
+                .collect()
+        })
+        .collect();
+    for p in rows {
+        for f in targets(p.line, &p.record_id, &p.fold)? {
+            let value = match &p.estimate {
+                Estimate::Position(v) => *v,
+                Estimate::Matched(id) => databases[f]
+                    .get(id.as_str())
+                    .copied()
+                    .flatten()
+                    .ok_or_else(|| EvaluateError::Prediction {
+                        line: p.line,
+                        message: format!(
+                            "{id} (matched by {}) is not a database frame of fold {}",
+                            p.record_id, set.folds[f].name
+                        ),
+                    })?,
+            };
+            estimates[f].insert(p.record_id.as_str(), value);
+        }
+    }
+    let mut folds = BTreeMap::new();
+    let mut pooled = Vec::new();
+    let mut by_corridor: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
+    let mut without = 0;
+    for (f, fold) in set.folds.iter().enumerate() {
+        let queries: Vec<RsmQuery> = fold
+            .queries
+            .iter()
+            .filter_map(|row| {
+                rsm_query(set, row, estimates[f].get(row.record_id.as_str()).copied())
+            })
+            .collect();
+        without += queries.iter().filter(|q| q.estimate_m.is_none()).count();
+        folds.insert(
+            fold.name.clone(),
+            Scores::Rsm(crate::rsm::score_rsm(&queries, options.bootstrap)),
+        );
+        for q in &queries {
+            by_corridor
+                .entry(q.corridor.clone())
+                .or_default()
+                .push(q.clone());
+        }
+        pooled.extend(queries);
+    }
+    let abs_errors = pooled
+        .iter()
+        .map(|q| q.estimate_m.map(|e| (e - q.truth_m).abs()))
+        .collect();
+    Ok(Evaluation {
+        benchmark: set.benchmark.clone(),
+        release: set.release.clone(),
+        dataset: set.dataset.clone(),
+        metrics: METRICS,
+        pooled: Scores::Rsm(crate::rsm::score_rsm(&pooled, options.bootstrap)),
+        folds,
+        by: by_corridor
+            .into_iter()
+            .map(|(c, q)| (c, Scores::Rsm(crate::rsm::score_rsm(&q, options.bootstrap))))
+            .collect(),
+        predictions: rows.len(),
+        queries_without_prediction: without,
+        abs_errors,
+    })
+}
+
+/// Where the metric definitions are pinned.
+pub const METRICS: &str = "SPEC §6 (curator's pinned definitions)";
+
+fn rsm_query(set: &ExportSet, row: &Row, estimate: Option<f64>) -> Option<RsmQuery> {
+    let truth_m = row.position_m?;
+    let corridor = row.corridor.clone().unwrap_or_default();
+    Some(RsmQuery {
+        record_id: row.record_id.clone(),
+        corridor_length_m: set.corridor_lengths.get(&corridor).copied().unwrap_or(0.0),
+        corridor,
+        truth_m,
+        estimate_m: estimate,
+    })
+}
+
+fn evaluate_short(
+    set: &ExportSet,
+    rows: &[ShortPrediction],
+    options: Options,
+    targets: &Targets<'_>,
+) -> Result<Evaluation, EvaluateError> {
+    let mut scores: Vec<HashMap<&str, BTreeMap<String, f64>>> =
+        vec![HashMap::new(); set.folds.len()];
+    for p in rows {
+        for f in targets(p.line, &p.record_id, &p.fold)? {
+            scores[f]
+                .entry(p.record_id.as_str())
+                .or_default()
+                .insert(p.product_id.clone(), p.score);
+        }
+    }
+    let mut folds = BTreeMap::new();
+    let mut pooled = Vec::new();
+    let mut pooled_products = BTreeSet::new();
+    let mut by_group: BTreeMap<String, Vec<ShortQuery>> = BTreeMap::new();
+    let mut without = 0;
+    for (f, fold) in set.folds.iter().enumerate() {
+        let products = short_products(set, fold);
+        let queries: Vec<ShortQuery> = fold
+            .queries
+            .iter()
+            .map(|row| ShortQuery {
+                record_id: row.record_id.clone(),
+                product_id: row.product_id.clone().unwrap_or_default(),
+                video: row.video.clone(),
+                scores: scores[f]
+                    .get(row.record_id.as_str())
+                    .cloned()
+                    .unwrap_or_default(),
+            })
+            .collect();
+        without += queries.iter().filter(|q| q.scores.is_empty()).count();
+        folds.insert(
+            fold.name.clone(),
+            Scores::Short(crate::short::score_short(&queries, &products, options.rule)),
+        );
+        for (row, q) in fold.queries.iter().zip(&queries) {
+            by_group
+                .entry(row.group.clone().unwrap_or_default())
+                .or_default()
+                .push(q.clone());
+        }
+        pooled_products.extend(products);
+        pooled.extend(queries);
+    }
+    let products: Vec<String> = pooled_products.into_iter().collect();
+    Ok(Evaluation {
+        benchmark: set.benchmark.clone(),
+        release: set.release.clone(),
+        dataset: set.dataset.clone(),
+        metrics: METRICS,
+        pooled: Scores::Short(crate::short::score_short(&pooled, &products, options.rule)),
+        folds,
+        by: by_group
+            .into_iter()
+            .map(|(g, q)| {
+                (
+                    g,
+                    Scores::Short(crate::short::score_short(&q, &products, options.rule)),
+                )
+            })
+            .collect(),
+        predictions: rows.len(),
+        queries_without_prediction: without,
+        abs_errors: Vec::new(),
+    })
+}
+
+/// A reference method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// A random database frame (RSM) or product (SHORT), seeded: the published sanity check.
+    Random,
+    /// Gradient-orientation histograms (RSM) or colour and gradient histograms (SHORT),
+    /// compared with χ²; see [`appearance`].
+    Appearance,
+}
+
+impl Method {
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "random" => Some(Self::Random),
+            "appearance" => Some(Self::Appearance),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Random => "random",
+            Self::Appearance => "appearance",
+        }
+    }
+}
+
+/// A baseline's predictions and the parameters that made them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaselineRun {
+    pub predictions: Predictions,
+    /// The method's name and every parameter, written next to its scores.
+    pub parameters: serde_json::Value,
+}
+
+/// Per-fold seed of the random baseline: the same fold gets the same draws whatever the other
+/// folds are.
+fn fold_seed(seed: u64, fold: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in fold.bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h ^ seed
+}
+
+/// Runs `method` over every fold of the export, reading the pictures from the folder.
+pub fn run_baseline(
+    set: &ExportSet,
+    method: Method,
+    seed: u64,
+    jobs: usize,
+) -> Result<BaselineRun, EvaluateError> {
+    match (set.dataset.as_str(), method) {
+        ("rsm", Method::Random) => {
+            let mut out = Vec::new();
+            for fold in &set.folds {
+                let picks = random::random_matches(
+                    fold.queries.len(),
+                    fold.references.len(),
+                    fold_seed(seed, &fold.name),
+                );
+                for (row, pick) in fold.queries.iter().zip(picks) {
+                    if let Some(i) = pick {
+                        out.push(rsm_prediction(fold, row, i));
+                    }
+                }
+            }
+            Ok(BaselineRun {
+                predictions: Predictions::Rsm(out),
+                parameters: serde_json::json!({ "method": "random", "seed": seed,
+                    "rule": "a database frame of the fold drawn uniformly per query (SplitMix64, seed mixed with the fold name)" }),
+            })
+        }
+        ("short", Method::Random) => {
+            let mut out = Vec::new();
+            for fold in &set.folds {
+                let products = short_products(set, fold);
+                let picks = random::random_products(
+                    fold.queries.len(),
+                    &products,
+                    fold_seed(seed, &fold.name),
+                );
+                for (row, pick) in fold.queries.iter().zip(picks) {
+                    if let Some(product_id) = pick {
+                        out.push(ShortPrediction {
+                            line: 0,
+                            fold: Some(fold.name.clone()),
+                            record_id: row.record_id.clone(),
+                            product_id,
+                            score: 1.0,
+                        });
+                    }
+                }
+            }
+            Ok(BaselineRun {
+                predictions: Predictions::Short(out),
+                parameters: serde_json::json!({ "method": "random", "seed": seed,
+                    "rule": "one product of the fold drawn uniformly per query, score 1 (SplitMix64, seed mixed with the fold name)" }),
+            })
+        }
+        ("rsm", Method::Appearance) => {
+            let files: BTreeSet<&str> = set
+                .folds
+                .iter()
+                .flat_map(|f| f.queries.iter().chain(&f.references))
+                .map(|r| r.file.as_str())
+                .collect();
+            let descriptors = describe_all(
+                set,
+                &files.into_iter().collect::<Vec<_>>(),
+                jobs,
+                |bytes, _| appearance::rsm_descriptor(bytes),
+            )?;
+            let mut out = Vec::new();
+            for fold in &set.folds {
+                let queries: Vec<Vec<f32>> = fold
+                    .queries
+                    .iter()
+                    .map(|r| descriptors[r.file.as_str()].clone())
+                    .collect();
+                let database: Vec<Vec<f32>> = fold
+                    .references
+                    .iter()
+                    .map(|r| descriptors[r.file.as_str()].clone())
+                    .collect();
+                let matches = appearance::best_matches(&queries, &database, jobs);
+                for (row, pick) in fold.queries.iter().zip(matches) {
+                    if let Some(i) = pick {
+                        out.push(rsm_prediction(fold, row, i));
+                    }
+                }
+            }
+            Ok(BaselineRun {
+                predictions: Predictions::Rsm(out),
+                parameters: appearance::rsm_parameters(),
+            })
+        }
+        ("short", Method::Appearance) => {
+            let mut out = Vec::new();
+            let files: BTreeSet<(&str, Option<&str>)> = set
+                .folds
+                .iter()
+                .flat_map(|f| f.queries.iter().chain(&f.references))
+                .map(|r| {
+                    let mask = (r.kind.as_deref() == Some("model_view"))
+                        .then_some(r.mask_file.as_deref())
+                        .flatten();
+                    (r.file.as_str(), mask)
+                })
+                .collect();
+            let masks: HashMap<&str, Option<&str>> = files.iter().copied().collect();
+            let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
+            let descriptors = describe_all(set, &list, jobs, |bytes, file| {
+                let mask = match masks.get(file).copied().flatten() {
+                    Some(mask) => Some(
+                        std::fs::read(set.dir.join(mask)).map_err(|e| format!("{mask}: {e}"))?,
+                    ),
+                    None => None,
+                };
+                appearance::short_descriptor(bytes, mask.as_deref())
+            })?;
+            for fold in &set.folds {
+                let products = short_products(set, fold);
+                let index: HashMap<&str, usize> = products
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| (p.as_str(), i))
+                    .collect();
+                let train: Vec<(usize, Vec<f32>)> = fold
+                    .references
+                    .iter()
+                    .filter_map(|r| {
+                        let p = *index.get(r.product_id.as_deref()?)?;
+                        Some((p, descriptors[r.file.as_str()].clone()))
+                    })
+                    .collect();
+                let queries: Vec<Vec<f32>> = fold
+                    .queries
+                    .iter()
+                    .map(|r| descriptors[r.file.as_str()].clone())
+                    .collect();
+                let scores = appearance::product_scores(&queries, &train, products.len(), jobs);
+                for (row, per_product) in fold.queries.iter().zip(scores) {
+                    for (p, score) in per_product.into_iter().enumerate() {
+                        if score.is_finite() {
+                            out.push(ShortPrediction {
+                                line: 0,
+                                fold: Some(fold.name.clone()),
+                                record_id: row.record_id.clone(),
+                                product_id: products[p].clone(),
+                                score,
+                            });
+                        }
+                    }
+                }
+            }
+            Ok(BaselineRun {
+                predictions: Predictions::Short(out),
+                parameters: appearance::short_parameters(),
+            })
+        }
+        (other, _) => Err(EvaluateError::Prediction {
+            line: 0,
+            message: format!("dataset {other:?}: expected rsm or short"),
+        }),
+    }
+}
+
+fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPrediction {
+    RsmPrediction {
+        line: 0,
+        fold: Some(fold.name.clone()),
+        record_id: row.record_id.clone(),
+        estimate: Estimate::Matched(fold.references[database_index].record_id.clone()),
+    }
+}
+
+/// Describes every file once, on `jobs` threads; an unreadable file is an error naming it.
+fn describe_all<'a>(
+    set: &ExportSet,
+    files: &[&'a str],
+    jobs: usize,
+    describe: impl Fn(&[u8], &str) -> Result<Vec<f32>, String> + Sync,
+) -> Result<HashMap<&'a str, Vec<f32>>, EvaluateError> {
+    let next = AtomicUsize::new(0);
+    let jobs = jobs.clamp(1, files.len().max(1));
+    let results: Vec<(usize, Result<Vec<f32>, String>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..jobs)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(file) = files.get(i) else { break };
+                        let result = std::fs::read(set.dir.join(file))
+                            .map_err(|e| e.to_string())
+                            .and_then(|bytes| describe(&bytes, file));
+                        out.push((i, result));
+                    }
+                    out
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_default())
+            .collect()
+    });
+    let mut out = HashMap::with_capacity(files.len());
+    let mut failures = Vec::new();
+    for (i, result) in results {
+        match result {
+            Ok(d) => {
+                out.insert(files[i], d);
+            }
+            Err(e) => failures.push(format!("{}: {e}", files[i])),
+        }
+    }
+    if !failures.is_empty() {
+        failures.sort();
+        return Err(EvaluateError::Pictures(failures));
+    }
+    if out.len() != files.len() {
+        return Err(EvaluateError::Pictures(vec![
+            "a worker stopped before describing every picture".into(),
+        ]));
+    }
+    Ok(out)
+}

@@ -1,0 +1,611 @@
+//! Golden tests of the pinned metrics: fixed pseudo-random predictions are scored here and by an
+//! independent implementation in Python (`tests/golden/golden.py`, numpy and scikit-learn),
+//! and every figure must agree to 1e-9.
+//!
+//! Without python3, numpy or scikit-learn the test is skipped with a message, except under CI
+//! (the `CI` variable set), where it fails: `python3 -m pip install numpy scikit-learn`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+use curator_evaluate::rsm::{SplitMix64, score_rsm};
+use curator_evaluate::short::score_short;
+use curator_evaluate::{ApRule, Bootstrap, RsmQuery, ShortQuery, ShortScores};
+use serde_json::{Value, json};
+
+const TOLERANCE: f64 = 1e-9;
+
+/// Whether the reference can run; panics under CI when it cannot.
+fn python_ready() -> bool {
+    let probe = Command::new("python3")
+        .args(["-c", "import numpy, sklearn"])
+        .output();
+    let problem = match probe {
+        Ok(output) if output.status.success() => return true,
+        // The last line of a traceback says which module is missing.
+        Ok(output) => String::from_utf8_lossy(&output.stderr)
+            .lines()
+            .last()
+            .unwrap_or("python3 failed")
+            .to_owned(),
+        Err(error) => format!("cannot run python3: {error}"),
+    };
+    if std::env::var_os("CI").is_some() {
+        panic!(
+            "the golden test needs python3 with numpy and scikit-learn under CI ({problem}); \
+             install them with `python3 -m pip install numpy scikit-learn`"
+        );
+    }
+    eprintln!(
+        "skipping the golden test: python3 with numpy and scikit-learn is needed ({problem})"
+    );
+    false
+}
+
+/// A small deterministic source of test data (not the bootstrap's draws).
+struct Data(SplitMix64);
+
+impl Data {
+    fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
+    }
+
+    fn below(&mut self, bound: u64) -> u64 {
+        self.0.below(bound)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn chance(&mut self, probability: f64) -> bool {
+        self.unit() < probability
+    }
+}
+
+struct RsmSpec {
+    queries: usize,
+    failure_rate: f64,
+    bootstrap: Bootstrap,
+}
+
+fn rsm_queries(data: &mut Data, spec: &RsmSpec) -> Vec<RsmQuery> {
+    // Two surveyed corridors and one whose L is the largest ground truth of its frames.
+    let corridors = [("C1", 57.9), ("C2", 31.0), ("C6", 55.4)];
+    (0..spec.queries)
+        .map(|i| {
+            let (corridor, length_m) = corridors[i % corridors.len()];
+            // Half the positions and errors are multiples of 1/8 m and 1/4 m, so that some
+            // errors fall exactly on the CDF's grid; the rest are arbitrary.
+            let truth_m = if data.chance(0.5) {
+                data.below((length_m * 8.0) as u64) as f64 / 8.0
+            } else {
+                data.unit() * length_m
+            };
+            let error_m = match data.below(10) {
+                0..=3 => (data.below(25) as f64 - 12.0) * 0.25,
+                4..=7 => (data.unit() - 0.5) * 6.0,
+                8 => (data.unit() - 0.5) * 2.0 * length_m,
+                // Beyond the corridor's length: the AUC must clamp the query at 0.
+                _ => length_m * (1.0 + data.unit()),
+            };
+            let estimate_m = (!data.chance(spec.failure_rate)).then_some(truth_m + error_m);
+            RsmQuery {
+                record_id: format!("{corridor}/f{i:05}"),
+                corridor: corridor.to_owned(),
+                truth_m,
+                estimate_m,
+                corridor_length_m: length_m,
+            }
+        })
+        .collect()
+}
+
+struct ShortSpec {
+    queries: usize,
+    catalogue: usize,
+    /// The ground truths are drawn from the first `truths` products of the catalogue; the
+    /// others have no positive query.
+    truths: usize,
+    /// Probability that a query has no score for a given product.
+    missing: f64,
+    /// Probability that a query has no score at all.
+    unscored: f64,
+    /// Whether some queries are frames of videos (of 1 to 6 frames) rather than stills.
+    videos: bool,
+}
+
+fn product(n: usize) -> String {
+    format!("prd{n:03}")
+}
+
+fn short_queries(data: &mut Data, spec: &ShortSpec) -> (Vec<ShortQuery>, Vec<String>) {
+    let catalogue: Vec<String> = (1..=spec.catalogue).map(product).collect();
+    // A product outside the catalogue that the method also scores: it competes for top-1.
+    let scored: Vec<String> = catalogue
+        .iter()
+        .cloned()
+        .chain([product(99)])
+        // The last product of the catalogue is scored by nobody.
+        .filter(|id| *id != product(spec.catalogue) || spec.catalogue == 1)
+        .collect();
+    let mut queries = Vec::with_capacity(spec.queries);
+    let mut video: Option<(String, String, usize)> = None;
+    for i in 0..spec.queries {
+        let still_truth = product(1 + data.below(spec.truths as u64) as usize);
+        let (truth, video_id) = match video.take() {
+            Some((id, truth, left)) if spec.videos && left > 0 => {
+                video = Some((id.clone(), truth.clone(), left - 1));
+                (truth, Some(id))
+            }
+            _ if spec.videos && data.chance(0.6) => {
+                let id = format!("video{i:05}");
+                let frames = 1 + data.below(6) as usize;
+                video = Some((id.clone(), still_truth.clone(), frames - 1));
+                (still_truth, Some(id))
+            }
+            _ => (still_truth, None),
+        };
+        let mut scores = BTreeMap::new();
+        if !data.chance(spec.unscored) {
+            for id in &scored {
+                if data.chance(spec.missing) {
+                    continue;
+                }
+                let base = if *id == truth { 0.55 } else { 0.3 };
+                // One decimal: many ties, and some −0.0.
+                let raw = base + (data.unit() - 0.5) * 0.9;
+                scores.insert(id.clone(), (raw * 10.0).round() / 10.0);
+            }
+        }
+        queries.push(ShortQuery {
+            record_id: format!("q{i:05}"),
+            product_id: truth,
+            video: video_id,
+            scores,
+        });
+    }
+    (queries, catalogue)
+}
+
+struct Scenario {
+    name: &'static str,
+    seed: u64,
+    rsm: RsmSpec,
+    short: ShortSpec,
+}
+
+fn scenarios() -> Vec<Scenario> {
+    let bootstrap = |runs, size, seed| Bootstrap { runs, size, seed };
+    let short = |queries, catalogue, truths, missing, unscored, videos| ShortSpec {
+        queries,
+        catalogue,
+        truths,
+        missing,
+        unscored,
+        videos,
+    };
+    vec![
+        Scenario {
+            name: "large",
+            seed: 1,
+            rsm: RsmSpec {
+                queries: 1200,
+                failure_rate: 0.15,
+                bootstrap: bootstrap(40, 1000, 0x5eed),
+            },
+            short: short(900, 14, 10, 0.2, 0.05, true),
+        },
+        Scenario {
+            name: "medium",
+            seed: 2,
+            rsm: RsmSpec {
+                queries: 501,
+                failure_rate: 0.05,
+                bootstrap: bootstrap(60, 501, 3),
+            },
+            short: short(300, 8, 8, 0.5, 0.1, true),
+        },
+        Scenario {
+            name: "sparse",
+            seed: 3,
+            rsm: RsmSpec {
+                queries: 40,
+                failure_rate: 0.5,
+                bootstrap: bootstrap(200, 3, 4),
+            },
+            short: short(60, 12, 4, 0.85, 0.3, true),
+        },
+        Scenario {
+            name: "small",
+            seed: 4,
+            rsm: RsmSpec {
+                queries: 2,
+                failure_rate: 0.0,
+                bootstrap: bootstrap(5, 2, 5),
+            },
+            short: short(7, 3, 2, 0.3, 0.0, false),
+        },
+        Scenario {
+            name: "one product",
+            seed: 5,
+            rsm: RsmSpec {
+                queries: 5,
+                failure_rate: 1.0,
+                bootstrap: bootstrap(3, 4, 6),
+            },
+            // Every query is a positive: one against all has no negative.
+            short: short(9, 2, 1, 0.3, 0.1, true),
+        },
+    ]
+}
+
+fn rsm_json(queries: &[RsmQuery], bootstrap: Bootstrap) -> Value {
+    json!({
+        "queries": queries.iter().map(|q| json!({
+            "truth_m": q.truth_m,
+            "estimate_m": q.estimate_m,
+            "corridor_length_m": q.corridor_length_m,
+        })).collect::<Vec<_>>(),
+        "bootstrap": { "runs": bootstrap.runs, "size": bootstrap.size, "seed": bootstrap.seed },
+    })
+}
+
+fn short_json(queries: &[ShortQuery], products: &[String]) -> Value {
+    json!({
+        "products": products,
+        "queries": queries.iter().map(|q| json!({
+            "product_id": q.product_id,
+            "video": q.video,
+            "scores": q.scores,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Compares figures and keeps every disagreement.
+#[derive(Default)]
+struct Comparison {
+    compared: usize,
+    mismatches: Vec<String>,
+}
+
+impl Comparison {
+    fn number(&mut self, label: &str, ours: f64, reference: &Value) {
+        self.compared += 1;
+        match reference.as_f64() {
+            Some(expected) if (ours - expected).abs() <= TOLERANCE => {}
+            _ => self
+                .mismatches
+                .push(format!("{label}: ours {ours}, reference {reference}")),
+        }
+    }
+
+    fn optional(&mut self, label: &str, ours: Option<f64>, reference: &Value) {
+        match ours {
+            Some(ours) => self.number(label, ours, reference),
+            None => {
+                self.compared += 1;
+                if !reference.is_null() {
+                    self.mismatches
+                        .push(format!("{label}: ours none, reference {reference}"));
+                }
+            }
+        }
+    }
+
+    fn count(&mut self, label: &str, ours: usize, reference: &Value) {
+        self.compared += 1;
+        if reference.as_u64() != Some(ours as u64) {
+            self.mismatches
+                .push(format!("{label}: ours {ours}, reference {reference}"));
+        }
+    }
+
+    fn band(&mut self, label: &str, ours: Option<[f64; 2]>, reference: &Value) {
+        match ours {
+            Some([min, max]) => {
+                self.number(&format!("{label} min"), min, &reference[0]);
+                self.number(&format!("{label} max"), max, &reference[1]);
+            }
+            None => self.optional(label, None, reference),
+        }
+    }
+}
+
+fn compare_rsm(
+    comparison: &mut Comparison,
+    name: &str,
+    queries: &[RsmQuery],
+    bootstrap: Bootstrap,
+    reference: &Value,
+) {
+    let scores = score_rsm(queries, bootstrap);
+    let label = |figure: &str| format!("{name} rsm {figure}");
+    comparison.count(&label("failures"), scores.failures, &reference["failures"]);
+    comparison.optional(&label("mean"), scores.mean_abs_error_m, &reference["mean"]);
+    comparison.optional(&label("std"), scores.std_abs_error_m, &reference["std"]);
+    comparison.optional(
+        &label("median"),
+        scores.median_abs_error_m,
+        &reference["median"],
+    );
+    comparison.optional(&label("max"), scores.max_abs_error_m, &reference["max"]);
+    comparison.number(&label("auc"), scores.auc, &reference["auc"]);
+    for (k, [x, p]) in scores.cdf.iter().enumerate() {
+        comparison.number(&label(&format!("P(|e| <= {x})")), *p, &reference["cdf"][k]);
+    }
+
+    let bands = scores.bootstrap.expect("bootstrap bands");
+    let reference = &reference["bands"];
+    let pair = |band: Option<curator_evaluate::Band>| band.map(|band| [band.min, band.max]);
+    comparison.band(
+        &label("band mean"),
+        pair(bands.mean_abs_error_m),
+        &reference["mean"],
+    );
+    comparison.band(
+        &label("band std"),
+        pair(bands.std_abs_error_m),
+        &reference["std"],
+    );
+    comparison.band(
+        &label("band median"),
+        pair(bands.median_abs_error_m),
+        &reference["median"],
+    );
+    comparison.band(
+        &label("band max"),
+        pair(bands.max_abs_error_m),
+        &reference["max"],
+    );
+    comparison.band(&label("band auc"), pair(Some(bands.auc)), &reference["auc"]);
+    for (k, [x, min, max]) in bands.cdf.iter().enumerate() {
+        comparison.band(
+            &label(&format!("band P(|e| <= {x})")),
+            Some([*min, *max]),
+            &reference["cdf"][k],
+        );
+    }
+}
+
+fn compare_ap(comparison: &mut Comparison, label: &str, scores: &ShortScores, reference: &Value) {
+    comparison.optional(&format!("{label} mAP"), scores.map, &reference["map"]);
+    comparison.optional(
+        &format!("{label} mAP min"),
+        scores.map_min,
+        &reference["map_min"],
+    );
+    comparison.optional(
+        &format!("{label} mAP max"),
+        scores.map_max,
+        &reference["map_max"],
+    );
+    comparison.count(
+        &format!("{label} products"),
+        scores.ap.len(),
+        &json!(reference["ap"].as_object().map_or(0, |ap| ap.len())),
+    );
+    for (product, ap) in &scores.ap {
+        comparison.optional(
+            &format!("{label} AP {product}"),
+            *ap,
+            &reference["ap"][product],
+        );
+    }
+    let curves = reference["curves"].as_object().expect("curves");
+    comparison.count(
+        &format!("{label} curves"),
+        scores.curves.len(),
+        &json!(curves.len()),
+    );
+    for curve in &scores.curves {
+        let points = &reference["curves"][&curve.product_id];
+        let expected = points.as_array().map_or(0, Vec::len);
+        let curve_label = format!("{label} curve {}", curve.product_id);
+        comparison.count(
+            &format!("{curve_label} points"),
+            curve.points.len(),
+            &json!(expected),
+        );
+        if curve.points.len() == expected {
+            for (k, [recall, precision]) in curve.points.iter().enumerate() {
+                comparison.number(&format!("{curve_label} recall {k}"), *recall, &points[k][0]);
+                comparison.number(
+                    &format!("{curve_label} precision {k}"),
+                    *precision,
+                    &points[k][1],
+                );
+            }
+        }
+        comparison.optional(
+            &format!("{curve_label} ap"),
+            Some(curve.ap),
+            &reference["ap"][&curve.product_id],
+        );
+    }
+}
+
+fn compare_short(
+    comparison: &mut Comparison,
+    name: &str,
+    queries: &[ShortQuery],
+    products: &[String],
+    reference: &Value,
+) {
+    let voc2010 = score_short(queries, products, ApRule::Voc2010);
+    let voc07 = score_short(queries, products, ApRule::Voc07);
+    compare_ap(
+        comparison,
+        &format!("{name} short voc2010"),
+        &voc2010,
+        &reference["voc2010"],
+    );
+    compare_ap(
+        comparison,
+        &format!("{name} short voc07"),
+        &voc07,
+        &reference["voc07"],
+    );
+
+    let label = |figure: &str| format!("{name} short {figure}");
+    comparison.count(&label("queries"), voc2010.queries, &reference["queries"]);
+    comparison.optional(&label("top-1"), voc2010.top1_accuracy, &reference["top1"]);
+    for (product, accuracy) in &voc2010.one_vs_all_accuracy {
+        comparison.optional(
+            &label(&format!("one-vs-all {product}")),
+            *accuracy,
+            &reference["one_vs_all"][product],
+        );
+    }
+    comparison.optional(
+        &label("one-vs-all min"),
+        voc2010.one_vs_all_min,
+        &reference["one_vs_all_min"],
+    );
+    comparison.optional(
+        &label("one-vs-all max"),
+        voc2010.one_vs_all_max,
+        &reference["one_vs_all_max"],
+    );
+    comparison.optional(
+        &label("one-vs-all mean"),
+        voc2010.one_vs_all_mean,
+        &reference["one_vs_all_mean"],
+    );
+    comparison.optional(
+        &label("video vote"),
+        voc2010.video_vote_accuracy,
+        &reference["video_vote"],
+    );
+    comparison.count(&label("videos"), voc2010.videos, &reference["videos"]);
+    // The rule changes the APs only.
+    assert_eq!(voc07.top1_accuracy, voc2010.top1_accuracy);
+    assert_eq!(voc07.one_vs_all_accuracy, voc2010.one_vs_all_accuracy);
+}
+
+fn run_reference(input: &Path, output: &Path) -> Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/golden.py");
+    let run = Command::new("python3")
+        .arg(&script)
+        .arg(input)
+        .arg(output)
+        .output()
+        .expect("run python3");
+    assert!(
+        run.status.success(),
+        "{} failed: {}",
+        script.display(),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(output).expect("read the reference's figures"))
+        .expect("the reference's figures are JSON")
+}
+
+#[test]
+fn figures_match_an_independent_implementation() {
+    if !python_ready() {
+        return;
+    }
+    let mut cases = Vec::new();
+    let mut input = Vec::new();
+    for scenario in scenarios() {
+        let mut data = Data::new(scenario.seed);
+        let rsm = rsm_queries(&mut data, &scenario.rsm);
+        let (short, products) = short_queries(&mut data, &scenario.short);
+        input.push(json!({
+            "name": scenario.name,
+            "rsm": rsm_json(&rsm, scenario.rsm.bootstrap),
+            "short": short_json(&short, &products),
+        }));
+        cases.push((scenario, rsm, short, products));
+    }
+
+    let folder = tempfile::tempdir().expect("temporary folder");
+    let input_path = folder.path().join("scenarios.json");
+    std::fs::write(&input_path, serde_json::to_vec(&input).expect("serialise")).expect("write");
+    let reference = run_reference(&input_path, &folder.path().join("figures.json"));
+
+    let mut comparison = Comparison::default();
+    for (k, (scenario, rsm, short, products)) in cases.iter().enumerate() {
+        let expected = &reference[k];
+        assert_eq!(expected["name"], scenario.name);
+        compare_rsm(
+            &mut comparison,
+            scenario.name,
+            rsm,
+            scenario.rsm.bootstrap,
+            &expected["rsm"],
+        );
+        compare_short(
+            &mut comparison,
+            scenario.name,
+            short,
+            products,
+            &expected["short"],
+        );
+    }
+    eprintln!(
+        "golden: {} figures compared over {} scenarios, {} disagree",
+        comparison.compared,
+        cases.len(),
+        comparison.mismatches.len()
+    );
+    assert!(
+        comparison.mismatches.is_empty(),
+        "figures that disagree with the reference:\n{}",
+        comparison.mismatches.join("\n")
+    );
+}
+
+#[test]
+fn scenarios_exercise_the_hard_cases() {
+    // The golden comparison is only as good as its data: check that it holds ties, missing
+    // scores, unscored queries, products without positives, failures and exact grid errors.
+    let mut ties = 0;
+    let mut missing = 0;
+    let mut unscored = 0;
+    let mut without_positive = 0;
+    let mut failures = 0;
+    let mut on_grid = 0;
+    let mut beyond_length = 0;
+    let mut videos = 0;
+    for scenario in scenarios() {
+        let mut data = Data::new(scenario.seed);
+        let rsm = rsm_queries(&mut data, &scenario.rsm);
+        let (short, products) = short_queries(&mut data, &scenario.short);
+        for query in &rsm {
+            match query.estimate_m {
+                None => failures += 1,
+                Some(estimate) => {
+                    let error = (estimate - query.truth_m).abs();
+                    on_grid +=
+                        usize::from(error > 0.0 && (error / 0.25).fract() == 0.0 && error <= 2.5);
+                    beyond_length += usize::from(error > query.corridor_length_m);
+                }
+            }
+        }
+        for product in &products {
+            let mut seen: Vec<f64> = short
+                .iter()
+                .filter_map(|q| q.scores.get(product).copied())
+                .collect();
+            missing += short.len() - seen.len();
+            let before = seen.len();
+            seen.sort_by(f64::total_cmp);
+            seen.dedup();
+            ties += before - seen.len();
+            without_positive += usize::from(!short.iter().any(|q| q.product_id == *product));
+        }
+        unscored += short.iter().filter(|q| q.scores.is_empty()).count();
+        videos += short.iter().filter(|q| q.video.is_some()).count();
+    }
+    eprintln!(
+        "ties {ties}, missing {missing}, unscored {unscored}, without positive {without_positive}, \
+         failures {failures}, on grid {on_grid}, beyond L {beyond_length}, video frames {videos}"
+    );
+    assert!(ties > 100 && missing > 100 && unscored > 10);
+    assert!(without_positive >= 5 && failures > 50 && on_grid > 50 && beyond_length > 10);
+    assert!(videos > 100);
+}

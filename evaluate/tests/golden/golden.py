@@ -1,0 +1,214 @@
+"""Independent reference for the pinned metrics of SPEC section 6, for tests/golden.rs.
+
+Reads the scenarios the Rust test generated (JSON), computes every figure from the definitions
+with numpy and scikit-learn, and writes them (JSON) for the test to compare:
+
+    python3 golden.py INPUT.json OUTPUT.json
+
+Nothing here is shared with the Rust code except the bootstrap's generator (SplitMix64 with
+Lemire's reduction), which is re-implemented below from its published definition, because the
+bands are defined by its draws.
+"""
+
+import json
+import sys
+import warnings
+from collections import Counter, defaultdict
+
+import numpy as np
+from sklearn.metrics import balanced_accuracy_score, precision_recall_curve
+
+MASK64 = (1 << 64) - 1
+CDF_GRID = np.arange(1, 11) * 0.25
+
+
+class SplitMix64:
+    def __init__(self, seed):
+        self.state = seed & MASK64
+
+    def next_u64(self):
+        self.state = (self.state + 0x9E3779B97F4A7C15) & MASK64
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+        return z ^ (z >> 31)
+
+    def below(self, bound):
+        product = self.next_u64() * bound
+        if (product & MASK64) < bound:
+            threshold = ((1 << 64) - bound) % bound
+            while (product & MASK64) < threshold:
+                product = self.next_u64() * bound
+        return product >> 64
+
+
+def opt(value):
+    return None if value is None else float(value)
+
+
+def rsm_figures(abs_error, failed, length):
+    """abs_error: |e| with inf for failures; failed: bool mask; length: L per query."""
+    estimated = abs_error[~failed]
+    has = estimated.size > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        contribution = np.where(failed, 0.0, np.maximum(0.0, 1.0 - abs_error / length))
+    return {
+        "failures": int(failed.sum()),
+        "mean": opt(np.mean(estimated)) if has else None,
+        "std": opt(np.std(estimated)) if has else None,
+        "median": opt(np.median(estimated)) if has else None,
+        "max": opt(np.max(estimated)) if has else None,
+        "cdf": [float(np.mean(abs_error <= x)) for x in CDF_GRID],
+        "auc": float(np.mean(contribution)),
+    }
+
+
+def band(values):
+    values = [v for v in values if v is not None]
+    return [min(values), max(values)] if values else None
+
+
+def rsm(scenario):
+    queries = scenario["queries"]
+    truth = np.array([q["truth_m"] for q in queries], dtype=float)
+    failed = np.array([q["estimate_m"] is None for q in queries], dtype=bool)
+    estimate = np.array(
+        [np.nan if q["estimate_m"] is None else q["estimate_m"] for q in queries], dtype=float
+    )
+    length = np.array([q["corridor_length_m"] for q in queries], dtype=float)
+    abs_error = np.where(failed, np.inf, np.abs(estimate - truth))
+    result = rsm_figures(abs_error, failed, length)
+
+    bootstrap = scenario["bootstrap"]
+    runs = []
+    generator = SplitMix64(bootstrap["seed"])
+    for _ in range(bootstrap["runs"]):
+        drawn = np.array([generator.below(len(queries)) for _ in range(bootstrap["size"])])
+        runs.append(rsm_figures(abs_error[drawn], failed[drawn], length[drawn]))
+    result["bands"] = {
+        key: band([run[key] for run in runs]) for key in ("mean", "std", "median", "max", "auc")
+    }
+    result["bands"]["cdf"] = [band([run["cdf"][k] for run in runs]) for k in range(len(CDF_GRID))]
+    return result
+
+
+def pr_points(positive, score):
+    """(recall, precision) after each distinct threshold, highest first; -inf ranks last."""
+    finite = score[np.isfinite(score)]
+    # scikit-learn refuses infinite scores: a value below every finite one ranks the same.
+    floor = (finite.min() if finite.size else 0.0) - 1.0
+    score = np.where(np.isfinite(score), score, floor)
+    precision, recall, _ = precision_recall_curve(positive, score, drop_intermediate=False)
+    # scikit-learn lists the lowest threshold first and appends the point (recall 0,
+    # precision 1), which is no threshold: drop it and put the highest threshold first.
+    return recall[:-1][::-1], precision[:-1][::-1]
+
+
+def ap_voc2010(recall, precision):
+    # The VOC development kit's formulation: make precision monotone from the right, then sum
+    # the rectangles where recall changes.
+    mrec = np.concatenate(([0.0], recall, [1.0]))
+    mpre = np.concatenate(([0.0], precision, [0.0]))
+    for i in range(len(mpre) - 2, -1, -1):
+        mpre[i] = max(mpre[i], mpre[i + 1])
+    changes = np.where(mrec[1:] != mrec[:-1])[0]
+    return float(np.sum((mrec[changes + 1] - mrec[changes]) * mpre[changes + 1]))
+
+
+def ap_voc07(recall, precision):
+    total = 0.0
+    for r in np.arange(11) / 10.0:
+        reached = precision[recall >= r]
+        total += reached.max() if reached.size else 0.0
+    return float(total / 11.0)
+
+
+def top1(scores):
+    if not scores:
+        return None
+    return sorted(scores.items(), key=lambda item: (-item[1], item[0]))[0][0]
+
+
+def short(scenario):
+    queries = scenario["queries"]
+    products = sorted(set(scenario["products"]))
+    truth = np.array([q["product_id"] for q in queries], dtype=object)
+    answers = np.array([top1(q["scores"]) for q in queries], dtype=object)
+
+    result = {"queries": len(queries)}
+    for rule, ap_of in (("voc2010", ap_voc2010), ("voc07", ap_voc07)):
+        aps, curves = {}, {}
+        for product in products:
+            positive = truth == product
+            if not positive.any():
+                aps[product] = None
+                continue
+            score = np.array(
+                [q["scores"].get(product, -np.inf) for q in queries], dtype=float
+            )
+            recall, precision = pr_points(positive, score)
+            aps[product] = ap_of(recall, precision)
+            curves[product] = [[float(r), float(p)] for r, p in zip(recall, precision)]
+        present = [v for v in aps.values() if v is not None]
+        result[rule] = {
+            "ap": aps,
+            "curves": curves,
+            "map": float(np.mean(present)) if present else None,
+            "map_min": float(np.min(present)) if present else None,
+            "map_max": float(np.max(present)) if present else None,
+        }
+
+    result["top1"] = float(np.mean(answers == truth)) if len(queries) else None
+
+    one_vs_all = {}
+    for product in products:
+        positive = truth == product
+        if not positive.any():
+            one_vs_all[product] = None
+            continue
+        with warnings.catch_warnings():
+            # With one class only (every query a positive) scikit-learn warns and averages the
+            # recall of the classes present, which is the TPR alone.
+            warnings.simplefilter("ignore")
+            one_vs_all[product] = float(balanced_accuracy_score(positive, answers == product))
+    present = [v for v in one_vs_all.values() if v is not None]
+    result["one_vs_all"] = one_vs_all
+    result["one_vs_all_min"] = float(np.min(present)) if present else None
+    result["one_vs_all_max"] = float(np.max(present)) if present else None
+    result["one_vs_all_mean"] = float(np.mean(present)) if present else None
+
+    frames = defaultdict(list)
+    for query, answer in zip(queries, answers):
+        if query["video"] is not None:
+            frames[query["video"]].append((query["product_id"], answer))
+    right = 0
+    for video_frames in frames.values():
+        truths = {t for t, _ in video_frames}
+        votes = Counter(a for _, a in video_frames if a is not None)
+        if not votes or len(truths) != 1:
+            continue
+        winner = sorted(votes.items(), key=lambda item: (-item[1], item[0]))[0][0]
+        right += winner in truths
+    result["videos"] = len(frames)
+    result["video_vote"] = right / len(frames) if frames else None
+    return result
+
+
+def main():
+    with open(sys.argv[1], encoding="utf-8") as source:
+        scenarios = json.load(source)
+    output = []
+    for scenario in scenarios:
+        output.append(
+            {
+                "name": scenario["name"],
+                "rsm": rsm(scenario["rsm"]),
+                "short": short(scenario["short"]),
+            }
+        )
+    with open(sys.argv[2], "w", encoding="utf-8") as sink:
+        json.dump(output, sink)
+
+
+if __name__ == "__main__":
+    main()
