@@ -212,7 +212,10 @@ fn share(v: Option<f64>) -> String {
 }
 
 fn print_evaluation(e: &Evaluation) {
-    println!("{} on {} ({})", e.benchmark, e.release, e.metrics);
+    println!(
+        "{} on {}, scored with {}",
+        e.benchmark, e.release, e.metrics
+    );
     let rows = std::iter::once(("pooled".to_string(), &e.pooled))
         .chain(e.by.iter().map(|(k, v)| (format!("  {k}"), v)))
         .chain(e.folds.iter().map(|(k, v)| (format!("fold {k}"), v)));
@@ -308,7 +311,7 @@ pub async fn run_baseline_command(
     let method = Method::parse(&args.method)
         .with_context(|| format!("--method {:?}: expected random or appearance", args.method))?;
     let store = crate::open(store_path, Access::Write).await?;
-    let result = baseline_in_store(&store, store_path, args, method, jobs).await;
+    let result = baseline_in_store(&store, args, method, jobs).await;
     store.close().await;
     let (evaluation, entry) = result?;
     if args.json {
@@ -332,17 +335,18 @@ pub async fn run_baseline_command(
 
 async fn baseline_in_store(
     store: &curator_schema::Store,
-    store_path: &Path,
     args: &BaselineArgs,
     method: Method,
     jobs: usize,
 ) -> Result<(Evaluation, serde_json::Value)> {
     // The method runs on an export of the benchmark, as a researcher's would: one made for
-    // the run, hard-linked from the store, and removed after it.
+    // the run, hard-linked from the store, and removed after it (in the store's staging
+    // folder, which the next writer clears should this run be killed).
+    let staging = store.blobs().tmp_dir();
     let scratch = tempfile::Builder::new()
-        .prefix(".baseline-")
-        .tempdir_in(store_path)
-        .with_context(|| format!("creating a scratch folder in {}", store_path.display()))?;
+        .prefix("baseline-")
+        .tempdir_in(staging)
+        .with_context(|| format!("creating a scratch folder in {}", staging.display()))?;
     let out = scratch.path().join("export");
     let request = crate::release::ExportRequest {
         release: &args.release,

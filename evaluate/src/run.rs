@@ -213,7 +213,7 @@ fn evaluate_rsm(
 }
 
 /// Where the metric definitions are pinned.
-pub const METRICS: &str = "SPEC §6 (curator's pinned definitions)";
+pub const METRICS: &str = "the pinned definitions of SPEC §6";
 
 fn rsm_query(set: &ExportSet, row: &Row, estimate: Option<f64>) -> Option<RsmQuery> {
     let truth_m = row.position_m?;
