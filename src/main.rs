@@ -135,6 +135,9 @@ enum Command {
     /// Run a reference method (random or appearance) on every fold of a release's benchmark,
     /// score it, and keep the scores for the release's exports.
     Baseline(evaluate::BaselineArgs),
+    /// Access tokens for the curation service (`curator serve`): create, list, revoke.
+    #[command(subcommand)]
+    Token(TokenCommand),
     /// Re-check an export folder against its SHA256SUMS.
     Verify {
         dir: PathBuf,
@@ -179,6 +182,26 @@ enum IngestCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Debug, Subcommand)]
+enum TokenCommand {
+    /// Make a token. It is printed once, alone on the last line; only its hash is stored.
+    Create {
+        /// volunteer (sends and sees their own contributions) or maintainer (reviews, releases).
+        #[arg(long)]
+        role: String,
+        /// A unique name; for a volunteer, the pseudonym their contributions are recorded under.
+        #[arg(long)]
+        name: String,
+    },
+    /// Every token's name, role and state (never the tokens themselves).
+    List {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Revoke a token: it never authenticates again.
+    Revoke { name: String },
 }
 
 #[derive(Debug, Subcommand)]
@@ -287,6 +310,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Evaluate(args) => tokio::task::block_in_place(|| evaluate::run_evaluate(&args)),
         Command::Baseline(args) => evaluate::run_baseline_command(store_path, &args, jobs).await,
         Command::Verify { dir, json } => release::verify(&dir, json),
+        Command::Token(command) => token(store_path, command).await,
         Command::Init => {
             let (store, created) = Store::init(store_path)
                 .await
@@ -383,6 +407,56 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             code
         }
     }
+}
+
+async fn token(store_path: &Path, command: TokenCommand) -> Result<ExitCode> {
+    match command {
+        TokenCommand::Create { role, name } => {
+            let role = curator_schema::Role::parse(&role)
+                .with_context(|| format!("--role {role:?}: expected volunteer or maintainer"))?;
+            let store = open(store_path, Access::Write).await?;
+            let created = store.create_token(&name, role).await;
+            store.close().await;
+            let (token, info) = created?;
+            println!(
+                "created the {} token {:?} (id {}); it is shown once, below, and only its hash is kept:",
+                info.role.as_str(),
+                info.name,
+                info.token_id
+            );
+            println!("{token}");
+        }
+        TokenCommand::List { json } => {
+            let store = open(store_path, Access::Read).await?;
+            let tokens = store.tokens().await;
+            store.close().await;
+            for t in tokens? {
+                if json {
+                    println!("{}", serde_json::to_string(&t)?);
+                } else {
+                    println!(
+                        "{:>4}  {:<11} {:<24} {}",
+                        t.token_id,
+                        t.role.as_str(),
+                        t.name,
+                        if t.revoked_unix_ns.is_some() {
+                            "revoked"
+                        } else {
+                            "live"
+                        }
+                    );
+                }
+            }
+        }
+        TokenCommand::Revoke { name } => {
+            let store = open(store_path, Access::Write).await?;
+            let revoked = store.revoke_token(&name).await;
+            store.close().await;
+            let info = revoked?;
+            println!("revoked the {} token {:?}", info.role.as_str(), info.name);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Writes a file whole or not at all: a temporary file beside it, synced, then renamed.

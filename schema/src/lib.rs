@@ -12,6 +12,7 @@ mod review;
 mod sha256;
 mod short;
 mod store;
+mod tokens;
 
 pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
@@ -32,3 +33,4 @@ pub use short::{
     AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ProductId, Rotation,
 };
 pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
+pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};

@@ -8,4 +8,5 @@ mod journey;
 mod release;
 mod stats;
 mod support;
+mod token;
 mod validate;
