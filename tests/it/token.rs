@@ -20,7 +20,10 @@ fn a_token_is_shown_once_listed_without_its_secret_and_revoked() {
     );
     assert_ne!(stdout(&again).lines().last().unwrap(), token);
 
-    let list = stdout(&run_expecting(curator(&store).args(["token", "list", "--json"]), 0));
+    let list = stdout(&run_expecting(
+        curator(&store).args(["token", "list", "--json"]),
+        0,
+    ));
     let tokens = json_lines(&list);
     assert_eq!(tokens.len(), 2);
     assert_eq!(tokens[0]["role"], "volunteer");
@@ -38,7 +41,11 @@ fn a_token_is_shown_once_listed_without_its_secret_and_revoked() {
         curator(&store).args(["token", "create", "--role", "maintainer", "--name", "v07"]),
         1,
     );
-    assert!(stderr(&taken).contains("exists already"), "{}", stderr(&taken));
+    assert!(
+        stderr(&taken).contains("exists already"),
+        "{}",
+        stderr(&taken)
+    );
     let role = run_expecting(
         curator(&store).args(["token", "create", "--role", "admin", "--name", "x"]),
         1,
