@@ -135,7 +135,7 @@ enum Command {
     /// Run a reference method (random or appearance) on every fold of a release's benchmark,
     /// score it, and keep the scores for the release's exports.
     Baseline(evaluate::BaselineArgs),
-    /// Access tokens for the curation service (`curator serve`): create, list, revoke.
+    /// Access tokens for the curation service: create, list, revoke.
     #[command(subcommand)]
     Token(TokenCommand),
     /// Re-check an export folder against its SHA256SUMS.
