@@ -31,18 +31,8 @@ if [[ ! -d "$work/queries" ]]; then
 fi
 store="$work/store"
 if [[ ! -f "$work/released" ]]; then
-    rm -rf "$store"
-    "$curator" --store "$store" init >/dev/null
     echo "ingesting, aligning and releasing (not timed)"
-    "$curator" --store "$store" ingest journey "$work"/journeys/C*-P* >/dev/null
-    "$curator" --store "$store" align all --json >/dev/null 2>&1
-    "$curator" --store "$store" ingest products "$work/products.csv" >/dev/null
-    "$curator" --store "$store" ingest models "$work/models" >/dev/null
-    "$curator" --store "$store" ingest queries "$work/queries" >/dev/null || true
-    ids=$("$curator" --store "$store" review list --state pending --json |
-        python3 -c 'import json, sys; print(" ".join(str(json.loads(l)["id"]) for l in sys.stdin))')
-    # shellcheck disable=SC2086
-    "$curator" --store "$store" review accept $ids --by bench >/dev/null 2>&1
+    ingest_and_accept "$store"
     "$curator" --store "$store" release create --dataset rsm --version 1.0.0 --notes bench >/dev/null
     "$curator" --store "$store" release create --dataset short --version 1.0.0 --notes bench >/dev/null
     touch "$work/released"

@@ -1,7 +1,7 @@
 # Shared by the benchmark scripts: parses --work DIR and --no-build, builds the release
 # binaries, and prepares the work folder. Source it after `set -euo pipefail`; it sets
 # `root`, `curator`, `testdata` and `work`, and defines `now`, `elapsed`, `ensure_short_tree`
-# and `ensure_journeys`.
+# `ensure_journeys` and `ingest_and_accept`.
 
 bench_name="$(basename "$0")"
 work=""
@@ -56,4 +56,21 @@ ensure_journeys() {
         echo "generating 60 journeys into $work/journeys"
         "$testdata" journeys --count 60 --jpeg --out "$work/journeys" >/dev/null
     fi
+}
+
+# ingest_and_accept STORE: a fresh store holding $work's journeys (aligned), catalogue, model
+# views and queries, every contribution accepted.
+ingest_and_accept() {
+    local store="$1" ids
+    rm -rf "$store"
+    "$curator" --store "$store" init >/dev/null
+    "$curator" --store "$store" ingest journey "$work"/journeys/C*-P* >/dev/null
+    "$curator" --store "$store" align all --json >/dev/null 2>&1
+    "$curator" --store "$store" ingest products "$work/products.csv" >/dev/null
+    "$curator" --store "$store" ingest models "$work/models" >/dev/null
+    "$curator" --store "$store" ingest queries "$work/queries" >/dev/null || true
+    ids=$("$curator" --store "$store" review list --state pending --json |
+        python3 -c 'import json, sys; print(" ".join(str(json.loads(l)["id"]) for l in sys.stdin))')
+    # shellcheck disable=SC2086
+    "$curator" --store "$store" review accept $ids --by bench >/dev/null 2>&1
 }

@@ -22,19 +22,10 @@ for volunteer in "$work"/queries/*/; do
     [[ -f "$volunteer/volunteer.toml" ]] || echo 'consent = "short-consent-2014-v1"' >"$volunteer/volunteer.toml"
 done
 store="$work/store"
-rm -rf "$store" "$work/exports"
+rm -rf "$work/exports"
 mkdir -p "$work/exports"
-"$curator" --store "$store" init >/dev/null
 echo "ingesting (not timed)"
-"$curator" --store "$store" ingest journey "$work"/journeys/C*-P* >/dev/null
-"$curator" --store "$store" align all --json >/dev/null 2>&1
-"$curator" --store "$store" ingest products "$work/products.csv" >/dev/null
-"$curator" --store "$store" ingest models "$work/models" >/dev/null
-"$curator" --store "$store" ingest queries "$work/queries" >/dev/null || true
-ids=$("$curator" --store "$store" review list --state pending --json |
-    python3 -c 'import json, sys; print(" ".join(str(json.loads(l)["id"]) for l in sys.stdin))')
-# shellcheck disable=SC2086
-"$curator" --store "$store" review accept $ids --by bench >/dev/null 2>&1
+ingest_and_accept "$store"
 
 timed() {
     # timed NAME COMMAND...: runs the command, prints seconds (and peak RSS with GNU time).

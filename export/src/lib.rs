@@ -7,6 +7,7 @@ pub mod croissant;
 pub mod description;
 pub mod diff;
 pub mod manifest;
+pub mod parallel;
 pub mod privacy;
 pub mod published;
 pub mod release;

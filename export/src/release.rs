@@ -3,7 +3,6 @@
 //! maintainer allows its code.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use curator_schema::{
     AssetRecord, AssetRole, Contribution, ContributionKind, NewRelease, ReleaseRow, ReviewState,
@@ -631,29 +630,9 @@ async fn privacy_record(
     jobs: usize,
 ) -> Result<Vec<PrivacyEntry>, ReleaseError> {
     let store_blobs = store.blobs().clone();
-    let jobs = jobs.clamp(1, blobs.len().max(1));
     let outcome = tokio::task::spawn_blocking(move || {
-        let next = AtomicUsize::new(0);
-        std::thread::scope(|scope| {
-            let workers: Vec<_> = (0..jobs)
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut out = Vec::new();
-                        loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            let Some((sha256, media_type, record)) = blobs.get(i) else {
-                                break;
-                            };
-                            out.push(strip_record(&store_blobs, *sha256, media_type, record));
-                        }
-                        out
-                    })
-                })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().unwrap_or_default())
-                .collect::<Vec<_>>()
+        crate::parallel::map_in_order(&blobs, jobs, |(sha256, media_type, record)| {
+            strip_record(&store_blobs, *sha256, media_type, record)
         })
     })
     .await

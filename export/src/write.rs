@@ -7,7 +7,6 @@
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Component, Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use curator_schema::{BlobStore, Sha256};
 use serde::Serialize;
@@ -762,28 +761,8 @@ pub fn write_export(
 
     // The files, on `jobs` threads.
     let planned: Vec<(&String, &Planned)> = files.iter().collect();
-    let next = AtomicUsize::new(0);
-    let jobs = options.jobs.clamp(1, planned.len().max(1));
-    let results: Vec<Result<Made, ExportError>> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..jobs)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut made = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        let Some((path, item)) = planned.get(i) else {
-                            break;
-                        };
-                        made.push(make_file(blobs, &root, path, item, options.link));
-                    }
-                    made
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().unwrap_or_default())
-            .collect()
+    let results = crate::parallel::map_in_order(&planned, options.jobs, |(path, item)| {
+        make_file(blobs, &root, path, item, options.link)
     });
     // Every file is tried, so that one run names every file that cannot be exported.
     let mut made = Vec::with_capacity(results.len());
@@ -798,13 +777,7 @@ pub fn write_export(
         failures.sort();
         return Err(ExportError::Failed(failures));
     }
-    made.sort_by(|a, b| a.path.cmp(&b.path));
-    if made.len() != planned.len() {
-        return Err(io_error(
-            &root,
-            "an export worker stopped before its files were written",
-        ));
-    }
+    // `made` is in path order: the plan is, and the workers' results come back in its order.
 
     // Split tables.
     let mut tables = Vec::new();

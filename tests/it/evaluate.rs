@@ -13,10 +13,6 @@ use crate::support::*;
 
 const CORRIDOR_M: f64 = 10.0;
 
-fn json_of(output: &std::process::Output) -> Value {
-    serde_json::from_str(stdout(output).trim()).expect("one JSON document")
-}
-
 fn accept_everything(store: &Path) {
     let pending = json_lines(&stdout(&run_expecting(
         curator(store).args(["review", "list", "--state", "pending", "--json"]),
@@ -150,8 +146,7 @@ fn rsm_appearance_baseline_localises_and_random_does_not() {
     assert_eq!(evaluated["pooled"], *pooled(&appearance));
     assert!(dir.path().join("pictures/cdf.svg").is_file());
     // The export lists both stored baselines under `computed`, beside the published ones.
-    let baselines: Value =
-        serde_json::from_slice(&fs::read(out.join("baselines.json")).unwrap()).unwrap();
+    let baselines: Value = read_json(&out.join("baselines.json"));
     let methods: Vec<&str> = baselines["computed"]
         .as_array()
         .unwrap()
@@ -311,8 +306,7 @@ fn short_appearance_baseline_beats_random() {
             .arg(&out),
         0,
     );
-    let baselines: Value =
-        serde_json::from_slice(&fs::read(out.join("baselines.json")).unwrap()).unwrap();
+    let baselines: Value = read_json(&out.join("baselines.json"));
     let computed = baselines["computed"].as_array().unwrap();
     assert_eq!(computed.len(), 2);
     assert!(

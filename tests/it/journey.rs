@@ -19,10 +19,6 @@ fn short_spec(seed: u64) -> JourneySpec {
     }
 }
 
-fn json_of(output: &std::process::Output) -> Value {
-    serde_json::from_str(stdout(output).trim()).expect("one JSON document")
-}
-
 /// |position − what the wheel recorded at the frame's true time| over placed frames, sorted.
 fn errors(report: &Value, journey: &GeneratedJourney) -> Vec<f64> {
     let mut errors: Vec<f64> = report["frames"]

@@ -328,7 +328,7 @@ fn export(w: &World, release: &str, benchmark: &str, out: &Path) -> Value {
             .arg(out),
         0,
     );
-    serde_json::from_str(stdout(&output).trim()).unwrap()
+    json_of(&output)
 }
 
 /// Each journey's placed frames (record id → position) from `journey show`, by journey record
@@ -343,7 +343,7 @@ fn expected_frames(w: &World) -> BTreeMap<String, BTreeMap<String, f64>> {
             curator(&w.store).args(["journey", "show", &id.to_string(), "--json"]),
             0,
         );
-        let report: Value = serde_json::from_str(stdout(&show).trim()).unwrap();
+        let report: Value = json_of(&show);
         // Each aligned frame is [position, status].
         let frames = report["alignment"]["frames"]
             .as_array()
@@ -609,8 +609,7 @@ fn exported_photos_and_videos_lose_gps_but_keep_their_pixels() {
     let out = w.root.join("exports/privacy");
     // ST-SG holds stills with GPS; VF-BF and VF-SG carry the MP4 and the MOV with GPS.
     export(w, "short-1.0.0", "short-by-volunteer", &out);
-    let privacy: Value =
-        serde_json::from_slice(&fs::read(out.join("privacy.json")).unwrap()).unwrap();
+    let privacy: Value = read_json(&out.join("privacy.json"));
     let stripped: BTreeSet<&str> = privacy["files"]
         .as_array()
         .unwrap()
@@ -756,7 +755,7 @@ fn releases_are_validated_immutable_and_leave_out_the_unconsented() {
         curator(&w.store).args(["release", "show", "short-1.0.0", "--json"]),
         0,
     );
-    let show: Value = serde_json::from_str(stdout(&show).trim()).unwrap();
+    let show: Value = json_of(&show);
     let left_out: Vec<&str> = show["left_out"]
         .as_array()
         .unwrap()
@@ -775,7 +774,7 @@ fn releases_are_validated_immutable_and_leave_out_the_unconsented() {
         curator(&w.store).args(["release", "show", "rsm-1.0.0", "--json"]),
         0,
     );
-    let show: Value = serde_json::from_str(stdout(&show).trim()).unwrap();
+    let show: Value = json_of(&show);
     assert_eq!(show["journeys"], 5);
     assert!(show["left_out"].as_array().unwrap().is_empty());
 
@@ -806,7 +805,7 @@ fn release_diff_reports_moved_ground_truth_and_affected_benchmarks() {
         curator(&w.store).args(["journey", "show", &journey.to_string(), "--json"]),
         0,
     );
-    let report: Value = serde_json::from_str(stdout(&show).trim()).unwrap();
+    let report: Value = json_of(&show);
     let offset = report["alignment"]["offset_s"].as_f64().expect("aligned");
     run_expecting(
         curator(&w.store).args([
@@ -850,7 +849,7 @@ fn release_diff_reports_moved_ground_truth_and_affected_benchmarks() {
         curator(&w.store).args(["release", "diff", "rsm-1.0.0", "rsm-1.1.0", "--json"]),
         0,
     );
-    let diff: Value = serde_json::from_str(stdout(&diff).trim()).unwrap();
+    let diff: Value = json_of(&diff);
     let text = diff.to_string();
     let moves = diff["ground_truth"]["journeys"]
         .as_array()

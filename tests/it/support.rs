@@ -50,6 +50,17 @@ pub fn run_expecting(command: &mut Command, code: i32) -> Output {
     output
 }
 
+/// The one JSON document a command printed on stdout.
+pub fn json_of(output: &Output) -> Value {
+    serde_json::from_str(stdout(output).trim()).expect("one JSON document")
+}
+
+/// A JSON file, read.
+pub fn read_json(path: &Path) -> Value {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_slice(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// One JSON value per non-empty line.
 pub fn json_lines(text: &str) -> Vec<Value> {
     text.lines()
