@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use curator_ingest::align::{
-    self, AlignInput, AlignOptions, Alignment, FrameStatus, JourneyFinding, Severity,
+use curator_ingest::align::prepared::{
+    Prepared, plot_wheel, serde_name, to_stored, wheel_from_store,
 };
-use curator_ingest::journey::{self, JourneyFolder};
-use curator_ingest::wheel::{self, WheelLog};
-use curator_schema::{Store, StoredAlignment, StoredFinding, StoredJourney, StoredPosition};
+use curator_ingest::align::{AlignOptions, Alignment, FrameStatus};
+use curator_ingest::journey;
+use curator_schema::{Store, StoredAlignment};
 use serde::Serialize;
 
 /// Options of `curator align`.
@@ -28,16 +28,6 @@ pub struct AlignArgs {
     pub plot: Option<PathBuf>,
     /// Print no summary on stderr (the caller reports).
     pub quiet: bool,
-}
-
-/// Nominal frame rates by device name, for the frame-rate check. The Nexus 4 records at a
-/// variable 24–30 fps, so its nominal rate sits in the middle of that range.
-fn device_fps(device: &str) -> Option<f64> {
-    match device.to_ascii_lowercase().as_str() {
-        "glass" => Some(30.0),
-        "nexus4" => Some(27.0),
-        _ => None,
-    }
 }
 
 /// Reads `corridors.csv` (`corridor,length_m`).
@@ -162,84 +152,6 @@ pub async fn ingest_journeys(store: &Store, dirs: &[PathBuf], json: bool) -> Res
     Ok(crate::exit_for(summary.rejected.is_empty()))
 }
 
-/// Everything needed to align, from a stored journey or a folder.
-struct Loaded {
-    journey_id: Option<i64>,
-    corridor: String,
-    device: String,
-    video_start_unix_s: f64,
-    start_uncertainty_s: f64,
-    start_rule: String,
-    frames_pts_s: Vec<f64>,
-    motion_energy: Option<Vec<f64>>,
-    wheel: WheelLog,
-    sync: Vec<align::SyncEvent>,
-    clock_offset_s: Option<f64>,
-    notes: Vec<String>,
-}
-
-/// The stored wheel log, parsed again from its blob: the blob is the record, the sample rows
-/// are its queryable copy.
-fn wheel_from_store(store: &Store, journey: &StoredJourney) -> Result<WheelLog> {
-    let path = store.blobs().path_for(&journey.wheel_sha256);
-    let bytes = std::fs::read(&path)
-        .with_context(|| format!("reading the stored wheel log {}", path.display()))?;
-    Ok(wheel::parse_wheel_log(&path, &bytes)?)
-}
-
-fn loaded_from_store(store: &Store, journey: StoredJourney) -> Result<Loaded> {
-    let sync = journey::sync_events_from_json(&journey.fields.sync_events)
-        .context("reading the stored sync events")?;
-    let wheel = wheel_from_store(store, &journey)?;
-    Ok(Loaded {
-        journey_id: Some(journey.journey_id),
-        corridor: journey.fields.corridor.clone(),
-        device: journey.fields.device.clone(),
-        video_start_unix_s: journey.fields.video_start_unix_ns as f64 / 1e9,
-        start_uncertainty_s: journey.fields.start_uncertainty_s,
-        start_rule: journey.fields.start_rule.clone(),
-        frames_pts_s: journey.frames.iter().map(|f| f.pts_s).collect(),
-        motion_energy: journey.frames.iter().map(|f| f.motion_energy).collect(),
-        wheel,
-        sync,
-        clock_offset_s: journey.fields.clock_offset_s,
-        notes: Vec::new(),
-    })
-}
-
-fn loaded_from_folder(folder: JourneyFolder, need_motion: bool) -> Result<Loaded> {
-    let motion_energy = if need_motion {
-        let scratch = tempfile::tempdir().context("creating a scratch folder for frames")?;
-        let frames = journey::decode_frames(&folder, scratch.path())?;
-        Some(frames.iter().map(|f| f.motion_energy).collect())
-    } else {
-        None
-    };
-    Ok(Loaded {
-        journey_id: None,
-        corridor: folder.manifest.corridor.clone(),
-        device: folder.manifest.device.clone(),
-        video_start_unix_s: folder.video_start_unix_s,
-        start_uncertainty_s: folder.start_uncertainty_s,
-        start_rule: folder.start_rule.clone(),
-        frames_pts_s: folder.frames_pts_s.clone(),
-        motion_energy,
-        wheel: folder.wheel.clone(),
-        sync: folder.sync.clone(),
-        clock_offset_s: folder.manifest.clock_offset_s,
-        notes: folder.start_notes.clone(),
-    })
-}
-
-/// The name a value serialises to (`"estimated"`, `"before-log"`, `"warning"`): the report's
-/// words, taken from the one place that defines them.
-fn serde_name<T: Serialize>(value: &T) -> String {
-    serde_json::to_value(value)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
-}
-
 /// The JSON report of `curator align`.
 #[derive(Debug, Serialize)]
 struct AlignReport<'a> {
@@ -251,9 +163,9 @@ struct AlignReport<'a> {
     alignment: &'a Alignment,
 }
 
-/// Runs the alignment of one loaded journey with the command's options.
+/// Runs the alignment of one prepared journey with the command's options.
 fn run_alignment(
-    loaded: &Loaded,
+    loaded: &Prepared,
     corridors: &HashMap<String, f64>,
     args: &AlignArgs,
 ) -> Result<Alignment> {
@@ -264,34 +176,13 @@ fn run_alignment(
             loaded.corridor
         );
     }
-    let input = AlignInput {
-        video_start_unix_s: loaded.video_start_unix_s,
-        video_start_uncertainty_s: loaded.start_uncertainty_s,
-        frames_pts_s: &loaded.frames_pts_s,
-        motion_energy: loaded.motion_energy.as_deref(),
-        wheel: &loaded.wheel,
-        sync: &loaded.sync,
-        clock_offset_s: loaded.clock_offset_s,
-        corridor_length_m,
-        device_fps: device_fps(&loaded.device),
-    };
     let options = AlignOptions {
         offset_override_s: args.offset,
         search_window_s: args.search_window_s,
         max_gap_s: args.max_gap_s,
         scale_to_length: args.scale_to_length,
     };
-    let mut alignment = align::align(&input, &options)?;
-    for note in &loaded.notes {
-        alignment.findings.push(JourneyFinding {
-            code: "start-rule-assumed",
-            severity: Severity::Warning,
-            message: note.clone(),
-            first_frame: None,
-            last_frame: None,
-        });
-    }
-    Ok(alignment)
+    Ok(loaded.align(corridor_length_m, &options)?)
 }
 
 async fn corridor_lengths(store: Option<&Store>, args: &AlignArgs) -> Result<HashMap<String, f64>> {
@@ -339,13 +230,13 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
         let need_motion = args.offset.is_none()
             && journey.sync.is_empty()
             && journey.manifest.clock_offset_s.is_none();
-        (loaded_from_folder(journey, need_motion)?, None)
+        (Prepared::from_folder(journey, need_motion)?, None)
     } else if let (Some(id), Some(store)) = (stored_id, open_store) {
         let journey = store
             .journey(id)
             .await?
             .with_context(|| format!("no journey {id} in the store"))?;
-        (loaded_from_store(store, journey)?, Some(store))
+        (Prepared::from_store(store, journey)?, Some(store))
     } else {
         bail!(
             "{}: neither a journey folder, nor the id of a stored journey, nor `all`",
@@ -445,7 +336,7 @@ async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
             .journey(id)
             .await?
             .with_context(|| format!("journey {id} vanished while aligning"))?;
-        let loaded = loaded_from_store(&store, journey)?;
+        let loaded = Prepared::from_store(&store, journey)?;
         let line = match run_alignment(&loaded, &corridors, args) {
             Ok(alignment) => {
                 store.save_alignment(id, &to_stored(&alignment)).await?;
@@ -519,51 +410,6 @@ async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
     );
     store.close().await;
     Ok(crate::exit_for(failed == 0))
-}
-
-fn to_stored(alignment: &Alignment) -> StoredAlignment {
-    StoredAlignment {
-        offset_s: alignment.offset_s,
-        offset_source: serde_name(&alignment.offset_source),
-        drift_ppm: alignment.drift_ppm,
-        confidence: alignment.confidence,
-        scale: alignment.scale,
-        residuals_s: alignment.residuals_s.clone(),
-        frames: alignment
-            .frames
-            .iter()
-            .map(|f| {
-                (
-                    StoredPosition {
-                        index: f.index,
-                        t_wheel_unix_s: f.t_wheel_unix_s,
-                        position_m: f.position_m,
-                        uncertainty_m: f.uncertainty_m,
-                    },
-                    serde_name(&f.status),
-                )
-            })
-            .collect(),
-        findings: alignment
-            .findings
-            .iter()
-            .map(|f| StoredFinding {
-                code: f.code.to_string(),
-                severity: serde_name(&f.severity),
-                message: f.message.clone(),
-                first_frame: f.first_frame,
-                last_frame: f.last_frame,
-            })
-            .collect(),
-    }
-}
-
-fn plot_wheel(wheel: &WheelLog) -> Vec<(f64, f64)> {
-    wheel
-        .samples
-        .iter()
-        .map(|s| (s.t_unix_ns as f64 / 1e9, s.distance_m))
-        .collect()
 }
 
 fn write_csv(out: &mut dyn Write, alignment: &Alignment) -> io::Result<()> {

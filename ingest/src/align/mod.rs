@@ -28,6 +28,7 @@ mod checks;
 mod estimate;
 mod interpolate;
 mod offset;
+pub mod prepared;
 #[cfg(test)]
 mod tests;
 
