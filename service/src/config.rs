@@ -1,0 +1,171 @@
+//! Service settings: defaults, then a TOML file, then `CURATOR_*` environment variables, then
+//! command-line flags (the binary applies those last). No setting is a secret: tokens live in
+//! the store, hashed.
+
+use std::net::SocketAddr;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+/// What `curator serve` runs with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServiceConfig {
+    /// Address to listen on.
+    pub addr: SocketAddr,
+    /// Largest upload accepted, bytes (`Tus-Max-Size`).
+    pub max_upload_bytes: u64,
+    /// Uploads one token may have in flight (PATCH or creation with data) at once.
+    pub max_concurrent_uploads: usize,
+    /// Longest a request may take, seconds; an upload's PATCH included (a client sends big files
+    /// in several PATCHes).
+    pub request_timeout_s: u64,
+    /// Largest JSON request body, bytes.
+    pub max_json_bytes: usize,
+    /// Unfinished uploads untouched for this long are removed, hours.
+    pub upload_expiry_hours: u64,
+    /// Log lines as JSON objects instead of text.
+    pub log_json: bool,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        Self {
+            addr: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            max_upload_bytes: 4 * 1024 * 1024 * 1024,
+            max_concurrent_uploads: 4,
+            request_timeout_s: 600,
+            max_json_bytes: 16 * 1024 * 1024,
+            upload_expiry_hours: 72,
+            log_json: false,
+        }
+    }
+}
+
+/// A setting that could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("reading the configuration file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("configuration file {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("environment variable {name}={value:?}: {message}")]
+    Env {
+        name: &'static str,
+        value: String,
+        message: String,
+    },
+}
+
+/// The environment variables read, with the setting each one sets.
+pub const ENV_VARS: &[&str] = &[
+    "CURATOR_ADDR",
+    "CURATOR_MAX_UPLOAD_BYTES",
+    "CURATOR_MAX_CONCURRENT_UPLOADS",
+    "CURATOR_REQUEST_TIMEOUT_S",
+    "CURATOR_MAX_JSON_BYTES",
+    "CURATOR_UPLOAD_EXPIRY_HOURS",
+    "CURATOR_LOG_JSON",
+];
+
+impl ServiceConfig {
+    /// Defaults, overridden by `file` when given, then by the environment.
+    pub fn load(
+        file: Option<&Path>,
+        env: impl Fn(&str) -> Option<String>,
+    ) -> Result<Self, ConfigError> {
+        let mut config = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+                toml::from_str(&text).map_err(|e| ConfigError::Parse {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?
+            }
+            None => Self::default(),
+        };
+        config.apply_env(env)?;
+        Ok(config)
+    }
+
+    fn apply_env(&mut self, env: impl Fn(&str) -> Option<String>) -> Result<(), ConfigError> {
+        fn parse<T: std::str::FromStr>(
+            name: &'static str,
+            value: String,
+            what: &str,
+        ) -> Result<T, ConfigError> {
+            value.trim().parse().map_err(|_| ConfigError::Env {
+                name,
+                message: format!("expected {what}"),
+                value,
+            })
+        }
+        for &name in ENV_VARS {
+            let Some(value) = env(name) else { continue };
+            match name {
+                "CURATOR_ADDR" => self.addr = parse(name, value, "an address like 127.0.0.1:8080")?,
+                "CURATOR_MAX_UPLOAD_BYTES" => {
+                    self.max_upload_bytes = parse(name, value, "a number of bytes")?;
+                }
+                "CURATOR_MAX_CONCURRENT_UPLOADS" => {
+                    self.max_concurrent_uploads = parse(name, value, "a whole number")?;
+                }
+                "CURATOR_REQUEST_TIMEOUT_S" => {
+                    self.request_timeout_s = parse(name, value, "seconds")?;
+                }
+                "CURATOR_MAX_JSON_BYTES" => {
+                    self.max_json_bytes = parse(name, value, "a number of bytes")?;
+                }
+                "CURATOR_UPLOAD_EXPIRY_HOURS" => {
+                    self.upload_expiry_hours = parse(name, value, "hours")?;
+                }
+                "CURATOR_LOG_JSON" => self.log_json = parse(name, value, "true or false")?,
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_then_environment() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("serve.toml");
+        std::fs::write(
+            &path,
+            "max_upload_bytes = 1000\nmax_concurrent_uploads = 2\n",
+        )
+        .unwrap();
+        let config = ServiceConfig::load(Some(&path), |name| {
+            (name == "CURATOR_MAX_CONCURRENT_UPLOADS").then(|| "7".to_string())
+        })
+        .unwrap();
+        assert_eq!(config.max_upload_bytes, 1000);
+        assert_eq!(config.max_concurrent_uploads, 7);
+        assert_eq!(config.request_timeout_s, 600);
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("serve.toml");
+        std::fs::write(&path, "max_upload_byte = 1000\n").unwrap();
+        let error = ServiceConfig::load(Some(&path), |_| None).unwrap_err();
+        assert!(error.to_string().contains("max_upload_byte"), "{error}");
+        let error = ServiceConfig::load(None, |name| {
+            (name == "CURATOR_ADDR").then(|| "nowhere".to_string())
+        })
+        .unwrap_err();
+        assert!(error.to_string().contains("CURATOR_ADDR"), "{error}");
+    }
+}
