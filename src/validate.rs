@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use curator_schema::Store;
-use curator_validate::short::{self, Severity, ShortConfig, ShortInventory, ShortReport};
+use curator_validate::short::{self, Severity, ShortConfig, ShortReport};
 
 /// The settings of the SHORT checks, shared by `validate short` and `release create`.
 #[derive(Debug, Clone, clap::Args)]
@@ -119,36 +119,12 @@ pub fn config(args: &CheckOptions) -> Result<ShortConfig> {
     Ok(config)
 }
 
-/// Reads every SHORT record and the catalogue.
-async fn inventory(store: &Store) -> Result<ShortInventory> {
-    let mut products: Vec<_> = store.products().await?.into_values().collect();
-    products.sort_by_key(|p| p.product_id);
-    let mut records = Vec::new();
-    let mut after = 0;
-    loop {
-        let page = store.list_assets(after, 5000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        records.extend(page);
-    }
-    Ok(ShortInventory { products, records })
-}
-
 /// Analyses what is new, then checks everything. Returns the report.
 pub async fn run_short(store: &Store, args: &ShortArgs) -> Result<ShortReport> {
     let config = config(&args.checks)?;
-    let run = short::analyse::analyse_pending(store, args.jobs)
+    short::run(store, &config, args.jobs)
         .await
-        .context("analysing the pixels of new blobs")?;
-    if !run.failed_to_read.is_empty() {
-        for (sha, reason) in &run.failed_to_read {
-            tracing::warn!(%sha, reason, "a stored blob could not be read");
-        }
-    }
-    tracing::debug!(analysed = run.analysed, "pixel analysis");
-    let inventory = inventory(store).await?;
-    let analyses = store.analyses().await?;
-    Ok(short::checks::check_short(&inventory, &analyses, &config))
+        .context("validating the SHORT records")
 }
 
 /// `curator validate short`.

@@ -10,7 +10,7 @@ pub mod picture;
 
 use serde::Serialize;
 
-use curator_schema::{AssetRecord, Product};
+use curator_schema::{AssetRecord, Product, Store, StoreError};
 
 /// Everything validation looks at, read from the store.
 #[derive(Debug, Clone, Default)]
@@ -136,4 +136,36 @@ pub struct ShortReport {
     pub coverage: Vec<ProductCoverage>,
     /// The settings the checks ran with (the perceptual threshold among them).
     pub config: ShortConfig,
+}
+
+/// Reads every SHORT record and the catalogue.
+pub async fn inventory(store: &Store) -> Result<ShortInventory, StoreError> {
+    let mut products: Vec<_> = store.products().await?.into_values().collect();
+    products.sort_by_key(|p| p.product_id);
+    let mut records = Vec::new();
+    let mut after = 0;
+    loop {
+        let page = store.list_assets(after, 5000).await?;
+        let Some(last) = page.last() else { break };
+        after = last.asset_id;
+        records.extend(page);
+    }
+    Ok(ShortInventory { products, records })
+}
+
+/// Analyses the blobs without a current analysis (on `jobs` threads), then checks everything:
+/// what `curator validate short` and the service's coverage page show.
+pub async fn run(
+    store: &Store,
+    config: &ShortConfig,
+    jobs: usize,
+) -> Result<ShortReport, StoreError> {
+    let run = analyse::analyse_pending(store, jobs).await?;
+    for (sha, reason) in &run.failed_to_read {
+        tracing::warn!(%sha, reason, "a stored blob could not be read");
+    }
+    tracing::debug!(analysed = run.analysed, "pixel analysis");
+    let inventory = inventory(store).await?;
+    let analyses = store.analyses().await?;
+    Ok(checks::check_short(&inventory, &analyses, config))
 }
