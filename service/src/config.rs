@@ -26,6 +26,9 @@ pub struct ServiceConfig {
     pub upload_expiry_hours: u64,
     /// Log lines as JSON objects instead of text.
     pub log_json: bool,
+    /// Accepted pixel sizes of a SHORT model view, `[width, height]`, for the coverage page
+    /// and the checks of submitted views; empty means SPEC §2's full size and rendition.
+    pub view_sizes: Vec<(u32, u32)>,
 }
 
 impl Default for ServiceConfig {
@@ -38,7 +41,19 @@ impl Default for ServiceConfig {
             max_json_bytes: 16 * 1024 * 1024,
             upload_expiry_hours: 72,
             log_json: false,
+            view_sizes: Vec::new(),
         }
+    }
+}
+
+impl ServiceConfig {
+    /// The SHORT checks' settings under this configuration.
+    pub fn short_config(&self) -> curator_validate::short::ShortConfig {
+        let mut config = curator_validate::short::ShortConfig::default();
+        if !self.view_sizes.is_empty() {
+            config.view_sizes = self.view_sizes.clone();
+        }
+        config
     }
 }
 
