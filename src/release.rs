@@ -9,6 +9,7 @@ use curator_evaluate::run::Method;
 use curator_export::Dataset;
 use curator_export::benchmarks;
 use curator_export::manifest::Manifest;
+use curator_export::prepare::{PreparedExport, find_release, prepare_export};
 use curator_export::release::{ReleaseError, ReleaseRequest};
 use curator_export::write::{ExportOptions, ExportSummary};
 use curator_schema::{Access, ReleaseRow, ReviewState, Store};
@@ -397,20 +398,7 @@ async fn create(store_path: &Path, args: CreateArgs, jobs: usize) -> Result<Exit
 
 /// Finds a release by name and reads its manifest.
 async fn load(store: &Store, name: &str) -> Result<(ReleaseRow, Manifest)> {
-    let releases = store.releases().await?;
-    let Some(row) = releases.iter().find(|r| r.name == name).cloned() else {
-        let names: Vec<&str> = releases.iter().map(|r| r.name.as_str()).collect();
-        if names.is_empty() {
-            bail!("no release {name:?}: the store has no releases yet");
-        }
-        bail!(
-            "no release {name:?}; the releases are: {}",
-            names.join(", ")
-        );
-    };
-    let manifest =
-        curator_export::release::read_manifest(store, &row).map_err(anyhow::Error::msg)?;
-    Ok((row, manifest))
+    Ok(find_release(store, name).await?)
 }
 
 fn show_json(row: &ReleaseRow, m: &Manifest) -> serde_json::Value {
@@ -596,41 +584,19 @@ pub struct ExportRequest<'a> {
 /// Makes one export (also used by the demo and by `curator baseline`). Computed baselines
 /// are stored, so the next export of the same release and benchmark reuses them.
 pub async fn export_with(store: &Store, request: &ExportRequest<'_>) -> Result<ExportSummary> {
-    let (row, manifest) = load(store, request.release).await?;
+    let PreparedExport {
+        row,
+        manifest,
+        benchmark: info,
+        folds,
+        split_seed,
+        stored: entries,
+    } = prepare_export(store, request.release, request.benchmark, request.seed).await?;
     let benchmark = request.benchmark;
-    let folds = benchmarks::folds(&manifest, benchmark, request.seed)?;
-    let analyses = if manifest.short.is_some() {
-        store.analyses().await?
-    } else {
-        Default::default()
-    };
-    benchmarks::check_duplicates_across(&manifest, benchmark, &folds, &analyses)?;
-    let info = benchmarks::benchmarks()
-        .into_iter()
-        .find(|b| b.name == benchmark)
-        .expect("folds() accepted the name");
-    let split_seed = if benchmark == "short-by-volunteer" {
-        request.seed
-    } else {
-        0
-    };
-    let stored = store
-        .baselines(row.release_id, benchmark, split_seed)
-        .await?;
-    let mut entries: Vec<(String, serde_json::Value)> = Vec::new();
-    for result in &stored {
-        let entry = serde_json::from_str(&result.entry).with_context(|| {
-            format!(
-                "the stored {} baseline of {} is not JSON",
-                result.method, row.name
-            )
-        })?;
-        entries.push((result.method.clone(), entry));
-    }
     let missing: Vec<Method> = if request.with_baselines {
         [Method::Random, Method::Appearance]
             .into_iter()
-            .filter(|m| !stored.iter().any(|s| s.method == m.as_str()))
+            .filter(|m| !entries.iter().any(|(method, _)| method == m.as_str()))
             .collect()
     } else {
         Vec::new()

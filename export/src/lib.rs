@@ -8,6 +8,7 @@ pub mod description;
 pub mod diff;
 pub mod manifest;
 pub mod parallel;
+pub mod prepare;
 pub mod privacy;
 pub mod published;
 pub mod release;

@@ -1,0 +1,113 @@
+//! Everything an export needs before its files are written: the release (by name) and its
+//! manifest, the benchmark's folds checked for duplicates across sides, and the baseline scores
+//! the store already has for them. Shared by `curator export` and the service's downloads.
+
+use curator_schema::{ReleaseRow, Store, StoreError};
+
+use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold};
+use crate::manifest::Manifest;
+
+/// An export ready to be written.
+#[derive(Debug, Clone)]
+pub struct PreparedExport {
+    pub row: ReleaseRow,
+    pub manifest: Manifest,
+    pub benchmark: Benchmark,
+    pub folds: Vec<Fold>,
+    /// The seed the splits depend on (`short-by-volunteer` only; 0 for the others).
+    pub split_seed: u64,
+    /// Stored baseline entries as `(method, entry)`, sorted by method.
+    pub stored: Vec<(String, serde_json::Value)>,
+}
+
+/// Why an export cannot be prepared.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepareError {
+    #[error("no release {name:?}: the store has no releases yet")]
+    NoReleases { name: String },
+    #[error("no release {name:?}; the releases are: {known}")]
+    NoRelease { name: String, known: String },
+    #[error("{0}")]
+    Manifest(String),
+    #[error(transparent)]
+    Benchmark(#[from] BenchmarkError),
+    #[error("the stored {method} baseline of {release} is not JSON: {source}")]
+    Baseline {
+        method: String,
+        release: String,
+        source: serde_json::Error,
+    },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// The release called `name` (`rsm-1.0.0`) and its manifest, checked against its hash.
+pub async fn find_release(
+    store: &Store,
+    name: &str,
+) -> Result<(ReleaseRow, Manifest), PrepareError> {
+    let releases = store.releases().await?;
+    let Some(row) = releases.iter().find(|r| r.name == name).cloned() else {
+        if releases.is_empty() {
+            return Err(PrepareError::NoReleases { name: name.into() });
+        }
+        return Err(PrepareError::NoRelease {
+            name: name.into(),
+            known: releases
+                .iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        });
+    };
+    let manifest = crate::release::read_manifest(store, &row).map_err(PrepareError::Manifest)?;
+    Ok((row, manifest))
+}
+
+/// Prepares the export of `benchmark` from the release `release`.
+pub async fn prepare_export(
+    store: &Store,
+    release: &str,
+    benchmark: &str,
+    seed: u64,
+) -> Result<PreparedExport, PrepareError> {
+    let (row, manifest) = find_release(store, release).await?;
+    let folds = benchmarks::folds(&manifest, benchmark, seed)?;
+    let analyses = if manifest.short.is_some() {
+        store.analyses().await?
+    } else {
+        Default::default()
+    };
+    benchmarks::check_duplicates_across(&manifest, benchmark, &folds, &analyses)?;
+    let info = benchmarks::benchmarks()
+        .into_iter()
+        .find(|b| b.name == benchmark)
+        .expect("folds() accepted the name");
+    let split_seed = if benchmark == "short-by-volunteer" {
+        seed
+    } else {
+        0
+    };
+    let mut stored = Vec::new();
+    for result in store
+        .baselines(row.release_id, benchmark, split_seed)
+        .await?
+    {
+        let entry =
+            serde_json::from_str(&result.entry).map_err(|source| PrepareError::Baseline {
+                method: result.method.clone(),
+                release: row.name.clone(),
+                source,
+            })?;
+        stored.push((result.method, entry));
+    }
+    stored.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(PreparedExport {
+        row,
+        manifest,
+        benchmark: info,
+        folds,
+        split_seed,
+        stored,
+    })
+}
