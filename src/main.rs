@@ -14,6 +14,7 @@ mod evaluate;
 mod journeys;
 mod progress;
 mod release;
+mod serve;
 mod validate;
 
 /// Exit status when a run finished but rejected some input.
@@ -138,6 +139,9 @@ enum Command {
     /// Access tokens for the curation service: create, list, revoke.
     #[command(subcommand)]
     Token(TokenCommand),
+    /// Run the curation service (HTTP API, tus uploads and review pages) over the store. The
+    /// service is the store's writer while it runs: stop it before writing with other commands.
+    Serve(serve::ServeArgs),
     /// Re-check an export folder against its SHA256SUMS.
     Verify {
         dir: PathBuf,
@@ -260,6 +264,19 @@ enum ListCommand {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Command::Serve(args) = &cli.command {
+        let served = serve::prepare(args).and_then(|config| {
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .enable_all()
+                .build()
+                .context("starting the async runtime")?;
+            runtime.block_on(serve::run(&cli.global.store, config))
+        });
+        return served.unwrap_or_else(|error| {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        });
+    }
     progress::init_logging();
     match run(cli) {
         Ok(code) => code,
@@ -311,6 +328,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Baseline(args) => evaluate::run_baseline_command(store_path, &args, jobs).await,
         Command::Verify { dir, json } => release::verify(&dir, json),
         Command::Token(command) => token(store_path, command).await,
+        Command::Serve(_) => unreachable!("handled with its own runtime"),
         Command::Init => {
             let (store, created) = Store::init(store_path)
                 .await

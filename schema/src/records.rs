@@ -356,6 +356,40 @@ impl Store {
         Ok(added)
     }
 
+    /// Which of these `(source path, content)` pairs are already records (of any role): what a
+    /// new ingest of the same files would count as duplicates.
+    pub async fn existing_records(
+        &self,
+        files: &[(String, Sha256)],
+    ) -> Result<std::collections::HashSet<(String, Sha256)>, StoreError> {
+        let mut found = std::collections::HashSet::new();
+        for chunk in files.chunks(ROWS_PER_STATEMENT * 4) {
+            let mut query = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
+                "SELECT source_path, sha256 FROM assets WHERE source_path IN (",
+            );
+            let mut list = query.separated(", ");
+            for (path, _) in chunk {
+                list.push_bind(path.clone());
+            }
+            query.push(")");
+            let rows = query
+                .build()
+                .fetch_all(self.pool())
+                .await
+                .map_err(|e| self.database_error(e))?;
+            for row in rows {
+                let path: String = row.get("source_path");
+                let sha: String = row.get("sha256");
+                if let Ok(sha) = sha.parse::<Sha256>()
+                    && chunk.iter().any(|(p, s)| *p == path && *s == sha)
+                {
+                    found.insert((path, sha));
+                }
+            }
+        }
+        Ok(found)
+    }
+
     /// Up to `limit` records with `asset_id > after`, in id order; page through with the last id.
     pub async fn list_assets(
         &self,

@@ -1,1 +1,257 @@
-//! The OpenAPI document.
+//! The OpenAPI 3.1 document of the API, served at `/api/v1/openapi.json`. Written by hand next
+//! to the handlers it describes; a test checks that every route of the router is in it.
+
+use serde_json::{Value, json};
+
+fn error_response(description: &str) -> Value {
+    json!({
+        "description": description,
+        "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Error"}}}
+    })
+}
+
+fn json_response(description: &str, schema: Value) -> Value {
+    json!({"description": description, "content": {"application/json": {"schema": schema}}})
+}
+
+fn json_body(schema: Value) -> Value {
+    json!({"required": true, "content": {"application/json": {"schema": schema}}})
+}
+
+fn reference(name: &str) -> Value {
+    json!({"$ref": format!("#/components/schemas/{name}")})
+}
+
+fn path_param(name: &str, description: &str) -> Value {
+    json!({"name": name, "in": "path", "required": true, "description": description,
+           "schema": {"type": "string"}})
+}
+
+fn tus_header(name: &str, description: &str, required: bool) -> Value {
+    json!({"name": name, "in": "header", "required": required, "description": description,
+           "schema": {"type": "string"}})
+}
+
+/// The document.
+pub fn document() -> Value {
+    let unauthorized = error_response("no token, or a token that is unknown or revoked");
+    let forbidden = error_response("the token's role may not do this");
+    let not_found = error_response("no such resource visible to this caller");
+    let tus_resumable = tus_header("Tus-Resumable", "always 1.0.0", true);
+    let upload_id = path_param("id", "the upload's id, from the Location of its creation");
+    let contribution_id = path_param("id", "the contribution's id");
+    let release_name = path_param("name", "a release name such as rsm-1.0.0");
+    json!({
+        "openapi": "3.1.0",
+        "info": {
+            "title": "curator",
+            "version": env!("CARGO_PKG_VERSION"),
+            "description": "The curation service of the RSM and SHORT benchmarks: resumable uploads (tus 1.0), contributions and their review, releases, diffs and export downloads. Every request except the public release reads sends `Authorization: Bearer <token>` (`curator token create`). Errors are `{\"error\": {\"code\", \"message\"}}` with a stable code."
+        },
+        "components": {
+            "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}},
+            "schemas": {
+                "Error": {
+                    "type": "object", "required": ["error"],
+                    "properties": {"error": {"type": "object", "required": ["code", "message"],
+                        "properties": {"code": {"type": "string"}, "message": {"type": "string"}}}}
+                },
+                "Sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
+                "Contribution": {
+                    "type": "object",
+                    "properties": {
+                        "id": {"type": "integer"},
+                        "kind": {"enum": ["journey", "queries", "model_views"]},
+                        "subject": {"type": "string"},
+                        "state": {"enum": ["pending", "accepted", "rejected"]},
+                        "volunteer": {"type": ["string", "null"]},
+                        "consent": {"type": ["string", "null"]},
+                        "consent_required": {"type": "boolean"},
+                        "reason": {"type": ["string", "null"]},
+                        "decided_by": {"type": ["string", "null"]},
+                        "summary": {"type": "string"},
+                        "counts": {"type": "object"}
+                    }
+                },
+                "FileVerdict": {
+                    "type": "object", "required": ["path", "sha256", "verdict"],
+                    "properties": {
+                        "path": {"type": "string"},
+                        "sha256": reference("Sha256"),
+                        "verdict": {"enum": ["accepted", "duplicate", "rejected", "ignored"]},
+                        "reason": {"type": "string"}
+                    }
+                },
+                "Submission": {
+                    "type": "object", "required": ["kind", "files"],
+                    "properties": {
+                        "kind": {"enum": ["journey", "queries", "model_views"]},
+                        "files": {"type": "array", "items": {
+                            "type": "object", "required": ["path", "sha256"],
+                            "properties": {
+                                "path": {"type": "string", "description": "relative path in the SPEC §4 layout: journey.toml, wheel.csv, video.mp4 for a journey; <volunteer>/<sighted|blindfolded>/prdNNN/<file> and <volunteer>/volunteer.toml for queries; prdNNN/prdNNN_eE_rRR.jpg and masks for model views"},
+                                "sha256": reference("Sha256")
+                            }
+                        }}
+                    }
+                },
+                "SubmissionResult": {
+                    "type": "object",
+                    "properties": {
+                        "contribution": {"oneOf": [reference("Contribution"), {"type": "null"}]},
+                        "contributions": {"type": "array", "items": reference("Contribution")},
+                        "files": {"type": "array", "items": reference("FileVerdict")},
+                        "accepted": {"type": "integer"},
+                        "duplicates": {"type": "integer"},
+                        "rejected": {"type": "integer"},
+                        "ignored": {"type": "integer"},
+                        "findings": {"type": "array", "items": {"type": "object"}}
+                    }
+                },
+                "Release": {
+                    "type": "object",
+                    "properties": {
+                        "release_id": {"type": "integer"},
+                        "dataset": {"enum": ["rsm", "short"]},
+                        "version": {"type": "string"},
+                        "name": {"type": "string"},
+                        "parent": {"type": ["string", "null"]},
+                        "manifest_sha256": reference("Sha256"),
+                        "records": {"type": "integer"},
+                        "notes": {"type": "string"},
+                        "created_by": {"type": "string"},
+                        "created_unix_ns": {"type": "integer"}
+                    }
+                }
+            }
+        },
+        "security": [{"bearer": []}],
+        "paths": {
+            "/healthz": {"get": {"summary": "Liveness", "security": [],
+                "responses": {"200": {"description": "the process answers"}}}},
+            "/readyz": {"get": {"summary": "Readiness: database and uploads folder", "security": [],
+                "responses": {"200": {"description": "ready"}, "503": {"description": "not ready"}}}},
+            "/api/v1/openapi.json": {"get": {"summary": "This document", "security": [],
+                "responses": {"200": {"description": "OpenAPI 3.1"}}}},
+            "/api/v1/blobs/missing": {"post": {
+                "summary": "Which contents the server lacks (and unfinished uploads of them to resume)",
+                "requestBody": json_body(json!({"type": "object", "required": ["sha256"],
+                    "properties": {"sha256": {"type": "array", "items": reference("Sha256")}}})),
+                "responses": {
+                    "200": json_response("contents neither stored nor uploaded by this caller", json!({
+                        "type": "object", "properties": {"missing": {"type": "array", "items": {
+                            "type": "object", "properties": {
+                                "sha256": reference("Sha256"),
+                                "upload": {"type": ["string", "null"], "description": "an unfinished upload of this content by the caller"},
+                                "offset": {"type": ["integer", "null"]}}}}}})),
+                    "400": error_response("malformed request (invalid-json, invalid-sha256)"),
+                    "401": unauthorized.clone()
+                }}},
+            "/api/v1/uploads": {
+                "options": {"summary": "tus capabilities", "security": [],
+                    "responses": {"204": {"description": "Tus-Version, Tus-Extension, Tus-Max-Size, Tus-Checksum-Algorithm"}}},
+                "post": {"summary": "tus creation (with optional creation-with-upload body)",
+                    "parameters": [tus_resumable.clone(),
+                        tus_header("Upload-Length", "the whole file's size in bytes", true),
+                        tus_header("Upload-Metadata", "filename and sha256 (hex), each base64", false)],
+                    "responses": {
+                        "201": {"description": "created; Location is the upload's URL, Upload-Offset its offset"},
+                        "400": error_response("bad headers"),
+                        "401": unauthorized.clone(),
+                        "412": error_response("wrong Tus-Resumable"),
+                        "413": error_response("over the server's max_upload_bytes (upload-too-large)"),
+                        "429": error_response("too many uploads in progress for this token"),
+                        "460": error_response("checksum-mismatch")
+                    }}
+            },
+            "/api/v1/uploads/{id}": {
+                "parameters": [upload_id],
+                "head": {"summary": "tus offset", "parameters": [tus_resumable.clone()],
+                    "responses": {"200": {"description": "Upload-Offset and Upload-Length"},
+                        "404": {"description": "no such upload of this caller"}}},
+                "patch": {"summary": "tus: append bytes at Upload-Offset; 204 means they are durable",
+                    "parameters": [tus_resumable.clone(),
+                        tus_header("Upload-Offset", "the offset the body starts at", true),
+                        tus_header("Upload-Checksum", "sha256 <base64 digest of this body>", false)],
+                    "requestBody": {"required": true, "content": {"application/offset+octet-stream": {"schema": {"type": "string", "format": "binary"}}}},
+                    "responses": {
+                        "204": {"description": "appended and synced; Upload-Offset is the new offset"},
+                        "404": not_found.clone(),
+                        "409": error_response("offset-mismatch, or the upload is complete"),
+                        "413": error_response("beyond Upload-Length"),
+                        "415": error_response("wrong Content-Type"),
+                        "423": error_response("another PATCH is in progress"),
+                        "429": error_response("too many uploads in progress for this token"),
+                        "460": error_response("checksum-mismatch: this PATCH's bytes, or the whole upload against the declared sha256")
+                    }},
+                "delete": {"summary": "tus termination", "parameters": [tus_resumable],
+                    "responses": {"204": {"description": "removed"}, "404": not_found.clone()}}
+            },
+            "/api/v1/contributions": {
+                "get": {"summary": "Contributions: all for a maintainer, their own for a volunteer",
+                    "parameters": [{"name": "state", "in": "query", "required": false,
+                        "schema": {"enum": ["pending", "accepted", "rejected", "all"]}}],
+                    "responses": {"200": json_response("the contributions", json!({"type": "object",
+                        "properties": {"contributions": {"type": "array", "items": reference("Contribution")}}})),
+                        "401": unauthorized.clone()}},
+                "post": {"summary": "Submit a journey, a query batch or a model-view set from uploaded contents",
+                    "requestBody": json_body(reference("Submission")),
+                    "responses": {
+                        "201": json_response("new records stored; a verdict per file", reference("SubmissionResult")),
+                        "200": json_response("nothing new (all duplicate or rejected); a verdict per file", reference("SubmissionResult")),
+                        "400": error_response("invalid-json, invalid-kind, invalid-path, invalid-sha256, no-files"),
+                        "401": unauthorized.clone(),
+                        "403": forbidden.clone(),
+                        "409": error_response("no-catalogue"),
+                        "422": error_response("blob-missing, upload-incomplete, invalid-manifest")
+                    }}
+            },
+            "/api/v1/contributions/{id}": {"parameters": [contribution_id.clone()],
+                "get": {"summary": "One contribution (with its journey's alignment findings)",
+                    "responses": {"200": json_response("the contribution", json!({"type": "object"})),
+                        "401": unauthorized.clone(), "404": not_found.clone()}}},
+            "/api/v1/contributions/{id}/accept": {"parameters": [contribution_id.clone()],
+                "post": {"summary": "Accept (maintainers)",
+                    "requestBody": {"required": false, "content": {"application/json": {"schema": {
+                        "type": "object", "properties": {"reason": {"type": "string"}}}}}},
+                    "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
+                        "401": unauthorized.clone(), "403": forbidden.clone(), "404": not_found.clone()}}},
+            "/api/v1/contributions/{id}/reject": {"parameters": [contribution_id],
+                "post": {"summary": "Reject with a reason (maintainers)",
+                    "requestBody": json_body(json!({"type": "object", "required": ["reason"],
+                        "properties": {"reason": {"type": "string"}}})),
+                    "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
+                        "401": unauthorized.clone(), "403": forbidden.clone(), "404": not_found.clone(),
+                        "422": error_response("reason-required")}}},
+            "/api/v1/releases": {
+                "get": {"summary": "Published releases (public)", "security": [],
+                    "responses": {"200": json_response("the releases", json!({"type": "object",
+                        "properties": {"releases": {"type": "array", "items": reference("Release")}}}))}},
+                "post": {"summary": "Create a release (maintainers), as `curator release create`",
+                    "requestBody": json_body(json!({"type": "object", "required": ["dataset", "version", "notes"],
+                        "properties": {"dataset": {"enum": ["rsm", "short"]}, "version": {"type": "string", "pattern": "^[0-9]+\\.[0-9]+\\.[0-9]+$"},
+                            "notes": {"type": "string"}, "license": {"type": "string"}, "citation": {"type": "string"},
+                            "allow_findings": {"type": "array", "items": {"type": "string"}}}})),
+                    "responses": {"201": json_response("the release", json!({"type": "object"})),
+                        "400": error_response("invalid-json, invalid-dataset, invalid-version"),
+                        "401": unauthorized.clone(), "403": forbidden.clone(),
+                        "409": error_response("release-exists"),
+                        "422": error_response("release-refused: blocking findings, nothing to release")}}
+            },
+            "/api/v1/releases/{name}": {"parameters": [release_name.clone()],
+                "get": {"summary": "One release (public)", "security": [],
+                    "responses": {"200": json_response("the release", json!({"type": "object"})),
+                        "404": not_found.clone()}}},
+            "/api/v1/releases/{name}/diff/{other}": {"parameters": [release_name.clone(),
+                    path_param("other", "the release compared against")],
+                "get": {"summary": "What changed between two releases (public)", "security": [],
+                    "responses": {"200": json_response("the diff", json!({"type": "object"})),
+                        "404": not_found.clone(), "422": error_response("not-comparable")}}},
+            "/api/v1/releases/{name}/exports/{benchmark}": {"parameters": [release_name,
+                    path_param("benchmark", "a benchmark name such as rsm-loo")],
+                "get": {"summary": "Download an export as a tar of one folder (public)", "security": [],
+                    "responses": {"200": {"description": "the export", "content": {"application/x-tar": {"schema": {"type": "string", "format": "binary"}}}},
+                        "404": not_found, "422": error_response("benchmark-not-available")}}}
+        }
+    })
+}

@@ -6,6 +6,8 @@ mod ingest;
 mod inspect;
 mod journey;
 mod release;
+mod server;
+mod service;
 mod stats;
 mod support;
 mod token;

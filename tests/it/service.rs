@@ -1,0 +1,504 @@
+//! The service over HTTP: bad input of every kind answered with its 4xx and code and leaving no
+//! trace in the store; roles; the public release endpoints; a load of 20 concurrent volunteers.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD as BASE64;
+use reqwest::StatusCode;
+use reqwest::blocking::{Client, RequestBuilder, Response};
+use serde_json::{Value, json};
+use sha2::Digest;
+
+use super::server::{Server, client, token};
+use super::support::{curator, run_expecting, stdout, store_with_products};
+
+fn hex(bytes: &[u8]) -> String {
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn b64(text: &str) -> String {
+    BASE64.encode(text)
+}
+
+fn tus(builder: RequestBuilder, token: &str) -> RequestBuilder {
+    builder.bearer_auth(token).header("Tus-Resumable", "1.0.0")
+}
+
+fn header(response: &Response, name: &str) -> String {
+    response
+        .headers()
+        .get(name)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default()
+        .to_string()
+}
+
+/// Checks an error answer: its status, its code, and that it leaks no server detail.
+#[track_caller]
+fn expect_error(response: Response, status: u16, code: &str, store: &Path) -> String {
+    assert_eq!(response.status().as_u16(), status, "status for {code}");
+    let body: Value = response.json().expect("a JSON error body");
+    assert_eq!(body["error"]["code"], code, "{body}");
+    let message = body["error"]["message"].as_str().unwrap().to_string();
+    assert!(!message.is_empty());
+    for leak in [
+        store.to_str().unwrap(),
+        "SELECT",
+        "sqlx",
+        "panicked",
+        "/tmp/",
+    ] {
+        assert!(
+            !message.contains(leak),
+            "the message leaks {leak:?}: {message}"
+        );
+    }
+    message
+}
+
+/// Creates an upload of `length` bytes declared as `sha256`; returns its URL.
+fn create_upload(
+    http: &Client,
+    server: &Server,
+    token: &str,
+    length: usize,
+    sha256: &str,
+) -> String {
+    let response = tus(http.post(format!("{}/api/v1/uploads", server.url)), token)
+        .header("Upload-Length", length.to_string())
+        .header(
+            "Upload-Metadata",
+            format!("filename {},sha256 {}", b64("x.jpg"), b64(sha256)),
+        )
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::CREATED);
+    format!("{}{}", server.url, header(&response, "location"))
+}
+
+fn patch(
+    http: &Client,
+    url: &str,
+    token: &str,
+    offset: usize,
+    body: &[u8],
+    checksum: Option<&[u8]>,
+) -> Response {
+    let mut request = tus(http.patch(url), token)
+        .header("Content-Type", "application/offset+octet-stream")
+        .header("Upload-Offset", offset.to_string());
+    if let Some(sum) = checksum {
+        request = request.header(
+            "Upload-Checksum",
+            format!("sha256 {}", BASE64.encode(sha2::Sha256::digest(sum))),
+        );
+    }
+    request.body(body.to_vec()).send().unwrap()
+}
+
+/// What of a store a failed request could have touched: blob files, records, contributions,
+/// staged files and uploads.
+fn trace(store: &Path) -> (BTreeSet<String>, String, String, usize, usize) {
+    let blobs = super::support::files_under(&store.join("blobs"))
+        .into_iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let records = stdout(&run_expecting(
+        curator(store).args(["list", "assets", "--json"]),
+        0,
+    ));
+    let contributions = stdout(&run_expecting(
+        curator(store).args(["review", "list", "--json"]),
+        0,
+    ));
+    let staged = super::support::staging_files(store);
+    let uploads = std::fs::read_dir(store.join("uploads")).map_or(0, |d| d.count());
+    (blobs, records, contributions, staged, uploads)
+}
+
+#[test]
+fn bad_input_gets_its_4xx_and_leaves_no_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1, 2]);
+    let volunteer = token(&store, "volunteer", "v01");
+    let maintainer = token(&store, "maintainer", "boss");
+    let server = Server::start(&store, &["--max-upload-bytes", "100000"]);
+    let http = client();
+    let before = trace(&store);
+    let photo = curator_testdata::jpeg_with_exif(320, 240, 7, 80, None);
+    let sha = hex(&photo);
+
+    // No token, a wrong token.
+    let response = http
+        .get(format!("{}/api/v1/contributions", server.url))
+        .send()
+        .unwrap();
+    expect_error(response, 401, "unauthenticated", &store);
+    let response = http
+        .get(format!("{}/api/v1/contributions", server.url))
+        .bearer_auth("cur_0000")
+        .send()
+        .unwrap();
+    expect_error(response, 401, "invalid-token", &store);
+
+    // A wrong per-PATCH checksum: 460, and the bytes are dropped.
+    let url = create_upload(&http, &server, &volunteer, photo.len(), &sha);
+    let response = patch(&http, &url, &volunteer, 0, &photo, Some(b"something else"));
+    expect_error(response, 460, "checksum-mismatch", &store);
+    let head = tus(http.head(&url), &volunteer).send().unwrap();
+    assert_eq!(head.status(), StatusCode::OK);
+    assert_eq!(header(&head, "upload-offset"), "0");
+    // A wrong offset: 409.
+    let response = patch(&http, &url, &volunteer, 5, &photo[..10], None);
+    expect_error(response, 409, "offset-mismatch", &store);
+    // Content other than declared: 460 at the last byte, and the upload is gone.
+    let other = curator_testdata::jpeg_with_exif(320, 240, 8, 80, None);
+    let url2 = create_upload(&http, &server, &volunteer, other.len(), &sha);
+    let response = patch(&http, &url2, &volunteer, 0, &other, Some(&other));
+    expect_error(response, 460, "checksum-mismatch", &store);
+    let head = tus(http.head(&url2), &volunteer).send().unwrap();
+    assert_eq!(head.status(), StatusCode::NOT_FOUND);
+
+    // Over the size limit: 413.
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &volunteer,
+    )
+    .header("Upload-Length", "100001")
+    .send()
+    .unwrap();
+    expect_error(response, 413, "upload-too-large", &store);
+    // Past the declared length: 413.
+    let response = patch(
+        &http,
+        &url,
+        &volunteer,
+        0,
+        &[photo.clone(), vec![0; 10]].concat(),
+        None,
+    );
+    expect_error(response, 413, "beyond-upload-length", &store);
+    // Another volunteer's upload does not exist for them.
+    let response = tus(http.head(&url), &maintainer).send().unwrap();
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+
+    // A truncated upload submitted as if complete: 422 upload-incomplete.
+    let response = patch(
+        &http,
+        &url,
+        &volunteer,
+        0,
+        &photo[..photo.len() / 2],
+        Some(&photo[..photo.len() / 2]),
+    );
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    assert_eq!(
+        header(&response, "upload-offset"),
+        (photo.len() / 2).to_string()
+    );
+    let submission = |path: &str, sha: &str| json!({"kind": "queries", "files": [{"path": path, "sha256": sha}]});
+    let contributions = format!("{}/api/v1/contributions", server.url);
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&submission("v01/sighted/prd001/a.jpg", &sha))
+        .send()
+        .unwrap();
+    let message = expect_error(response, 422, "upload-incomplete", &store);
+    assert!(message.contains("v01/sighted/prd001/a.jpg"), "{message}");
+    // A manifest naming content the server does not have: 422 blob-missing.
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&submission(
+            "v01/sighted/prd001/b.jpg",
+            &hex(b"never uploaded"),
+        ))
+        .send()
+        .unwrap();
+    let message = expect_error(response, 422, "blob-missing", &store);
+    assert!(message.contains("b.jpg"), "{message}");
+    // Malformed JSON, an unknown field, a wrong content type: 400 / 415.
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .header("Content-Type", "application/json")
+        .body("{\"kind\": \"queries\", \"files\": [")
+        .send()
+        .unwrap();
+    expect_error(response, 400, "invalid-json", &store);
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&json!({"kind": "queries", "files": [], "extra": 1}))
+        .send()
+        .unwrap();
+    expect_error(response, 400, "invalid-json", &store);
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .body("{}")
+        .send()
+        .unwrap();
+    expect_error(response, 415, "unsupported-media-type", &store);
+    // Paths that leave the folder or hide: 400 invalid-path.
+    for path in [
+        "v01/sighted/../../../etc/passwd",
+        "/v01/sighted/prd001/a.jpg",
+        "v01\\sighted\\prd001\\a.jpg",
+        "v01//sighted/prd001/a.jpg",
+        "v01/sighted/prd001/.hidden.jpg",
+    ] {
+        let response = http
+            .post(&contributions)
+            .bearer_auth(&volunteer)
+            .json(&submission(path, &sha))
+            .send()
+            .unwrap();
+        expect_error(response, 400, "invalid-path", &store);
+    }
+    // Another volunteer's folder, model views from a volunteer: 403.
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&submission("v02/sighted/prd001/a.jpg", &sha))
+        .send()
+        .unwrap();
+    expect_error(response, 403, "forbidden", &store);
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&json!({"kind": "model_views", "files": [{"path": "prd001/prd001_e1_r00.jpg", "sha256": sha}]}))
+        .send()
+        .unwrap();
+    expect_error(response, 403, "forbidden", &store);
+    // Review and release are a maintainer's.
+    let response = http
+        .post(format!("{}/api/v1/contributions/1/accept", server.url))
+        .bearer_auth(&volunteer)
+        .send()
+        .unwrap();
+    expect_error(response, 403, "forbidden", &store);
+    let response = http
+        .post(format!("{}/api/v1/releases", server.url))
+        .bearer_auth(&volunteer)
+        .json(&json!({"dataset": "short", "version": "1.0.0", "notes": "x"}))
+        .send()
+        .unwrap();
+    expect_error(response, 403, "forbidden", &store);
+    // Unknown things: 404 with a code.
+    let response = http
+        .get(format!("{}/api/v1/contributions/999", server.url))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap();
+    expect_error(response, 404, "not-found", &store);
+    let response = http
+        .get(format!("{}/api/v1/releases/short-9.9.9", server.url))
+        .send()
+        .unwrap();
+    expect_error(response, 404, "release-not-found", &store);
+    let response = http.get(format!("{}/nowhere", server.url)).send().unwrap();
+    expect_error(response, 404, "not-found", &store);
+
+    // The client abandons its half upload (tus termination); nothing is left.
+    let response = tus(http.delete(&url), &volunteer).send().unwrap();
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    assert_eq!(trace(&store), before, "the bad requests left a trace");
+
+    // The same photo, uploaded whole, is accepted: the checks above refused only what was bad.
+    let url = create_upload(&http, &server, &volunteer, photo.len(), &sha);
+    let response = patch(&http, &url, &volunteer, 0, &photo, Some(&photo));
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    let response = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&submission("v01/sighted/prd001/a.jpg", &sha))
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::CREATED);
+    let body: Value = response.json().unwrap();
+    assert_eq!(body["accepted"], 1, "{body}");
+    assert_eq!(body["contribution"]["kind"], "queries");
+    assert_eq!(body["contribution"]["state"], "pending");
+    // Once stored, the upload is consumed and the content is reported present.
+    assert_eq!(std::fs::read_dir(store.join("uploads")).unwrap().count(), 0);
+    let response = http
+        .post(format!("{}/api/v1/blobs/missing", server.url))
+        .bearer_auth(&volunteer)
+        .json(&json!({"sha256": [sha, hex(b"absent")]}))
+        .send()
+        .unwrap();
+    let body: Value = response.json().unwrap();
+    assert_eq!(body["missing"].as_array().unwrap().len(), 1, "{body}");
+    assert_eq!(body["missing"][0]["sha256"], hex(b"absent"));
+
+    // The OpenAPI document names every route the tests used.
+    let document: Value = http
+        .get(format!("{}/api/v1/openapi.json", server.url))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(document["openapi"], "3.1.0");
+    for path in [
+        "/api/v1/uploads",
+        "/api/v1/uploads/{id}",
+        "/api/v1/blobs/missing",
+        "/api/v1/contributions",
+        "/api/v1/contributions/{id}",
+        "/api/v1/contributions/{id}/accept",
+        "/api/v1/contributions/{id}/reject",
+        "/api/v1/releases",
+        "/api/v1/releases/{name}/diff/{other}",
+        "/api/v1/releases/{name}/exports/{benchmark}",
+    ] {
+        assert!(
+            document["paths"][path].is_object(),
+            "{path} is not described"
+        );
+    }
+    // Health and readiness, with a request id on every answer.
+    let response = http.get(format!("{}/readyz", server.url)).send().unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    assert!(!header(&response, "x-request-id").is_empty());
+}
+
+/// Percentile of sorted durations.
+fn percentile(sorted: &[Duration], p: f64) -> Duration {
+    let index = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[index.min(sorted.len() - 1)]
+}
+
+#[test]
+fn twenty_volunteers_upload_a_thousand_stills_each() {
+    const VOLUNTEERS: usize = 20;
+    const STILLS: usize = 1000;
+    let dir = tempfile::tempdir().unwrap();
+    let products: Vec<u32> = (1..=30).collect();
+    let store = store_with_products(dir.path(), &products);
+    let tokens: Vec<(String, String)> = (0..VOLUNTEERS)
+        .map(|v| {
+            let name = format!("load{v:02}");
+            let token = token(&store, "volunteer", &name);
+            (name, token)
+        })
+        .collect();
+    let maintainer = token(&store, "maintainer", "boss");
+    let server = Server::start(&store, &[]);
+    let started = Instant::now();
+    let results: Vec<(Vec<Duration>, Value)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = tokens
+            .iter()
+            .enumerate()
+            .map(|(v, (name, token))| {
+                let url = server.url.clone();
+                let products = &products;
+                scope.spawn(move || {
+                    let http = client();
+                    let mut latencies = Vec::with_capacity(STILLS);
+                    let mut files = vec![];
+                    let declaration = "consent = \"short-consent-2014-v1\"\nphone_make = \"LG\"\nphone_model = \"Nexus 4\"\n".to_string();
+                    let mut contents = vec![("volunteer.toml".to_string(), declaration.into_bytes())];
+                    for i in 0..STILLS {
+                        let seed = (v * STILLS + i) as u64;
+                        let product = products[i % products.len()];
+                        contents.push((
+                            format!("sighted/prd{product:03}/IMG_{i:04}.jpg"),
+                            curator_testdata::jpeg_with_exif(64, 48, seed, 70, None),
+                        ));
+                    }
+                    for (path, bytes) in &contents {
+                        let sha = hex(bytes);
+                        let begun = Instant::now();
+                        // creation-with-upload: one request per still.
+                        let response = tus(http.post(format!("{url}/api/v1/uploads")), token)
+                            .header("Upload-Length", bytes.len().to_string())
+                            .header(
+                                "Upload-Metadata",
+                                format!("filename {},sha256 {}", b64(path), b64(&sha)),
+                            )
+                            .header("Content-Type", "application/offset+octet-stream")
+                            .header(
+                                "Upload-Checksum",
+                                format!("sha256 {}", BASE64.encode(sha2::Sha256::digest(bytes))),
+                            )
+                            .body(bytes.clone())
+                            .send()
+                            .expect("the upload request is answered");
+                        assert_eq!(response.status(), StatusCode::CREATED, "{path}");
+                        assert_eq!(header(&response, "upload-offset"), bytes.len().to_string());
+                        latencies.push(begun.elapsed());
+                        files.push(json!({"path": format!("{name}/{path}"), "sha256": sha}));
+                    }
+                    let response = http
+                        .post(format!("{url}/api/v1/contributions"))
+                        .bearer_auth(token)
+                        .json(&json!({"kind": "queries", "files": files}))
+                        .send()
+                        .expect("the submission is answered");
+                    assert_eq!(response.status(), StatusCode::CREATED);
+                    (latencies, response.json::<Value>().unwrap())
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let elapsed = started.elapsed();
+    let mut latencies: Vec<Duration> = results.iter().flat_map(|(l, _)| l.clone()).collect();
+    latencies.sort();
+    for (_, body) in &results {
+        assert_eq!(body["accepted"], STILLS + 1, "{}", body["files"]);
+        assert_eq!(body["rejected"], 0);
+        assert_eq!(body["contribution"]["counts"]["stills"], STILLS);
+    }
+    let uploads = latencies.len();
+    println!(
+        "load: {VOLUNTEERS} volunteers × {STILLS} stills: {uploads} uploads in {:.1} s ({:.0} uploads/s including the ingest of 20 submissions); upload latency p50 {:.1} ms, p99 {:.1} ms; server peak RSS {:.0} MB",
+        elapsed.as_secs_f64(),
+        uploads as f64 / elapsed.as_secs_f64(),
+        percentile(&latencies, 0.5).as_secs_f64() * 1e3,
+        percentile(&latencies, 0.99).as_secs_f64() * 1e3,
+        server.peak_rss_mb().unwrap_or(f64::NAN),
+    );
+    // Nothing lost or duplicated: every volunteer's stills are stored once, under their name.
+    let all: Value = client()
+        .get(format!("{}/api/v1/contributions", server.url))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    let contributions = all["contributions"].as_array().unwrap();
+    assert_eq!(contributions.len(), VOLUNTEERS);
+    drop(server);
+    let records = super::support::json_lines(&stdout(&run_expecting(
+        curator(&store).args(["list", "assets", "--json"]),
+        0,
+    )));
+    assert_eq!(records.len(), VOLUNTEERS * STILLS);
+    let distinct: BTreeSet<(String, String)> = records
+        .iter()
+        .map(|r| {
+            (
+                r["source_path"].as_str().unwrap_or_default().to_string(),
+                r["sha256"].as_str().unwrap_or_default().to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(distinct.len(), VOLUNTEERS * STILLS);
+    for (name, _) in &tokens {
+        let theirs = records
+            .iter()
+            .filter(|r| r["volunteer"].as_str() == Some(name.as_str()))
+            .count();
+        assert_eq!(theirs, STILLS, "{name}");
+    }
+    super::support::verified_blobs(&store);
+}
