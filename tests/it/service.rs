@@ -502,3 +502,68 @@ fn twenty_volunteers_upload_a_thousand_stills_each() {
     }
     super::support::verified_blobs(&store);
 }
+
+#[test]
+fn limits_on_concurrent_uploads_and_request_time_answer_4xx() {
+    use std::io::{Read, Write};
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let volunteer = token(&store, "volunteer", "v01");
+    let server = Server::start(
+        &store,
+        &["--max-concurrent-uploads", "1", "--request-timeout-s", "2"],
+    );
+    let http = client();
+    let photo = curator_testdata::jpeg_with_exif(320, 240, 9, 80, None);
+    let sha = hex(&photo);
+    let url = create_upload(&http, &server, &volunteer, photo.len(), &sha);
+    let path = url.strip_prefix(&server.url).unwrap();
+    // A PATCH that sends its headers and 100 bytes, then stalls: it holds the token's one slot.
+    let address = server.url.strip_prefix("http://").unwrap();
+    let mut slow = std::net::TcpStream::connect(address).unwrap();
+    write!(
+        slow,
+        "PATCH {path} HTTP/1.1\r\nHost: {address}\r\nAuthorization: Bearer {volunteer}\r\nTus-Resumable: 1.0.0\r\nContent-Type: application/offset+octet-stream\r\nUpload-Offset: 0\r\nContent-Length: {}\r\n\r\n",
+        photo.len()
+    )
+    .unwrap();
+    slow.write_all(&photo[..100]).unwrap();
+    slow.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &volunteer,
+    )
+    .header("Upload-Length", photo.len().to_string())
+    .header("Content-Type", "application/offset+octet-stream")
+    .body(photo.clone())
+    .send()
+    .unwrap();
+    expect_error(response, 429, "too-many-uploads", &store);
+    // The stalled request outlives the request time limit: 408 with a JSON error.
+    slow.set_read_timeout(Some(Duration::from_secs(30)))
+        .unwrap();
+    let mut answer = Vec::new();
+    let mut buffer = [0u8; 4096];
+    while let Ok(n) = slow.read(&mut buffer) {
+        if n == 0 {
+            break;
+        }
+        answer.extend_from_slice(&buffer[..n]);
+        if String::from_utf8_lossy(&answer).contains("request-timeout") {
+            break;
+        }
+    }
+    let answer = String::from_utf8_lossy(&answer);
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(answer.contains("\"code\":\"request-timeout\""), "{answer}");
+    drop(slow);
+    // The bytes that arrived before the stall were not vouched for by a finished request, or
+    // were kept (no checksum was sent); either way the upload resumes from the server's offset.
+    let head = tus(http.head(&url), &volunteer).send().unwrap();
+    let offset: usize = header(&head, "upload-offset").parse().unwrap();
+    assert!(offset <= 100, "offset {offset}");
+    let response = patch(&http, &url, &volunteer, offset, &photo[offset..], None);
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    assert_eq!(header(&response, "upload-offset"), photo.len().to_string());
+}
