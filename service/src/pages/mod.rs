@@ -1,10 +1,306 @@
-//! Server-rendered pages (no JavaScript needed).
+//! Server-rendered pages for browsers: sign-in, the maintainers' dashboard, the SHORT coverage
+//! grid, journey pages with their alignment plot, the review of contributions, and a volunteer's
+//! own contributions. They need no JavaScript: every action is a form, and every picture has a
+//! text alternative that states what it shows.
+//!
+//! A browser signs in once with its token, which is then kept in an HttpOnly, SameSite=Strict
+//! cookie ([`crate::auth::SESSION_COOKIE`]); a bearer header is honoured too. Every form POST is
+//! refused when its `Origin` names another site than the one it was sent to.
+
+mod coverage;
+mod dashboard;
+mod journeys;
+mod layout;
+mod login;
+mod review;
 
 use axum::Router;
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use curator_schema::{Role, StoreError, TokenInfo};
+use maud::html;
 
 use crate::AppState;
+use crate::auth::presented_token;
 
 /// The pages' routes.
 pub fn router() -> Router<AppState> {
     Router::new()
+        .route("/login", get(login::form).post(login::submit))
+        .route("/logout", post(login::logout))
+        .route("/", get(dashboard::dashboard))
+        .route("/me", get(dashboard::mine))
+        .route("/coverage", get(coverage::page))
+        .route("/coverage.svg", get(coverage::picture))
+        .route("/files/{sha256}", get(coverage::file))
+        .route("/journeys/{id}", get(journeys::page))
+        .route("/journeys/{id}/plot.svg", get(journeys::plot))
+        .route("/review/{id}", get(review::page))
+        .route("/review/{id}/confirm", post(review::confirm))
+        .route("/review/{id}/decide", post(review::decide))
+}
+
+/// A page that could not be shown, answered as an HTML page with the right status.
+#[derive(Debug, Clone)]
+struct PageError {
+    status: StatusCode,
+    title: &'static str,
+    message: String,
+    /// Who asked, when known, so the page keeps its navigation.
+    viewer: Option<TokenInfo>,
+}
+
+impl PageError {
+    fn new(status: StatusCode, title: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            status,
+            title,
+            message: message.into(),
+            viewer: None,
+        }
+    }
+
+    /// No session, or one whose token is unknown or revoked.
+    fn unauthenticated() -> Self {
+        Self::new(
+            StatusCode::UNAUTHORIZED,
+            "Sign-in needed",
+            "This page needs you to be signed in.",
+        )
+    }
+
+    /// A signed-in caller without the role the page needs.
+    fn forbidden(viewer: &TokenInfo, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::FORBIDDEN, "Not allowed", message).with_viewer(viewer)
+    }
+
+    fn not_found(viewer: &TokenInfo, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, "Not found", message).with_viewer(viewer)
+    }
+
+    fn bad_request(viewer: Option<&TokenInfo>, message: impl Into<String>) -> Self {
+        let error = Self::new(StatusCode::BAD_REQUEST, "Bad request", message);
+        match viewer {
+            Some(viewer) => error.with_viewer(viewer),
+            None => error,
+        }
+    }
+
+    /// A failure of the server itself: the detail goes to the log, never to the page.
+    fn internal(detail: impl std::fmt::Display) -> Self {
+        tracing::error!(error = %detail, "internal error while rendering a page");
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "Server error",
+            "The server failed to show this page; its log has the details under this \
+             request's id.",
+        )
+    }
+
+    fn with_viewer(mut self, viewer: &TokenInfo) -> Self {
+        self.viewer = Some(viewer.clone());
+        self
+    }
+}
+
+impl From<StoreError> for PageError {
+    fn from(error: StoreError) -> Self {
+        Self::internal(error)
+    }
+}
+
+impl IntoResponse for PageError {
+    fn into_response(self) -> Response {
+        let unauthenticated = self.status == StatusCode::UNAUTHORIZED;
+        let body = html! {
+            p { (self.message) }
+            @if unauthenticated {
+                p { a href="/login" { "Sign in" } " with your access token to continue." }
+            } @else if self.viewer.is_some() {
+                p { a href="/me" { "Go to your contributions" } }
+            }
+        };
+        layout::respond(
+            self.status,
+            layout::page(self.viewer.as_ref(), layout::Nav::None, self.title, body),
+        )
+    }
+}
+
+/// The page's result type.
+type PageResult<T = Response> = Result<T, PageError>;
+
+/// The signed-in caller of a page, any role.
+#[derive(Debug, Clone)]
+struct Viewer(TokenInfo);
+
+/// A signed-in caller who may or may not be there; an unknown token reads as none.
+#[derive(Debug, Clone)]
+struct MaybeViewer(Option<TokenInfo>);
+
+/// A signed-in maintainer.
+#[derive(Debug, Clone)]
+struct MaintainerViewer(TokenInfo);
+
+impl Viewer {
+    fn is_maintainer(&self) -> bool {
+        self.0.role == Role::Maintainer
+    }
+}
+
+impl FromRequestParts<AppState> for MaybeViewer {
+    type Rejection = PageError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> PageResult<Self> {
+        let Some(token) = presented_token(parts) else {
+            return Ok(Self(None));
+        };
+        Ok(Self(state.reader().authenticate(&token).await?))
+    }
+}
+
+impl FromRequestParts<AppState> for Viewer {
+    type Rejection = PageError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> PageResult<Self> {
+        match MaybeViewer::from_request_parts(parts, state).await?.0 {
+            Some(info) => Ok(Self(info)),
+            None => Err(PageError::unauthenticated()),
+        }
+    }
+}
+
+impl FromRequestParts<AppState> for MaintainerViewer {
+    type Rejection = PageError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> PageResult<Self> {
+        let viewer = Viewer::from_request_parts(parts, state).await?;
+        if viewer.is_maintainer() {
+            Ok(Self(viewer.0))
+        } else {
+            Err(PageError::forbidden(
+                &viewer.0,
+                "Only a maintainer may see this page; you are signed in as a volunteer.",
+            ))
+        }
+    }
+}
+
+/// A form POST sent from the service's own pages: when the browser names the page's origin,
+/// it must be this host. With the SameSite=Strict session cookie this keeps other sites from
+/// submitting forms in a signed-in maintainer's name.
+#[derive(Debug, Clone, Copy)]
+struct SameOrigin;
+
+impl<S: Send + Sync> FromRequestParts<S> for SameOrigin {
+    type Rejection = PageError;
+
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> PageResult<Self> {
+        let host = parts
+            .headers
+            .get(header::HOST)
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_owned)
+            .or_else(|| parts.uri.authority().map(|a| a.as_str().to_owned()));
+        if same_origin(&parts.headers, host.as_deref()) {
+            Ok(Self)
+        } else {
+            Err(PageError::new(
+                StatusCode::FORBIDDEN,
+                "Form refused",
+                "This form was sent from another site than this one, so it was refused. \
+                 Open the page here and send the form again.",
+            ))
+        }
+    }
+}
+
+/// Whether a request's `Origin` (if any) names `host`, and the browser did not flag it as
+/// cross-site.
+fn same_origin(headers: &HeaderMap, host: Option<&str>) -> bool {
+    if headers
+        .get("sec-fetch-site")
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|site| site.eq_ignore_ascii_case("cross-site"))
+    {
+        return false;
+    }
+    let Some(origin) = headers.get(header::ORIGIN) else {
+        return true;
+    };
+    let Ok(origin) = origin.to_str() else {
+        return false;
+    };
+    let Some(authority) = origin
+        .strip_prefix("http://")
+        .or_else(|| origin.strip_prefix("https://"))
+    else {
+        // `null` (a sandboxed or privacy-sensitive context) and other schemes.
+        return false;
+    };
+    host.is_some_and(|host| authority.eq_ignore_ascii_case(host))
+}
+
+/// The UTC date and time of a Unix timestamp in nanoseconds, as `2026-03-10 14:05 UTC`.
+fn format_time(unix_ns: i64) -> String {
+    let seconds = unix_ns.div_euclid(1_000_000_000);
+    let days = seconds.div_euclid(86_400);
+    let of_day = seconds.rem_euclid(86_400);
+    // Days to a civil date (proleptic Gregorian), after H. Hinnant's `civil_from_days`.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02} UTC",
+        of_day / 3600,
+        of_day % 3600 / 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::http::HeaderValue;
+
+    #[test]
+    fn origins() {
+        let mut headers = HeaderMap::new();
+        assert!(same_origin(&headers, Some("127.0.0.1:8080")));
+        headers.insert(
+            header::ORIGIN,
+            HeaderValue::from_static("http://127.0.0.1:8080"),
+        );
+        assert!(same_origin(&headers, Some("127.0.0.1:8080")));
+        assert!(!same_origin(&headers, Some("127.0.0.1:9090")));
+        assert!(!same_origin(&headers, None));
+        headers.insert(header::ORIGIN, HeaderValue::from_static("null"));
+        assert!(!same_origin(&headers, Some("127.0.0.1:8080")));
+        headers.insert(
+            header::ORIGIN,
+            HeaderValue::from_static("https://evil.example"),
+        );
+        assert!(!same_origin(&headers, Some("127.0.0.1:8080")));
+        let mut headers = HeaderMap::new();
+        headers.insert("sec-fetch-site", HeaderValue::from_static("cross-site"));
+        assert!(!same_origin(&headers, Some("127.0.0.1:8080")));
+    }
+
+    #[test]
+    fn times() {
+        assert_eq!(format_time(0), "1970-01-01 00:00 UTC");
+        assert_eq!(
+            format_time(1_426_011_395_000_000_000),
+            "2015-03-10 18:16 UTC"
+        );
+        assert_eq!(format_time(951_782_400_000_000_000), "2000-02-29 00:00 UTC");
+    }
 }

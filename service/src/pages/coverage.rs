@@ -1,0 +1,419 @@
+//! The SHORT coverage grid (SPEC §2): every product's 3 × 12 cells of model views in words,
+//! each linking to the files that fill it; the coverage picture; and the stored files
+//! themselves, for maintainers.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::Seek;
+
+use axum::body::Body;
+use axum::extract::{Path, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::IntoResponse;
+use curator_schema::{AssetRecord, AssetRole, Elevation, Sha256};
+use curator_validate::short::{self, CellState, Finding, ShortInventory, ShortReport};
+use maud::{Markup, html};
+
+use super::layout::{self, Nav};
+use super::{MaintainerViewer, PageError, PageResult};
+use crate::AppState;
+
+/// The SHORT checks over the whole store, with the records they looked at.
+pub(super) struct ShortView {
+    pub report: ShortReport,
+    pub inventory: ShortInventory,
+}
+
+/// Analyses the blobs that have no current analysis yet (through the writing store, one
+/// analysis at a time with ingests), then runs the SHORT checks over what the store holds.
+pub(super) async fn short_view(state: &AppState) -> Result<ShortView, PageError> {
+    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+    {
+        let _guard = state.ingest_guard().await;
+        let run = short::analyse::analyse_pending(state.store(), jobs).await?;
+        for (sha, reason) in &run.failed_to_read {
+            tracing::warn!(%sha, reason, "a stored blob could not be read");
+        }
+    }
+    let inventory = short::inventory(state.reader()).await?;
+    let analyses = state.reader().analyses().await?;
+    let config = state.config().short_config();
+    let (report, inventory) = tokio::task::spawn_blocking(move || {
+        let report = short::checks::check_short(&inventory, &analyses, &config);
+        (report, inventory)
+    })
+    .await
+    .map_err(PageError::internal)?;
+    Ok(ShortView { report, inventory })
+}
+
+/// A cell's state in words.
+pub(super) fn state_words(state: CellState) -> &'static str {
+    match state {
+        CellState::Sound => "sound",
+        CellState::Missing => "missing",
+        CellState::Duplicate => "duplicate",
+        CellState::BadMask => "bad mask",
+        CellState::WrongSize => "wrong size",
+        CellState::Unsound => "unsound",
+    }
+}
+
+fn state_class(state: CellState) -> &'static str {
+    match state {
+        CellState::Sound => "cell-sound",
+        CellState::Missing => "cell-missing",
+        CellState::Duplicate => "cell-duplicate",
+        CellState::BadMask => "cell-bad-mask",
+        CellState::WrongSize => "cell-wrong-size",
+        CellState::Unsound => "cell-unsound",
+    }
+}
+
+const STATES: [CellState; 6] = [
+    CellState::Sound,
+    CellState::Missing,
+    CellState::Duplicate,
+    CellState::BadMask,
+    CellState::WrongSize,
+    CellState::Unsound,
+];
+
+/// The views and masks that claim one cell.
+#[derive(Default)]
+struct CellFiles<'a> {
+    views: Vec<&'a AssetRecord>,
+    masks: Vec<&'a AssetRecord>,
+}
+
+/// The model records by (product, elevation index, rotation index), in path order.
+fn cell_files(records: &[AssetRecord]) -> HashMap<(String, usize, usize), CellFiles<'_>> {
+    let mut cells: HashMap<(String, usize, usize), CellFiles<'_>> = HashMap::new();
+    for record in records {
+        let (Some(cm), Some(deg)) = (record.elevation_cm, record.rotation_deg) else {
+            continue;
+        };
+        let Some(e) = Elevation::HEIGHTS_CM.iter().position(|&h| h == cm) else {
+            continue;
+        };
+        if deg % 30 != 0 || deg > 330 {
+            continue;
+        }
+        let key = (record.product_id.to_string(), e, usize::from(deg / 30));
+        let files = cells.entry(key).or_default();
+        match record.role {
+            AssetRole::ModelView => files.views.push(record),
+            AssetRole::ModelMask => files.masks.push(record),
+            AssetRole::QueryStill | AssetRole::QueryVideo => {}
+        }
+    }
+    for files in cells.values_mut() {
+        files.views.sort_by(|a, b| a.path.cmp(&b.path));
+        files.masks.sort_by(|a, b| a.path.cmp(&b.path));
+    }
+    cells
+}
+
+/// Counts of cell states over every product, in [`STATES`] order.
+fn state_counts(report: &ShortReport) -> [usize; 6] {
+    let mut counts = [0; 6];
+    for state in report
+        .coverage
+        .iter()
+        .flat_map(|p| p.cells.iter().flatten())
+    {
+        if let Some(i) = STATES.iter().position(|s| s == state) {
+            counts[i] += 1;
+        }
+    }
+    counts
+}
+
+/// What the coverage picture shows, in words.
+fn picture_alt(report: &ShortReport) -> String {
+    let counts = state_counts(report);
+    let cells: Vec<String> = STATES
+        .iter()
+        .zip(counts)
+        .filter(|(_, n)| *n > 0)
+        .map(|(state, n)| format!("{n} {}", state_words(*state)))
+        .collect();
+    let cells = if cells.is_empty() {
+        "no cells".to_owned()
+    } else {
+        cells.join(", ")
+    };
+    format!(
+        "Coverage picture of the SHORT model views: {} products, {} covered; cells: {cells}. \
+         The tables below give every cell in words.",
+        report.products, report.covered
+    )
+}
+
+fn cell_text(product: &str, e: usize, r: usize) -> String {
+    format!("{product} {} cm {}°", Elevation::HEIGHTS_CM[e], r * 30)
+}
+
+fn file_links(what: &str, files: &[&AssetRecord], cell: &str) -> Markup {
+    let many = files.len() > 1;
+    html! {
+        @for (i, file) in files.iter().enumerate() {
+            a href={ "/files/" (file.sha256.to_hex()) } title=(file.path) {
+                (what) @if many { " " (i + 1) }
+                span.sr-only { " of " (cell) }
+            }
+        }
+    }
+}
+
+fn finding_cell(finding: &Finding) -> String {
+    match (finding.elevation_cm, finding.rotation_deg) {
+        (Some(cm), Some(deg)) => format!("{cm} cm {deg}°"),
+        _ => "—".to_owned(),
+    }
+}
+
+fn product_section(
+    coverage: &short::ProductCoverage,
+    name: Option<&str>,
+    files: &HashMap<(String, usize, usize), CellFiles<'_>>,
+    findings: &[&Finding],
+) -> Markup {
+    let id = &coverage.product_id;
+    let sound = coverage
+        .cells
+        .iter()
+        .flatten()
+        .filter(|s| **s == CellState::Sound)
+        .count();
+    let none = CellFiles::default();
+    html! {
+        section aria-labelledby={ "h-" (id) } {
+            h2 id={ "h-" (id) } {
+                (id) @if let Some(name) = name { ": " (name) }
+            }
+            p {
+                (coverage.first_release) ". " (sound) " of 36 cells sound; "
+                @if coverage.covered { "covered (TS1)." } @else { "not covered." }
+                " TS2: " @if coverage.subsets.ts2 { "yes" } @else { "no" } "."
+                " TS3 elevations: "
+                @if coverage.subsets.ts3_elevations_cm.is_empty() { "none" } @else {
+                    (coverage.subsets.ts3_elevations_cm.iter().map(|cm| format!("{cm} cm"))
+                        .collect::<Vec<_>>().join(", "))
+                }
+                "."
+            }
+            table.grid {
+                caption { "Model views of " (id) ": elevations in rows, rotations in columns" }
+                thead {
+                    tr {
+                        th scope="col" { "Elevation" }
+                        @for r in 0..12 { th scope="col" { (r * 30) "°" } }
+                    }
+                }
+                tbody {
+                    @for (e, row) in coverage.cells.iter().enumerate() {
+                        tr {
+                            th scope="row" { (Elevation::HEIGHTS_CM[e]) " cm" }
+                            @for (r, state) in row.iter().enumerate() {
+                                @let cell = files.get(&(id.clone(), e, r)).unwrap_or(&none);
+                                @let text = cell_text(id, e, r);
+                                td class=(state_class(*state)) {
+                                    span.state { (state_words(*state)) }
+                                    (file_links("view", &cell.views, &text))
+                                    (file_links("mask", &cell.masks, &text))
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            @if !findings.is_empty() {
+                table {
+                    caption { "Findings for " (id) }
+                    thead {
+                        tr {
+                            th scope="col" { "Severity" }
+                            th scope="col" { "Code" }
+                            th scope="col" { "Cell" }
+                            th scope="col" { "Message" }
+                        }
+                    }
+                    tbody {
+                        @for finding in findings {
+                            tr {
+                                td class=(finding.severity.as_str()) { (finding.severity.as_str()) }
+                                td { code { (finding.code) } }
+                                td { (finding_cell(finding)) }
+                                td { (finding.message) }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `GET /coverage`: the grid of every product.
+pub(super) async fn page(
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+) -> PageResult {
+    let ShortView { report, inventory } = short_view(&state).await?;
+    let names: HashMap<String, &str> = inventory
+        .products
+        .iter()
+        .map(|p| (p.product_id.to_string(), p.name.as_str()))
+        .collect();
+    let files = cell_files(&inventory.records);
+    let mut by_product: BTreeMap<&str, Vec<&Finding>> = BTreeMap::new();
+    for finding in &report.findings {
+        if let Some(product) = finding.product_id.as_deref() {
+            by_product.entry(product).or_default().push(finding);
+        }
+    }
+    let counts = state_counts(&report);
+    let body = html! {
+        h2 { "Summary" }
+        p {
+            (report.products) " products in the catalogue, " (report.covered)
+            " covered (all 36 views sound). "
+            "Cells: "
+            (STATES.iter().zip(counts).map(|(s, n)| format!("{n} {}", state_words(*s)))
+                .collect::<Vec<_>>().join(", "))
+            "."
+        }
+        p {
+            img.plot src="/coverage.svg" alt=(picture_alt(&report));
+        }
+        @if !report.coverage.is_empty() {
+            table {
+                caption { "Products" }
+                thead {
+                    tr {
+                        th scope="col" { "Product" }
+                        th scope="col" { "Release" }
+                        th scope="col" { "Sound cells" }
+                        th scope="col" { "Covered" }
+                        th scope="col" { "TS2" }
+                        th scope="col" { "Findings" }
+                    }
+                }
+                tbody {
+                    @for product in &report.coverage {
+                        @let id = &product.product_id;
+                        tr {
+                            th scope="row" { a href={ "#h-" (id) } { (id) } }
+                            td { (product.first_release) }
+                            td.num {
+                                (product.cells.iter().flatten().filter(|s| **s == CellState::Sound).count())
+                                " of 36"
+                            }
+                            td { @if product.covered { "yes" } @else { "no" } }
+                            td { @if product.subsets.ts2 { "yes" } @else { "no" } }
+                            td.num { (by_product.get(id.as_str()).map_or(0, Vec::len)) }
+                        }
+                    }
+                }
+            }
+        } @else {
+            p { "The catalogue holds no products yet." }
+        }
+        @for product in &report.coverage {
+            (product_section(
+                product,
+                names.get(&product.product_id).copied(),
+                &files,
+                by_product.get(product.product_id.as_str()).map_or(&[][..], Vec::as_slice),
+            ))
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Coverage,
+        "SHORT coverage",
+        body,
+    )))
+}
+
+/// `GET /coverage.svg`: the coverage picture.
+pub(super) async fn picture(
+    MaintainerViewer(_viewer): MaintainerViewer,
+    State(state): State<AppState>,
+) -> PageResult {
+    let view = short_view(&state).await?;
+    Ok(layout::svg(short::picture::coverage_svg(&view.report)))
+}
+
+/// Whether a recognised media type is served as itself; anything else goes out as bytes to
+/// download, so that no contributed file is ever run by the browser as a page or a script.
+fn served_as_is(media_type: &str) -> bool {
+    (media_type.starts_with("image/") || media_type.starts_with("video/"))
+        && !media_type.contains("svg")
+}
+
+/// `GET /files/{sha256}`: a stored blob, with the media type its bytes were recognised as.
+pub(super) async fn file(
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+    Path(sha): Path<String>,
+) -> PageResult {
+    let Ok(sha) = sha.parse::<Sha256>() else {
+        return Err(PageError::bad_request(
+            Some(&viewer),
+            "A file is named by its SHA-256: 64 hexadecimal digits.",
+        ));
+    };
+    let path = state.store().blobs().path_for(&sha);
+    let opened = tokio::task::spawn_blocking(move || -> std::io::Result<_> {
+        let mut file = std::fs::File::open(&path)?;
+        let len = file.metadata()?.len();
+        // The same header-only recognition that described the blob when it was stored.
+        let media_type = curator_ingest::metadata::describe(&mut file, len).media_type;
+        file.rewind()?;
+        Ok((file, len, media_type))
+    })
+    .await
+    .map_err(PageError::internal)?;
+    let (file, len, media_type) = match opened {
+        Ok(found) => found,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(PageError::not_found(
+                &viewer,
+                format!("The store holds no file with SHA-256 {sha}."),
+            ));
+        }
+        Err(e) => return Err(PageError::internal(format!("reading blob {sha}: {e}"))),
+    };
+    let media_type = media_type
+        .filter(|t| served_as_is(t))
+        .unwrap_or_else(|| "application/octet-stream".to_owned());
+    let body = Body::from_stream(tokio_util::io::ReaderStream::new(
+        tokio::fs::File::from_std(file),
+    ));
+    let mut response = (StatusCode::OK, body).into_response();
+    let headers = response.headers_mut();
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_str(&media_type).map_err(PageError::internal)?,
+    );
+    headers.insert(header::CONTENT_LENGTH, HeaderValue::from(len));
+    headers.insert(
+        header::CONTENT_DISPOSITION,
+        HeaderValue::from_static("inline"),
+    );
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static("default-src 'none'; sandbox"),
+    );
+    // A blob's bytes never change; only the signed-in browser may keep them.
+    headers.insert(
+        header::CACHE_CONTROL,
+        HeaderValue::from_static("private, max-age=86400, immutable"),
+    );
+    Ok(response)
+}

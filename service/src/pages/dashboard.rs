@@ -1,0 +1,298 @@
+//! The maintainers' dashboard (what waits for review, the latest releases, what the checks
+//! found) and every caller's own contributions.
+
+use std::collections::BTreeMap;
+
+use axum::extract::State;
+use axum::response::{IntoResponse, Redirect, Response};
+use curator_schema::{ContributionKind, ReviewState, Role};
+use curator_validate::short::Severity;
+use maud::html;
+
+use super::coverage::short_view;
+use super::layout::{self, Nav, consent_words, kind_words};
+use super::{MaybeViewer, PageResult, Viewer, format_time};
+use crate::AppState;
+
+/// Releases the dashboard lists, newest first.
+const LATEST_RELEASES: usize = 10;
+
+/// A journey whose alignment found something.
+struct FlaggedJourney {
+    journey_id: i64,
+    corridor: String,
+    pass: u32,
+    volunteer: String,
+    errors: usize,
+    warnings: usize,
+    codes: Vec<String>,
+}
+
+/// `GET /`: the dashboard for maintainers; volunteers go to their contributions, and a browser
+/// without a session to the sign-in form.
+pub(super) async fn dashboard(
+    MaybeViewer(viewer): MaybeViewer,
+    State(state): State<AppState>,
+) -> PageResult {
+    let Some(viewer) = viewer else {
+        return Ok(Redirect::to("/login").into_response());
+    };
+    if viewer.role != Role::Maintainer {
+        return Ok(Redirect::to("/me").into_response());
+    }
+    let reader = state.reader();
+    let pending = reader.contributions(Some(ReviewState::Pending)).await?;
+    let mut releases = reader.releases().await?;
+    releases.sort_by_key(|r| std::cmp::Reverse(r.created_unix_ns));
+    releases.truncate(LATEST_RELEASES);
+
+    let short = short_view(&state).await?;
+    // code → (severity, count)
+    let mut short_codes: BTreeMap<&str, (Severity, usize)> = BTreeMap::new();
+    for finding in &short.report.findings {
+        short_codes
+            .entry(finding.code)
+            .or_insert((finding.severity, 0))
+            .1 += 1;
+    }
+
+    let journeys = reader.list_journeys().await?;
+    let unaligned = journeys.iter().filter(|j| j.offset_s.is_none()).count();
+    let mut flagged = Vec::new();
+    for journey in journeys.iter().filter(|j| j.findings > 0) {
+        let Some(alignment) = reader.alignment(journey.journey_id).await? else {
+            continue;
+        };
+        let errors = alignment
+            .findings
+            .iter()
+            .filter(|f| f.severity == "error")
+            .count();
+        let warnings = alignment
+            .findings
+            .iter()
+            .filter(|f| f.severity == "warning")
+            .count();
+        if errors + warnings == 0 {
+            continue;
+        }
+        let mut codes: Vec<String> = alignment.findings.iter().map(|f| f.code.clone()).collect();
+        codes.sort();
+        codes.dedup();
+        flagged.push(FlaggedJourney {
+            journey_id: journey.journey_id,
+            corridor: journey.corridor.clone(),
+            pass: journey.pass,
+            volunteer: journey.volunteer.clone(),
+            errors,
+            warnings,
+            codes,
+        });
+    }
+
+    let body = html! {
+        h2 { "Pending contributions" }
+        @if pending.is_empty() {
+            p { "Nothing waits for review." }
+        } @else {
+            table {
+                caption { (pending.len()) " contributions wait for review" }
+                thead {
+                    tr {
+                        th scope="col" { "Contribution" }
+                        th scope="col" { "Kind" }
+                        th scope="col" { "Volunteer" }
+                        th scope="col" { "Summary" }
+                        th scope="col" { "Consent" }
+                    }
+                }
+                tbody {
+                    @for c in &pending {
+                        tr {
+                            th scope="row" {
+                                a href={ "/review/" (c.contribution_id) } {
+                                    span.sr-only { "Review contribution " } (c.contribution_id)
+                                }
+                            }
+                            td { (kind_words(c.kind)) }
+                            td { (c.volunteer.as_deref().unwrap_or("—")) }
+                            td { (c.summary) }
+                            td { (consent_words(c)) }
+                        }
+                    }
+                }
+            }
+        }
+
+        h2 { "Latest releases" }
+        @if releases.is_empty() {
+            p { "No release has been cut yet." }
+        } @else {
+            table {
+                caption { "The " (releases.len()) " most recent releases, newest first" }
+                thead {
+                    tr {
+                        th scope="col" { "Release" }
+                        th scope="col" { "Records" }
+                        th scope="col" { "Created" }
+                        th scope="col" { "Notes" }
+                    }
+                }
+                tbody {
+                    @for r in &releases {
+                        tr {
+                            th scope="row" { (r.name) }
+                            td.num { (r.records) }
+                            td { (format_time(r.created_unix_ns)) }
+                            td { (r.notes) }
+                        }
+                    }
+                }
+            }
+        }
+
+        h2 { "Findings" }
+        h3 { "SHORT checks" }
+        p {
+            (short.report.products) " products, " (short.report.covered) " covered. "
+            a href="/coverage" { "See the coverage grid" } "."
+        }
+        @if short_codes.is_empty() {
+            p { "The SHORT checks found nothing." }
+        } @else {
+            table {
+                caption { "SHORT findings by code" }
+                thead {
+                    tr {
+                        th scope="col" { "Code" }
+                        th scope="col" { "Severity" }
+                        th scope="col" { "Findings" }
+                    }
+                }
+                tbody {
+                    @for (name, (severity, count)) in &short_codes {
+                        tr {
+                            th scope="row" { code { (name) } }
+                            td class=(severity.as_str()) { (severity.as_str()) }
+                            td.num { (count) }
+                        }
+                    }
+                }
+            }
+        }
+        h3 { "Journeys" }
+        p {
+            (journeys.len()) " journeys stored"
+            @if unaligned > 0 { ", " (unaligned) " not aligned yet" }
+            "."
+        }
+        @if flagged.is_empty() {
+            p { "No journey's alignment has an error or a warning." }
+        } @else {
+            table {
+                caption { "Journeys whose alignment has errors or warnings" }
+                thead {
+                    tr {
+                        th scope="col" { "Journey" }
+                        th scope="col" { "Volunteer" }
+                        th scope="col" { "Errors" }
+                        th scope="col" { "Warnings" }
+                        th scope="col" { "Codes" }
+                    }
+                }
+                tbody {
+                    @for j in &flagged {
+                        tr {
+                            th scope="row" {
+                                a href={ "/journeys/" (j.journey_id) } {
+                                    (j.corridor) " pass " (j.pass)
+                                }
+                            }
+                            td { (j.volunteer) }
+                            td.num { (j.errors) }
+                            td.num { (j.warnings) }
+                            td {
+                                @for (i, code) in j.codes.iter().enumerate() {
+                                    @if i > 0 { ", " }
+                                    code { (code) }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Dashboard,
+        "Dashboard",
+        body,
+    )))
+}
+
+/// `GET /me`: the caller's own contributions, those recorded under their name.
+pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageResult<Response> {
+    let maintainer = viewer.is_maintainer();
+    let Viewer(viewer) = viewer;
+    let mine: Vec<_> = state
+        .reader()
+        .contributions(None)
+        .await?
+        .into_iter()
+        .filter(|c| c.volunteer.as_deref() == Some(viewer.name.as_str()))
+        .collect();
+    let body = html! {
+        p {
+            "Contributions recorded under the name " strong { (viewer.name) } "."
+            @if maintainer { " The " a href="/" { "dashboard" } " lists everyone's." }
+        }
+        @if mine.is_empty() {
+            p { "You have no contributions yet." }
+        } @else {
+            table {
+                caption { "Your " (mine.len()) " contributions" }
+                thead {
+                    tr {
+                        th scope="col" { "Contribution" }
+                        th scope="col" { "Kind" }
+                        th scope="col" { "State" }
+                        th scope="col" { "Summary" }
+                        th scope="col" { "Decision reason" }
+                        th scope="col" { "Sent" }
+                    }
+                }
+                tbody {
+                    @for c in &mine {
+                        tr {
+                            th scope="row" {
+                                @if maintainer {
+                                    a href={ "/review/" (c.contribution_id) } { (c.contribution_id) }
+                                } @else {
+                                    (c.contribution_id)
+                                }
+                            }
+                            td { (kind_words(c.kind)) }
+                            td { (c.state.as_str()) }
+                            td {
+                                @if c.kind == ContributionKind::Journey {
+                                    a href={ "/journeys/" (c.subject) } { (c.summary) }
+                                } @else {
+                                    (c.summary)
+                                }
+                            }
+                            td { (c.reason.as_deref().unwrap_or("—")) }
+                            td { (format_time(c.created_unix_ns)) }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Mine,
+        "My contributions",
+        body,
+    )))
+}

@@ -1,0 +1,246 @@
+//! A journey's page: its facts, its alignment in numbers and as a plot (with the plot said in
+//! words), and the alignment's findings. Maintainers see every journey, a volunteer only theirs.
+
+use std::collections::BTreeMap;
+
+use axum::extract::{Path, State};
+use curator_schema::{Role, StoredAlignment, StoredJourney, TokenInfo};
+use curator_validate::journey_plot;
+use maud::html;
+
+use super::layout::{self, Nav};
+use super::{PageError, PageResult, Viewer};
+use crate::AppState;
+
+/// The status of a frame that has a position.
+const PLACED: &str = "ok";
+
+/// The journey `id` if the viewer may see it; another volunteer's reads as unknown.
+async fn visible_journey(
+    state: &AppState,
+    viewer: &TokenInfo,
+    id: &str,
+) -> Result<StoredJourney, PageError> {
+    let unknown = || PageError::not_found(viewer, format!("There is no journey {id}."));
+    let journey_id: i64 = id.parse().map_err(|_| unknown())?;
+    let journey = state
+        .reader()
+        .journey(journey_id)
+        .await?
+        .ok_or_else(unknown)?;
+    if viewer.role != Role::Maintainer && journey.fields.volunteer != viewer.name {
+        return Err(unknown());
+    }
+    Ok(journey)
+}
+
+fn title_of(journey: &StoredJourney) -> String {
+    format!(
+        "{} pass {} (journey {})",
+        journey.fields.corridor, journey.fields.pass, journey.journey_id
+    )
+}
+
+fn placed(alignment: &StoredAlignment) -> usize {
+    alignment
+        .frames
+        .iter()
+        .filter(|(_, status)| status == PLACED)
+        .count()
+}
+
+/// What the plot shows, in words.
+fn plot_alt(journey: &StoredJourney, alignment: &StoredAlignment) -> String {
+    format!(
+        "Alignment of {} pass {}: {} of {} frames placed, offset {:.2} s {}",
+        journey.fields.corridor,
+        journey.fields.pass,
+        placed(alignment),
+        alignment.frames.len(),
+        alignment.offset_s,
+        alignment.offset_source
+    )
+}
+
+fn wheel_points(journey: &StoredJourney) -> Vec<(f64, f64)> {
+    journey
+        .wheel_samples
+        .iter()
+        .map(|s| (s.t_unix_ns as f64 / 1e9, s.distance_m))
+        .collect()
+}
+
+/// A frame status in words.
+fn status_words(status: &str) -> &str {
+    match status {
+        PLACED => "placed",
+        "before-log" => "before the wheel log starts",
+        "after-log" => "after the wheel log ends",
+        "in-gap" => "in a gap of the wheel log",
+        other => other,
+    }
+}
+
+fn frame_range(first: Option<usize>, last: Option<usize>) -> String {
+    match (first, last) {
+        (Some(a), Some(b)) if a == b => format!("frame {a}"),
+        (Some(a), Some(b)) => format!("frames {a}–{b}"),
+        (Some(a), None) => format!("from frame {a}"),
+        (None, Some(b)) => format!("up to frame {b}"),
+        (None, None) => "whole journey".to_owned(),
+    }
+}
+
+/// `GET /journeys/{id}`.
+pub(super) async fn page(
+    Viewer(viewer): Viewer,
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> PageResult {
+    let journey = visible_journey(&state, &viewer, &id).await?;
+    let reader = state.reader();
+    let alignment = reader.alignment(journey.journey_id).await?;
+    let contribution = match reader
+        .list_journeys()
+        .await?
+        .into_iter()
+        .find(|j| j.journey_id == journey.journey_id)
+        .and_then(|j| j.contribution_id)
+    {
+        Some(cid) => reader.contribution(cid).await?,
+        None => None,
+    };
+    let maintainer = viewer.role == Role::Maintainer;
+    let fields = &journey.fields;
+    let samples = &journey.wheel_samples;
+    let wheel_span = samples.first().zip(samples.last()).map(|(a, b)| {
+        (
+            (b.t_unix_ns - a.t_unix_ns) as f64 / 1e9,
+            b.distance_m - a.distance_m,
+        )
+    });
+    let mut by_status: BTreeMap<&str, usize> = BTreeMap::new();
+    for (_, status) in alignment.iter().flat_map(|a| &a.frames) {
+        *by_status.entry(status.as_str()).or_default() += 1;
+    }
+    let body = html! {
+        h2 { "Journey" }
+        dl.facts {
+            dt { "Corridor" } dd { (fields.corridor) }
+            dt { "Pass" } dd { (fields.pass) }
+            dt { "Device" } dd { (fields.device) }
+            dt { "Volunteer" } dd { (fields.volunteer) }
+            dt { "Consent" } dd { (fields.consent.as_deref().unwrap_or("none recorded")) }
+            dt { "Frames" } dd { (journey.frames.len()) }
+            dt { "Wheel samples" } dd {
+                (samples.len())
+                @if let Some((seconds, metres)) = wheel_span {
+                    " over " (format!("{seconds:.1}")) " s, " (format!("{metres:.2}")) " m"
+                }
+            }
+            @if let Some(notes) = &fields.notes {
+                dt { "Notes" } dd { (notes) }
+            }
+            @if let Some(c) = &contribution {
+                dt { "Contribution" } dd {
+                    @if maintainer {
+                        a href={ "/review/" (c.contribution_id) } { (c.contribution_id) }
+                    } @else {
+                        (c.contribution_id)
+                    }
+                    ", " (c.state.as_str())
+                    @if let Some(reason) = &c.reason { " (" (reason) ")" }
+                }
+            }
+        }
+
+        h2 { "Alignment" }
+        @match &alignment {
+            None => { p { "This journey has not been aligned yet." } }
+            Some(alignment) => {
+                p {
+                    (placed(alignment)) " of " (alignment.frames.len()) " frames placed on the "
+                    "wheel log. Offset " (format!("{:.3}", alignment.offset_s)) " s (phone "
+                    "clock minus wheel clock), " (alignment.offset_source) ", confidence "
+                    (format!("{:.2}", alignment.confidence)) "; drift "
+                    (format!("{:.1}", alignment.drift_ppm)) " ppm; distance scale "
+                    (format!("{:.3}", alignment.scale)) "."
+                }
+                table {
+                    caption { "Frames by alignment status" }
+                    thead {
+                        tr { th scope="col" { "Status" } th scope="col" { "Frames" } }
+                    }
+                    tbody {
+                        @for (status, n) in &by_status {
+                            tr { th scope="row" { (status_words(status)) } td.num { (n) } }
+                        }
+                    }
+                }
+                figure {
+                    img.plot src={ "/journeys/" (journey.journey_id) "/plot.svg" }
+                        width="960" height="580" alt=(plot_alt(&journey, alignment));
+                    figcaption {
+                        "Wheel distance over wheel-clock time, each frame marked where it was "
+                        "placed (green) or left without a position (red), the walking speed "
+                        "below, and the spans findings flag shaded."
+                    }
+                }
+                h3 { "Findings" }
+                @if alignment.findings.is_empty() {
+                    p { "The alignment checks found nothing." }
+                } @else {
+                    table {
+                        caption { (alignment.findings.len()) " findings of the alignment" }
+                        thead {
+                            tr {
+                                th scope="col" { "Severity" }
+                                th scope="col" { "Code" }
+                                th scope="col" { "Frames" }
+                                th scope="col" { "Message" }
+                            }
+                        }
+                        tbody {
+                            @for f in &alignment.findings {
+                                tr {
+                                    td class=(f.severity) { (f.severity) }
+                                    td { code { (f.code) } }
+                                    td { (frame_range(f.first_frame, f.last_frame)) }
+                                    td { (f.message) }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::None,
+        &title_of(&journey),
+        body,
+    )))
+}
+
+/// `GET /journeys/{id}/plot.svg`: the alignment plot.
+pub(super) async fn plot(
+    Viewer(viewer): Viewer,
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> PageResult {
+    let journey = visible_journey(&state, &viewer, &id).await?;
+    let Some(alignment) = state.reader().alignment(journey.journey_id).await? else {
+        return Err(PageError::not_found(
+            &viewer,
+            format!("Journey {id} has not been aligned yet, so it has no plot."),
+        ));
+    };
+    let wheel = wheel_points(&journey);
+    let title = title_of(&journey);
+    let svg =
+        tokio::task::spawn_blocking(move || journey_plot::render_svg(&title, &wheel, &alignment))
+            .await
+            .map_err(PageError::internal)?;
+    Ok(layout::svg(svg))
+}

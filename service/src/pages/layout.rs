@@ -1,0 +1,187 @@
+//! The frame every page shares: language, title, a skip link, the navigation, one `<h1>` and
+//! `<main id="main">`; plain CSS with a visible focus ring; and the headers pages are sent with.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use curator_schema::{Role, TokenInfo};
+use maud::{DOCTYPE, Markup, PreEscaped, html};
+
+/// Which navigation entry a page is, so it can be marked as the current one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Nav {
+    Dashboard,
+    Coverage,
+    Mine,
+    /// A page that is no entry of the navigation.
+    None,
+}
+
+const CSS: &str = r#"
+:root { color-scheme: light; }
+* { box-sizing: border-box; }
+body { margin: 0; font: 16px/1.5 system-ui, -apple-system, "Segoe UI", Roboto, sans-serif;
+  color: #1b1b1b; background: #ffffff; }
+a { color: #0b4f9c; }
+a:visited { color: #5a2d91; }
+:focus-visible { outline: 3px solid #d35400; outline-offset: 2px; }
+.skip { position: absolute; left: 0.5rem; top: -3rem; padding: 0.5rem 1rem; background: #ffffff;
+  border: 2px solid #0b4f9c; z-index: 10; }
+.skip:focus { top: 0.5rem; }
+header { background: #14325c; color: #ffffff; padding: 0.5rem 1.5rem; }
+header nav ul { list-style: none; margin: 0; padding: 0; display: flex; flex-wrap: wrap;
+  gap: 0.25rem 1.25rem; align-items: center; }
+header a, header a:visited { color: #ffffff; }
+header a[aria-current="page"] { font-weight: bold; text-decoration-thickness: 3px; }
+header .who { margin-left: auto; }
+header button { font: inherit; }
+main { padding: 1rem 1.5rem 3rem; max-width: 90rem; }
+h1 { font-size: 1.75rem; margin: 0.5rem 0 1rem; }
+h2 { font-size: 1.35rem; margin: 2rem 0 0.5rem; }
+h3 { font-size: 1.1rem; margin: 1.25rem 0 0.5rem; }
+table { border-collapse: collapse; margin: 0.5rem 0 1rem; }
+caption { text-align: left; font-weight: bold; padding: 0.25rem 0; }
+th, td { border: 1px solid #8a8a8a; padding: 0.25rem 0.5rem; text-align: left; vertical-align: top; }
+thead th { background: #e8edf4; }
+.num { text-align: right; font-variant-numeric: tabular-nums; }
+.grid td { font-size: 0.8rem; min-width: 5.25rem; }
+.grid td a { display: inline-block; margin-right: 0.3rem; }
+.cell-sound { background: #dff3e4; }
+.cell-missing { background: #f2f2f2; }
+.cell-duplicate { background: #fde2c7; }
+.cell-bad-mask { background: #eadcf2; }
+.cell-wrong-size, .cell-unsound { background: #f8d0d0; }
+.state { display: block; font-weight: bold; }
+.error, .warning { font-weight: bold; }
+.error { color: #a0001c; }
+.warning { color: #7a4a00; }
+.notice { border-left: 4px solid #0b4f9c; background: #eef4fb; padding: 0.5rem 1rem; }
+.alert { border-left: 4px solid #a0001c; background: #fbeeee; padding: 0.5rem 1rem; }
+dl.facts { display: grid; grid-template-columns: max-content 1fr; gap: 0.25rem 1.5rem; }
+dl.facts dt { font-weight: bold; }
+dl.facts dd { margin: 0; }
+form.stacked { margin: 1rem 0; max-width: 40rem; }
+form.stacked label { display: block; font-weight: bold; margin: 0.75rem 0 0.25rem; }
+form.stacked input[type=text], form.stacked input[type=password], form.stacked textarea {
+  width: 100%; font: inherit; padding: 0.4rem; border: 2px solid #5c5c5c; border-radius: 3px; }
+form.inline { display: inline; }
+button { font: inherit; padding: 0.35rem 1rem; border: 2px solid #14325c; border-radius: 3px;
+  background: #14325c; color: #ffffff; cursor: pointer; }
+button.secondary { background: #ffffff; color: #14325c; }
+.hint { color: #4a4a4a; font-size: 0.9rem; margin: 0.25rem 0; }
+img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
+.sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
+  clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }
+"#;
+
+/// A whole page: `title` is both the document's title and its one `<h1>`; `body` goes into
+/// `<main>` and starts its headings at `<h2>`.
+pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: Markup) -> Markup {
+    let maintainer = viewer.is_some_and(|v| v.role == Role::Maintainer);
+    let here = |nav: Nav| (nav == current).then_some("page");
+    html! {
+        (DOCTYPE)
+        html lang="en" {
+            head {
+                meta charset="utf-8";
+                meta name="viewport" content="width=device-width, initial-scale=1";
+                title { (title) " · curator" }
+                style { (PreEscaped(CSS)) }
+            }
+            body {
+                a.skip href="#main" { "Skip to main content" }
+                header {
+                    nav aria-label="Main" {
+                        ul {
+                            @if maintainer {
+                                li { a href="/" aria-current=[here(Nav::Dashboard)] { "Dashboard" } }
+                                li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
+                            }
+                            @if let Some(viewer) = viewer {
+                                li { a href="/me" aria-current=[here(Nav::Mine)] { "My contributions" } }
+                                li.who { "Signed in as " (viewer.name) " (" (viewer.role.as_str()) ")" }
+                                li {
+                                    form.inline method="post" action="/logout" {
+                                        button.secondary type="submit" { "Sign out" }
+                                    }
+                                }
+                            } @else {
+                                li { a href="/login" { "Sign in" } }
+                            }
+                        }
+                    }
+                }
+                main id="main" tabindex="-1" {
+                    h1 { (title) }
+                    (body)
+                }
+            }
+        }
+    }
+}
+
+/// An HTML response with the headers every page carries: no caching of signed-in content, no
+/// framing, nothing loaded from elsewhere, no scripts.
+pub(super) fn respond(status: StatusCode, markup: Markup) -> Response {
+    let mut response = (status, markup).into_response();
+    let headers = response.headers_mut();
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    headers.insert(
+        header::REFERRER_POLICY,
+        HeaderValue::from_static("same-origin"),
+    );
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(
+            "default-src 'none'; img-src 'self'; style-src 'unsafe-inline'; \
+             form-action 'self'; frame-ancestors 'none'; base-uri 'none'",
+        ),
+    );
+    response
+}
+
+/// An HTML page answered with 200 OK.
+pub(super) fn ok(markup: Markup) -> Response {
+    respond(StatusCode::OK, markup)
+}
+
+/// An SVG picture drawn by the service, sent so that it cannot run anything.
+pub(super) fn svg(text: String) -> Response {
+    let mut response = text.into_response();
+    let headers = response.headers_mut();
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("image/svg+xml; charset=utf-8"),
+    );
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static("default-src 'none'; style-src 'unsafe-inline'; sandbox"),
+    );
+    response
+}
+
+/// A contribution kind in words.
+pub(super) fn kind_words(kind: curator_schema::ContributionKind) -> &'static str {
+    match kind {
+        curator_schema::ContributionKind::Journey => "journey",
+        curator_schema::ContributionKind::Queries => "queries",
+        curator_schema::ContributionKind::ModelViews => "model views",
+    }
+}
+
+/// Whether a contribution's consent is recorded, in words.
+pub(super) fn consent_words(contribution: &curator_schema::Contribution) -> String {
+    match (&contribution.consent, contribution.consent_required) {
+        (_, false) => "not needed".to_owned(),
+        (Some(version), true) if !version.trim().is_empty() => format!("recorded ({version})"),
+        _ => "missing".to_owned(),
+    }
+}

@@ -1,0 +1,135 @@
+//! Signing in with an access token (kept in the session cookie) and signing out.
+
+use axum::Form;
+use axum::extract::{Query, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Redirect, Response};
+use curator_schema::Role;
+use maud::{Markup, html};
+use serde::Deserialize;
+
+use super::layout::{self, Nav};
+use super::{MaybeViewer, PageResult, SameOrigin};
+use crate::AppState;
+use crate::auth::SESSION_COOKIE;
+
+/// Where to go after signing in, as the sign-in link carries it.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(super) struct Next {
+    next: Option<String>,
+}
+
+/// The sign-in form as posted.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(super) struct LoginForm {
+    token: String,
+    next: Option<String>,
+}
+
+/// A path on this site to go back to, or nothing: never another site (`//host`, `/\host`).
+fn safe_next(next: Option<&str>) -> Option<&str> {
+    let next = next?.trim();
+    let local = next.starts_with('/')
+        && !next.starts_with("//")
+        && !next.starts_with("/\\")
+        && next.len() <= 512
+        && !next.chars().any(|c| c.is_control());
+    local.then_some(next)
+}
+
+fn login_page(error: Option<&str>, next: Option<&str>, signed_in: Option<&str>) -> Markup {
+    let body = html! {
+        @if let Some(name) = signed_in {
+            p.notice { "You are signed in as " (name) ". Signing in again replaces that session." }
+        }
+        p {
+            "Paste the access token a maintainer gave you (it starts with "
+            code { "cur_" } "). It is kept in a cookie of this browser until you sign out."
+        }
+        @if let Some(error) = error {
+            p.alert id="token-error" role="alert" { (error) }
+        }
+        form.stacked method="post" action="/login" {
+            label for="token" { "Access token" }
+            input type="password" id="token" name="token" required autocomplete="off"
+                spellcheck="false" aria-invalid=[error.map(|_| "true")]
+                aria-describedby=[error.map(|_| "token-error")];
+            @if let Some(next) = next {
+                input type="hidden" name="next" value=(next);
+            }
+            p { button type="submit" { "Sign in" } }
+        }
+    };
+    layout::page(None, Nav::None, "Sign in", body)
+}
+
+/// `GET /login`: the sign-in form.
+pub(super) async fn form(MaybeViewer(viewer): MaybeViewer, Query(next): Query<Next>) -> Response {
+    layout::ok(login_page(
+        None,
+        safe_next(next.next.as_deref()),
+        viewer.as_ref().map(|v| v.name.as_str()),
+    ))
+}
+
+/// `POST /login`: checks the token, keeps it in the session cookie and goes on to the
+/// caller's start page (or back to the page that sent them here).
+pub(super) async fn submit(
+    _origin: SameOrigin,
+    State(state): State<AppState>,
+    Form(form): Form<LoginForm>,
+) -> PageResult {
+    let token = form.token.trim();
+    let next = safe_next(form.next.as_deref());
+    let Some(info) = state.reader().authenticate(token).await? else {
+        let message = if token.is_empty() {
+            "Enter your access token."
+        } else {
+            "This token is not known or has been revoked. Check that you pasted all of it."
+        };
+        return Ok(layout::respond(
+            StatusCode::UNAUTHORIZED,
+            login_page(Some(message), next, None),
+        ));
+    };
+    let to = next.unwrap_or(match info.role {
+        Role::Maintainer => "/",
+        Role::Volunteer => "/me",
+    });
+    // `authenticate` accepts only `cur_` and hex digits, which a cookie may hold as they are.
+    let cookie = format!("{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/");
+    let cookie = HeaderValue::from_str(&cookie).map_err(super::PageError::internal)?;
+    let mut response = Redirect::to(to).into_response();
+    response.headers_mut().insert(header::SET_COOKIE, cookie);
+    Ok(response)
+}
+
+/// `POST /logout`: forgets the session cookie.
+pub(super) async fn logout(_origin: SameOrigin) -> Response {
+    let mut response = Redirect::to("/login").into_response();
+    let cleared = format!(
+        "{SESSION_COOKIE}=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0; \
+         Expires=Thu, 01 Jan 1970 00:00:00 GMT"
+    );
+    if let Ok(cleared) = HeaderValue::from_str(&cleared) {
+        response.headers_mut().insert(header::SET_COOKIE, cleared);
+    }
+    response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_local_paths_are_followed() {
+        assert_eq!(safe_next(Some("/review/3")), Some("/review/3"));
+        assert_eq!(safe_next(Some("//evil.example/")), None);
+        assert_eq!(safe_next(Some("/\\evil.example/")), None);
+        assert_eq!(safe_next(Some("https://evil.example/")), None);
+        assert_eq!(safe_next(Some("/a\nb")), None);
+        assert_eq!(safe_next(None), None);
+    }
+}

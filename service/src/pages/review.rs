@@ -1,0 +1,336 @@
+//! Reviewing a contribution: its details and the accept and reject forms, a confirmation page,
+//! then the decision, recorded under the maintainer's name.
+
+use axum::Form;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Redirect};
+use curator_schema::{Contribution, ContributionKind, ReviewError, ReviewState, TokenInfo};
+use maud::{Markup, html};
+use serde::Deserialize;
+
+use super::layout::{self, Nav, consent_words, kind_words};
+use super::{MaintainerViewer, PageError, PageResult, SameOrigin, format_time};
+use crate::AppState;
+
+/// Longest reason kept with a decision, in characters.
+const MAX_REASON_CHARS: usize = 2000;
+
+/// The accept or reject form as posted, and the confirmation form that carries it on.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(super) struct DecisionForm {
+    action: String,
+    reason: String,
+}
+
+/// A decision the forms asked for, checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Action {
+    Accept,
+    Reject,
+}
+
+impl Action {
+    fn state(self) -> ReviewState {
+        match self {
+            Self::Accept => ReviewState::Accepted,
+            Self::Reject => ReviewState::Rejected,
+        }
+    }
+
+    fn verb(self) -> &'static str {
+        match self {
+            Self::Accept => "Accept",
+            Self::Reject => "Reject",
+        }
+    }
+
+    fn value(self) -> &'static str {
+        match self {
+            Self::Accept => "accept",
+            Self::Reject => "reject",
+        }
+    }
+}
+
+/// What is wrong with a posted decision, said on the review page next to its form.
+struct FormProblem {
+    action: Option<Action>,
+    message: &'static str,
+}
+
+/// The action and the reason (trimmed; `None` when empty), or what is wrong with them.
+fn check(form: &DecisionForm) -> Result<(Action, Option<&str>), FormProblem> {
+    let action = match form.action.as_str() {
+        "accept" => Action::Accept,
+        "reject" => Action::Reject,
+        _ => {
+            return Err(FormProblem {
+                action: None,
+                message: "Choose to accept or to reject the contribution.",
+            });
+        }
+    };
+    let reason = Some(form.reason.trim()).filter(|r| !r.is_empty());
+    if reason.is_some_and(|r| r.chars().count() > MAX_REASON_CHARS) {
+        return Err(FormProblem {
+            action: Some(action),
+            message: "The reason is too long: keep it under 2000 characters.",
+        });
+    }
+    if action == Action::Reject && reason.is_none() {
+        return Err(FormProblem {
+            action: Some(action),
+            message: "A rejection needs a reason: say what the volunteer should change.",
+        });
+    }
+    Ok((action, reason))
+}
+
+fn parse_id(viewer: &TokenInfo, id: &str) -> Result<i64, PageError> {
+    id.parse()
+        .map_err(|_| PageError::not_found(viewer, format!("There is no contribution {id}.")))
+}
+
+async fn load(state: &AppState, viewer: &TokenInfo, id: &str) -> Result<Contribution, PageError> {
+    let contribution_id = parse_id(viewer, id)?;
+    state
+        .reader()
+        .contribution(contribution_id)
+        .await?
+        .ok_or_else(|| PageError::not_found(viewer, format!("There is no contribution {id}.")))
+}
+
+fn review_page(
+    viewer: &TokenInfo,
+    c: &Contribution,
+    problem: Option<&FormProblem>,
+    reason: &str,
+) -> Markup {
+    let id = c.contribution_id;
+    let problem_for = |action: Action| problem.filter(|p| p.action == Some(action));
+    let accept_problem = problem_for(Action::Accept);
+    let reject_problem = problem_for(Action::Reject);
+    let general_problem = problem.filter(|p| p.action.is_none());
+    let n = &c.counts;
+    let body = html! {
+        @if let Some(p) = general_problem {
+            p.alert role="alert" { (p.message) }
+        }
+        @if c.state != ReviewState::Pending {
+            p.notice role="status" {
+                "This contribution is " strong { (c.state.as_str()) }
+                @if let Some(by) = &c.decided_by { " by " (by) }
+                @if let Some(at) = c.decided_unix_ns { " on " (format_time(at)) }
+                @if let Some(reason) = &c.reason { ": " (reason) }
+                "."
+            }
+        }
+        h2 { "Details" }
+        dl.facts {
+            dt { "Summary" } dd { (c.summary) }
+            dt { "Kind" } dd { (kind_words(c.kind)) " (" (c.kind.dataset()) ")" }
+            dt { "Subject" } dd {
+                @match c.kind {
+                    ContributionKind::Journey => {
+                        a href={ "/journeys/" (c.subject) } { "journey " (c.subject) }
+                    }
+                    ContributionKind::ModelViews => {
+                        a href={ "/coverage#h-" (c.subject) } { (c.subject) }
+                    }
+                    ContributionKind::Queries => { (c.subject) }
+                }
+            }
+            dt { "State" } dd { (c.state.as_str()) }
+            dt { "Volunteer" } dd { (c.volunteer.as_deref().unwrap_or("—")) }
+            dt { "Consent" } dd { (consent_words(c)) }
+            dt { "Sent" } dd { (format_time(c.created_unix_ns)) }
+            @match c.kind {
+                ContributionKind::Journey => {
+                    dt { "Journey" } dd {
+                        (c.corridor.as_deref().unwrap_or("?")) " pass " (c.pass.unwrap_or(0))
+                        " on " (c.device.as_deref().unwrap_or("?")) ", " (n.frames) " frames"
+                    }
+                }
+                ContributionKind::Queries => {
+                    dt { "Holds" } dd {
+                        (n.stills) " stills, " (n.videos) " videos (" (n.video_frames)
+                        " frames) over " (n.products) " products"
+                    }
+                }
+                ContributionKind::ModelViews => {
+                    dt { "Holds" } dd { (n.views) " views, " (n.masks) " masks" }
+                }
+            }
+            @if let Some(by) = &c.decided_by {
+                dt { "Decided by" } dd { (by) }
+            }
+            @if let Some(reason) = &c.reason {
+                dt { "Reason" } dd { (reason) }
+            }
+        }
+
+        h2 { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
+        p.hint { "Each button leads to a confirmation page; nothing changes before you confirm." }
+        form.stacked method="post" action={ "/review/" (id) "/confirm" } {
+            h3 { "Accept" }
+            input type="hidden" name="action" value="accept";
+            @if let Some(p) = accept_problem {
+                p.alert id="accept-error" role="alert" { (p.message) }
+            }
+            label for="accept-reason" { "Note (optional)" }
+            input type="text" id="accept-reason" name="reason"
+                value=[accept_problem.map(|_| reason)]
+                aria-describedby=[accept_problem.map(|_| "accept-error")];
+            p { button type="submit" { "Accept…" } }
+        }
+        form.stacked method="post" action={ "/review/" (id) "/confirm" } {
+            h3 { "Reject" }
+            input type="hidden" name="action" value="reject";
+            @if let Some(p) = reject_problem {
+                p.alert id="reject-error" role="alert" { (p.message) }
+            }
+            label for="reject-reason" { "Reason (required)" }
+            p.hint id="reject-hint" { "The volunteer sees this reason with their contribution." }
+            textarea id="reject-reason" name="reason" rows="4" required
+                aria-invalid=[reject_problem.map(|_| "true")]
+                aria-describedby=(if reject_problem.is_some() { "reject-error reject-hint" } else { "reject-hint" }) {
+                @if reject_problem.is_some() { (reason) }
+            }
+            p { button type="submit" { "Reject…" } }
+        }
+    };
+    layout::page(Some(viewer), Nav::None, &format!("Contribution {id}"), body)
+}
+
+/// `GET /review/{id}`.
+pub(super) async fn page(
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> PageResult {
+    let contribution = load(&state, &viewer, &id).await?;
+    Ok(layout::ok(review_page(&viewer, &contribution, None, "")))
+}
+
+/// `POST /review/{id}/confirm`: asks to confirm the decision, or shows the form again with
+/// what is missing.
+pub(super) async fn confirm(
+    _origin: SameOrigin,
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Form(form): Form<DecisionForm>,
+) -> PageResult {
+    let c = load(&state, &viewer, &id).await?;
+    let (action, reason) = match check(&form) {
+        Ok(checked) => checked,
+        Err(problem) => {
+            return Ok(layout::respond(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                review_page(&viewer, &c, Some(&problem), &form.reason),
+            ));
+        }
+    };
+    let question = format!(
+        "{} contribution {} ({})?",
+        action.verb(),
+        c.contribution_id,
+        c.summary
+    );
+    let body = html! {
+        p { (question) }
+        @if let Some(reason) = reason {
+            p { "Reason: " (reason) }
+        } @else {
+            p { "No reason given." }
+        }
+        form method="post" action={ "/review/" (c.contribution_id) "/decide" } {
+            input type="hidden" name="action" value=(action.value());
+            input type="hidden" name="reason" value=(reason.unwrap_or(""));
+            p {
+                button type="submit" { "Confirm" }
+                " "
+                a href={ "/review/" (c.contribution_id) } { "Cancel" }
+            }
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::None,
+        &format!("{} contribution {}?", action.verb(), c.contribution_id),
+        body,
+    )))
+}
+
+/// `POST /review/{id}/decide`: records the decision and goes back to the contribution.
+pub(super) async fn decide(
+    _origin: SameOrigin,
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Form(form): Form<DecisionForm>,
+) -> PageResult {
+    let c = load(&state, &viewer, &id).await?;
+    let (action, reason) = match check(&form) {
+        Ok(checked) => checked,
+        Err(problem) => {
+            return Ok(layout::respond(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                review_page(&viewer, &c, Some(&problem), &form.reason),
+            ));
+        }
+    };
+    match state
+        .store()
+        .decide(c.contribution_id, action.state(), reason, &viewer.name)
+        .await
+    {
+        Ok(decided) => {
+            tracing::info!(
+                contribution = decided.contribution_id,
+                state = decided.state.as_str(),
+                by = %viewer.name,
+                "contribution decided"
+            );
+            Ok(Redirect::to(&format!("/review/{}", decided.contribution_id)).into_response())
+        }
+        Err(ReviewError::NotFound(_)) => Err(PageError::not_found(
+            &viewer,
+            format!("There is no contribution {id}."),
+        )),
+        Err(ReviewError::Store(e)) => Err(e.into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn form(action: &str, reason: &str) -> DecisionForm {
+        DecisionForm {
+            action: action.into(),
+            reason: reason.into(),
+        }
+    }
+
+    #[test]
+    fn decisions_are_checked() {
+        assert_eq!(
+            check(&form("accept", "")).ok(),
+            Some((Action::Accept, None))
+        );
+        assert_eq!(
+            check(&form("accept", " fine ")).ok(),
+            Some((Action::Accept, Some("fine")))
+        );
+        assert!(check(&form("reject", "  ")).is_err());
+        assert_eq!(
+            check(&form("reject", "blurred")).ok(),
+            Some((Action::Reject, Some("blurred")))
+        );
+        assert!(check(&form("delete", "x")).is_err());
+        assert!(check(&form("accept", &"x".repeat(MAX_REASON_CHARS + 1))).is_err());
+    }
+}

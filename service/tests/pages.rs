@@ -1,0 +1,1028 @@
+//! The review pages end to end: a store built from the repository's sample (SHORT products,
+//! model views and queries; the RSM journey C7-P01, aligned), the service on a loopback port,
+//! then plain HTTP requests for the access rules and the review flow, and headless Chromium
+//! through WebDriver for signing in and reading the pages as a browser shows them.
+
+use std::io::Write as _;
+use std::net::{TcpListener as StdListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use base64::Engine as _;
+use curator_ingest::align::AlignOptions;
+use curator_ingest::align::prepared::{Prepared, to_stored};
+use curator_ingest::{IngestOptions, NoProgress, TreeKind};
+use curator_schema::{Access, AssetRole, ContributionKind, ReviewState, Role, Store};
+use curator_service::{AppState, ServiceConfig};
+use reqwest::StatusCode;
+use reqwest::header::{CONTENT_TYPE, COOKIE, LOCATION, ORIGIN, SET_COOKIE};
+use serde_json::{Value, json};
+
+/// The sample's volunteer of journey C7-P01 (`sample/rsm/C7-P01/journey.toml`).
+const JOURNEY_VOLUNTEER: &str = "v07";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A running service over a store made from the sample.
+struct Service {
+    _dir: tempfile::TempDir,
+    root: PathBuf,
+    base: String,
+    maintainer: String,
+    volunteer: String,
+    /// A volunteer with no journey.
+    stranger: String,
+    journey_id: i64,
+    journey_contribution: i64,
+    journey_summary: String,
+    queries_contribution: i64,
+    /// A model view of prd001 and its bytes.
+    view_sha: String,
+    view_bytes: Vec<u8>,
+    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
+    server: Option<tokio::task::JoinHandle<std::io::Result<()>>>,
+}
+
+impl Service {
+    async fn start() -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("store");
+        let sample = repo().join("sample");
+        let (store, _) = Store::init(&root).await.unwrap();
+        curator_ingest::ingest_products(&store, &sample.join("short/products.csv"))
+            .await
+            .unwrap();
+        for (kind, tree) in [
+            (TreeKind::Models, "short/models"),
+            (TreeKind::Queries, "short/queries"),
+        ] {
+            curator_ingest::ingest_tree(
+                &store,
+                kind,
+                &sample.join(tree),
+                &IngestOptions::default(),
+                &NoProgress,
+            )
+            .await
+            .unwrap();
+        }
+        let outcome = curator_ingest::journey::ingest_journey(&store, &sample.join("rsm/C7-P01"))
+            .await
+            .unwrap();
+        let journey_id = outcome.journey_id;
+        let journey = store.journey(journey_id).await.unwrap().unwrap();
+        // The command line's defaults (`curator align`).
+        let options = AlignOptions {
+            offset_override_s: None,
+            search_window_s: 5.0,
+            max_gap_s: 1.0,
+            scale_to_length: false,
+        };
+        let alignment = Prepared::from_store(&store, journey)
+            .unwrap()
+            .align(None, &options)
+            .unwrap();
+        store
+            .save_alignment(journey_id, &to_stored(&alignment))
+            .await
+            .unwrap();
+
+        let (maintainer, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+        let (volunteer, _) = store
+            .create_token(JOURNEY_VOLUNTEER, Role::Volunteer)
+            .await
+            .unwrap();
+        let (stranger, _) = store.create_token("v99", Role::Volunteer).await.unwrap();
+
+        let contributions = store.contributions(None).await.unwrap();
+        let journey_contribution = contributions
+            .iter()
+            .find(|c| c.kind == ContributionKind::Journey)
+            .unwrap();
+        let queries_contribution = contributions
+            .iter()
+            .find(|c| c.kind == ContributionKind::Queries)
+            .unwrap()
+            .contribution_id;
+        let view = store
+            .list_assets(0, 1000)
+            .await
+            .unwrap()
+            .into_iter()
+            .find(|a| a.role == AssetRole::ModelView && a.product_id.to_string() == "prd001")
+            .unwrap();
+        let view_bytes = std::fs::read(store.blobs().path_for(&view.sha256)).unwrap();
+        let journey_contribution_id = journey_contribution.contribution_id;
+        let journey_summary = journey_contribution.summary.clone();
+        store.close().await;
+
+        let state = AppState::open(
+            &root,
+            ServiceConfig {
+                view_sizes: vec![(99, 65)],
+                ..Default::default()
+            },
+        )
+        .await
+        .unwrap();
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let base = format!("http://{}", listener.local_addr().unwrap());
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        let server = tokio::spawn(curator_service::serve(listener, state, async move {
+            let _ = rx.await;
+        }));
+        Self {
+            _dir: dir,
+            root,
+            base,
+            maintainer,
+            volunteer,
+            stranger,
+            journey_id,
+            journey_contribution: journey_contribution_id,
+            journey_summary,
+            queries_contribution,
+            view_sha: view.sha256.to_hex(),
+            view_bytes,
+            shutdown: Some(tx),
+            server: Some(server),
+        }
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    async fn stop(mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(server) = self.server.take() {
+            server.await.unwrap().unwrap();
+        }
+    }
+}
+
+fn client() -> reqwest::Client {
+    reqwest::Client::builder()
+        .redirect(reqwest::redirect::Policy::none())
+        .no_proxy()
+        .build()
+        .unwrap()
+}
+
+fn session(token: &str) -> String {
+    format!("curator_session={token}")
+}
+
+/// `application/x-www-form-urlencoded`.
+fn form_body(fields: &[(&str, &str)]) -> String {
+    fn encode(text: &str) -> String {
+        let mut out = String::new();
+        for b in text.bytes() {
+            match b {
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'*' => {
+                    out.push(char::from(b));
+                }
+                b' ' => out.push('+'),
+                _ => out.push_str(&format!("%{b:02X}")),
+            }
+        }
+        out
+    }
+    fields
+        .iter()
+        .map(|(k, v)| format!("{}={}", encode(k), encode(v)))
+        .collect::<Vec<_>>()
+        .join("&")
+}
+
+async fn get(client: &reqwest::Client, url: &str, token: Option<&str>) -> reqwest::Response {
+    let mut request = client.get(url);
+    if let Some(token) = token {
+        request = request.header(COOKIE, session(token));
+    }
+    request.send().await.unwrap()
+}
+
+async fn post(
+    client: &reqwest::Client,
+    url: &str,
+    token: Option<&str>,
+    origin: Option<&str>,
+    fields: &[(&str, &str)],
+) -> reqwest::Response {
+    let mut request = client
+        .post(url)
+        .header(CONTENT_TYPE, "application/x-www-form-urlencoded")
+        .body(form_body(fields));
+    if let Some(token) = token {
+        request = request.header(COOKIE, session(token));
+    }
+    if let Some(origin) = origin {
+        request = request.header(ORIGIN, origin);
+    }
+    request.send().await.unwrap()
+}
+
+fn location(response: &reqwest::Response) -> &str {
+    response
+        .headers()
+        .get(LOCATION)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+}
+
+/// The value of attribute `name` in one start tag's text.
+fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let needle = format!(" {name}=\"");
+    let start = tag.find(&needle)? + needle.len();
+    let end = tag[start..].find('"')?;
+    Some(&tag[start..start + end])
+}
+
+/// Every start tag `<name ...>` of a page.
+fn tags<'a>(html: &'a str, name: &str) -> Vec<&'a str> {
+    let open = format!("<{name}");
+    let mut out = Vec::new();
+    let mut rest = html;
+    while let Some(i) = rest.find(&open) {
+        let after = &rest[i + open.len()..];
+        if after.starts_with([' ', '>', '/']) {
+            let end = after.find('>').unwrap_or(after.len());
+            out.push(&rest[i..i + open.len() + end + 1]);
+        }
+        rest = after;
+    }
+    out
+}
+
+/// The accessibility rules every page keeps: language, title, one `<h1>`, a skip link to
+/// `<main id="main">`, a label for every visible input, a caption for every table, headers with
+/// a scope, and text for every picture.
+fn check_accessible(html: &str, what: &str) {
+    assert!(html.starts_with("<!DOCTYPE html>"), "{what}: doctype");
+    assert!(html.contains("<html lang=\"en\">"), "{what}: lang");
+    assert!(html.contains("<title>"), "{what}: title");
+    assert_eq!(tags(html, "h1").len(), 1, "{what}: one h1");
+    assert!(html.contains("href=\"#main\""), "{what}: skip link");
+    assert!(html.contains("<main id=\"main\""), "{what}: main");
+    let labels: Vec<&str> = tags(html, "label")
+        .into_iter()
+        .filter_map(|t| attribute(t, "for"))
+        .collect();
+    for input in tags(html, "input")
+        .into_iter()
+        .chain(tags(html, "textarea"))
+    {
+        if attribute(input, "type") == Some("hidden") {
+            continue;
+        }
+        let id = attribute(input, "id").unwrap_or_else(|| panic!("{what}: {input} has no id"));
+        assert!(labels.contains(&id), "{what}: no label for {id}");
+    }
+    assert_eq!(
+        tags(html, "table").len(),
+        tags(html, "caption").len(),
+        "{what}: a caption per table"
+    );
+    for th in tags(html, "th") {
+        assert!(
+            attribute(th, "scope").is_some(),
+            "{what}: {th} without scope"
+        );
+    }
+    for img in tags(html, "img") {
+        let alt = attribute(img, "alt").unwrap_or("");
+        assert!(!alt.trim().is_empty(), "{what}: {img} without alt");
+    }
+    // Headings go down one level at a time.
+    let mut last = 0;
+    for (i, _) in html.match_indices("<h") {
+        let Some(level) = html[i + 2..].chars().next().and_then(|c| c.to_digit(10)) else {
+            continue;
+        };
+        assert!(level <= last + 1, "{what}: heading h{level} after h{last}");
+        last = level;
+    }
+}
+
+async fn page_text(client: &reqwest::Client, url: &str, token: &str) -> String {
+    let response = get(client, url, Some(token)).await;
+    assert_eq!(response.status(), StatusCode::OK, "{url}");
+    let content_type = response.headers()[CONTENT_TYPE]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    assert!(
+        content_type.starts_with("text/html"),
+        "{url}: {content_type}"
+    );
+    let html = response.text().await.unwrap();
+    check_accessible(&html, url);
+    html
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn access_rules_and_the_review_flow_over_http() {
+    let service = Service::start().await;
+    let client = client();
+    let origin = service.base.clone();
+    let (m, v, s) = (
+        service.maintainer.as_str(),
+        service.volunteer.as_str(),
+        service.stranger.as_str(),
+    );
+    let journey_page = format!("/journeys/{}", service.journey_id);
+    let plot = format!("{journey_page}/plot.svg");
+
+    // No session: the dashboard sends to the sign-in form, other pages say so.
+    let response = get(&client, &service.url("/"), None).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/login");
+    let response = get(&client, &service.url("/coverage"), None).await;
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("href=\"/login\""), "{html}");
+    check_accessible(&html, "401 page");
+    let response = get(&client, &service.url("/coverage"), Some("cur_0000")).await;
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+
+    // Signing in.
+    let response = get(&client, &service.url("/login"), None).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "/login");
+    assert!(html.contains("<label for=\"token\">"), "{html}");
+    let response = post(
+        &client,
+        &service.url("/login"),
+        None,
+        Some(&origin),
+        &[("token", "cur_nope")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("not known or has been revoked"), "{html}");
+    check_accessible(&html, "/login with an error");
+    let response = post(
+        &client,
+        &service.url("/login"),
+        None,
+        Some(&origin),
+        &[("token", m)],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/");
+    let cookie = response.headers()[SET_COOKIE].to_str().unwrap();
+    assert_eq!(
+        cookie,
+        format!("curator_session={m}; HttpOnly; SameSite=Strict; Path=/")
+    );
+    let response = post(
+        &client,
+        &service.url("/login"),
+        None,
+        Some(&origin),
+        &[("token", v)],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/me");
+    let response = post(
+        &client,
+        &service.url("/login"),
+        None,
+        Some("http://evil.example"),
+        &[("token", m)],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+    assert!(response.headers().get(SET_COOKIE).is_none());
+    let response = post(
+        &client,
+        &service.url("/logout"),
+        Some(m),
+        Some(&origin),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert!(
+        response.headers()[SET_COOKIE]
+            .to_str()
+            .unwrap()
+            .starts_with("curator_session=; ")
+    );
+
+    // A volunteer: their own contributions and journey, nothing else.
+    let response = get(&client, &service.url("/"), Some(v)).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/me");
+    for path in [
+        "/coverage",
+        "/coverage.svg",
+        &format!("/review/{}", service.journey_contribution),
+    ] {
+        let response = get(&client, &service.url(path), Some(v)).await;
+        assert_eq!(response.status(), StatusCode::FORBIDDEN, "{path}");
+    }
+    let response = get(
+        &client,
+        &service.url(&format!("/files/{}", service.view_sha)),
+        Some(v),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+    let html = page_text(&client, &service.url("/me"), v).await;
+    assert!(html.contains(&service.journey_summary), "{html}");
+    assert!(html.contains(&format!("href=\"{journey_page}\"")), "{html}");
+    let html = page_text(&client, &service.url(&journey_page), v).await;
+    assert!(html.contains("C7"), "{html}");
+    let response = get(&client, &service.url(&plot), Some(v)).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    for path in [
+        journey_page.as_str(),
+        plot.as_str(),
+        "/journeys/999",
+        "/journeys/x",
+    ] {
+        let response = get(&client, &service.url(path), Some(s)).await;
+        assert_eq!(response.status(), StatusCode::NOT_FOUND, "{path}");
+    }
+    let html = page_text(&client, &service.url("/me"), s).await;
+    assert!(html.contains("no contributions yet"), "{html}");
+
+    // A maintainer: the dashboard, the grid, the journey, the files.
+    let html = page_text(&client, &service.url("/"), m).await;
+    assert!(html.contains("<h1>Dashboard</h1>"), "{html}");
+    assert!(html.contains("<h2>Pending contributions</h2>"), "{html}");
+    assert!(html.contains(&service.journey_summary), "{html}");
+    assert!(
+        html.contains(&format!(
+            "href=\"/review/{}\"",
+            service.journey_contribution
+        )),
+        "{html}"
+    );
+    assert!(html.contains("view-missing"), "{html}");
+    let html = page_text(&client, &service.url("/coverage"), m).await;
+    assert!(html.contains("<h1>SHORT coverage</h1>"), "{html}");
+    assert!(
+        html.contains("3 products in the catalogue, 2 covered"),
+        "{html}"
+    );
+    assert!(html.contains("src=\"/coverage.svg\""), "{html}");
+    assert!(
+        html.contains(&format!("href=\"/files/{}\"", service.view_sha)),
+        "{html}"
+    );
+    let prd002 = &html[html.find("id=\"h-prd002\"").unwrap()..];
+    let prd002 = &prd002[..prd002.find("</section>").unwrap()];
+    assert_eq!(
+        prd002
+            .matches("<span class=\"state\">missing</span>")
+            .count(),
+        1
+    );
+    assert_eq!(
+        prd002.matches("<span class=\"state\">sound</span>").count(),
+        35
+    );
+    let response = get(&client, &service.url("/coverage.svg"), Some(m)).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    assert!(
+        response.headers()[CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("image/svg+xml")
+    );
+    assert!(response.text().await.unwrap().starts_with("<svg"));
+    let html = page_text(&client, &service.url(&journey_page), m).await;
+    assert!(
+        html.contains(&format!(
+            "<h1>C7 pass 1 (journey {})</h1>",
+            service.journey_id
+        )),
+        "{html}"
+    );
+    assert!(html.contains("alt=\"Alignment of C7 pass 1: "), "{html}");
+    let response = get(&client, &service.url(&plot), Some(m)).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    assert!(response.text().await.unwrap().contains("<svg"));
+
+    let response = get(
+        &client,
+        &service.url(&format!("/files/{}", service.view_sha)),
+        Some(m),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let headers = response.headers().clone();
+    assert_eq!(headers[CONTENT_TYPE], "image/jpeg");
+    assert_eq!(headers["content-disposition"], "inline");
+    assert_eq!(headers["x-content-type-options"], "nosniff");
+    assert_eq!(
+        response.bytes().await.unwrap().as_ref(),
+        service.view_bytes.as_slice()
+    );
+    let response = get(&client, &service.url("/files/not-a-hash"), Some(m)).await;
+    assert_eq!(response.status(), StatusCode::BAD_REQUEST);
+    let response = get(
+        &client,
+        &service.url(&format!("/files/{}", "0".repeat(64))),
+        Some(m),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+
+    // The review flow: the form, a refused rejection without reason, the confirmation page,
+    // a cross-site decision refused, then the decision.
+    let id = service.journey_contribution;
+    let review = service.url(&format!("/review/{id}"));
+    let html = page_text(&client, &review, m).await;
+    assert!(
+        html.contains(&format!("<h1>Contribution {id}</h1>")),
+        "{html}"
+    );
+    assert!(html.contains(&format!("href=\"{journey_page}\"")), "{html}");
+    assert!(html.contains("<label for=\"reject-reason\">"), "{html}");
+    let confirm = format!("{review}/confirm");
+    let decide = format!("{review}/decide");
+    let response = post(
+        &client,
+        &confirm,
+        Some(m),
+        Some(&origin),
+        &[("action", "reject"), ("reason", " ")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("A rejection needs a reason"), "{html}");
+    check_accessible(&html, "review with an error");
+    let response = post(
+        &client,
+        &confirm,
+        Some(m),
+        Some(&origin),
+        &[("action", "accept"), ("reason", "")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "confirmation");
+    assert!(
+        html.contains(&format!(
+            "Accept contribution {id} ({})?",
+            service.journey_summary
+        )),
+        "{html}"
+    );
+    assert!(
+        html.contains(&format!("action=\"/review/{id}/decide\"")),
+        "{html}"
+    );
+    assert!(
+        html.contains("<button type=\"submit\">Confirm</button>"),
+        "{html}"
+    );
+    assert!(
+        html.contains(&format!("href=\"/review/{id}\">Cancel</a>")),
+        "{html}"
+    );
+    let response = post(
+        &client,
+        &decide,
+        Some(m),
+        Some("http://evil.example"),
+        &[("action", "accept")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+    let response = post(
+        &client,
+        &decide,
+        Some(v),
+        Some(&origin),
+        &[("action", "accept")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+    let response = post(
+        &client,
+        &decide,
+        Some(m),
+        Some(&origin),
+        &[("action", "accept"), ("reason", "")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), format!("/review/{id}"));
+    let html = page_text(&client, &review, m).await;
+    assert!(html.contains("<strong>accepted</strong> by mia"), "{html}");
+
+    let queries = service.url(&format!("/review/{}", service.queries_contribution));
+    let response = post(
+        &client,
+        &format!("{queries}/decide"),
+        Some(m),
+        Some(&origin),
+        &[
+            ("action", "reject"),
+            ("reason", "IMG_0103.jpg is truncated; send it again"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+
+    // The decisions as the store has them.
+    let reader = Store::open(&service.root, Access::Read).await.unwrap();
+    let accepted = reader.contribution(id).await.unwrap().unwrap();
+    assert_eq!(accepted.state, ReviewState::Accepted);
+    assert_eq!(accepted.decided_by.as_deref(), Some("mia"));
+    let rejected = reader
+        .contribution(service.queries_contribution)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(rejected.state, ReviewState::Rejected);
+    assert_eq!(
+        rejected.reason.as_deref(),
+        Some("IMG_0103.jpg is truncated; send it again")
+    );
+    reader.close().await;
+    // The volunteer sees the decision.
+    let html = page_text(&client, &service.url("/me"), v).await;
+    assert!(html.contains("<td>accepted</td>"), "{html}");
+
+    drop(client);
+    service.stop().await;
+}
+
+// --- WebDriver ---------------------------------------------------------------------------
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+/// The W3C key of an element reference.
+const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
+
+/// Chromedriver with one browser session; both end when this is dropped, whatever happened.
+struct Browser {
+    driver: Child,
+    port: u16,
+    session: Option<String>,
+    http: reqwest::Client,
+    profile: tempfile::TempDir,
+}
+
+impl Browser {
+    async fn start() -> Self {
+        let port = {
+            let probe = StdListener::bind("127.0.0.1:0").unwrap();
+            probe.local_addr().unwrap().port()
+        };
+        let profile = tempfile::tempdir().unwrap();
+        let driver = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .arg("--allowed-ips=127.0.0.1")
+            .arg(format!(
+                "--log-path={}",
+                profile.path().join("chromedriver.log").display()
+            ))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("starting chromedriver");
+        let mut browser = Self {
+            driver,
+            port,
+            session: None,
+            http: client(),
+            profile,
+        };
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let ready = browser
+                .http
+                .get(browser.driver_url("/status"))
+                .send()
+                .await
+                .ok();
+            if let Some(response) = ready
+                && let Ok(status) = response.json::<Value>().await
+                && status["value"]["ready"] == true
+            {
+                break;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "chromedriver did not become ready"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let data_dir = browser.profile.path().join("chromium");
+        let capabilities = json!({
+            "capabilities": {
+                "alwaysMatch": {
+                    "browserName": "chrome",
+                    "goog:chromeOptions": {
+                        "binary": CHROMIUM,
+                        "args": [
+                            "--headless=new",
+                            "--no-sandbox",
+                            "--disable-gpu",
+                            "--disable-dev-shm-usage",
+                            "--disable-quic",
+                            "--no-first-run",
+                            "--no-proxy-server",
+                            "--disable-background-networking",
+                            "--disable-component-update",
+                            "--disable-sync",
+                            format!("--user-data-dir={}", data_dir.display()),
+                            "--window-size=1280,1024",
+                        ]
+                    }
+                }
+            }
+        });
+        let created = browser
+            .command("POST", "/session", Some(capabilities))
+            .await;
+        let id = created["sessionId"]
+            .as_str()
+            .unwrap_or_else(|| panic!("no session id in {created}"))
+            .to_owned();
+        browser.session = Some(id);
+        browser
+    }
+
+    fn driver_url(&self, path: &str) -> String {
+        format!("http://127.0.0.1:{}{path}", self.port)
+    }
+
+    /// A WebDriver command; returns its `value`, failing on a WebDriver error.
+    async fn command(&self, method: &str, path: &str, body: Option<Value>) -> Value {
+        let url = self.driver_url(path);
+        let request = match method {
+            "GET" => self.http.get(&url),
+            "DELETE" => self.http.delete(&url),
+            _ => self
+                .http
+                .post(&url)
+                .json(&body.unwrap_or_else(|| json!({}))),
+        };
+        let response = request
+            .timeout(Duration::from_secs(60))
+            .send()
+            .await
+            .unwrap_or_else(|e| panic!("{method} {path}: {e}"));
+        let status = response.status();
+        let value: Value = response.json().await.unwrap();
+        assert!(status.is_success(), "{method} {path}: {status} {value}");
+        value["value"].clone()
+    }
+
+    fn session_path(&self, rest: &str) -> String {
+        format!("/session/{}{rest}", self.session.as_deref().unwrap_or(""))
+    }
+
+    async fn go(&self, url: &str) {
+        self.command(
+            "POST",
+            &self.session_path("/url"),
+            Some(json!({ "url": url })),
+        )
+        .await;
+    }
+
+    async fn find_all(&self, css: &str) -> Vec<String> {
+        let found = self
+            .command(
+                "POST",
+                &self.session_path("/elements"),
+                Some(json!({"using": "css selector", "value": css})),
+            )
+            .await;
+        found
+            .as_array()
+            .map(|all| {
+                all.iter()
+                    .filter_map(|e| e[ELEMENT].as_str().map(str::to_owned))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    async fn find(&self, css: &str) -> String {
+        let all = self.find_all(css).await;
+        assert!(!all.is_empty(), "no element matches {css}");
+        all[0].clone()
+    }
+
+    async fn text(&self, css: &str) -> String {
+        let element = self.find(css).await;
+        let text = self
+            .command(
+                "GET",
+                &self.session_path(&format!("/element/{element}/text")),
+                None,
+            )
+            .await;
+        text.as_str().unwrap_or("").to_owned()
+    }
+
+    async fn property(&self, css: &str, name: &str) -> Value {
+        let element = self.find(css).await;
+        self.command(
+            "GET",
+            &self.session_path(&format!("/element/{element}/property/{name}")),
+            None,
+        )
+        .await
+    }
+
+    async fn title(&self) -> String {
+        let title = self
+            .command("GET", &self.session_path("/title"), None)
+            .await;
+        title.as_str().unwrap_or("").to_owned()
+    }
+
+    async fn current_url(&self) -> String {
+        let url = self.command("GET", &self.session_path("/url"), None).await;
+        url.as_str().unwrap_or("").to_owned()
+    }
+
+    /// Saves the viewport as a PNG and returns its path.
+    async fn screenshot(&self, name: &str) -> PathBuf {
+        let data = self
+            .command("GET", &self.session_path("/screenshot"), None)
+            .await;
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(data.as_str().unwrap_or(""))
+            .unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "a PNG screenshot");
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("screenshots");
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{name}.png"));
+        std::fs::write(&path, png).unwrap();
+        println!("screenshot: {}", path.display());
+        path
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        if let Some(session) = self.session.take() {
+            // Drop cannot wait on the async client: a plain HTTP/1.1 DELETE over a socket.
+            if let Ok(mut stream) = TcpStream::connect(("127.0.0.1", self.port)) {
+                let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+                let request = format!(
+                    "DELETE /session/{session} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\
+                     Content-Length: 0\r\nConnection: close\r\n\r\n",
+                    self.port
+                );
+                if stream.write_all(request.as_bytes()).is_ok() {
+                    let _ = std::io::Read::read_to_end(&mut stream, &mut Vec::new());
+                }
+            }
+        }
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
+    }
+}
+
+/// Whether the browser can run here: not installed is a skip on a workstation, a failure in CI.
+fn browser_installed() -> bool {
+    let installed = Path::new(CHROMIUM).is_file() && Path::new(CHROMEDRIVER).is_file();
+    if !installed {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI needs {CHROMIUM} and {CHROMEDRIVER} (Debian packages chromium and chromium-driver)"
+        );
+        println!(
+            "note: {CHROMIUM} or {CHROMEDRIVER} is not installed; skipping the browser checks \
+             (apt-get install chromium chromium-driver)"
+        );
+    }
+    installed
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn signing_in_and_reading_the_pages_in_chromium() {
+    if !browser_installed() {
+        return;
+    }
+    let service = Service::start().await;
+    let browser = Browser::start().await;
+
+    // Sign in through the form, as a person would.
+    browser.go(&service.url("/login")).await;
+    assert_eq!(browser.title().await, "Sign in · curator");
+    let field = browser.find("#token").await;
+    browser
+        .command(
+            "POST",
+            &browser.session_path(&format!("/element/{field}/value")),
+            Some(json!({ "text": service.maintainer })),
+        )
+        .await;
+    let button = browser.find("main form button[type=submit]").await;
+    browser
+        .command(
+            "POST",
+            &browser.session_path(&format!("/element/{button}/click")),
+            None,
+        )
+        .await;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while browser.current_url().await != service.url("/") {
+        assert!(
+            Instant::now() < deadline,
+            "signing in did not lead to the dashboard"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+
+    // The dashboard.
+    assert_eq!(browser.title().await, "Dashboard · curator");
+    assert_eq!(browser.text("h1").await, "Dashboard");
+    let main = browser.text("main").await;
+    assert!(main.contains(&service.journey_summary), "{main}");
+    assert!(main.contains("view-missing"), "{main}");
+    let dashboard = browser.screenshot("dashboard").await;
+
+    // The coverage grid: prd002 lacks the view at 47 cm, 210°; prd001 and prd031 have all 36.
+    browser.go(&service.url("/coverage")).await;
+    assert_eq!(browser.title().await, "SHORT coverage · curator");
+    assert_eq!(browser.text("h1").await, "SHORT coverage");
+    for (product, sound) in [("prd001", 36), ("prd002", 35), ("prd031", 36)] {
+        let cells = browser
+            .find_all(&format!(
+                "section[aria-labelledby=\"h-{product}\"] td.cell-sound"
+            ))
+            .await;
+        assert_eq!(cells.len(), sound, "{product}");
+    }
+    let missing = browser
+        .text(
+            "section[aria-labelledby=\"h-prd002\"] tbody tr:nth-child(2) td:nth-of-type(8) .state",
+        )
+        .await;
+    assert_eq!(missing, "missing");
+    let alt = browser.property("img[src=\"/coverage.svg\"]", "alt").await;
+    assert!(
+        alt.as_str()
+            .is_some_and(|a| a.contains("3 products, 2 covered")),
+        "{alt}"
+    );
+    let width = browser
+        .property("img[src=\"/coverage.svg\"]", "naturalWidth")
+        .await;
+    assert!(
+        width.as_u64().is_some_and(|w| w > 0),
+        "the coverage picture loads: {width}"
+    );
+    let coverage = browser.screenshot("coverage").await;
+
+    // The journey.
+    browser
+        .go(&service.url(&format!("/journeys/{}", service.journey_id)))
+        .await;
+    let title = format!("C7 pass 1 (journey {})", service.journey_id);
+    assert_eq!(browser.title().await, format!("{title} · curator"));
+    assert_eq!(browser.text("h1").await, title);
+    let facts = browser.text("dl.facts").await;
+    assert!(facts.contains("C7"), "{facts}");
+    assert!(facts.contains(JOURNEY_VOLUNTEER), "{facts}");
+    let alt = browser.property("img.plot", "alt").await;
+    assert!(
+        alt.as_str().is_some_and(
+            |a| a.starts_with("Alignment of C7 pass 1: ") && a.contains("frames placed")
+        ),
+        "{alt}"
+    );
+    let width = browser.property("img.plot", "naturalWidth").await;
+    assert!(
+        width.as_u64().is_some_and(|w| w > 0),
+        "the plot loads: {width}"
+    );
+    let journey = browser.screenshot("journey").await;
+
+    for path in [dashboard, coverage, journey] {
+        assert!(
+            std::fs::metadata(&path).unwrap().len() > 1000,
+            "{}",
+            path.display()
+        );
+    }
+    drop(browser);
+    service.stop().await;
+}
