@@ -346,7 +346,7 @@ async fn access_rules_and_the_review_flow_over_http() {
     let response = get(&client, &service.url("/coverage"), None).await;
     assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
     let html = response.text().await.unwrap();
-    assert!(html.contains("href=\"/login\""), "{html}");
+    assert!(html.contains("href=\"/login?next=/coverage\""), "{html}");
     check_accessible(&html, "401 page");
     let response = get(&client, &service.url("/coverage"), Some("cur_0000")).await;
     assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
@@ -394,6 +394,19 @@ async fn access_rules_and_the_review_flow_over_http() {
     .await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
     assert_eq!(location(&response), "/me");
+    // Back to the page that asked for a sign-in, and never to another site.
+    for (next, to) in [("/coverage", "/coverage"), ("//evil.example/", "/")] {
+        let response = post(
+            &client,
+            &service.url("/login"),
+            None,
+            Some(&origin),
+            &[("token", m), ("next", next)],
+        )
+        .await;
+        assert_eq!(response.status(), StatusCode::SEE_OTHER);
+        assert_eq!(location(&response), to);
+    }
     let response = post(
         &client,
         &service.url("/login"),
@@ -628,6 +641,10 @@ async fn access_rules_and_the_review_flow_over_http() {
     assert!(html.contains("<strong>accepted</strong> by mia"), "{html}");
 
     let queries = service.url(&format!("/review/{}", service.queries_contribution));
+    let html = page_text(&client, &queries, m).await;
+    for file in ["IMG_0001.jpg", "IMG_0002.jpg", "VID_0003.mp4"] {
+        assert!(html.contains(file), "{file} listed: {html}");
+    }
     let response = post(
         &client,
         &format!("{queries}/decide"),
@@ -635,7 +652,7 @@ async fn access_rules_and_the_review_flow_over_http() {
         Some(&origin),
         &[
             ("action", "reject"),
-            ("reason", "IMG_0103.jpg is truncated; send it again"),
+            ("reason", "the stills are blurred; send them again"),
         ],
     )
     .await;
@@ -654,7 +671,7 @@ async fn access_rules_and_the_review_flow_over_http() {
     assert_eq!(rejected.state, ReviewState::Rejected);
     assert_eq!(
         rejected.reason.as_deref(),
-        Some("IMG_0103.jpg is truncated; send it again")
+        Some("the stills are blurred; send them again")
     );
     reader.close().await;
     // The volunteer sees the decision.
@@ -848,6 +865,39 @@ impl Browser {
         .await
     }
 
+    async fn type_into(&self, css: &str, text: &str) {
+        let element = self.find(css).await;
+        self.command(
+            "POST",
+            &self.session_path(&format!("/element/{element}/value")),
+            Some(json!({ "text": text })),
+        )
+        .await;
+    }
+
+    async fn click(&self, css: &str) {
+        let element = self.find(css).await;
+        self.command(
+            "POST",
+            &self.session_path(&format!("/element/{element}/click")),
+            None,
+        )
+        .await;
+    }
+
+    /// Waits until the browser shows `url` (a form's answer and its redirect).
+    async fn wait_for_url(&self, url: &str) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            let now = self.current_url().await;
+            if now == url {
+                return;
+            }
+            assert!(Instant::now() < deadline, "expected {url}, still at {now}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
     async fn title(&self) -> String {
         let title = self
             .command("GET", &self.session_path("/title"), None)
@@ -926,30 +976,9 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
     // Sign in through the form, as a person would.
     browser.go(&service.url("/login")).await;
     assert_eq!(browser.title().await, "Sign in · curator");
-    let field = browser.find("#token").await;
-    browser
-        .command(
-            "POST",
-            &browser.session_path(&format!("/element/{field}/value")),
-            Some(json!({ "text": service.maintainer })),
-        )
-        .await;
-    let button = browser.find("main form button[type=submit]").await;
-    browser
-        .command(
-            "POST",
-            &browser.session_path(&format!("/element/{button}/click")),
-            None,
-        )
-        .await;
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while browser.current_url().await != service.url("/") {
-        assert!(
-            Instant::now() < deadline,
-            "signing in did not lead to the dashboard"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    browser.type_into("#token", &service.maintainer).await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_url(&service.url("/")).await;
 
     // The dashboard.
     assert_eq!(browser.title().await, "Dashboard · curator");
@@ -1016,7 +1045,37 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
     );
     let journey = browser.screenshot("journey").await;
 
-    for path in [dashboard, coverage, journey] {
+    // Accepting the journey's contribution through the forms: the browser's own Origin header
+    // passes the cross-site guard.
+    let review = service.url(&format!("/review/{}", service.journey_contribution));
+    browser.go(&review).await;
+    assert_eq!(
+        browser.text("h1").await,
+        format!("Contribution {}", service.journey_contribution)
+    );
+    browser
+        .type_into("#accept-reason", "wheel and frames agree")
+        .await;
+    let review_shot = browser.screenshot("review").await;
+    browser
+        .click("form[action$=\"/confirm\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}/confirm")).await;
+    assert_eq!(
+        browser.text("h1").await,
+        format!("Accept contribution {}?", service.journey_contribution)
+    );
+    browser
+        .click("form[action$=\"/decide\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&review).await;
+    let notice = browser.text("p.notice").await;
+    assert!(
+        notice.contains("accepted by mia") && notice.contains("wheel and frames agree"),
+        "{notice}"
+    );
+
+    for path in [dashboard, coverage, journey, review_shot] {
         assert!(
             std::fs::metadata(&path).unwrap().len() > 1000,
             "{}",

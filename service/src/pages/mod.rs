@@ -50,7 +50,9 @@ struct PageError {
     title: &'static str,
     message: String,
     /// Who asked, when known, so the page keeps its navigation.
-    viewer: Option<TokenInfo>,
+    viewer: Option<Box<TokenInfo>>,
+    /// For a sign-in page: the page to come back to afterwards.
+    next: Option<String>,
 }
 
 impl PageError {
@@ -60,16 +62,19 @@ impl PageError {
             title,
             message: message.into(),
             viewer: None,
+            next: None,
         }
     }
 
-    /// No session, or one whose token is unknown or revoked.
-    fn unauthenticated() -> Self {
-        Self::new(
+    /// No session, or one whose token is unknown or revoked; `next` is the page asked for.
+    fn unauthenticated(next: Option<String>) -> Self {
+        let mut error = Self::new(
             StatusCode::UNAUTHORIZED,
             "Sign-in needed",
             "This page needs you to be signed in.",
-        )
+        );
+        error.next = next;
+        error
     }
 
     /// A signed-in caller without the role the page needs.
@@ -101,7 +106,7 @@ impl PageError {
     }
 
     fn with_viewer(mut self, viewer: &TokenInfo) -> Self {
-        self.viewer = Some(viewer.clone());
+        self.viewer = Some(Box::new(viewer.clone()));
         self
     }
 }
@@ -115,17 +120,21 @@ impl From<StoreError> for PageError {
 impl IntoResponse for PageError {
     fn into_response(self) -> Response {
         let unauthenticated = self.status == StatusCode::UNAUTHORIZED;
+        let login = match &self.next {
+            Some(next) => format!("/login?next={}", query_escape(next)),
+            None => "/login".to_owned(),
+        };
         let body = html! {
             p { (self.message) }
             @if unauthenticated {
-                p { a href="/login" { "Sign in" } " with your access token to continue." }
+                p { a href=(login) { "Sign in" } " with your access token to continue." }
             } @else if self.viewer.is_some() {
                 p { a href="/me" { "Go to your contributions" } }
             }
         };
         layout::respond(
             self.status,
-            layout::page(self.viewer.as_ref(), layout::Nav::None, self.title, body),
+            layout::page(self.viewer.as_deref(), layout::Nav::None, self.title, body),
         )
     }
 }
@@ -168,7 +177,13 @@ impl FromRequestParts<AppState> for Viewer {
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> PageResult<Self> {
         match MaybeViewer::from_request_parts(parts, state).await?.0 {
             Some(info) => Ok(Self(info)),
-            None => Err(PageError::unauthenticated()),
+            None => {
+                // Coming back after signing in makes sense only for a page to look at.
+                let next = (parts.method == axum::http::Method::GET)
+                    .then(|| parts.uri.path_and_query().map(|p| p.as_str().to_owned()))
+                    .flatten();
+                Err(PageError::unauthenticated(next))
+            }
         }
     }
 }
@@ -244,6 +259,20 @@ fn same_origin(headers: &HeaderMap, host: Option<&str>) -> bool {
     host.is_some_and(|host| authority.eq_ignore_ascii_case(host))
 }
 
+/// `text` made safe as a query value: everything but unreserved characters and `/` is
+/// percent-encoded.
+fn query_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for b in text.bytes() {
+        if b.is_ascii_alphanumeric() || matches!(b, b'-' | b'_' | b'.' | b'~' | b'/') {
+            out.push(char::from(b));
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
 /// The UTC date and time of a Unix timestamp in nanoseconds, as `2026-03-10 14:05 UTC`.
 fn format_time(unix_ns: i64) -> String {
     let seconds = unix_ns.div_euclid(1_000_000_000);
@@ -292,6 +321,12 @@ mod tests {
         let mut headers = HeaderMap::new();
         headers.insert("sec-fetch-site", HeaderValue::from_static("cross-site"));
         assert!(!same_origin(&headers, Some("127.0.0.1:8080")));
+    }
+
+    #[test]
+    fn query_values() {
+        assert_eq!(query_escape("/review/3"), "/review/3");
+        assert_eq!(query_escape("/a?b=c&d"), "/a%3Fb%3Dc%26d");
     }
 
     #[test]

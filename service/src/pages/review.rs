@@ -5,7 +5,10 @@ use axum::Form;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect};
-use curator_schema::{Contribution, ContributionKind, ReviewError, ReviewState, TokenInfo};
+use curator_schema::{
+    AssetRecord, AssetRole, Contribution, ContributionKind, ReviewError, ReviewState, StoreError,
+    TokenInfo,
+};
 use maud::{Markup, html};
 use serde::Deserialize;
 
@@ -15,6 +18,9 @@ use crate::AppState;
 
 /// Longest reason kept with a decision, in characters.
 const MAX_REASON_CHARS: usize = 2000;
+
+/// Files the review page lists; the rest are counted.
+const MAX_FILES_LISTED: usize = 500;
 
 /// The accept or reject form as posted, and the confirmation form that carries it on.
 #[derive(Debug, Default, Deserialize)]
@@ -102,9 +108,120 @@ async fn load(state: &AppState, viewer: &TokenInfo, id: &str) -> Result<Contribu
         .ok_or_else(|| PageError::not_found(viewer, format!("There is no contribution {id}.")))
 }
 
+/// The records that arrived in contribution `id` (none for a journey, whose page lists it).
+async fn files_of(state: &AppState, id: i64) -> Result<Vec<AssetRecord>, StoreError> {
+    let mut files = Vec::new();
+    let mut after = 0;
+    loop {
+        let page = state.reader().list_assets(after, 5000).await?;
+        let Some(last) = page.last() else { break };
+        after = last.asset_id;
+        files.extend(page.into_iter().filter(|a| a.contribution_id == Some(id)));
+    }
+    files.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(files)
+}
+
+fn role_words(role: AssetRole) -> &'static str {
+    match role {
+        AssetRole::ModelView => "model view",
+        AssetRole::ModelMask => "mask",
+        AssetRole::QueryStill => "still",
+        AssetRole::QueryVideo => "video",
+    }
+}
+
+/// Where a record belongs: its cell for a model file, its group and phone for a query.
+fn placement(file: &AssetRecord) -> String {
+    match (file.elevation_cm, file.rotation_deg) {
+        (Some(cm), Some(deg)) => format!("{} {cm} cm {deg}°", file.product_id),
+        _ => {
+            let phone = [file.device_make.as_deref(), file.device_model.as_deref()]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(" ");
+            let mut parts = vec![file.product_id.to_string()];
+            parts.extend(file.group.clone());
+            if !phone.is_empty() {
+                parts.push(phone);
+            }
+            if let Some(frames) = file.frames {
+                parts.push(format!("{frames} frames"));
+            }
+            parts.join(", ")
+        }
+    }
+}
+
+fn files_table(id: i64, files: &[AssetRecord]) -> Markup {
+    let shown = &files[..files.len().min(MAX_FILES_LISTED)];
+    html! {
+        h2 { "Files" }
+        @if files.is_empty() {
+            p { "No file is recorded under this contribution." }
+        } @else {
+            table {
+                caption {
+                    "Files of contribution " (id)
+                    @if shown.len() < files.len() {
+                        ": the first " (shown.len()) " of " (files.len())
+                    }
+                }
+                thead {
+                    tr {
+                        th scope="col" { "File" }
+                        th scope="col" { "Role" }
+                        th scope="col" { "Belongs to" }
+                        th scope="col" { "Type" }
+                        th scope="col" { "Pixels" }
+                        th scope="col" { "Bytes" }
+                    }
+                }
+                tbody {
+                    @for file in shown {
+                        tr {
+                            th scope="row" {
+                                a href={ "/files/" (file.sha256.to_hex()) } { (file.path) }
+                            }
+                            td { (role_words(file.role)) }
+                            td { (placement(file)) }
+                            td { (file.metadata.media_type.as_deref().unwrap_or("unknown")) }
+                            td {
+                                @if let (Some(w), Some(h)) = (file.metadata.width, file.metadata.height) {
+                                    (w) "×" (h)
+                                } @else { "—" }
+                            }
+                            td.num { (file.bytes) }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The review page, with the contribution's files.
+async fn render(
+    state: &AppState,
+    viewer: &TokenInfo,
+    c: &Contribution,
+    problem: Option<&FormProblem>,
+    reason: &str,
+) -> Result<Markup, PageError> {
+    let files = match c.kind {
+        ContributionKind::Journey => None,
+        ContributionKind::Queries | ContributionKind::ModelViews => {
+            Some(files_of(state, c.contribution_id).await?)
+        }
+    };
+    Ok(review_page(viewer, c, files.as_deref(), problem, reason))
+}
+
 fn review_page(
     viewer: &TokenInfo,
     c: &Contribution,
+    files: Option<&[AssetRecord]>,
     problem: Option<&FormProblem>,
     reason: &str,
 ) -> Markup {
@@ -171,6 +288,10 @@ fn review_page(
             }
         }
 
+        @if let Some(files) = files {
+            (files_table(id, files))
+        }
+
         h2 { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
         p.hint { "Each button leads to a confirmation page; nothing changes before you confirm." }
         form.stacked method="post" action={ "/review/" (id) "/confirm" } {
@@ -179,7 +300,7 @@ fn review_page(
             @if let Some(p) = accept_problem {
                 p.alert id="accept-error" role="alert" { (p.message) }
             }
-            label for="accept-reason" { "Note (optional)" }
+            label for="accept-reason" { "Reason (optional)" }
             input type="text" id="accept-reason" name="reason"
                 value=[accept_problem.map(|_| reason)]
                 aria-describedby=[accept_problem.map(|_| "accept-error")];
@@ -211,7 +332,9 @@ pub(super) async fn page(
     Path(id): Path<String>,
 ) -> PageResult {
     let contribution = load(&state, &viewer, &id).await?;
-    Ok(layout::ok(review_page(&viewer, &contribution, None, "")))
+    Ok(layout::ok(
+        render(&state, &viewer, &contribution, None, "").await?,
+    ))
 }
 
 /// `POST /review/{id}/confirm`: asks to confirm the decision, or shows the form again with
@@ -229,7 +352,7 @@ pub(super) async fn confirm(
         Err(problem) => {
             return Ok(layout::respond(
                 StatusCode::UNPROCESSABLE_ENTITY,
-                review_page(&viewer, &c, Some(&problem), &form.reason),
+                render(&state, &viewer, &c, Some(&problem), &form.reason).await?,
             ));
         }
     };
@@ -278,7 +401,7 @@ pub(super) async fn decide(
         Err(problem) => {
             return Ok(layout::respond(
                 StatusCode::UNPROCESSABLE_ENTITY,
-                review_page(&viewer, &c, Some(&problem), &form.reason),
+                render(&state, &viewer, &c, Some(&problem), &form.reason).await?,
             ));
         }
     };
