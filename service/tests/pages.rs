@@ -1020,6 +1020,8 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
         "the coverage picture loads: {width}"
     );
     let coverage = browser.screenshot("coverage").await;
+    browser.go(&service.url("/coverage#h-prd002")).await;
+    let grid = browser.screenshot("coverage-prd002").await;
 
     // The journey.
     browser
@@ -1075,7 +1077,7 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
         "{notice}"
     );
 
-    for path in [dashboard, coverage, journey, review_shot] {
+    for path in [dashboard, coverage, grid, journey, review_shot] {
         assert!(
             std::fs::metadata(&path).unwrap().len() > 1000,
             "{}",

@@ -46,7 +46,7 @@ thead th { background: #e8edf4; }
 .grid td { font-size: 0.8rem; min-width: 5.25rem; }
 .grid td a { display: inline-block; margin-right: 0.3rem; }
 .cell-sound { background: #dff3e4; }
-.cell-missing { background: #f2f2f2; }
+.cell-missing { background: #f2f2f2; outline: 2px dashed #6b6b6b; outline-offset: -4px; }
 .cell-duplicate { background: #fde2c7; }
 .cell-bad-mask { background: #eadcf2; }
 .cell-wrong-size, .cell-unsound { background: #f8d0d0; }
