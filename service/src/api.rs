@@ -355,12 +355,10 @@ async fn submit(
         _ => submit_tree(&state, kind, &root, &files).await?,
     };
     drop(scratch);
-    let stored: Vec<Sha256> = files
-        .iter()
-        .map(|(_, sha)| *sha)
-        .filter(|sha| store.blobs().contains(sha))
-        .collect();
-    state.uploads().consume(caller.name(), &stored);
+    // The uploads named are used up: what was stored is a blob now, and what was rejected
+    // leaves nothing behind (sending it again means uploading it again).
+    let named: Vec<Sha256> = files.iter().map(|(_, sha)| *sha).collect();
+    state.uploads().consume(caller.name(), &named);
 
     let count = |v: &str| outcome.files.iter().filter(|f| f.verdict == v).count();
     let accepted = count("accepted");

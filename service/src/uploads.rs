@@ -298,7 +298,7 @@ impl Uploads {
         })
     }
 
-    /// Removes `owner`'s complete uploads of these contents (they are in the store now).
+    /// Removes `owner`'s complete uploads of these contents, once a submission has used them.
     pub fn consume(&self, owner: &str, stored: &[Sha256]) {
         let ids: Vec<String> = self
             .entries()

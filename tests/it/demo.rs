@@ -61,6 +61,8 @@ fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
             .is_file()
     );
 
+    served_releases_match_the_cli(&store);
+
     let again = stdout(&run_expecting(curator(&store).arg("demo"), 0));
     assert!(
         again.contains("models: 0 added, 214 already stored"),
@@ -68,6 +70,93 @@ fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
     );
     assert!(again.contains("release rsm-1.0.0: already made"), "{again}");
     assert_eq!(stored_records(&store), records);
+}
+
+/// The service publishes the demo's releases without a token, and its export download holds
+/// exactly the files `curator export` wrote.
+fn served_releases_match_the_cli(store: &std::path::Path) {
+    use crate::server::{Server, client};
+    let server = Server::start(store, &[]);
+    let http = client();
+    let releases: serde_json::Value = http
+        .get(format!("{}/api/v1/releases", server.url))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    let names: Vec<&str> = releases["releases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["rsm-1.0.0", "short-1.0.0"], "{releases}");
+    let shown: serde_json::Value = http
+        .get(format!("{}/api/v1/releases/rsm-1.0.0", server.url))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert!(
+        shown["benchmarks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|b| b == "rsm-loo"),
+        "{shown}"
+    );
+    let diff = http
+        .get(format!(
+            "{}/api/v1/releases/rsm-1.0.0/diff/rsm-1.0.0",
+            server.url
+        ))
+        .send()
+        .unwrap();
+    assert_eq!(diff.status(), 200);
+    let response = http
+        .get(format!(
+            "{}/api/v1/releases/rsm-1.0.0/exports/rsm-loo",
+            server.url
+        ))
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), 200);
+    assert_eq!(
+        response.headers()["content-type"].to_str().unwrap(),
+        "application/x-tar"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let tar = dir.path().join("rsm-loo.tar");
+    std::fs::write(&tar, response.bytes().unwrap()).unwrap();
+    let untar = std::process::Command::new("tar")
+        .arg("-xf")
+        .arg(&tar)
+        .arg("-C")
+        .arg(dir.path())
+        .status()
+        .unwrap();
+    assert!(untar.success());
+    let downloaded = dir.path().join("rsm-1.0.0-rsm-loo");
+    run_expecting(curator(store).arg("verify").arg(&downloaded), 0);
+    let cli = store.join("exports/rsm-1.0.0-rsm-loo");
+    let mut a: Vec<_> = files_under(&cli)
+        .into_iter()
+        .map(|p| p.strip_prefix(&cli).unwrap().to_path_buf())
+        .collect();
+    let mut b: Vec<_> = files_under(&downloaded)
+        .into_iter()
+        .map(|p| p.strip_prefix(&downloaded).unwrap().to_path_buf())
+        .collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the download holds other files than the CLI's export");
+    let differing: Vec<_> = a
+        .iter()
+        .filter(|path| {
+            std::fs::read(cli.join(path)).unwrap() != std::fs::read(downloaded.join(path)).unwrap()
+        })
+        .collect();
+    assert!(differing.is_empty(), "files differ: {differing:?}");
 }
 
 #[test]
