@@ -14,6 +14,7 @@ mod evaluate;
 mod journeys;
 mod progress;
 mod release;
+mod submit;
 mod validate;
 
 /// Exit status when a run finished but rejected some input.
@@ -145,6 +146,10 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Send a contribution to the curation service: upload what it lacks (resuming unfinished
+    /// uploads), then show each file's verdict. The token comes from CURATOR_TOKEN.
+    #[command(subcommand)]
+    Submit(submit::SubmitCommand),
     /// Build a sample store from the files shipped in the repository and show what happened.
     Demo {
         /// Where the sample files are (default: the `sample/` folder of this checkout).
@@ -311,6 +316,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Baseline(args) => evaluate::run_baseline_command(store_path, &args, jobs).await,
         Command::Verify { dir, json } => release::verify(&dir, json),
         Command::Token(command) => token(store_path, command).await,
+        Command::Submit(command) => submit::run(command, jobs).await,
         Command::Init => {
             let (store, created) = Store::init(store_path)
                 .await

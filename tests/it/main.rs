@@ -7,6 +7,7 @@ mod inspect;
 mod journey;
 mod release;
 mod stats;
+mod submit;
 mod support;
 mod token;
 mod validate;
