@@ -17,7 +17,8 @@ use sha2::Digest;
 
 use crate::support::*;
 
-const CHUNK: u64 = 64 * 1024;
+/// Small chunks, so that the half-megabyte video takes dozens of them.
+const CHUNK: u64 = 16 * 1024;
 /// What one request's line and headers may take, for the byte accounting through the proxy.
 const HEADER_ALLOWANCE: u64 = 600;
 
@@ -237,8 +238,8 @@ fn video_journey(folder: &Path, seed: u64, volunteer: &str) -> PathBuf {
         pass: 3,
         corridor_length_m: 14.0,
         volunteer: volunteer.into(),
-        width: 416,
-        height: 234,
+        width: 832,
+        height: 468,
         ..JourneySpec::default()
     };
     write_journey_folder(folder, &spec).unwrap();
