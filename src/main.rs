@@ -14,6 +14,7 @@ mod evaluate;
 mod journeys;
 mod progress;
 mod release;
+mod serve;
 mod submit;
 mod validate;
 
@@ -139,6 +140,9 @@ enum Command {
     /// Access tokens for the curation service: create, list, revoke.
     #[command(subcommand)]
     Token(TokenCommand),
+    /// Run the curation service (HTTP API, tus uploads and review pages) over the store. The
+    /// service is the store's writer while it runs: stop it before writing with other commands.
+    Serve(serve::ServeArgs),
     /// Re-check an export folder against its SHA256SUMS.
     Verify {
         dir: PathBuf,
@@ -265,6 +269,19 @@ enum ListCommand {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Command::Serve(args) = &cli.command {
+        let served = serve::prepare(args).and_then(|config| {
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .enable_all()
+                .build()
+                .context("starting the async runtime")?;
+            runtime.block_on(serve::run(&cli.global.store, config))
+        });
+        return served.unwrap_or_else(|error| {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        });
+    }
     progress::init_logging();
     match run(cli) {
         Ok(code) => code,
@@ -317,6 +334,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Verify { dir, json } => release::verify(&dir, json),
         Command::Token(command) => token(store_path, command).await,
         Command::Submit(command) => submit::run(command, jobs).await,
+        Command::Serve(_) => unreachable!("handled with its own runtime"),
         Command::Init => {
             let (store, created) = Store::init(store_path)
                 .await
