@@ -311,6 +311,15 @@ enum UploadError {
     Fatal(anyhow::Error),
 }
 
+impl UploadError {
+    fn context(self, context: String) -> Self {
+        match self {
+            Self::File(error) => Self::File(error.context(context)),
+            Self::Fatal(error) => Self::Fatal(error.context(context)),
+        }
+    }
+}
+
 impl From<anyhow::Error> for UploadError {
     fn from(error: anyhow::Error) -> Self {
         Self::Fatal(error)
@@ -363,26 +372,30 @@ async fn upload_file(
     let mut checksum_resent = false;
     let mut connection_failures = 0;
     let mut conflicts = 0;
-    // An empty file is completed by one empty PATCH.
-    let mut first = true;
-    while target.offset < file.bytes || (first && file.bytes == 0) {
-        first = false;
+    // An empty upload is complete from its creation (tus), so it takes no PATCH.
+    while target.offset < file.bytes {
         let offset = target.offset;
         let length = chunk_bytes.min(file.bytes - offset);
         tokio::task::block_in_place(|| read_chunk(&mut reader, file, offset, length, &mut chunk))?;
         let response = match client.patch(&target.url, offset, &chunk).await {
             Ok(response) => response,
             Err(error) => {
+                let resume = || {
+                    format!(
+                        "uploading {name} (at byte {offset} of {}); run the same command again \
+                         to resume",
+                        file.bytes
+                    )
+                };
                 connection_failures += 1;
                 if connection_failures > CONNECTION_RETRY_DELAYS.len() {
-                    return Err(UploadError::Fatal(error.context(format!(
-                        "uploading {name} (at byte {offset} of {})",
-                        file.bytes
-                    ))));
+                    return Err(UploadError::Fatal(error.context(resume())));
                 }
                 tokio::time::sleep(CONNECTION_RETRY_DELAYS[connection_failures - 1]).await;
                 // The durable offset is the server's: ask for it before sending again.
-                target.resync(client, file, bar, report).await?;
+                if let Err(failure) = target.resync(client, file, bar, report).await {
+                    return Err(failure.context(resume()));
+                }
                 continue;
             }
         };
@@ -403,13 +416,17 @@ async fn upload_file(
                 checksum_resent = false;
                 conflicts = 0;
             }
-            StatusCode::CONFLICT => {
-                // Another offset than ours is durable: continue from the server's.
+            // Another offset than ours is durable, or the server is still finishing a PATCH
+            // of ours (one cut short, say): continue from the server's offset.
+            StatusCode::CONFLICT | StatusCode::LOCKED => {
+                if status == StatusCode::LOCKED {
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
                 conflicts += 1;
                 if conflicts > 3 {
                     let error = api_error(response).await;
                     return Err(UploadError::Fatal(error.context(format!(
-                        "uploading {name}: the server's offset keeps moving"
+                        "uploading {name}: the server keeps refusing the chunk at byte {offset}"
                     ))));
                 }
                 target.resync(client, file, bar, report).await?;

@@ -3,10 +3,10 @@
 //! release what.
 
 use std::fs;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -15,67 +15,13 @@ use curator_testdata::journey::{JourneySpec, write_journey_folder};
 use serde_json::{Value, json};
 use sha2::Digest;
 
+use crate::server::{Server, client, token};
 use crate::support::*;
 
 /// Small chunks, so that the half-megabyte video takes dozens of them.
 const CHUNK: u64 = 16 * 1024;
 /// What one request's line and headers may take, for the byte accounting through the proxy.
 const HEADER_ALLOWANCE: u64 = 600;
-
-/// A `curator serve` on a store, on a port of its own; killed when dropped.
-struct Server {
-    child: Child,
-    url: String,
-    addr: SocketAddr,
-}
-
-impl Server {
-    fn start(store: &Path) -> Self {
-        let mut child = curator(store)
-            .args(["serve", "--addr", "127.0.0.1:0"])
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("curator serve starts");
-        let stdout = child.stdout.take().unwrap();
-        let (sender, receiver) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut lines = BufReader::new(stdout).lines();
-            let _ = sender.send(lines.next());
-            // Keep reading, so that the server never blocks on a full pipe.
-            for _ in lines {}
-        });
-        let first = receiver.recv_timeout(Duration::from_secs(60));
-        let line = match first {
-            Ok(Some(Ok(line))) => line,
-            other => {
-                let _ = child.kill();
-                panic!("curator serve printed no first line: {other:?}")
-            }
-        };
-        let url = line
-            .strip_prefix("listening on ")
-            .unwrap_or_else(|| panic!("unexpected first line of curator serve: {line:?}"))
-            .trim()
-            .to_string();
-        let addr: SocketAddr = url.strip_prefix("http://").unwrap().parse().unwrap();
-        assert!(addr.ip().is_loopback(), "{url}");
-        Self { child, url, addr }
-    }
-
-    /// SIGKILL: no shutdown, no flushing, nothing the server can clean up after.
-    fn kill(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        self.kill();
-    }
-}
 
 /// A TCP proxy on 127.0.0.1 that counts the bytes going to the server and, when given a limit,
 /// forwards exactly that many, then drops every connection and stops accepting.
@@ -195,15 +141,6 @@ fn pump_down(mut from: TcpStream, mut to: TcpStream) {
     let _ = from.shutdown(Shutdown::Both);
 }
 
-/// Creates a token (before the server holds the store's lock) and returns it.
-fn token(store: &Path, role: &str, name: &str) -> String {
-    let output = run_expecting(
-        curator(store).args(["token", "create", "--role", role, "--name", name]),
-        0,
-    );
-    stdout(&output).lines().last().unwrap().trim().to_string()
-}
-
 /// `curator submit KIND DIR --server URL` as the holder of `token`.
 fn submit(kind: &str, dir: &Path, server: &str, token: &str) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_curator"));
@@ -264,13 +201,16 @@ fn blob_path(store: &Path, hex: &str) -> PathBuf {
     store.join("blobs/sha256").join(&hex[..2]).join(&hex[2..])
 }
 
+/// The server's socket address, for a proxy in front of it.
+fn address(server: &Server) -> SocketAddr {
+    let addr: SocketAddr = server.url.strip_prefix("http://").unwrap().parse().unwrap();
+    assert!(addr.ip().is_loopback(), "{}", server.url);
+    addr
+}
+
 /// One call of the JSON API: the status and the body (`null` when empty or not JSON).
 fn api(method: &str, url: &str, token: &str, body: Option<Value>) -> (u16, Value) {
-    let client = reqwest::blocking::Client::builder()
-        .timeout(Duration::from_secs(120))
-        .build()
-        .unwrap();
-    let mut request = client
+    let mut request = client()
         .request(method.parse().unwrap(), url)
         .bearer_auth(token);
     if let Some(body) = body {
@@ -313,11 +253,11 @@ fn a_cut_connection_resumes_from_the_servers_offset_and_roles_hold() {
         .iter()
         .map(|name| fs::metadata(folder.join(name)).unwrap().len())
         .sum();
-    let server = Server::start(&store);
+    let server = Server::start(&store, &[]);
 
     // The connection dies about half-way through the video.
-    let limit = small_files + video_len / 2;
-    let proxy = Proxy::start(server.addr, Some(limit));
+    let limit = video_len / 2;
+    let proxy = Proxy::start(address(&server), Some(limit));
     let chunk = CHUNK.to_string();
     let cut = run(submit("journey", &folder, &proxy.url, &owner).args([
         "--json",
@@ -355,9 +295,10 @@ fn a_cut_connection_resumes_from_the_servers_offset_and_roles_hold() {
         resent < CHUNK + small_files + requests * HEADER_ALLOWANCE,
         "pushed {pushed}, resumed from {from}"
     );
-    assert_eq!(
-        resumed["upload"]["uploaded_bytes"].as_u64(),
-        Some(video_len - from),
+    // The rest of the video, and whichever small file the cut came before.
+    let uploaded = resumed["upload"]["uploaded_bytes"].as_u64().unwrap();
+    assert!(
+        uploaded >= video_len - from && uploaded <= video_len - from + small_files,
         "{resumed}"
     );
     let contribution = &resumed["contribution"];
@@ -419,8 +360,8 @@ fn a_server_killed_mid_upload_is_resumed_after_its_restart() {
     let video = video_journey(&folder, 22, "v07");
     let video_len = fs::metadata(&video).unwrap().len();
 
-    let mut server = Server::start(&store);
-    let proxy = Proxy::start(server.addr, None);
+    let server = Server::start(&store, &[]);
+    let proxy = Proxy::start(address(&server), None);
     let chunk = CHUNK.to_string();
     let mut child = submit("journey", &folder, &proxy.url, &owner)
         .args(["--json", "--chunk-size", &chunk])
@@ -446,7 +387,7 @@ fn a_server_killed_mid_upload_is_resumed_after_its_restart() {
     assert_eq!(first.status.code(), Some(1), "{}", stderr(&first));
     drop(proxy);
 
-    let server = Server::start(&store);
+    let server = Server::start(&store, &[]);
     let report = json_of(&run_expecting(
         submit("journey", &folder, &server.url, &owner).args(["--json", "--chunk-size", &chunk]),
         0,
@@ -502,7 +443,7 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_nothing() {
         "v01/blindfolded/prd002/landscape.jpg",
     ];
     let broken = "v01/sighted/prd002/cut.jpg";
-    let server = Server::start(&store);
+    let server = Server::start(&store, &[]);
 
     let first = run_expecting(&mut submit("queries", &queries, &server.url, &volunteer), 3);
     let text = stdout(&first);
@@ -555,7 +496,12 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_nothing() {
             .unwrap()
             .contains("truncated")
     );
-    assert_eq!(second["accepted"], 0, "{second}");
+    // Only the volunteer's declaration may count as accepted again (it is read anew).
+    for file in second["files"].as_array().unwrap() {
+        if file["verdict"] == "accepted" {
+            assert_eq!(file["path"], "v01/volunteer.toml", "{second}");
+        }
+    }
     assert_eq!(second["upload"]["uploaded_bytes"], 0, "{second}");
     assert_eq!(second["upload"]["files"], 0, "{second}");
     assert_eq!(second["upload"]["skipped"], 5, "{second}");
