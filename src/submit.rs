@@ -9,8 +9,9 @@
 //! short pauses and is then fatal. The service keeps what it acknowledged, so the next run
 //! resumes where this one stopped.
 
+use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -897,11 +898,13 @@ fn print_answer(
             bail!("the server's answer to the contribution is not a JSON object");
         };
         object.insert("upload".into(), serde_json::to_value(report)?);
-        println!("{}", serde_json::to_string(&answer)?);
+        write_stdout(&format!("{}\n", serde_json::to_string(&answer)?))?;
         return Ok(crate::exit_for(!rejected));
     }
+    let mut out = String::new();
     for file in parsed.files.iter().filter(|f| f.verdict == "rejected") {
-        println!(
+        let _ = writeln!(
+            out,
             "rejected {}: {}",
             file.path,
             file.reason.as_deref().unwrap_or("no reason given")
@@ -913,13 +916,15 @@ fn print_answer(
         .filter(|f| f.verdict == "ignored")
         .collect();
     for file in &ignored {
-        println!(
+        let _ = writeln!(
+            out,
             "ignored {}: {}",
             file.path,
             file.reason.as_deref().unwrap_or("not a contribution")
         );
     }
-    println!(
+    let _ = writeln!(
+        out,
         "{files} files: {} accepted, {} duplicate, {} rejected; uploaded {:.1} MB of {:.1} MB, \
          {} already on the server, resumed {} uploads",
         parsed.accepted,
@@ -931,24 +936,43 @@ fn print_answer(
         report.resumed.len()
     );
     match &parsed.contribution {
-        Some(contribution) => println!(
-            "contribution {}: {}",
-            contribution.id,
-            if contribution.state.is_empty() {
-                "state not given"
-            } else {
-                &contribution.state
-            }
-        ),
-        None => println!("no new contribution: the server had every record already"),
+        Some(contribution) => {
+            let _ = writeln!(
+                out,
+                "contribution {}: {}",
+                contribution.id,
+                if contribution.state.is_empty() {
+                    "state not given"
+                } else {
+                    &contribution.state
+                }
+            );
+        }
+        None => out.push_str("no new contribution: the server had every record already\n"),
     }
     for finding in &parsed.findings {
-        println!(
+        let _ = writeln!(
+            out,
             "finding {} {}: {}",
             finding.severity, finding.code, finding.message
         );
     }
+    write_stdout(&out)?;
     Ok(crate::exit_for(!rejected))
+}
+
+/// Writes the results; a closed pipe (`curator submit … | head`) is the reader's choice.
+fn write_stdout(text: &str) -> Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(error) if error.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(error).context("writing the report")
+        }
+        _ => Ok(()),
+    }
 }
 
 #[cfg(test)]
