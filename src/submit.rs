@@ -443,22 +443,27 @@ async fn upload_file(
                 ))));
             }
             _ if status.as_u16() == CHECKSUM_MISMATCH => {
-                let last = offset + length == file.bytes;
                 let error = api_error(response).await;
                 if checksum_resent {
-                    let what = if last {
-                        "the uploaded bytes do not hash to the file's SHA-256 (did the file \
-                         change while it was being submitted?)"
-                    } else {
-                        "a chunk arrived damaged twice"
-                    };
-                    return Err(UploadError::File(
-                        error.context(format!("uploading {name}: {what}")),
-                    ));
+                    return Err(UploadError::File(error.context(format!(
+                        "uploading {name}: the chunk at byte {offset} arrived damaged twice"
+                    ))));
                 }
-                // Damaged on the way: send that chunk once more, from the server's offset.
                 checksum_resent = true;
-                target.resync(client, file, bar, report).await?;
+                // A damaged chunk leaves the upload in place: send it once more, from the
+                // server's offset. The whole content failing its declared SHA-256 (checked
+                // when the last byte arrives) removes the upload instead.
+                match client.head(&target.url, name).await? {
+                    Some(state) if state.offset <= file.bytes => {
+                        target.advance(state.offset, bar, report);
+                    }
+                    _ => {
+                        return Err(UploadError::File(error.context(format!(
+                            "uploading {name}: the bytes sent do not hash to the file's \
+                             SHA-256 (did the file change while it was being submitted?)"
+                        ))));
+                    }
+                }
             }
             _ => {
                 let error = api_error(response).await;
@@ -948,7 +953,7 @@ fn print_answer(
                 }
             );
         }
-        None => out.push_str("no new contribution: the server had every record already\n"),
+        None => out.push_str("no contribution: nothing new to store\n"),
     }
     for finding in &parsed.findings {
         let _ = writeln!(
