@@ -443,6 +443,37 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_nothing() {
         "v01/blindfolded/prd002/landscape.jpg",
     ];
     let broken = "v01/sighted/prd002/cut.jpg";
+
+    // Without a token, or without a server, nothing is tried for long.
+    let unset = run_expecting(
+        submit("queries", &queries, "http://127.0.0.1:9", &volunteer).env_remove("CURATOR_TOKEN"),
+        1,
+    );
+    assert!(
+        stderr(&unset).contains("CURATOR_TOKEN is not set"),
+        "{}",
+        stderr(&unset)
+    );
+    let closed = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap();
+    let started = Instant::now();
+    let nobody = run_expecting(
+        &mut submit("queries", &queries, &format!("http://{closed}"), &volunteer),
+        1,
+    );
+    assert!(
+        stderr(&nobody).contains("cannot reach the server"),
+        "{}",
+        stderr(&nobody)
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(15),
+        "{:?}",
+        started.elapsed()
+    );
+
     let server = Server::start(&store, &[]);
 
     let first = run_expecting(&mut submit("queries", &queries, &server.url, &volunteer), 3);
