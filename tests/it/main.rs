@@ -9,6 +9,7 @@ mod release;
 mod server;
 mod service;
 mod stats;
+mod submit;
 mod support;
 mod token;
 mod validate;
