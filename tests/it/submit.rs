@@ -405,7 +405,7 @@ fn a_server_killed_mid_upload_is_resumed_after_its_restart() {
 }
 
 #[test]
-fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_nothing() {
+fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_only_it() {
     let dir = tempfile::tempdir().unwrap();
     let store = store_with_products(dir.path(), &[1, 2]);
     let volunteer = token(&store, "volunteer", "v01");
@@ -533,8 +533,15 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_nothing() {
             assert_eq!(file["path"], "v01/volunteer.toml", "{second}");
         }
     }
-    assert_eq!(second["upload"]["uploaded_bytes"], 0, "{second}");
-    assert_eq!(second["upload"]["files"], 0, "{second}");
-    assert_eq!(second["upload"]["skipped"], 5, "{second}");
+    // A submission uses up the uploads it names: stored files are blobs now and are skipped;
+    // the rejected photo and the declaration (read into the volunteer's record, not kept as a
+    // blob) left nothing behind, so they go up again.
+    let again: u64 = [broken, "v01/volunteer.toml"]
+        .iter()
+        .map(|p| std::fs::metadata(queries.join(p)).unwrap().len())
+        .sum();
+    assert_eq!(second["upload"]["uploaded_bytes"], again, "{second}");
+    assert_eq!(second["upload"]["files"], 2, "{second}");
+    assert_eq!(second["upload"]["skipped"], 3, "{second}");
     assert_eq!(second["upload"]["resumed"], json!([]), "{second}");
 }
