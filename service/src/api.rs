@@ -492,11 +492,37 @@ async fn submit_tree(
         .filter(|c| c.state == ReviewState::Pending || subjects.len() == 1)
         .collect::<Vec<_>>();
     let contributions = newest_per_subject(contributions);
+    let findings = short_findings(state, kind, files, &subjects).await?;
     Ok(Outcome {
         files: verdicts,
         contributions,
-        findings: Vec::new(),
+        findings,
     })
+}
+
+/// The SHORT checks of `validate short`, run over the store with the submission in it: the
+/// findings about the submitted files (and, for model views, about their products' grids).
+async fn short_findings(
+    state: &AppState,
+    kind: ContributionKind,
+    files: &[(String, Sha256)],
+    subjects: &BTreeSet<String>,
+) -> ApiResult<Vec<Value>> {
+    let report =
+        curator_validate::short::run(state.store(), &state.config().short_config(), 2).await?;
+    let paths: HashSet<&str> = files.iter().map(|(p, _)| p.as_str()).collect();
+    Ok(report
+        .findings
+        .iter()
+        .filter(|f| match f.path.as_deref() {
+            Some(path) => paths.contains(path),
+            None => {
+                kind == ContributionKind::ModelViews
+                    && f.product_id.as_ref().is_some_and(|p| subjects.contains(p))
+            }
+        })
+        .map(|f| serde_json::to_value(f).unwrap_or(Value::Null))
+        .collect())
 }
 
 /// The newest contribution of each subject (a subject has at most one pending one).

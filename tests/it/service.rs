@@ -327,6 +327,30 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     assert_eq!(body["accepted"], 1, "{body}");
     assert_eq!(body["contribution"]["kind"], "queries");
     assert_eq!(body["contribution"]["state"], "pending");
+    // The SHORT checks run on what was submitted: a still below the published resolutions is
+    // stored, with the finding that says so.
+    let tiny = curator_testdata::jpeg_with_exif(64, 48, 10, 80, None);
+    let tiny_sha = hex(&tiny);
+    let url = create_upload(&http, &server, &volunteer, tiny.len(), &tiny_sha);
+    let response = patch(&http, &url, &volunteer, 0, &tiny, Some(&tiny));
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    let body: Value = http
+        .post(&contributions)
+        .bearer_auth(&volunteer)
+        .json(&submission("v01/sighted/prd002/tiny.jpg", &tiny_sha))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(body["files"][0]["verdict"], "accepted", "{body}");
+    let codes: Vec<&str> = body["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["path"] == "v01/sighted/prd002/tiny.jpg")
+        .map(|f| f["code"].as_str().unwrap())
+        .collect();
+    assert!(codes.contains(&"query-resolution-out-of-range"), "{body}");
     // Once stored, the upload is consumed and the content is reported present.
     assert_eq!(std::fs::read_dir(store.join("uploads")).unwrap().count(), 0);
     let response = http
