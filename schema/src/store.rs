@@ -52,7 +52,9 @@ pub enum StoreError {
         found: i64,
         supported: i64,
     },
-    #[error("store at {path} is in use by another curator process that is writing to it")]
+    #[error(
+        "store at {path} is in use by another curator process that is writing to it (an ingest, a release, or `curator serve`, which writes for as long as it runs: send changes through its API, or stop it first)"
+    )]
     Locked { path: PathBuf },
     #[error("{action} {path}: {source}")]
     Io {
