@@ -176,8 +176,17 @@ async fn timeout_as_json(response: axum::response::Response) -> axum::response::
     response
 }
 
-async fn not_found() -> ApiError {
-    ApiError::not_found("not-found", "no such page or endpoint")
+/// Unknown addresses: an HTML page for a browser, the JSON error for everyone else.
+async fn not_found(headers: axum::http::HeaderMap) -> axum::response::Response {
+    let wants_html = headers
+        .get(axum::http::header::ACCEPT)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|accept| accept.contains("text/html"));
+    if wants_html {
+        pages::not_found_page()
+    } else {
+        ApiError::not_found("not-found", "no such page or endpoint").into_response()
+    }
 }
 
 /// Liveness: the process answers.

@@ -306,6 +306,13 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     expect_error(response, 404, "release-not-found", &store);
     let response = http.get(format!("{}/nowhere", server.url)).send().unwrap();
     expect_error(response, 404, "not-found", &store);
+    let response = http
+        .get(format!("{}/nowhere", server.url))
+        .header("Accept", "text/html,application/xhtml+xml")
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+    assert!(response.text().unwrap().contains("<h1>Not found</h1>"));
 
     // The client abandons its half upload (tus termination); nothing is left.
     let response = tus(http.delete(&url), &volunteer).send().unwrap();

@@ -43,6 +43,16 @@ pub fn router() -> Router<AppState> {
         .route("/review/{id}/decide", post(review::decide))
 }
 
+/// The answer to an address that is neither a page nor an endpoint, for a browser.
+pub(crate) fn not_found_page() -> Response {
+    PageError::new(
+        StatusCode::NOT_FOUND,
+        "Not found",
+        "There is no page at this address.",
+    )
+    .into_response()
+}
+
 /// A page that could not be shown, answered as an HTML page with the right status.
 #[derive(Debug, Clone)]
 struct PageError {
