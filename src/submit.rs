@@ -97,6 +97,14 @@ pub async fn run(command: SubmitCommand, jobs: usize) -> Result<ExitCode> {
             )
         })?;
     let client = Client::new(&options.server, token.trim().to_string())?;
+    // The token is checked before any file is read: a bad token or a role that may not
+    // submit this kind stops here, not after the uploads.
+    let (name, role) = client.whoami().await?;
+    if kind == "model_views" && role != "maintainer" {
+        bail!(
+            "the token {name:?} is a {role}'s; model views are studio work that only a maintainer submits"
+        );
+    }
 
     let files = tokio::task::block_in_place(|| walk(&root))?;
     if files.is_empty() {
@@ -773,6 +781,21 @@ impl Client {
     }
 
     /// Creates the contribution from every file's path and hash; returns the server's answer.
+    /// The token's name and role (`GET /api/v1/me`).
+    async fn whoami(&self) -> Result<(String, String)> {
+        let url = self.api("api/v1/me")?;
+        let response = self.send(|| self.request(Method::GET, &url), true).await?;
+        if !response.status().is_success() {
+            return Err(api_error(response).await.context("checking the token"));
+        }
+        let me: Value = response
+            .json()
+            .await
+            .context("reading the server's answer about the token")?;
+        let field = |key: &str| me[key].as_str().unwrap_or_default().to_string();
+        Ok((field("name"), field("role")))
+    }
+
     async fn create_contribution(&self, kind: &str, files: &[LocalFile]) -> Result<Value> {
         let url = self.api("api/v1/contributions")?;
         let listed: Vec<Value> = files

@@ -31,6 +31,7 @@ pub const MAX_FILES: usize = 100_000;
 pub fn router() -> Router<AppState> {
     Router::new()
         .route("/api/v1/openapi.json", get(openapi))
+        .route("/api/v1/me", get(me))
         .route("/api/v1/blobs/missing", post(missing))
         .route(
             "/api/v1/contributions",
@@ -50,6 +51,12 @@ pub fn router() -> Router<AppState> {
 
 async fn openapi() -> Json<Value> {
     Json(crate::openapi::document())
+}
+
+/// `GET /api/v1/me`: who the token is, so a client can stop before uploading what its role
+/// may not submit.
+async fn me(caller: Caller) -> Json<Value> {
+    Json(json!({"name": caller.0.name, "role": caller.0.role}))
 }
 
 fn json_body<T>(body: Result<Json<T>, JsonRejection>) -> ApiResult<T> {

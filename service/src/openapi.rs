@@ -133,6 +133,10 @@ pub fn document() -> Value {
                 "responses": {"200": {"description": "ready"}, "503": {"description": "not ready"}}}},
             "/api/v1/openapi.json": {"get": {"summary": "This document", "security": [],
                 "responses": {"200": {"description": "OpenAPI 3.1"}}}},
+            "/api/v1/me": {"get": {"summary": "Who the token is: its name (a volunteer's pseudonym) and role",
+                "responses": {"200": json_response("the caller", json!({"type": "object",
+                    "properties": {"name": {"type": "string"}, "role": {"enum": ["volunteer", "maintainer"]}}})),
+                    "401": unauthorized.clone()}}},
             "/api/v1/blobs/missing": {"post": {
                 "summary": "Which contents the server lacks (and unfinished uploads of them to resume)",
                 "requestBody": json_body(json!({"type": "object", "required": ["sha256"],

@@ -476,6 +476,14 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_only_it() {
 
     let server = Server::start(&store, &[]);
 
+    // A volunteer's token may not submit model views: refused before anything is read or sent.
+    let models = run_expecting(&mut submit("models", &queries, &server.url, &volunteer), 1);
+    assert!(
+        stderr(&models).contains("only a maintainer submits"),
+        "{}",
+        stderr(&models)
+    );
+
     let first = run_expecting(&mut submit("queries", &queries, &server.url, &volunteer), 3);
     let text = stdout(&first);
     let line = text
