@@ -909,6 +909,8 @@ struct Finding {
     code: String,
     severity: String,
     message: String,
+    /// The submitted file it is about, when it is about one.
+    path: Option<String>,
 }
 
 fn print_answer(
@@ -979,9 +981,14 @@ fn print_answer(
         None => out.push_str("no contribution: nothing new to store\n"),
     }
     for finding in &parsed.findings {
+        let about = finding
+            .path
+            .as_deref()
+            .map(|p| format!(" {p}"))
+            .unwrap_or_default();
         let _ = writeln!(
             out,
-            "finding {} {}: {}",
+            "finding {} {}{about}: {}",
             finding.severity, finding.code, finding.message
         );
     }
