@@ -342,7 +342,7 @@ async fn submit(
         }
     }
 
-    let _guard = state.ingest_guard().await;
+    let guard = state.ingest_guard().await;
     let store = state.store();
     let scratch = tempfile::Builder::new()
         .prefix("submission-")
@@ -358,10 +358,18 @@ async fn submit(
             .map_err(ApiError::internal)?;
     }
     let outcome = match kind {
-        ContributionKind::Journey => submit_journey(&state, &root, &files).await?,
-        _ => submit_tree(&state, kind, &root, &files).await?,
+        ContributionKind::Journey => submit_journey(&state, &root, &files).await,
+        _ => submit_tree(&state, kind, &root, &files).await,
     };
+    state.records_changed();
+    drop(guard);
+    let mut outcome = outcome?;
     drop(scratch);
+    if kind != ContributionKind::Journey {
+        // The checks run with the store's records as they are now, the submission's included
+        // (outside the ingest lock: the snapshot takes it for its analysis).
+        outcome.findings = short_findings(&state, kind, &files, &outcome.subjects).await?;
+    }
     // The uploads named are used up: what was stored is a blob now, and what was rejected
     // leaves nothing behind (sending it again means uploading it again).
     let named: Vec<Sha256> = files.iter().map(|(_, sha)| *sha).collect();
@@ -413,6 +421,8 @@ struct Outcome {
     files: Vec<FileVerdict>,
     contributions: Vec<Contribution>,
     findings: Vec<Value>,
+    /// The volunteers or products the stored files are of.
+    subjects: BTreeSet<String>,
 }
 
 async fn submit_tree(
@@ -499,11 +509,11 @@ async fn submit_tree(
         .filter(|c| c.state == ReviewState::Pending || subjects.len() == 1)
         .collect::<Vec<_>>();
     let contributions = newest_per_subject(contributions);
-    let findings = short_findings(state, kind, files, &subjects).await?;
     Ok(Outcome {
         files: verdicts,
         contributions,
-        findings,
+        findings: Vec::new(),
+        subjects,
     })
 }
 
@@ -515,8 +525,8 @@ async fn short_findings(
     files: &[(String, Sha256)],
     subjects: &BTreeSet<String>,
 ) -> ApiResult<Vec<Value>> {
-    let report =
-        curator_validate::short::run(state.store(), &state.config().short_config(), 2).await?;
+    let snapshot = state.short_snapshot().await?;
+    let report = &snapshot.report;
     let paths: HashSet<&str> = files.iter().map(|(p, _)| p.as_str()).collect();
     Ok(report
         .findings
@@ -572,6 +582,7 @@ async fn submit_journey(
                 files: all("rejected", Some(reason)),
                 contributions: Vec::new(),
                 findings: Vec::new(),
+                subjects: BTreeSet::new(),
             });
         }
     };
@@ -633,6 +644,7 @@ async fn submit_journey(
         files,
         contributions,
         findings,
+        subjects: BTreeSet::new(),
     })
 }
 

@@ -51,6 +51,18 @@ struct Inner {
     uploads: uploads::Uploads,
     /// Contributions are ingested one at a time: the store has one writer.
     ingest: tokio::sync::Mutex<()>,
+    /// Bumped whenever records are added. The service is the store's only writer while it
+    /// runs, so an unchanged generation means unchanged records.
+    generation: AtomicU64,
+    /// The last SHORT checks, with the generation they saw.
+    short: tokio::sync::Mutex<Option<(u64, Arc<ShortSnapshot>)>>,
+}
+
+/// The SHORT checks over the whole store, with the records they looked at.
+#[derive(Debug)]
+pub struct ShortSnapshot {
+    pub report: curator_validate::short::ShortReport,
+    pub inventory: curator_validate::short::ShortInventory,
 }
 
 impl AppState {
@@ -70,6 +82,8 @@ impl AppState {
                 config,
                 uploads,
                 ingest: tokio::sync::Mutex::new(()),
+                generation: AtomicU64::new(0),
+                short: tokio::sync::Mutex::new(None),
             }),
         })
     }
@@ -95,6 +109,49 @@ impl AppState {
     /// Held while a contribution is ingested.
     pub async fn ingest_guard(&self) -> tokio::sync::MutexGuard<'_, ()> {
         self.inner.ingest.lock().await
+    }
+
+    /// Records were added: the next SHORT snapshot is computed anew.
+    pub fn records_changed(&self) {
+        self.inner.generation.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// The SHORT checks over the whole store (what `validate short` reports), computed again
+    /// only when records were added since the last time: the analysis of new blobs runs through
+    /// the writing store under the ingest lock, the checks on a blocking thread.
+    pub async fn short_snapshot(&self) -> Result<Arc<ShortSnapshot>, StoreError> {
+        use curator_validate::short;
+        let mut cached = self.inner.short.lock().await;
+        let generation = self.inner.generation.load(Ordering::SeqCst);
+        if let Some((seen, snapshot)) = cached.as_ref()
+            && *seen == generation
+        {
+            return Ok(Arc::clone(snapshot));
+        }
+        let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
+        {
+            let _guard = self.ingest_guard().await;
+            let run = short::analyse::analyse_pending(self.store(), jobs).await?;
+            for (sha, reason) in &run.failed_to_read {
+                tracing::warn!(%sha, reason, "a stored blob could not be read");
+            }
+        }
+        let inventory = short::inventory(self.reader()).await?;
+        let analyses = self.reader().analyses().await?;
+        let config = self.config().short_config();
+        let snapshot = tokio::task::spawn_blocking(move || ShortSnapshot {
+            report: short::checks::check_short(&inventory, &analyses, &config),
+            inventory,
+        })
+        .await
+        .map_err(|error| StoreError::Io {
+            action: "checking the SHORT records of",
+            path: self.store().root().to_path_buf(),
+            source: std::io::Error::other(error),
+        })?;
+        let snapshot = Arc::new(snapshot);
+        *cached = Some((generation, Arc::clone(&snapshot)));
+        Ok(snapshot)
     }
 }
 

@@ -4,46 +4,24 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Seek;
+use std::sync::Arc;
 
 use axum::body::Body;
 use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::IntoResponse;
 use curator_schema::{AssetRecord, AssetRole, Elevation, Sha256};
-use curator_validate::short::{self, CellState, Finding, ShortInventory, ShortReport};
+use curator_validate::short::{self, CellState, Finding, ShortReport};
 use maud::{Markup, html};
 
 use super::layout::{self, Nav};
 use super::{MaintainerViewer, PageError, PageResult};
-use crate::AppState;
+use crate::{AppState, ShortSnapshot};
 
-/// The SHORT checks over the whole store, with the records they looked at.
-pub(super) struct ShortView {
-    pub report: ShortReport,
-    pub inventory: ShortInventory,
-}
-
-/// Analyses the blobs that have no current analysis yet (through the writing store, one
-/// analysis at a time with ingests), then runs the SHORT checks over what the store holds.
-pub(super) async fn short_view(state: &AppState) -> Result<ShortView, PageError> {
-    let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
-    {
-        let _guard = state.ingest_guard().await;
-        let run = short::analyse::analyse_pending(state.store(), jobs).await?;
-        for (sha, reason) in &run.failed_to_read {
-            tracing::warn!(%sha, reason, "a stored blob could not be read");
-        }
-    }
-    let inventory = short::inventory(state.reader()).await?;
-    let analyses = state.reader().analyses().await?;
-    let config = state.config().short_config();
-    let (report, inventory) = tokio::task::spawn_blocking(move || {
-        let report = short::checks::check_short(&inventory, &analyses, &config);
-        (report, inventory)
-    })
-    .await
-    .map_err(PageError::internal)?;
-    Ok(ShortView { report, inventory })
+/// The SHORT checks over the whole store, with the records they looked at (computed again
+/// only after records were added).
+pub(super) async fn short_view(state: &AppState) -> Result<Arc<ShortSnapshot>, PageError> {
+    Ok(state.short_snapshot().await?)
 }
 
 /// A cell's state in words.
@@ -259,7 +237,8 @@ pub(super) async fn page(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
 ) -> PageResult {
-    let ShortView { report, inventory } = short_view(&state).await?;
+    let view = short_view(&state).await?;
+    let (report, inventory) = (&view.report, &view.inventory);
     let names: HashMap<String, &str> = inventory
         .products
         .iter()
@@ -272,7 +251,7 @@ pub(super) async fn page(
             by_product.entry(product).or_default().push(finding);
         }
     }
-    let counts = state_counts(&report);
+    let counts = state_counts(report);
     let body = html! {
         h2 { "Summary" }
         p {
@@ -284,7 +263,7 @@ pub(super) async fn page(
             "."
         }
         p {
-            img.plot src="/coverage.svg" alt=(picture_alt(&report));
+            img.plot src="/coverage.svg" alt=(picture_alt(report));
         }
         @if !report.coverage.is_empty() {
             table {
