@@ -930,7 +930,9 @@ async fn download_export(
     let cache = state.store().root().join("exports-cache");
     let tar_path = cache.join(format!("{folder}.tar"));
     if !tar_path.is_file() {
-        let _guard = state.ingest_guard().await;
+        // Exports read only the release's manifest and blobs, which never change: no need to
+        // wait for ingests, only for another download building the same file.
+        let _guard = state.export_guard().await;
         if !tar_path.is_file() {
             let blobs = state.store().blobs().clone();
             let cache = cache.clone();

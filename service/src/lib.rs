@@ -51,6 +51,8 @@ struct Inner {
     uploads: uploads::Uploads,
     /// Contributions are ingested one at a time: the store has one writer.
     ingest: tokio::sync::Mutex<()>,
+    /// Exports for download are built one at a time (each only once).
+    exports: tokio::sync::Mutex<()>,
     /// Bumped whenever records are added. The service is the store's only writer while it
     /// runs, so an unchanged generation means unchanged records.
     generation: AtomicU64,
@@ -82,6 +84,7 @@ impl AppState {
                 config,
                 uploads,
                 ingest: tokio::sync::Mutex::new(()),
+                exports: tokio::sync::Mutex::new(()),
                 generation: AtomicU64::new(0),
                 short: tokio::sync::Mutex::new(None),
             }),
@@ -109,6 +112,11 @@ impl AppState {
     /// Held while a contribution is ingested.
     pub async fn ingest_guard(&self) -> tokio::sync::MutexGuard<'_, ()> {
         self.inner.ingest.lock().await
+    }
+
+    /// Held while an export is built for download.
+    pub async fn export_guard(&self) -> tokio::sync::MutexGuard<'_, ()> {
+        self.inner.exports.lock().await
     }
 
     /// Records were added: the next SHORT snapshot is computed anew.
