@@ -266,16 +266,19 @@ async fn upload_missing(
     hashes.dedup();
     let missing = client.missing(&hashes).await?;
 
+    let missing: std::collections::HashMap<Sha256, Option<String>> =
+        missing.into_iter().map(|m| (m.sha256, m.upload)).collect();
     let mut report = UploadReport::default();
     let mut to_send: Vec<(&LocalFile, Option<String>)> = Vec::new();
+    let mut queued = std::collections::HashSet::new();
     for file in files {
-        match missing.iter().find(|m| m.sha256 == file.sha256) {
+        match missing.get(&file.sha256) {
             None => report.skipped += 1,
-            Some(blob) => {
+            Some(upload) => {
                 report.files += 1;
                 // Files with the same bytes share one upload.
-                if !to_send.iter().any(|(f, _)| f.sha256 == file.sha256) {
-                    to_send.push((file, blob.upload.clone()));
+                if queued.insert(file.sha256) {
+                    to_send.push((file, upload.clone()));
                 }
             }
         }

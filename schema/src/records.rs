@@ -364,6 +364,7 @@ impl Store {
     ) -> Result<std::collections::HashSet<(String, Sha256)>, StoreError> {
         let mut found = std::collections::HashSet::new();
         for chunk in files.chunks(ROWS_PER_STATEMENT * 4) {
+            let wanted: std::collections::HashSet<&(String, Sha256)> = chunk.iter().collect();
             let mut query = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
                 "SELECT source_path, sha256 FROM assets WHERE source_path IN (",
             );
@@ -380,10 +381,11 @@ impl Store {
             for row in rows {
                 let path: String = row.get("source_path");
                 let sha: String = row.get("sha256");
-                if let Ok(sha) = sha.parse::<Sha256>()
-                    && chunk.iter().any(|(p, s)| *p == path && *s == sha)
-                {
-                    found.insert((path, sha));
+                if let Ok(sha) = sha.parse::<Sha256>() {
+                    let pair = (path, sha);
+                    if wanted.contains(&pair) {
+                        found.insert(pair);
+                    }
                 }
             }
         }

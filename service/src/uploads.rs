@@ -67,6 +67,67 @@ struct Entry {
     busy: Arc<tokio::sync::Mutex<()>>,
 }
 
+/// The uploads by id, and by owner and content (declared or hashed) for the lookups of
+/// submissions and resumption.
+#[derive(Debug, Default)]
+struct Table {
+    by_id: HashMap<String, Entry>,
+    by_content: HashMap<(String, Sha256), Vec<String>>,
+}
+
+impl Table {
+    fn keys_of(entry: &Entry) -> impl Iterator<Item = (String, Sha256)> + '_ {
+        let declared = entry.info.declared;
+        let complete = entry.complete.filter(|sha| Some(*sha) != declared);
+        declared
+            .into_iter()
+            .chain(complete)
+            .map(|sha| (entry.info.owner.clone(), sha))
+    }
+
+    fn insert(&mut self, entry: Entry) {
+        for key in Self::keys_of(&entry) {
+            self.by_content
+                .entry(key)
+                .or_default()
+                .push(entry.info.id.clone());
+        }
+        self.by_id.insert(entry.info.id.clone(), entry);
+    }
+
+    fn remove(&mut self, id: &str) {
+        let Some(entry) = self.by_id.remove(id) else {
+            return;
+        };
+        for key in Self::keys_of(&entry) {
+            if let Some(ids) = self.by_content.get_mut(&key) {
+                ids.retain(|other| other != id);
+                if ids.is_empty() {
+                    self.by_content.remove(&key);
+                }
+            }
+        }
+    }
+
+    fn set_complete(&mut self, id: &str, sha256: Sha256) {
+        if let Some(mut entry) = self.by_id.get(id).cloned() {
+            self.remove(id);
+            entry.complete = Some(sha256);
+            self.insert(entry);
+        }
+    }
+
+    /// `owner`'s uploads declared as, or hashed to, `sha256`.
+    fn with_content(&self, owner: &str, sha256: &Sha256) -> Vec<&Entry> {
+        self.by_content
+            .get(&(owner.to_string(), *sha256))
+            .into_iter()
+            .flatten()
+            .filter_map(|id| self.by_id.get(id))
+            .collect()
+    }
+}
+
 /// An unfinished upload a client may resume.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Resumable {
@@ -81,7 +142,7 @@ pub struct Uploads {
     max_upload_bytes: u64,
     max_concurrent: usize,
     expiry: Duration,
-    entries: Mutex<HashMap<String, Entry>>,
+    entries: Mutex<Table>,
     in_flight: Mutex<HashMap<String, usize>>,
 }
 
@@ -145,7 +206,7 @@ impl Uploads {
     pub fn open(root: &Path, config: &ServiceConfig) -> io::Result<Self> {
         let dir = root.join("uploads");
         fs::create_dir_all(&dir)?;
-        let mut entries = HashMap::new();
+        let mut entries = Table::default();
         for item in fs::read_dir(&dir)? {
             let item = item?;
             let path = item.path();
@@ -175,16 +236,14 @@ impl Uploads {
                 .and_then(|text| text.trim().parse().ok());
             // Bytes written by a PATCH that was never answered are kept: the client asks for
             // the offset (HEAD) before it goes on, and the whole content is hashed at the end.
-            entries.insert(
-                info.id.clone(),
-                Entry {
-                    info,
-                    complete,
-                    busy: Arc::default(),
-                },
-            );
+            entries.insert(Entry {
+                info,
+                complete,
+                busy: Arc::default(),
+            });
         }
         let whole: Vec<String> = entries
+            .by_id
             .values()
             .filter(|e| {
                 e.complete.is_none()
@@ -215,7 +274,7 @@ impl Uploads {
         tempfile::NamedTempFile::with_prefix_in(".ready-", &self.dir).is_ok()
     }
 
-    fn entries(&self) -> std::sync::MutexGuard<'_, HashMap<String, Entry>> {
+    fn entries(&self) -> std::sync::MutexGuard<'_, Table> {
         self.entries.lock().unwrap_or_else(|e| e.into_inner())
     }
 
@@ -230,7 +289,7 @@ impl Uploads {
     /// The upload `id` if `owner` may see it.
     fn entry(&self, owner: &str, id: &str) -> Result<Entry, ApiError> {
         let entries = self.entries();
-        match entries.get(id) {
+        match entries.by_id.get(id) {
             Some(entry) if entry.info.owner == owner => Ok(entry.clone()),
             _ => Err(ApiError::not_found(
                 "upload-not-found",
@@ -265,8 +324,9 @@ impl Uploads {
     pub fn complete_file(&self, owner: &str, sha256: &Sha256) -> Option<PathBuf> {
         let entries = self.entries();
         entries
-            .values()
-            .find(|e| e.info.owner == owner && e.complete.as_ref() == Some(sha256))
+            .with_content(owner, sha256)
+            .into_iter()
+            .find(|e| e.complete.as_ref() == Some(sha256))
             .map(|e| self.data_path(&e.info.id))
     }
 
@@ -274,12 +334,9 @@ impl Uploads {
     pub fn resumable(&self, owner: &str, sha256: &Sha256) -> Option<Resumable> {
         let candidates: Vec<String> = self
             .entries()
-            .values()
-            .filter(|e| {
-                e.info.owner == owner
-                    && e.complete.is_none()
-                    && e.info.declared.as_ref() == Some(sha256)
-            })
+            .with_content(owner, sha256)
+            .into_iter()
+            .filter(|e| e.complete.is_none() && e.info.declared.as_ref() == Some(sha256))
             .map(|e| e.info.id.clone())
             .collect();
         // The one furthest along, if several.
@@ -291,23 +348,27 @@ impl Uploads {
 
     /// Whether `owner` has an unfinished upload declared as `sha256`.
     pub fn incomplete_named(&self, owner: &str, sha256: &Sha256) -> bool {
-        self.entries().values().any(|e| {
-            e.info.owner == owner
-                && e.complete.is_none()
-                && e.info.declared.as_ref() == Some(sha256)
-        })
+        self.entries()
+            .with_content(owner, sha256)
+            .into_iter()
+            .any(|e| e.complete.is_none() && e.info.declared.as_ref() == Some(sha256))
     }
 
     /// Removes `owner`'s complete uploads of these contents, once a submission has used them.
     pub fn consume(&self, owner: &str, stored: &[Sha256]) {
-        let ids: Vec<String> = self
-            .entries()
-            .values()
-            .filter(|e| {
-                e.info.owner == owner && e.complete.is_some_and(|sha| stored.contains(&sha))
-            })
-            .map(|e| e.info.id.clone())
-            .collect();
+        let ids: Vec<String> = {
+            let entries = self.entries();
+            stored
+                .iter()
+                .flat_map(|sha| {
+                    entries
+                        .with_content(owner, sha)
+                        .into_iter()
+                        .filter(|e| e.complete.as_ref() == Some(sha))
+                        .map(|e| e.info.id.clone())
+                })
+                .collect()
+        };
         for id in ids {
             self.remove(&id);
         }
@@ -331,7 +392,7 @@ impl Uploads {
         if self.expiry.is_zero() {
             return;
         }
-        let ids: Vec<String> = self.entries().keys().cloned().collect();
+        let ids: Vec<String> = self.entries().by_id.keys().cloned().collect();
         for id in ids {
             let touched = fs::metadata(self.data_path(&id)).and_then(|m| m.modified());
             let old = touched
@@ -355,14 +416,11 @@ impl Uploads {
         fs::write(staging.join("info.json"), bytes)?;
         File::create(staging.join("data"))?;
         fs::rename(&staging, self.dir.join(&info.id))?;
-        self.entries().insert(
-            info.id.clone(),
-            Entry {
-                info,
-                complete: None,
-                busy: Arc::default(),
-            },
-        );
+        self.entries().insert(Entry {
+            info,
+            complete: None,
+            busy: Arc::default(),
+        });
         Ok(())
     }
 
@@ -371,6 +429,7 @@ impl Uploads {
     fn finish(&self, id: &str) -> Result<Sha256, ApiError> {
         let entry = self
             .entries()
+            .by_id
             .get(id)
             .cloned()
             .ok_or_else(|| ApiError::not_found("upload-not-found", "the upload was removed"))?;
@@ -389,9 +448,7 @@ impl Uploads {
             format!("{sha256}\n").as_bytes(),
         )
         .map_err(ApiError::internal)?;
-        if let Some(entry) = self.entries().get_mut(id) {
-            entry.complete = Some(sha256);
-        }
+        self.entries().set_complete(id, sha256);
         tracing::info!(upload = id, %sha256, bytes = entry.info.length, "upload complete");
         Ok(sha256)
     }
@@ -741,6 +798,7 @@ async fn append(
     if entry.complete.is_some()
         || uploads
             .entries()
+            .by_id
             .get(id)
             .is_some_and(|e| e.complete.is_some())
     {
@@ -877,6 +935,45 @@ async fn terminate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn entry(id: &str, owner: &str, declared: Option<Sha256>) -> Entry {
+        Entry {
+            info: Info {
+                id: id.into(),
+                owner: owner.into(),
+                length: 1,
+                filename: None,
+                declared,
+                created_unix_s: 0,
+            },
+            complete: None,
+            busy: Arc::default(),
+        }
+    }
+
+    #[test]
+    fn the_table_finds_uploads_by_owner_and_content() {
+        let a = Sha256::of_bytes(b"a");
+        let b = Sha256::of_bytes(b"b");
+        let mut table = Table::default();
+        table.insert(entry("1", "v01", Some(a)));
+        table.insert(entry("2", "v01", None));
+        table.insert(entry("3", "v02", Some(a)));
+        assert_eq!(table.with_content("v01", &a).len(), 1);
+        assert!(table.with_content("v01", &b).is_empty());
+        // An upload without a declared hash is found by its content once complete.
+        table.set_complete("2", b);
+        assert_eq!(table.with_content("v01", &b)[0].info.id, "2");
+        assert_eq!(table.with_content("v01", &b)[0].complete, Some(b));
+        table.set_complete("1", a);
+        assert_eq!(table.with_content("v01", &a).len(), 1, "indexed once");
+        table.remove("1");
+        table.remove("2");
+        assert!(table.with_content("v01", &a).is_empty());
+        assert!(table.with_content("v01", &b).is_empty());
+        assert_eq!(table.with_content("v02", &a).len(), 1);
+        assert_eq!(table.by_content.len(), 1);
+    }
 
     #[test]
     fn metadata_pairs() {
