@@ -32,6 +32,8 @@ pub fn router() -> Router<AppState> {
     Router::new()
         .route("/api/v1/openapi.json", get(openapi))
         .route("/api/v1/me", get(me))
+        .route("/api/v1/tokens", get(list_tokens).post(create_token))
+        .route("/api/v1/tokens/{name}", axum::routing::delete(revoke_token))
         .route("/api/v1/blobs/missing", post(missing))
         .route(
             "/api/v1/contributions",
@@ -57,6 +59,74 @@ async fn openapi() -> Json<Value> {
 /// may not submit.
 async fn me(caller: Caller) -> Json<Value> {
     Json(json!({"name": caller.0.name, "role": caller.0.role}))
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NewToken {
+    name: String,
+    role: String,
+}
+
+fn token_error(error: curator_schema::TokenError) -> ApiError {
+    use curator_schema::TokenError as E;
+    match error {
+        E::NameTaken(_) => ApiError::conflict("token-name-taken", error.to_string()),
+        E::NotFound(_) => ApiError::not_found("token-not-found", error.to_string()),
+        E::BadName(_) => ApiError::bad_request("invalid-token-name", error.to_string()),
+        E::Random(_) | E::Store(_) => ApiError::internal(error),
+    }
+}
+
+/// `POST /api/v1/tokens` (maintainers): enrols a volunteer (or maintainer) while the service
+/// runs. The token is in this answer only; the store keeps its SHA-256.
+async fn create_token(
+    State(state): State<AppState>,
+    maintainer: Maintainer,
+    body: Result<Json<NewToken>, JsonRejection>,
+) -> ApiResult<Response> {
+    let body = json_body(body)?;
+    let role = curator_schema::Role::parse(&body.role).ok_or_else(|| {
+        ApiError::bad_request(
+            "invalid-role",
+            format!("role {:?}: expected volunteer or maintainer", body.role),
+        )
+    })?;
+    let (token, info) = state
+        .store()
+        .create_token(&body.name, role)
+        .await
+        .map_err(token_error)?;
+    tracing::info!(name = %info.name, role = role.as_str(), by = %maintainer.0.name, "token created");
+    Ok((
+        StatusCode::CREATED,
+        [(header::CACHE_CONTROL, "no-store")],
+        Json(json!({"token": token, "name": info.name, "role": info.role})),
+    )
+        .into_response())
+}
+
+/// `GET /api/v1/tokens` (maintainers): names, roles and states; never a token.
+async fn list_tokens(
+    State(state): State<AppState>,
+    _maintainer: Maintainer,
+) -> ApiResult<Json<Value>> {
+    Ok(Json(json!({"tokens": state.reader().tokens().await?})))
+}
+
+/// `DELETE /api/v1/tokens/{name}` (maintainers): revokes at once.
+async fn revoke_token(
+    State(state): State<AppState>,
+    maintainer: Maintainer,
+    UrlPath(name): UrlPath<String>,
+) -> ApiResult<Json<Value>> {
+    let info = state
+        .store()
+        .revoke_token(&name)
+        .await
+        .map_err(token_error)?;
+    tracing::info!(name = %info.name, by = %maintainer.0.name, "token revoked");
+    Ok(Json(json!({"token": info})))
 }
 
 fn json_body<T>(body: Result<Json<T>, JsonRejection>) -> ApiResult<T> {

@@ -389,6 +389,9 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
         "/api/v1/releases",
         "/api/v1/releases/{name}/diff/{other}",
         "/api/v1/releases/{name}/exports/{benchmark}",
+        "/api/v1/tokens",
+        "/api/v1/tokens/{name}",
+        "/api/v1/me",
     ] {
         assert!(
             document["paths"][path].is_object(),
@@ -597,4 +600,93 @@ fn limits_on_concurrent_uploads_and_request_time_answer_4xx() {
     let response = patch(&http, &url, &volunteer, offset, &photo[offset..], None);
     assert_eq!(response.status(), StatusCode::NO_CONTENT);
     assert_eq!(header(&response, "upload-offset"), photo.len().to_string());
+}
+
+#[test]
+fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let maintainer = token(&store, "maintainer", "boss");
+    let volunteer = token(&store, "volunteer", "v01");
+    let server = Server::start(&store, &[]);
+    let http = client();
+    let tokens = format!("{}/api/v1/tokens", server.url);
+    let response = http
+        .post(&tokens)
+        .bearer_auth(&volunteer)
+        .json(&json!({"name": "v42", "role": "volunteer"}))
+        .send()
+        .unwrap();
+    expect_error(response, 403, "forbidden", &store);
+
+    let response = http
+        .post(&tokens)
+        .bearer_auth(&maintainer)
+        .json(&json!({"name": "v42", "role": "volunteer"}))
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::CREATED);
+    let created: Value = response.json().unwrap();
+    let new = created["token"].as_str().unwrap().to_string();
+    assert!(new.starts_with("cur_"), "{created}");
+    let me: Value = http
+        .get(format!("{}/api/v1/me", server.url))
+        .bearer_auth(&new)
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
+    assert_eq!(me, json!({"name": "v42", "role": "volunteer"}));
+    // The list names tokens but never holds one.
+    let listed = http
+        .get(&tokens)
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
+    assert!(
+        listed.contains("\"v42\"") && !listed.contains("cur_"),
+        "{listed}"
+    );
+    for (body, status, code) in [
+        (
+            json!({"name": "v42", "role": "volunteer"}),
+            409,
+            "token-name-taken",
+        ),
+        (
+            json!({"name": "has space", "role": "volunteer"}),
+            400,
+            "invalid-token-name",
+        ),
+        (json!({"name": "v43", "role": "admin"}), 400, "invalid-role"),
+    ] {
+        let response = http
+            .post(&tokens)
+            .bearer_auth(&maintainer)
+            .json(&body)
+            .send()
+            .unwrap();
+        expect_error(response, status, code, &store);
+    }
+    // Revoked, it stops working at once.
+    let response = http
+        .delete(format!("{tokens}/v42"))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let response = http
+        .get(format!("{}/api/v1/me", server.url))
+        .bearer_auth(&new)
+        .send()
+        .unwrap();
+    expect_error(response, 401, "invalid-token", &store);
+    let response = http
+        .delete(format!("{tokens}/nobody"))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap();
+    expect_error(response, 404, "token-not-found", &store);
 }
