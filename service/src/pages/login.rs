@@ -2,7 +2,7 @@
 
 use axum::Form;
 use axum::extract::{Query, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Redirect, Response};
 use curator_schema::Role;
 use maud::{Markup, html};
@@ -65,6 +65,16 @@ fn login_page(error: Option<&str>, next: Option<&str>, signed_in: Option<&str>) 
     layout::page(None, Nav::None, "Sign in", body)
 }
 
+/// `; Secure` when the browser reached the service over HTTPS through a proxy in front of it
+/// (the service itself speaks plain HTTP), so the cookie never travels unencrypted.
+fn secure_attribute(headers: &HeaderMap) -> &'static str {
+    let https = headers
+        .get("x-forwarded-proto")
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|proto| proto.trim().eq_ignore_ascii_case("https"));
+    if https { "; Secure" } else { "" }
+}
+
 /// `GET /login`: the sign-in form.
 pub(super) async fn form(MaybeViewer(viewer): MaybeViewer, Query(next): Query<Next>) -> Response {
     layout::ok(login_page(
@@ -79,6 +89,7 @@ pub(super) async fn form(MaybeViewer(viewer): MaybeViewer, Query(next): Query<Ne
 pub(super) async fn submit(
     _origin: SameOrigin,
     State(state): State<AppState>,
+    headers: HeaderMap,
     Form(form): Form<LoginForm>,
 ) -> PageResult {
     let token = form.token.trim();
@@ -99,7 +110,10 @@ pub(super) async fn submit(
         Role::Volunteer => "/me",
     });
     // `authenticate` accepts only `cur_` and hex digits, which a cookie may hold as they are.
-    let cookie = format!("{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/");
+    let cookie = format!(
+        "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/{}",
+        secure_attribute(&headers)
+    );
     let cookie = HeaderValue::from_str(&cookie).map_err(super::PageError::internal)?;
     let mut response = Redirect::to(to).into_response();
     response.headers_mut().insert(header::SET_COOKIE, cookie);
@@ -107,11 +121,12 @@ pub(super) async fn submit(
 }
 
 /// `POST /logout`: forgets the session cookie.
-pub(super) async fn logout(_origin: SameOrigin) -> Response {
+pub(super) async fn logout(_origin: SameOrigin, headers: HeaderMap) -> Response {
     let mut response = Redirect::to("/login").into_response();
     let cleared = format!(
         "{SESSION_COOKIE}=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0; \
-         Expires=Thu, 01 Jan 1970 00:00:00 GMT"
+         Expires=Thu, 01 Jan 1970 00:00:00 GMT{}",
+        secure_attribute(&headers)
     );
     if let Ok(cleared) = HeaderValue::from_str(&cleared) {
         response.headers_mut().insert(header::SET_COOKIE, cleared);
@@ -122,6 +137,16 @@ pub(super) async fn logout(_origin: SameOrigin) -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_cookie_is_secure_behind_https() {
+        let mut headers = HeaderMap::new();
+        assert_eq!(secure_attribute(&headers), "");
+        headers.insert("x-forwarded-proto", HeaderValue::from_static("https"));
+        assert_eq!(secure_attribute(&headers), "; Secure");
+        headers.insert("x-forwarded-proto", HeaderValue::from_static("http"));
+        assert_eq!(secure_attribute(&headers), "");
+    }
 
     #[test]
     fn only_local_paths_are_followed() {
