@@ -206,6 +206,23 @@ impl Store {
         Ok(products)
     }
 
+    /// A volunteer's recorded declarations, if any.
+    pub async fn volunteer(&self, name: &str) -> Result<Option<Volunteer>, StoreError> {
+        let row = sqlx::query(
+            "SELECT volunteer, consent, phone_make, phone_model FROM volunteers WHERE volunteer = ?",
+        )
+        .bind(name)
+        .fetch_optional(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(row.map(|row| Volunteer {
+            volunteer: row.get("volunteer"),
+            consent: row.get("consent"),
+            phone_make: row.get("phone_make"),
+            phone_model: row.get("phone_model"),
+        }))
+    }
+
     /// Records or updates a volunteer's declarations.
     pub async fn upsert_volunteer(&self, volunteer: &Volunteer) -> Result<(), StoreError> {
         sqlx::query(

@@ -503,6 +503,21 @@ async fn submit_tree(
 ) -> ApiResult<Outcome> {
     let store = state.store();
     let before = store.existing_records(files).await?;
+    // Declarations already recorded word for word are duplicates too.
+    let mut same_declaration = HashSet::new();
+    if kind == ContributionKind::Queries {
+        for (path, _) in files {
+            let Some(volunteer) = path.strip_suffix("/volunteer.toml") else {
+                continue;
+            };
+            let declared = curator_ingest::layout::read_volunteer_file(volunteer, &root.join(path));
+            if let Ok(declared) = declared
+                && store.volunteer(volunteer).await?.as_ref() == Some(&declared)
+            {
+                same_declaration.insert(path.clone());
+            }
+        }
+    }
     let tree = if kind == ContributionKind::Queries {
         TreeKind::Queries
     } else {
@@ -544,6 +559,11 @@ async fn submit_tree(
             (
                 "ignored",
                 Some("not a contribution file (system clutter)".to_string()),
+            )
+        } else if same_declaration.contains(path) {
+            (
+                "duplicate",
+                Some("the same declarations are already recorded".to_string()),
             )
         } else if kind == ContributionKind::Queries && path.ends_with("/volunteer.toml") {
             ("accepted", None)

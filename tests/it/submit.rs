@@ -535,12 +535,13 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_only_it() {
             .unwrap()
             .contains("truncated")
     );
-    // Only the volunteer's declaration may count as accepted again (it is read anew).
-    for file in second["files"].as_array().unwrap() {
-        if file["verdict"] == "accepted" {
-            assert_eq!(file["path"], "v01/volunteer.toml", "{second}");
-        }
-    }
+    // The unchanged declaration is a duplicate too: nothing is accepted the second time.
+    assert_eq!(
+        verdict("v01/volunteer.toml")["verdict"],
+        "duplicate",
+        "{second}"
+    );
+    assert_eq!(second["accepted"], 0, "{second}");
     // A submission uses up the uploads it names: stored files are blobs now and are skipped;
     // the rejected photo and the declaration (read into the volunteer's record, not kept as a
     // blob) left nothing behind, so they go up again.
