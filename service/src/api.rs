@@ -365,6 +365,9 @@ async fn submit(
         )));
     }
 
+    // From here on one submission at a time: what is located stays there until it is stored
+    // (another submission of the same caller could otherwise use up the same uploads).
+    let guard = state.ingest_guard().await;
     let mut located = Vec::with_capacity(files.len());
     let mut absent = Vec::new();
     let mut incomplete = Vec::new();
@@ -412,7 +415,6 @@ async fn submit(
         }
     }
 
-    let guard = state.ingest_guard().await;
     let store = state.store();
     let scratch = tempfile::Builder::new()
         .prefix("submission-")
