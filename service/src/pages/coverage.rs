@@ -47,15 +47,6 @@ fn state_class(state: CellState) -> &'static str {
     }
 }
 
-const STATES: [CellState; 6] = [
-    CellState::Sound,
-    CellState::Missing,
-    CellState::Duplicate,
-    CellState::BadMask,
-    CellState::WrongSize,
-    CellState::Unsound,
-];
-
 /// The views and masks that claim one cell.
 #[derive(Default)]
 struct CellFiles<'a> {
@@ -91,7 +82,7 @@ fn cell_files(records: &[AssetRecord]) -> HashMap<(String, usize, usize), CellFi
     cells
 }
 
-/// Counts of cell states over every product, in [`STATES`] order.
+/// Counts of cell states over every product, in [`CellState::ALL`] order.
 fn state_counts(report: &ShortReport) -> [usize; 6] {
     let mut counts = [0; 6];
     for state in report
@@ -99,7 +90,7 @@ fn state_counts(report: &ShortReport) -> [usize; 6] {
         .iter()
         .flat_map(|p| p.cells.iter().flatten())
     {
-        if let Some(i) = STATES.iter().position(|s| s == state) {
+        if let Some(i) = CellState::ALL.iter().position(|s| s == state) {
             counts[i] += 1;
         }
     }
@@ -109,7 +100,7 @@ fn state_counts(report: &ShortReport) -> [usize; 6] {
 /// What the coverage picture shows, in words.
 fn picture_alt(report: &ShortReport) -> String {
     let counts = state_counts(report);
-    let cells: Vec<String> = STATES
+    let cells: Vec<String> = CellState::ALL
         .iter()
         .zip(counts)
         .filter(|(_, n)| *n > 0)
@@ -258,7 +249,7 @@ pub(super) async fn page(
             (report.products) " products in the catalogue, " (report.covered)
             " covered (all 36 views sound). "
             "Cells: "
-            (STATES.iter().zip(counts).map(|(s, n)| format!("{n} {}", state_words(*s)))
+            (CellState::ALL.iter().zip(counts).map(|(s, n)| format!("{n} {}", state_words(*s)))
                 .collect::<Vec<_>>().join(", "))
             "."
         }

@@ -102,6 +102,18 @@ pub enum CellState {
     Unsound,
 }
 
+impl CellState {
+    /// Every state, in the order legends list them.
+    pub const ALL: [CellState; 6] = [
+        CellState::Sound,
+        CellState::Missing,
+        CellState::Duplicate,
+        CellState::BadMask,
+        CellState::WrongSize,
+        CellState::Unsound,
+    ];
+}
+
 /// The published training subsets a product can supply.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct Subsets {

@@ -140,15 +140,7 @@ pub fn coverage_svg(report: &ShortReport) -> String {
     }
 
     let legend_y = grid_bottom + 20;
-    let states = [
-        CellState::Sound,
-        CellState::Missing,
-        CellState::Duplicate,
-        CellState::BadMask,
-        CellState::WrongSize,
-        CellState::Unsound,
-    ];
-    for (i, state) in states.into_iter().enumerate() {
+    for (i, state) in CellState::ALL.into_iter().enumerate() {
         let (fill, stroke, name) = style(state);
         let x = MARGIN + i * 100;
         let _ = writeln!(
