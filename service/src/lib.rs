@@ -139,10 +139,7 @@ impl AppState {
         let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
         {
             let _guard = self.ingest_guard().await;
-            let run = short::analyse::analyse_pending(self.store(), jobs).await?;
-            for (sha, reason) in &run.failed_to_read {
-                tracing::warn!(%sha, reason, "a stored blob could not be read");
-            }
+            short::analyse_new(self.store(), jobs).await?;
         }
         let inventory = short::inventory(self.reader()).await?;
         let analyses = self.reader().analyses().await?;

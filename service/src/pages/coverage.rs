@@ -4,7 +4,6 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Seek;
-use std::sync::Arc;
 
 use axum::body::Body;
 use axum::extract::{Path, State};
@@ -16,13 +15,7 @@ use maud::{Markup, html};
 
 use super::layout::{self, Nav};
 use super::{MaintainerViewer, PageError, PageResult};
-use crate::{AppState, ShortSnapshot};
-
-/// The SHORT checks over the whole store, with the records they looked at (computed again
-/// only after records were added).
-pub(super) async fn short_view(state: &AppState) -> Result<Arc<ShortSnapshot>, PageError> {
-    Ok(state.short_snapshot().await?)
-}
+use crate::AppState;
 
 /// A cell's state in words.
 pub(super) fn state_words(state: CellState) -> &'static str {
@@ -228,7 +221,7 @@ pub(super) async fn page(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
 ) -> PageResult {
-    let view = short_view(&state).await?;
+    let view = state.short_snapshot().await?;
     let (report, inventory) = (&view.report, &view.inventory);
     let names: HashMap<String, &str> = inventory
         .products
@@ -311,7 +304,7 @@ pub(super) async fn picture(
     MaintainerViewer(_viewer): MaintainerViewer,
     State(state): State<AppState>,
 ) -> PageResult {
-    let view = short_view(&state).await?;
+    let view = state.short_snapshot().await?;
     Ok(layout::svg(short::picture::coverage_svg(&view.report)))
 }
 

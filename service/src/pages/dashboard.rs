@@ -9,7 +9,6 @@ use curator_schema::{ContributionKind, ReviewState, Role};
 use curator_validate::short::Severity;
 use maud::html;
 
-use super::coverage::short_view;
 use super::layout::{self, Nav, consent_words, kind_words};
 use super::{MaybeViewer, PageResult, Viewer, format_time};
 use crate::AppState;
@@ -46,7 +45,7 @@ pub(super) async fn dashboard(
     releases.sort_by_key(|r| std::cmp::Reverse(r.created_unix_ns));
     releases.truncate(LATEST_RELEASES);
 
-    let short = short_view(&state).await?;
+    let short = state.short_snapshot().await?;
     // code → (severity, count)
     let mut short_codes: BTreeMap<&str, (Severity, usize)> = BTreeMap::new();
     for finding in &short.report.findings {

@@ -165,6 +165,17 @@ pub async fn inventory(store: &Store) -> Result<ShortInventory, StoreError> {
     Ok(ShortInventory { products, records })
 }
 
+/// Analyses the blobs without a current analysis (on `jobs` threads); a blob that cannot be
+/// read is logged (the checks report the record).
+pub async fn analyse_new(store: &Store, jobs: usize) -> Result<(), StoreError> {
+    let run = analyse::analyse_pending(store, jobs).await?;
+    for (sha, reason) in &run.failed_to_read {
+        tracing::warn!(%sha, reason, "a stored blob could not be read");
+    }
+    tracing::debug!(analysed = run.analysed, "pixel analysis");
+    Ok(())
+}
+
 /// Analyses the blobs without a current analysis (on `jobs` threads), then checks everything:
 /// what `curator validate short` and the service's coverage page show.
 pub async fn run(
@@ -172,11 +183,7 @@ pub async fn run(
     config: &ShortConfig,
     jobs: usize,
 ) -> Result<ShortReport, StoreError> {
-    let run = analyse::analyse_pending(store, jobs).await?;
-    for (sha, reason) in &run.failed_to_read {
-        tracing::warn!(%sha, reason, "a stored blob could not be read");
-    }
-    tracing::debug!(analysed = run.analysed, "pixel analysis");
+    analyse_new(store, jobs).await?;
     let inventory = inventory(store).await?;
     let analyses = store.analyses().await?;
     Ok(checks::check_short(&inventory, &analyses, config))
