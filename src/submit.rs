@@ -686,21 +686,47 @@ impl Client {
         }
     }
 
-    async fn missing(&self, hashes: &[Sha256]) -> Result<Vec<MissingBlob>> {
-        let url = self.api("api/v1/blobs/missing")?;
-        let body = json!({ "sha256": hashes });
+    /// A JSON request to the API (`body` sent as JSON when given) and its JSON answer; `what`
+    /// says in an error what was being done ("creating the contribution").
+    async fn call_json<T: serde::de::DeserializeOwned>(
+        &self,
+        method: Method,
+        path: &str,
+        body: Option<&Value>,
+        what: &str,
+    ) -> Result<T> {
+        let url = self.api(path)?;
         let response = self
-            .send(|| self.request(Method::POST, &url).json(&body), true)
+            .send(
+                || {
+                    let request = self.request(method.clone(), &url);
+                    match body {
+                        Some(body) => request.json(body),
+                        None => request,
+                    }
+                },
+                true,
+            )
             .await?;
         if !response.status().is_success() {
-            return Err(api_error(response)
-                .await
-                .context("asking the server which files it lacks"));
+            return Err(api_error(response).await.context(what.to_string()));
         }
-        let answer: MissingAnswer = response
+        response
             .json()
             .await
-            .context("reading the server's list of missing files")?;
+            .with_context(|| format!("reading the server's answer when {what}"))
+    }
+
+    async fn missing(&self, hashes: &[Sha256]) -> Result<Vec<MissingBlob>> {
+        let body = json!({ "sha256": hashes });
+        let answer: MissingAnswer = self
+            .call_json(
+                Method::POST,
+                "api/v1/blobs/missing",
+                Some(&body),
+                "asking the server which files it lacks",
+            )
+            .await?;
         Ok(answer.missing)
     }
 
@@ -783,41 +809,29 @@ impl Client {
         .await
     }
 
-    /// Creates the contribution from every file's path and hash; returns the server's answer.
     /// The token's name and role (`GET /api/v1/me`).
     async fn whoami(&self) -> Result<(String, String)> {
-        let url = self.api("api/v1/me")?;
-        let response = self.send(|| self.request(Method::GET, &url), true).await?;
-        if !response.status().is_success() {
-            return Err(api_error(response).await.context("checking the token"));
-        }
-        let me: Value = response
-            .json()
-            .await
-            .context("reading the server's answer about the token")?;
+        let me: Value = self
+            .call_json(Method::GET, "api/v1/me", None, "checking the token")
+            .await?;
         let field = |key: &str| me[key].as_str().unwrap_or_default().to_string();
         Ok((field("name"), field("role")))
     }
 
+    /// Creates the contribution from every file's path and hash; returns the server's answer.
     async fn create_contribution(&self, kind: &str, files: &[LocalFile]) -> Result<Value> {
-        let url = self.api("api/v1/contributions")?;
         let listed: Vec<Value> = files
             .iter()
             .map(|f| json!({"path": f.relative, "sha256": f.sha256}))
             .collect();
         let body = json!({"kind": kind, "files": listed});
-        let response = self
-            .send(|| self.request(Method::POST, &url).json(&body), true)
-            .await?;
-        if !response.status().is_success() {
-            return Err(api_error(response)
-                .await
-                .context("creating the contribution"));
-        }
-        response
-            .json()
-            .await
-            .context("reading the server's answer to the contribution")
+        self.call_json(
+            Method::POST,
+            "api/v1/contributions",
+            Some(&body),
+            "creating the contribution",
+        )
+        .await
     }
 }
 
