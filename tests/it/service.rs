@@ -82,6 +82,11 @@ fn create_upload(
     format!("{}{}", server.url, header(&response, "location"))
 }
 
+/// POSTs `body` as JSON with `token`.
+fn post_json(http: &Client, url: impl reqwest::IntoUrl, token: &str, body: &Value) -> Response {
+    http.post(url).bearer_auth(token).json(body).send().unwrap()
+}
+
 fn patch(
     http: &Client,
     url: &str,
@@ -204,12 +209,12 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     );
     let submission = |path: &str, sha: &str| json!({"kind": "queries", "files": [{"path": path, "sha256": sha}]});
     let contributions = format!("{}/api/v1/contributions", server.url);
-    let response = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&submission("v01/sighted/prd001/a.jpg", &sha))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &submission("v01/sighted/prd001/a.jpg", &sha),
+    );
     let message = expect_error(response, 422, "upload-incomplete", &store);
     assert!(message.contains("v01/sighted/prd001/a.jpg"), "{message}");
     // A manifest naming content the server does not have: 422 blob-missing.
@@ -233,12 +238,12 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
         .send()
         .unwrap();
     expect_error(response, 400, "invalid-json", &store);
-    let response = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&json!({"kind": "queries", "files": [], "extra": 1}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &json!({"kind": "queries", "files": [], "extra": 1}),
+    );
     expect_error(response, 400, "invalid-json", &store);
     let response = http
         .post(&contributions)
@@ -255,28 +260,23 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
         "v01//sighted/prd001/a.jpg",
         "v01/sighted/prd001/.hidden.jpg",
     ] {
-        let response = http
-            .post(&contributions)
-            .bearer_auth(&volunteer)
-            .json(&submission(path, &sha))
-            .send()
-            .unwrap();
+        let response = post_json(&http, &contributions, &volunteer, &submission(path, &sha));
         expect_error(response, 400, "invalid-path", &store);
     }
     // Another volunteer's folder, model views from a volunteer: 403.
-    let response = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&submission("v02/sighted/prd001/a.jpg", &sha))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &submission("v02/sighted/prd001/a.jpg", &sha),
+    );
     expect_error(response, 403, "forbidden", &store);
-    let response = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&json!({"kind": "model_views", "files": [{"path": "prd001/prd001_e1_r00.jpg", "sha256": sha}]}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &json!({"kind": "model_views", "files": [{"path": "prd001/prd001_e1_r00.jpg", "sha256": sha}]}),
+    );
     expect_error(response, 403, "forbidden", &store);
     // Review and release are a maintainer's.
     let response = http
@@ -285,12 +285,12 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
         .send()
         .unwrap();
     expect_error(response, 403, "forbidden", &store);
-    let response = http
-        .post(format!("{}/api/v1/releases", server.url))
-        .bearer_auth(&volunteer)
-        .json(&json!({"dataset": "short", "version": "1.0.0", "notes": "x"}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        format!("{}/api/v1/releases", server.url),
+        &volunteer,
+        &json!({"dataset": "short", "version": "1.0.0", "notes": "x"}),
+    );
     expect_error(response, 403, "forbidden", &store);
     // Unknown things: 404 with a code.
     let response = http
@@ -323,12 +323,12 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     let url = create_upload(&http, &server, &volunteer, photo.len(), &sha);
     let response = patch(&http, &url, &volunteer, 0, &photo, Some(&photo));
     assert_eq!(response.status(), StatusCode::NO_CONTENT);
-    let response = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&submission("v01/sighted/prd001/a.jpg", &sha))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &submission("v01/sighted/prd001/a.jpg", &sha),
+    );
     assert_eq!(response.status(), StatusCode::CREATED);
     let body: Value = response.json().unwrap();
     assert_eq!(body["accepted"], 1, "{body}");
@@ -341,14 +341,14 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     let url = create_upload(&http, &server, &volunteer, tiny.len(), &tiny_sha);
     let response = patch(&http, &url, &volunteer, 0, &tiny, Some(&tiny));
     assert_eq!(response.status(), StatusCode::NO_CONTENT);
-    let body: Value = http
-        .post(&contributions)
-        .bearer_auth(&volunteer)
-        .json(&submission("v01/sighted/prd002/tiny.jpg", &tiny_sha))
-        .send()
-        .unwrap()
-        .json()
-        .unwrap();
+    let body: Value = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &submission("v01/sighted/prd002/tiny.jpg", &tiny_sha),
+    )
+    .json()
+    .unwrap();
     assert_eq!(body["files"][0]["verdict"], "accepted", "{body}");
     let codes: Vec<&str> = body["findings"]
         .as_array()
@@ -360,12 +360,12 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     assert!(codes.contains(&"query-resolution-out-of-range"), "{body}");
     // Once stored, the upload is consumed and the content is reported present.
     assert_eq!(std::fs::read_dir(store.join("uploads")).unwrap().count(), 0);
-    let response = http
-        .post(format!("{}/api/v1/blobs/missing", server.url))
-        .bearer_auth(&volunteer)
-        .json(&json!({"sha256": [sha, hex(b"absent")]}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        format!("{}/api/v1/blobs/missing", server.url),
+        &volunteer,
+        &json!({"sha256": [sha, hex(b"absent")]}),
+    );
     let body: Value = response.json().unwrap();
     assert_eq!(body["missing"].as_array().unwrap().len(), 1, "{body}");
     assert_eq!(body["missing"][0]["sha256"], hex(b"absent"));
@@ -611,20 +611,20 @@ fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
     let server = Server::start(&store, &[]);
     let http = client();
     let tokens = format!("{}/api/v1/tokens", server.url);
-    let response = http
-        .post(&tokens)
-        .bearer_auth(&volunteer)
-        .json(&json!({"name": "v42", "role": "volunteer"}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &tokens,
+        &volunteer,
+        &json!({"name": "v42", "role": "volunteer"}),
+    );
     expect_error(response, 403, "forbidden", &store);
 
-    let response = http
-        .post(&tokens)
-        .bearer_auth(&maintainer)
-        .json(&json!({"name": "v42", "role": "volunteer"}))
-        .send()
-        .unwrap();
+    let response = post_json(
+        &http,
+        &tokens,
+        &maintainer,
+        &json!({"name": "v42", "role": "volunteer"}),
+    );
     assert_eq!(response.status(), StatusCode::CREATED);
     let created: Value = response.json().unwrap();
     let new = created["token"].as_str().unwrap().to_string();
@@ -662,12 +662,7 @@ fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
         ),
         (json!({"name": "v43", "role": "admin"}), 400, "invalid-role"),
     ] {
-        let response = http
-            .post(&tokens)
-            .bearer_auth(&maintainer)
-            .json(&body)
-            .send()
-            .unwrap();
+        let response = post_json(&http, &tokens, &maintainer, &body);
         expect_error(response, status, code, &store);
     }
     // Revoked, it stops working at once.
