@@ -787,7 +787,8 @@ async fn stats_short(store: &Store, json: bool) -> Result<ExitCode> {
         "{:<6}  {:>9}  {:>8}  {:>8}  {:>9}   (per product, over {} products)",
         "group", "images", "min", "max", "mean", stats.products
     );
-    for group in curator_validate::short_stats::GROUPS.iter().chain(&["all"]) {
+    let names = curator_schema::QueryGroup::ALL.map(|g| g.name());
+    for group in names.iter().chain(&["all"]) {
         let g = &stats.groups[*group];
         println!(
             "{group:<6}  {:>9}  {:>8}  {:>8}  {:>9.2}",
@@ -827,7 +828,7 @@ async fn list_assets(store: &Store, json: bool) -> Result<()> {
             } else {
                 let cell = match (record.elevation_cm, record.rotation_deg, &record.group) {
                     (Some(e), Some(r), _) => format!("{e}cm/{r}°"),
-                    (_, _, Some(group)) => group.clone(),
+                    (_, _, Some(group)) => group.to_string(),
                     _ => "-".into(),
                 };
                 let size = match (record.metadata.width, record.metadata.height) {

@@ -456,7 +456,7 @@ fn print_show(row: &ReleaseRow, m: &Manifest) {
     if let Some(short) = &m.short {
         let mut groups = std::collections::BTreeMap::<&str, usize>::new();
         for q in &short.queries {
-            *groups.entry(q.group.as_str()).or_default() +=
+            *groups.entry(q.group.name()).or_default() +=
                 if q.is_video() { q.frames.len() } else { 1 };
         }
         println!(
@@ -509,7 +509,7 @@ fn print_show(row: &ReleaseRow, m: &Manifest) {
 /// `curator benchmarks`.
 pub fn list_benchmarks() -> ExitCode {
     for b in benchmarks::benchmarks() {
-        println!("{} ({})\n  {}", b.name, b.dataset.as_str(), b.protocol);
+        println!("{} ({})\n  {}", b.name(), b.dataset.as_str(), b.protocol);
     }
     ExitCode::SUCCESS
 }
@@ -591,7 +591,13 @@ pub async fn export_with(store: &Store, request: &ExportRequest<'_>) -> Result<E
         folds,
         split_seed,
         stored: entries,
-    } = prepare_export(store, request.release, request.benchmark, request.seed).await?;
+    } = prepare_export(
+        store,
+        request.release,
+        request.benchmark.parse()?,
+        request.seed,
+    )
+    .await?;
     let benchmark = request.benchmark;
     let missing: Vec<Method> = if request.with_baselines {
         [Method::Random, Method::Appearance]

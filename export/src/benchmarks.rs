@@ -3,85 +3,86 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-use curator_schema::{BlobAnalysis, Sha256};
+use curator_schema::{BenchmarkId, BlobAnalysis, DeviceSlug, FirstRelease, QueryGroup, Sha256};
 use curator_validate::short::analyse::{hamming, thumbnail_difference};
 use curator_validate::short::checks::THUMBNAIL_MAX_DIFFERENCE;
 
 use crate::description::Dataset;
 use crate::manifest::Manifest;
 
-/// The SHORT query groups and the benchmark-name form of each.
-pub const GROUPS: [(&str, &str); 4] = [
-    ("ST-SG", "st-sg"),
-    ("VF-SG", "vf-sg"),
-    ("ST-BF", "st-bf"),
-    ("VF-BF", "vf-bf"),
-];
-
 /// Shares of the queries (by count) that `short-by-volunteer` aims for.
 pub const BY_VOLUNTEER_SHARES: [(&str, f64); 3] =
     [("train", 0.6), ("validation", 0.2), ("test", 0.2)];
 
-/// A benchmark's name, dataset and protocol.
+/// A benchmark's identity, dataset and protocol.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Benchmark {
-    pub name: String,
+    pub id: BenchmarkId,
     pub dataset: Dataset,
     pub protocol: String,
 }
 
-/// Every benchmark curator knows, in a fixed order.
-pub fn benchmarks() -> Vec<Benchmark> {
-    let mut out = vec![
-        Benchmark {
-            name: "rsm-loo".into(),
-            dataset: Dataset::Rsm,
-            protocol: "Leave one journey out (the published RSM protocol): one fold per corridor \
-                       and pass, named like C3-P04; its query split is that journey's frames, its \
-                       database split the frames of the other passes of the same corridor. Only \
-                       frames with a ground-truth position are listed. Nothing learnt may see \
-                       the held-out journey."
-                .into(),
-        },
-        Benchmark {
-            name: "rsm-cross-device".into(),
-            dataset: Dataset::Rsm,
-            protocol: "Cross-device localisation: for each corridor and ordered pair of devices, \
-                       a fold named like C3-db-nexus4-query-glass whose database is every pass \
-                       of the corridor filmed with the first device and whose queries are the \
-                       passes filmed with the second. Only frames with a position are listed."
-                .into(),
-        },
-    ];
-    for (scope, products) in [
-        ("short30", "the 30 SHORT-30 products"),
-        ("short100", "all 100 products (70 of them distractors)"),
-    ] {
-        for (group, lower) in GROUPS {
-            out.push(Benchmark {
-                name: format!("{scope}-{lower}"),
-                dataset: Dataset::Short,
-                protocol: format!(
-                    "SHORT recognition, group {group}: one fold named {group}; its test split is \
-                     every {group} query of the SHORT-30 products, its train split the model \
-                     views of {products}. The columns ts1, ts2 and ts3 mark the published \
-                     training subsets: TS1 all 36 views, TS2 the 18 views every 60° at the three \
-                     elevations, TS3 the 12 rotations at the middle elevation (47 cm)."
-                ),
-            });
+impl Benchmark {
+    /// The benchmark of `id`, with its protocol text.
+    pub fn of(id: BenchmarkId) -> Self {
+        Self {
+            id,
+            dataset: id.dataset(),
+            protocol: protocol(id),
         }
     }
-    out.push(Benchmark {
-        name: "short-by-volunteer".into(),
-        dataset: Dataset::Short,
-        protocol: "SHORT queries of all four groups split into train, validation and test by \
-                   volunteer (about 60/20/20 of the queries), for methods that learn from \
-                   queries: volunteers who share a phone stay together, so no volunteer and no \
-                   phone is on two sides. The split is drawn with a seed; the fold is named \
-                   seed-N."
-            .into(),
-    });
-    out
+
+    /// Its name, as the command line and the documents spell it (`rsm-loo`).
+    pub fn name(&self) -> String {
+        self.id.to_string()
+    }
+}
+
+/// Every benchmark curator knows, in the fixed order of [`BenchmarkId::all`].
+pub fn benchmarks() -> Vec<Benchmark> {
+    BenchmarkId::all().into_iter().map(Benchmark::of).collect()
+}
+
+/// What a benchmark's folds are, for `curator benchmarks`, the card and `benchmark.json`.
+fn protocol(id: BenchmarkId) -> String {
+    match id {
+        BenchmarkId::RsmLoo => {
+            "Leave one journey out (the published RSM protocol): one fold per corridor \
+             and pass, named like C3-P04; its query split is that journey's frames, its \
+             database split the frames of the other passes of the same corridor. Only \
+             frames with a ground-truth position are listed. Nothing learnt may see \
+             the held-out journey."
+                .into()
+        }
+        BenchmarkId::RsmCrossDevice => {
+            "Cross-device localisation: for each corridor and ordered pair of devices, \
+             a fold named like C3-db-nexus4-query-glass whose database is every pass \
+             of the corridor filmed with the first device and whose queries are the \
+             passes filmed with the second. Only frames with a position are listed."
+                .into()
+        }
+        BenchmarkId::ShortGroup { products, group } => {
+            let products = match products {
+                FirstRelease::Short30 => "the 30 SHORT-30 products",
+                FirstRelease::Short100 => "all 100 products (70 of them distractors)",
+            };
+            format!(
+                "SHORT recognition, group {group}: one fold named {group}; its test split is \
+                 every {group} query of the SHORT-30 products, its train split the model \
+                 views of {products}. The columns ts1, ts2 and ts3 mark the published \
+                 training subsets: TS1 all 36 views, TS2 the 18 views every 60° at the three \
+                 elevations, TS3 the 12 rotations at the middle elevation (47 cm)."
+            )
+        }
+        BenchmarkId::ShortByVolunteer => {
+            "SHORT queries of all four groups split into train, validation and test by \
+             volunteer (about 60/20/20 of the queries), for methods that learn from \
+             queries: volunteers who share a phone stay together, so no volunteer and no \
+             phone is on two sides. The split is drawn with a seed; the fold is named \
+             seed-N."
+                .into()
+        }
+    }
 }
 
 /// One of the benchmark's records on one side of a fold.
@@ -107,24 +108,26 @@ pub struct Side {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Fold {
     pub name: String,
+    /// What the fold belongs to beyond itself: its corridor for the RSM benchmarks (every fold
+    /// of a corridor shares the corridor's passes), its query group for the SHORT groups, and
+    /// nothing for the volunteer split.
+    pub group: Option<String>,
     pub sides: Vec<Side>,
 }
 
 /// Why a benchmark's splits cannot be made from a release.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchmarkError {
-    #[error("no benchmark {name:?}; the benchmarks are: {known}")]
-    Unknown { name: String, known: String },
     #[error("{benchmark} is a benchmark of {expected}, and {release} is a {found} release")]
     WrongDataset {
-        benchmark: String,
+        benchmark: BenchmarkId,
         release: String,
         expected: &'static str,
         found: &'static str,
     },
     #[error("{benchmark} has no fold in {release}: {why}")]
     Empty {
-        benchmark: String,
+        benchmark: BenchmarkId,
         release: String,
         why: String,
     },
@@ -133,88 +136,69 @@ pub enum BenchmarkError {
          another side of the same fold; the first: {first}"
     )]
     Duplicates {
-        benchmark: String,
+        benchmark: BenchmarkId,
         count: usize,
         first: String,
         pairs: Vec<String>,
     },
 }
 
-/// Fold-name form of a device: lower case, letters and digits, `-` for anything else.
-pub fn device_slug(device: &str) -> String {
-    let mut slug = String::new();
-    for c in device.trim().chars() {
-        if c.is_ascii_alphanumeric() {
-            slug.push(c.to_ascii_lowercase());
-        } else if !slug.ends_with('-') {
-            slug.push('-');
-        }
-    }
-    let slug = slug.trim_matches('-').to_string();
-    if slug.is_empty() {
-        "unknown".into()
-    } else {
-        slug
-    }
-}
-
-/// The folds of `benchmark` over the release.
-pub fn folds(manifest: &Manifest, benchmark: &str, seed: u64) -> Result<Vec<Fold>, BenchmarkError> {
-    let Some(known) = benchmarks().into_iter().find(|b| b.name == benchmark) else {
-        return Err(BenchmarkError::Unknown {
-            name: benchmark.into(),
-            known: benchmarks()
-                .iter()
-                .map(|b| b.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        });
-    };
-    if known.dataset != manifest.dataset {
-        return Err(BenchmarkError::WrongDataset {
-            benchmark: benchmark.into(),
-            release: manifest.name.clone(),
-            expected: known.dataset.title(),
-            found: manifest.dataset.title(),
-        });
-    }
-    let empty = |why: String| BenchmarkError::Empty {
-        benchmark: benchmark.into(),
-        release: manifest.name.clone(),
-        why,
-    };
-    let folds = match benchmark {
-        "rsm-loo" => rsm_loo(manifest),
-        "rsm-cross-device" => rsm_cross_device(manifest),
-        "short-by-volunteer" => by_volunteer(manifest, seed),
-        name => {
-            let (scope, lower) = name
-                .split_once('-')
-                .expect("SHORT benchmark names have a dash");
-            let group = GROUPS
-                .iter()
-                .find(|(_, l)| *l == lower)
-                .map(|(g, _)| *g)
-                .expect("known group");
-            short_group(manifest, group, scope == "short30")
-        }
-    };
+/// The folds of `benchmark` over the release, ready to export: refused when no fold has
+/// something on every side.
+pub fn folds(
+    manifest: &Manifest,
+    benchmark: BenchmarkId,
+    seed: u64,
+) -> Result<Vec<Fold>, BenchmarkError> {
+    let folds = fold_layout(manifest, benchmark, seed)?;
     if folds
         .iter()
         .all(|f| f.sides.iter().any(|s| s.rows.is_empty()))
     {
-        return Err(empty(match benchmark {
-            "rsm-loo" => "every fold needs a journey with positions and another pass of the same \
-                          corridor"
-                .into(),
-            "rsm-cross-device" => "a fold needs a corridor walked with two devices".into(),
-            "short-by-volunteer" => "the queries of at least three volunteers (or phones) are \
-                                     needed for three sides"
-                .into(),
-            _ => "a fold needs queries of the group and model views of the products".into(),
-        }));
+        return Err(BenchmarkError::Empty {
+            benchmark,
+            release: manifest.name.clone(),
+            why: match benchmark {
+                BenchmarkId::RsmLoo => "every fold needs a journey with positions and another \
+                                        pass of the same corridor"
+                    .into(),
+                BenchmarkId::RsmCrossDevice => {
+                    "a fold needs a corridor walked with two devices".into()
+                }
+                BenchmarkId::ShortByVolunteer => "the queries of at least three volunteers (or \
+                                                  phones) are needed for three sides"
+                    .into(),
+                BenchmarkId::ShortGroup { .. } => {
+                    "a fold needs queries of the group and model views of the products".into()
+                }
+            },
+        });
     }
     Ok(folds)
+}
+
+/// Every fold the protocol of `benchmark` lays out over the release, empty sides included:
+/// what `release diff` compares between two releases, and what [`folds`] checks before an
+/// export.
+pub fn fold_layout(
+    manifest: &Manifest,
+    benchmark: BenchmarkId,
+    seed: u64,
+) -> Result<Vec<Fold>, BenchmarkError> {
+    if benchmark.dataset() != manifest.dataset {
+        return Err(BenchmarkError::WrongDataset {
+            benchmark,
+            release: manifest.name.clone(),
+            expected: benchmark.dataset().title(),
+            found: manifest.dataset.title(),
+        });
+    }
+    Ok(match benchmark {
+        BenchmarkId::RsmLoo => rsm_loo(manifest),
+        BenchmarkId::RsmCrossDevice => rsm_cross_device(manifest),
+        BenchmarkId::ShortByVolunteer => by_volunteer(manifest, seed),
+        BenchmarkId::ShortGroup { products, group } => short_group(manifest, group, products),
+    })
 }
 
 /// Frames with a position, per journey index.
@@ -246,6 +230,7 @@ fn rsm_loo(manifest: &Manifest) -> Vec<Fold> {
             .collect();
         folds.push(Fold {
             name: journey.record_id.clone(),
+            group: Some(journey.corridor.clone()),
             sides: vec![
                 Side {
                     role: "query",
@@ -265,12 +250,12 @@ fn rsm_cross_device(manifest: &Manifest) -> Vec<Fold> {
     let Some(rsm) = &manifest.rsm else {
         return Vec::new();
     };
-    let mut by_corridor: BTreeMap<&str, BTreeMap<String, Vec<usize>>> = BTreeMap::new();
+    let mut by_corridor: BTreeMap<&str, BTreeMap<DeviceSlug, Vec<usize>>> = BTreeMap::new();
     for (j, journey) in rsm.journeys.iter().enumerate() {
         by_corridor
             .entry(journey.corridor.as_str())
             .or_default()
-            .entry(device_slug(&journey.device))
+            .entry(DeviceSlug::of(&journey.device))
             .or_default()
             .push(j);
     }
@@ -289,6 +274,7 @@ fn rsm_cross_device(manifest: &Manifest) -> Vec<Fold> {
                 };
                 folds.push(Fold {
                     name: format!("{corridor}-db-{db_device}-query-{query_device}"),
+                    group: Some((*corridor).to_owned()),
                     sides: vec![
                         Side {
                             role: "query",
@@ -318,32 +304,39 @@ fn query_rows(manifest: &Manifest, q: usize) -> Vec<Row> {
     }
 }
 
-fn short_group(manifest: &Manifest, group: &str, short30_only: bool) -> Vec<Fold> {
+fn short_group(manifest: &Manifest, group: QueryGroup, products: FirstRelease) -> Vec<Fold> {
     let Some(short) = &manifest.short else {
         return Vec::new();
     };
-    let short30: BTreeSet<&str> = short
+    let first_release: HashMap<&str, FirstRelease> = short
         .products
         .iter()
-        .filter(|p| p.first_release == "SHORT-30")
-        .map(|p| p.product_id.as_str())
+        .map(|p| (p.product_id.as_str(), p.first_release))
         .collect();
+    // The test side is always the group's queries of the SHORT-30 products; the product set
+    // decides only which model views are the train side.
+    let in_set = |product: &str, set: FirstRelease| {
+        first_release
+            .get(product)
+            .is_some_and(|first| set.includes(*first))
+    };
     let test: Vec<Row> = short
         .queries
         .iter()
         .enumerate()
-        .filter(|(_, q)| q.group == group && short30.contains(q.product_id.as_str()))
+        .filter(|(_, q)| q.group == group && in_set(&q.product_id, FirstRelease::Short30))
         .flat_map(|(i, _)| query_rows(manifest, i))
         .collect();
     let train: Vec<Row> = short
         .views
         .iter()
         .enumerate()
-        .filter(|(_, v)| !short30_only || short30.contains(v.product_id.as_str()))
+        .filter(|(_, v)| products == FirstRelease::Short100 || in_set(&v.product_id, products))
         .map(|(i, _)| Row::View(i))
         .collect();
     vec![Fold {
-        name: group.into(),
+        name: group.to_string(),
+        group: Some(group.to_string()),
         sides: vec![
             Side {
                 role: "train",
@@ -467,6 +460,7 @@ fn by_volunteer(manifest: &Manifest, seed: u64) -> Vec<Fold> {
     }
     vec![Fold {
         name: format!("seed-{seed}"),
+        group: None,
         sides,
     }]
 }
@@ -509,7 +503,7 @@ pub fn row_record_id(manifest: &Manifest, row: Row) -> String {
 /// look alike, which is what the benchmark measures.
 pub fn check_duplicates_across(
     manifest: &Manifest,
-    benchmark: &str,
+    benchmark: BenchmarkId,
     folds: &[Fold],
     analyses: &HashMap<Sha256, BlobAnalysis>,
 ) -> Result<(), BenchmarkError> {
@@ -544,7 +538,7 @@ pub fn check_duplicates_across(
         return Ok(());
     }
     Err(BenchmarkError::Duplicates {
-        benchmark: benchmark.into(),
+        benchmark,
         count: pairs.len(),
         first: pairs[0].clone(),
         pairs,
@@ -638,17 +632,12 @@ fn perceptual_pairs(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use curator_schema::Condition;
 
     const SEEDED_V01: u64 = 7_297_307_302_103_549_212;
 
-    #[test]
-    fn device_slugs() {
-        assert_eq!(device_slug("nexus4"), "nexus4");
-        assert_eq!(
-            device_slug("Google Glass (Explorer)"),
-            "google-glass-explorer"
-        );
-        assert_eq!(device_slug("  "), "unknown");
+    fn id(name: &str) -> BenchmarkId {
+        name.parse().unwrap()
     }
 
     #[test]
@@ -687,9 +676,9 @@ mod tests {
             record_id: format!("{volunteer}/sighted/prd001/IMG_{n}.jpg"),
             contribution_id: 2,
             product_id: "prd001".into(),
-            group: "ST-SG".into(),
+            group: QueryGroup::StSg,
             volunteer: volunteer.into(),
-            condition: "sighted".into(),
+            condition: Condition::Sighted,
             device_make: None,
             device_model: Some(format!("phone of {volunteer}")),
             sha256: sha(n),
@@ -725,7 +714,7 @@ mod tests {
                     .map(|p| ReleasedProduct {
                         product_id: (*p).into(),
                         name: (*p).into(),
-                        first_release: "SHORT-30".into(),
+                        first_release: FirstRelease::Short30,
                     })
                     .collect(),
                 views: vec![view(1, "prd001"), view(2, "prd002")],
@@ -757,7 +746,7 @@ mod tests {
     #[test]
     fn a_query_that_is_a_views_picture_refuses_the_export() {
         let manifest = short_manifest();
-        let folds = folds(&manifest, "short30-st-sg", 0).unwrap();
+        let folds = folds(&manifest, id("short30-st-sg"), 0).unwrap();
         let far = 0xffff_0000_ffff_0000u64;
         let mut analyses: HashMap<Sha256, BlobAnalysis> = [
             analysis(1, 0x0123_4567_89ab_cdef, 10),
@@ -768,12 +757,12 @@ mod tests {
         ]
         .into_iter()
         .collect();
-        check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap();
+        check_duplicates_across(&manifest, id("short30-st-sg"), &folds, &analyses).unwrap();
 
         // v02's still is prd001's view re-encoded: 3 bits apart, thumbnails agree.
         analyses.insert(sha(11), analysis(11, 0x0123_4567_89ab_cdef ^ 0b1011, 11).1);
         let error =
-            check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap_err();
+            check_duplicates_across(&manifest, id("short30-st-sg"), &folds, &analyses).unwrap_err();
         let text = error.to_string();
         assert!(
             text.contains("prd001_e1_r00 (train)") && text.contains("IMG_11.jpg (test)"),
@@ -783,14 +772,14 @@ mod tests {
 
         // A close hash whose thumbnail disagrees is a different picture.
         analyses.insert(sha(11), analysis(11, 0x0123_4567_89ab_cdef ^ 0b1011, 240).1);
-        check_duplicates_across(&manifest, "short30-st-sg", &folds, &analyses).unwrap();
+        check_duplicates_across(&manifest, id("short30-st-sg"), &folds, &analyses).unwrap();
     }
 
     #[test]
     fn by_volunteer_keeps_each_volunteer_on_one_side_and_fills_all_three() {
         let manifest = short_manifest();
         for seed in 0..5 {
-            let folds = folds(&manifest, "short-by-volunteer", seed).unwrap();
+            let folds = folds(&manifest, id("short-by-volunteer"), seed).unwrap();
             assert_eq!(folds[0].name, format!("seed-{seed}"));
             let sizes: Vec<usize> = folds[0].sides.iter().map(|s| s.rows.len()).collect();
             assert_eq!(sizes, [1, 1, 1], "seed {seed}");
@@ -798,16 +787,16 @@ mod tests {
         // The same bytes by two volunteers on two sides are refused.
         let mut manifest = manifest;
         manifest.short.as_mut().unwrap().queries[2].sha256 = sha(10);
-        let folds = folds(&manifest, "short-by-volunteer", 0).unwrap();
+        let folds = folds(&manifest, id("short-by-volunteer"), 0).unwrap();
         let error =
-            check_duplicates_across(&manifest, "short-by-volunteer", &folds, &HashMap::new())
+            check_duplicates_across(&manifest, id("short-by-volunteer"), &folds, &HashMap::new())
                 .unwrap_err();
         assert!(error.to_string().contains("the same bytes"), "{error}");
     }
 
     #[test]
     fn every_benchmark_is_named_once() {
-        let names: BTreeSet<String> = benchmarks().into_iter().map(|b| b.name).collect();
+        let names: BTreeSet<String> = benchmarks().iter().map(Benchmark::name).collect();
         assert_eq!(names.len(), 11);
         assert!(names.contains("short30-vf-bf") && names.contains("short100-st-sg"));
     }

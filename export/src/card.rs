@@ -204,7 +204,7 @@ fn protocol(card: &mut String, d: &ExportDescription) {
              one-against-all; top-1 accuracy over queries is reported as well.\n\n"
         }
     });
-    let published = published_for(&d.benchmark).len();
+    let published = published_for(d.benchmark).len();
     if published == 0 {
         card.push_str(
             "`baselines.json` holds no published figures for this benchmark (its `note` says \
@@ -365,6 +365,7 @@ fn thousands(n: u64) -> String {
 mod tests {
     use super::*;
     use crate::croissant::tests::rsm_sample;
+    use curator_schema::BenchmarkId;
 
     #[test]
     fn card_names_the_release_counts_licence_and_citation() {
@@ -394,7 +395,7 @@ mod tests {
         let mut d = rsm_sample().description;
         d.license = None;
         d.citation = None;
-        d.benchmark = "rsm-cross-device".to_owned();
+        d.benchmark = BenchmarkId::RsmCrossDevice;
         let card = dataset_card(&d);
         assert!(card.contains("Not stated in this release; ask the maintainers."));
         assert!(card.contains("No citation was given with this release."));

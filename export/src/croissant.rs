@@ -554,7 +554,7 @@ pub(crate) mod tests {
                 notes: "First release.".to_owned(),
                 license: Some("CC-BY-4.0".to_owned()),
                 citation: Some("@misc{rsm, title={RSM}}".to_owned()),
-                benchmark: benchmark.to_owned(),
+                benchmark: benchmark.parse().expect("a known benchmark"),
                 protocol: "Leave one journey out.".to_owned(),
                 columns,
                 tables: split_tables,

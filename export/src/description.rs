@@ -4,42 +4,9 @@
 
 use std::collections::BTreeMap;
 
-use curator_schema::Sha256;
-use serde::{Deserialize, Serialize};
-
-/// The two datasets curator knows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Dataset {
-    Rsm,
-    Short,
-}
-
-impl Dataset {
-    /// `rsm` or `short`, as release names and the command line spell it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Rsm => "rsm",
-            Self::Short => "short",
-        }
-    }
-
-    /// `RSM` or `SHORT`, as people write it.
-    pub fn title(self) -> &'static str {
-        match self {
-            Self::Rsm => "RSM",
-            Self::Short => "SHORT",
-        }
-    }
-
-    pub fn parse(text: &str) -> Option<Self> {
-        match text {
-            "rsm" => Some(Self::Rsm),
-            "short" => Some(Self::Short),
-            _ => None,
-        }
-    }
-}
+pub use curator_schema::Dataset;
+use curator_schema::{BenchmarkId, Sha256};
+use serde::Serialize;
 
 /// The type of a CSV column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -105,7 +72,7 @@ pub struct ExportDescription {
     /// How to cite, as given at release time, if any.
     pub citation: Option<String>,
     /// Benchmark name, `rsm-loo`, `short30-st-sg`, ...
-    pub benchmark: String,
+    pub benchmark: BenchmarkId,
     /// One paragraph: what the benchmark's splits are and the protocol they follow.
     pub protocol: String,
     /// The columns every split table has.

@@ -4,7 +4,7 @@
 //! Exports and diffs read only the manifest and the blobs it names, never the live tables, so
 //! re-aligning a journey or reviewing again later cannot change what a release holds.
 
-use curator_schema::Sha256;
+use curator_schema::{Condition, FirstRelease, QueryGroup, Sha256};
 use serde::{Deserialize, Serialize};
 
 use crate::description::Dataset;
@@ -179,7 +179,7 @@ pub struct ReleasedProduct {
     pub product_id: String,
     pub name: String,
     /// `SHORT-30` or `SHORT-100`.
-    pub first_release: String,
+    pub first_release: FirstRelease,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -204,9 +204,9 @@ pub struct ReleasedQuery {
     pub contribution_id: i64,
     pub product_id: String,
     /// `ST-SG`, `VF-SG`, `ST-BF` or `VF-BF`.
-    pub group: String,
+    pub group: QueryGroup,
     pub volunteer: String,
-    pub condition: String,
+    pub condition: Condition,
     pub device_make: Option<String>,
     pub device_model: Option<String>,
     pub sha256: Sha256,
@@ -226,7 +226,7 @@ pub struct ReleasedVideoFrame {
 
 impl ReleasedQuery {
     pub fn is_video(&self) -> bool {
-        self.group.starts_with("VF")
+        self.group.is_video()
     }
 
     /// A video frame's record id: `v01/sighted/prd001/VID_1.mp4#000012`.

@@ -2,7 +2,7 @@
 //! manifest, the benchmark's folds checked for duplicates across sides, and the baseline scores
 //! the store already has for them. Shared by `curator export` and the service's downloads.
 
-use curator_schema::{ReleaseRow, Store, StoreError};
+use curator_schema::{BenchmarkId, ReleaseRow, Store, StoreError};
 
 use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold};
 use crate::manifest::Manifest;
@@ -68,7 +68,7 @@ pub async fn find_release(
 pub async fn prepare_export(
     store: &Store,
     release: &str,
-    benchmark: &str,
+    benchmark: BenchmarkId,
     seed: u64,
 ) -> Result<PreparedExport, PrepareError> {
     let (row, manifest) = find_release(store, release).await?;
@@ -79,18 +79,11 @@ pub async fn prepare_export(
         Default::default()
     };
     benchmarks::check_duplicates_across(&manifest, benchmark, &folds, &analyses)?;
-    let info = benchmarks::benchmarks()
-        .into_iter()
-        .find(|b| b.name == benchmark)
-        .expect("folds() accepted the name");
-    let split_seed = if benchmark == "short-by-volunteer" {
-        seed
-    } else {
-        0
-    };
+    let info = Benchmark::of(benchmark);
+    let split_seed = if benchmark.is_seeded() { seed } else { 0 };
     let mut stored = Vec::new();
     for result in store
-        .baselines(row.release_id, benchmark, split_seed)
+        .baselines(row.release_id, &benchmark.to_string(), split_seed)
         .await?
     {
         let entry =

@@ -4,6 +4,7 @@
 //! Every figure is copied as printed in the source tables (SPEC §7). A cell the source left
 //! empty ("–") has no entry at all: it is not reported, which is not the same as zero.
 
+use curator_schema::{BenchmarkId, Condition, QueryGroup};
 use serde::Serialize;
 
 const SOURCE_SHORT_GROUPS: &str = "SHORT HA-4000 mAP per query group (SPEC §7)";
@@ -91,51 +92,13 @@ impl PublishedScore {
     }
 }
 
-/// A SHORT query group as benchmark names spell it, with the published name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum QueryGroup {
-    StSg,
-    VfSg,
-    StBf,
-    VfBf,
-}
-
-impl QueryGroup {
-    fn parse(suffix: &str) -> Option<Self> {
-        Some(match suffix {
-            "st-sg" => Self::StSg,
-            "vf-sg" => Self::VfSg,
-            "st-bf" => Self::StBf,
-            "vf-bf" => Self::VfBf,
-            _ => return None,
-        })
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Self::StSg => "ST-SG",
-            Self::VfSg => "VF-SG",
-            Self::StBf => "ST-BF",
-            Self::VfBf => "VF-BF",
-        }
-    }
-
-    fn is_video(self) -> bool {
-        matches!(self, Self::VfSg | Self::VfBf)
-    }
-
-    fn is_sighted(self) -> bool {
-        matches!(self, Self::StSg | Self::VfSg)
-    }
-
-    /// The published HA-4000 mAP of the group.
-    fn ha4000_map(self) -> f64 {
-        match self {
-            Self::StSg => 45.86,
-            Self::VfSg => 36.86,
-            Self::StBf => 27.56,
-            Self::VfBf => 26.03,
-        }
+/// The published HA-4000 mAP of a query group.
+fn ha4000_map(group: QueryGroup) -> f64 {
+    match group {
+        QueryGroup::StSg => 45.86,
+        QueryGroup::VfSg => 36.86,
+        QueryGroup::StBf => 27.56,
+        QueryGroup::VfBf => 26.03,
     }
 }
 
@@ -264,30 +227,24 @@ const PLACE_CELLS_ARGMAX: [(&str, [f64; 4]); 5] = [
 const PLACE_CELLS_LSD_SLAM: [f64; 4] = [2.48, 2.37, 1.21, 3.20];
 
 /// The published figures that apply to `benchmark`, in the order of the source tables;
-/// empty for a benchmark the published experiments did not use (and for unknown names).
-pub fn published_for(benchmark: &str) -> Vec<PublishedScore> {
-    if benchmark == "rsm-loo" {
-        return rsm_loo();
-    }
-    let group = benchmark
-        .strip_prefix("short30-")
-        .or_else(|| benchmark.strip_prefix("short100-"))
-        .and_then(QueryGroup::parse);
-    match group {
-        Some(group) => short_group(group),
-        None => Vec::new(),
+/// empty for a benchmark the published experiments did not use.
+pub fn published_for(benchmark: BenchmarkId) -> Vec<PublishedScore> {
+    match benchmark {
+        BenchmarkId::RsmLoo => rsm_loo(),
+        BenchmarkId::ShortGroup { group, .. } => short_group(group),
+        BenchmarkId::RsmCrossDevice | BenchmarkId::ShortByVolunteer => Vec::new(),
     }
 }
 
 /// Why a benchmark has no published figures, for the note in `baselines.json`.
-fn missing_note(benchmark: &str) -> &'static str {
+fn missing_note(benchmark: BenchmarkId) -> &'static str {
     match benchmark {
-        "rsm-cross-device" => {
+        BenchmarkId::RsmCrossDevice => {
             "no published scores apply: every published RSM figure follows the \
              leave-one-journey-out protocol (benchmark rsm-loo), not a database from one \
              device with queries from the other"
         }
-        "short-by-volunteer" => {
+        BenchmarkId::ShortByVolunteer => {
             "no published scores apply: the published SHORT figures rank a whole query group \
              against the model views, not train/validation/test splits of the queries by \
              volunteer"
@@ -299,10 +256,10 @@ fn missing_note(benchmark: &str) -> &'static str {
 /// `baselines.json`: the published figures for `benchmark` and the scores curator computed,
 /// kept apart, as pretty JSON with a trailing newline. A benchmark without published
 /// figures carries a `note` saying why.
-pub fn baselines_json(benchmark: &str, computed: &[serde_json::Value]) -> String {
+pub fn baselines_json(benchmark: BenchmarkId, computed: &[serde_json::Value]) -> String {
     #[derive(Serialize)]
     struct Baselines<'a> {
-        benchmark: &'a str,
+        benchmark: BenchmarkId,
         #[serde(skip_serializing_if = "Option::is_none")]
         note: Option<&'static str>,
         published: Vec<PublishedScore>,
@@ -336,12 +293,12 @@ fn short_group(group: QueryGroup) -> Vec<PublishedScore> {
             "mAP",
             "percent",
         )
-        .value(group.ha4000_map()),
+        .value(ha4000_map(group)),
     ];
     // The methods table names no query group, but its HA-4000 averages (45.86 stills, 36.86
     // video frames) are the ST-SG and VF-SG figures: it reports the sighted queries, and
     // attaching it to a blindfolded benchmark would compare unlike with unlike.
-    if !group.is_sighted() {
+    if group.condition() != Condition::Sighted {
         return scores;
     }
     type Column = fn(&MethodRow) -> Option<[f64; 3]>;
@@ -506,6 +463,10 @@ mod tests {
 
     use super::*;
 
+    fn id(name: &str) -> BenchmarkId {
+        name.parse().unwrap()
+    }
+
     fn find<'a>(
         scores: &'a [PublishedScore],
         method: &str,
@@ -519,7 +480,7 @@ mod tests {
 
     #[test]
     fn short30_vf_sg_has_the_video_columns_and_the_group_figure() {
-        let scores = published_for("short30-vf-sg");
+        let scores = published_for(id("short30-vf-sg"));
         let group = &scores[0];
         assert_eq!(group.source, SOURCE_SHORT_GROUPS);
         assert_eq!((group.method, group.metric), ("HA-4000", "mAP"));
@@ -566,7 +527,7 @@ mod tests {
 
     #[test]
     fn short_st_sg_has_the_stills_columns() {
-        let scores = published_for("short100-st-sg");
+        let scores = published_for(id("short100-st-sg"));
         assert_eq!(scores[0].value, Some(45.86));
         assert_eq!(scores.len(), 1 + 9 * 2);
         let fv = find(&scores, "FV-S8-256", "accuracy");
@@ -575,13 +536,13 @@ mod tests {
             (Some(50.00), Some(83.68), Some(68.44))
         );
         assert!(scores.iter().all(|s| s.note.is_none()));
-        assert_eq!(published_for("short30-st-sg"), scores);
+        assert_eq!(published_for(id("short30-st-sg")), scores);
     }
 
     #[test]
     fn blindfolded_groups_get_only_their_group_figure() {
         for (benchmark, value) in [("short30-st-bf", 27.56), ("short100-vf-bf", 26.03)] {
-            let scores = published_for(benchmark);
+            let scores = published_for(id(benchmark));
             assert_eq!(scores.len(), 1, "{benchmark}");
             assert_eq!(scores[0].value, Some(value));
         }
@@ -589,7 +550,7 @@ mod tests {
 
     #[test]
     fn rsm_loo_has_the_three_tables_and_the_sanity_check() {
-        let scores = published_for("rsm-loo");
+        let scores = published_for(id("rsm-loo"));
         let loo: Vec<_> = scores
             .iter()
             .filter(|s| s.source == SOURCE_RSM_LOO)
@@ -645,12 +606,7 @@ mod tests {
 
     #[test]
     fn other_benchmarks_have_none() {
-        for benchmark in [
-            "rsm-cross-device",
-            "short-by-volunteer",
-            "short30-xx",
-            "nope",
-        ] {
+        for benchmark in [BenchmarkId::RsmCrossDevice, BenchmarkId::ShortByVolunteer] {
             assert!(published_for(benchmark).is_empty(), "{benchmark}");
         }
     }
@@ -658,7 +614,7 @@ mod tests {
     #[test]
     fn baselines_json_keeps_published_and_computed_apart() {
         let computed = [serde_json::json!({"method": "mine", "mAP": 50.0})];
-        let text = baselines_json("short30-vf-sg", &computed);
+        let text = baselines_json(id("short30-vf-sg"), &computed);
         assert!(text.ends_with("}\n"));
         let value: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["benchmark"], "short30-vf-sg");
@@ -671,7 +627,7 @@ mod tests {
         );
 
         let cross: serde_json::Value =
-            serde_json::from_str(&baselines_json("rsm-cross-device", &[])).unwrap();
+            serde_json::from_str(&baselines_json(id("rsm-cross-device"), &[])).unwrap();
         assert_eq!(cross["published"].as_array().unwrap().len(), 0);
         assert!(
             cross["note"]
@@ -680,8 +636,8 @@ mod tests {
                 .contains("leave-one-journey-out")
         );
         assert_eq!(
-            baselines_json("rsm-loo", &[]),
-            baselines_json("rsm-loo", &[])
+            baselines_json(id("rsm-loo"), &[]),
+            baselines_json(id("rsm-loo"), &[])
         );
     }
 }

@@ -551,36 +551,41 @@ async fn gather_short(
                 width: record.metadata.width,
                 height: record.metadata.height,
             }),
-            _ => queries.push(ReleasedQuery {
-                record_id,
-                contribution_id: record.contribution_id.unwrap_or_default(),
-                product_id: record.product_id.to_string(),
-                group: record.group.clone().unwrap_or_default(),
-                volunteer: record.volunteer.clone().unwrap_or_default(),
-                condition: record
-                    .condition
-                    .map(|c| c.as_str().to_string())
-                    .unwrap_or_default(),
-                device_make: record.device_make.clone(),
-                device_model: record.device_model.clone(),
-                sha256: record.sha256,
-                media_type,
-                width: record.metadata.width,
-                height: record.metadata.height,
-                frames: frames_by_video
-                    .get(&record.asset_id)
-                    .map(|frames| {
-                        frames
-                            .iter()
-                            .map(|&(index, pts_s, sha256)| ReleasedVideoFrame {
-                                index,
-                                pts_s,
-                                sha256,
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default(),
-            }),
+            _ => {
+                // Every query path names its condition (SPEC §4), so ingest never stores a
+                // query without one; a record that somehow lacks it has no group to go in.
+                let (Some(condition), Some(group)) = (record.condition, record.group) else {
+                    tracing::warn!(record = %record_id, "query without a condition left out");
+                    continue;
+                };
+                queries.push(ReleasedQuery {
+                    record_id,
+                    contribution_id: record.contribution_id.unwrap_or_default(),
+                    product_id: record.product_id.to_string(),
+                    group,
+                    volunteer: record.volunteer.clone().unwrap_or_default(),
+                    condition,
+                    device_make: record.device_make.clone(),
+                    device_model: record.device_model.clone(),
+                    sha256: record.sha256,
+                    media_type,
+                    width: record.metadata.width,
+                    height: record.metadata.height,
+                    frames: frames_by_video
+                        .get(&record.asset_id)
+                        .map(|frames| {
+                            frames
+                                .iter()
+                                .map(|&(index, pts_s, sha256)| ReleasedVideoFrame {
+                                    index,
+                                    pts_s,
+                                    sha256,
+                                })
+                                .collect()
+                        })
+                        .unwrap_or_default(),
+                });
+            }
         }
     }
     views.sort_by(|a, b| a.record_id.cmp(&b.record_id));
@@ -611,7 +616,7 @@ async fn gather_short(
                 .map(|p| ReleasedProduct {
                     product_id: p.product_id.to_string(),
                     name: p.name.clone(),
-                    first_release: p.first_release.as_str().into(),
+                    first_release: p.first_release,
                 })
                 .collect(),
             views,

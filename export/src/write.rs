@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Component, Path, PathBuf};
 
-use curator_schema::{BlobStore, Sha256};
+use curator_schema::{BenchmarkId, BlobStore, FirstRelease, Sha256};
 use serde::Serialize;
 
 use crate::benchmarks::{Benchmark, Fold, Row};
@@ -39,7 +39,7 @@ pub struct ExportOptions {
 #[derive(Debug, Clone, Serialize)]
 pub struct ExportSummary {
     pub out: PathBuf,
-    pub benchmark: String,
+    pub benchmark: BenchmarkId,
     pub release: String,
     pub folds: usize,
     /// Rows per role, over all folds.
@@ -443,7 +443,7 @@ fn plan_row(
                 String::new(),
                 String::new(),
                 query.product_id.clone(),
-                query.group.clone(),
+                query.group.to_string(),
                 query.volunteer.clone(),
                 device,
                 String::new(),
@@ -651,7 +651,7 @@ fn write_document(root: &Path, name: &str, bytes: &[u8]) -> Result<ExportFile, E
 #[derive(Serialize)]
 struct BenchmarkFile<'a> {
     format: &'static str,
-    benchmark: &'a str,
+    benchmark: BenchmarkId,
     dataset: Dataset,
     release: &'a str,
     manifest_sha256: Sha256,
@@ -661,7 +661,7 @@ struct BenchmarkFile<'a> {
     /// RSM: the length L of each corridor that the AUC divides by.
     corridors: BTreeMap<String, CorridorLength>,
     /// SHORT: the product catalogue of the release.
-    products: Vec<(String, String)>,
+    products: Vec<(String, FirstRelease)>,
 }
 
 #[derive(Serialize)]
@@ -819,12 +819,12 @@ pub fn write_export(
     let mut documents = Vec::new();
     let benchmark_file = BenchmarkFile {
         format: "curator-export/1",
-        benchmark: &benchmark.name,
+        benchmark: benchmark.id,
         dataset: manifest.dataset,
         release: &manifest.name,
         manifest_sha256,
         protocol: &benchmark.protocol,
-        seed: (benchmark.name == "short-by-volunteer").then_some(options.seed),
+        seed: benchmark.id.is_seeded().then_some(options.seed),
         folds: fold_entries.into_values().collect(),
         corridors: corridor_lengths(manifest),
         products: manifest
@@ -833,7 +833,7 @@ pub fn write_export(
             .map(|s| {
                 s.products
                     .iter()
-                    .map(|p| (p.product_id.clone(), p.first_release.clone()))
+                    .map(|p| (p.product_id.clone(), p.first_release))
                     .collect()
             })
             .unwrap_or_default(),
@@ -870,7 +870,7 @@ pub fn write_export(
     documents.push(write_document(
         &root,
         "baselines.json",
-        crate::published::baselines_json(&benchmark.name, &computed).as_bytes(),
+        crate::published::baselines_json(benchmark.id, &computed).as_bytes(),
     )?);
 
     let description = describe(
@@ -921,7 +921,7 @@ pub fn write_export(
     }
     Ok(ExportSummary {
         out: out.clone(),
-        benchmark: benchmark.name.clone(),
+        benchmark: benchmark.id,
         release: manifest.name.clone(),
         folds: folds.len(),
         rows: rows_per_role,
@@ -995,7 +995,7 @@ fn describe(
         notes: manifest.notes.clone(),
         license: manifest.license.clone(),
         citation: manifest.citation.clone(),
-        benchmark: benchmark.name.clone(),
+        benchmark: benchmark.id,
         protocol: benchmark.protocol.clone(),
         columns: columns.to_vec(),
         tables: tables.to_vec(),

@@ -9,6 +9,7 @@ use sqlx::Row;
 use crate::media::MediaMetadata;
 use crate::records::{BlobRow, ROWS_PER_STATEMENT, now_unix_ns};
 use crate::sha256::Sha256;
+use crate::short::{Condition, QueryGroup};
 use crate::store::{Store, StoreError};
 
 /// A blob a new row will point at; it must already be published.
@@ -654,17 +655,15 @@ impl Store {
     /// whose frames are still pending.
     pub async fn query_image_counts(
         &self,
-    ) -> Result<(Vec<(String, String, u64)>, u64), StoreError> {
+    ) -> Result<(Vec<(String, QueryGroup, u64)>, u64), StoreError> {
         let error = |e| self.database_error(e);
-        let rows: Vec<(String, String, i64)> = sqlx::query_as(
-            "SELECT product_id,
-                    CASE condition WHEN 'sighted' THEN 'ST-SG' ELSE 'ST-BF' END,
-                    COUNT(*)
+        // The group is named in Rust from the condition and the kind of query, where the
+        // vocabulary is declared, not spelled again in SQL.
+        let rows: Vec<(String, String, bool, i64)> = sqlx::query_as(
+            "SELECT product_id, condition, 0, COUNT(*)
              FROM assets WHERE role = 'query_still' GROUP BY 1, 2
              UNION ALL
-             SELECT a.product_id,
-                    CASE a.condition WHEN 'sighted' THEN 'VF-SG' ELSE 'VF-BF' END,
-                    COUNT(*)
+             SELECT a.product_id, a.condition, 1, COUNT(*)
              FROM video_frames f JOIN assets a ON a.asset_id = f.asset_id GROUP BY 1, 2",
         )
         .fetch_all(self.pool())
@@ -676,12 +675,18 @@ impl Store {
         .fetch_one(self.pool())
         .await
         .map_err(error)?;
-        Ok((
-            rows.into_iter()
-                .map(|(p, g, n)| (p, g, u64::try_from(n).unwrap_or(0)))
-                .collect(),
-            u64::try_from(pending).unwrap_or(0),
-        ))
+        let mut counts = Vec::with_capacity(rows.len());
+        for (product, condition, video, n) in rows {
+            let condition = Condition::parse(&condition).ok_or_else(|| {
+                self.inconsistent(format!("a query record has the condition {condition:?}"))
+            })?;
+            counts.push((
+                product,
+                QueryGroup::of(video, condition),
+                u64::try_from(n).unwrap_or(0),
+            ));
+        }
+        Ok((counts, u64::try_from(pending).unwrap_or(0)))
     }
 
     /// How many frames each query video has: `asset_id → frames`.

@@ -13,6 +13,7 @@ mod sha256;
 mod short;
 mod store;
 mod tokens;
+mod vocabulary;
 
 pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
@@ -30,7 +31,9 @@ pub use review::{
 };
 pub use sha256::{Hasher, ParseSha256Error, Sha256};
 pub use short::{
-    AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ProductId, Rotation,
+    AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ParseQueryGroupError,
+    ProductId, QueryGroup, Rotation,
 };
 pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
+pub use vocabulary::{BenchmarkId, Dataset, DeviceSlug, ParseDatasetError, UnknownBenchmark};

@@ -10,7 +10,9 @@ use sqlx::Row;
 use crate::blobs::BlobStore;
 use crate::media::MediaMetadata;
 use crate::sha256::Sha256;
-use crate::short::{AssetRole, Condition, Elevation, FirstRelease, ProductId, Rotation};
+use crate::short::{
+    AssetRole, Condition, Elevation, FirstRelease, ProductId, QueryGroup, Rotation,
+};
 use crate::store::{Store, StoreError};
 
 /// A row of the product catalogue.
@@ -102,7 +104,7 @@ pub struct AssetRecord {
     pub product_id: ProductId,
     pub elevation_cm: Option<u16>,
     pub rotation_deg: Option<u16>,
-    pub group: Option<String>,
+    pub group: Option<QueryGroup>,
     pub volunteer: Option<String>,
     pub condition: Option<Condition>,
     pub device_make: Option<String>,

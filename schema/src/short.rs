@@ -65,7 +65,7 @@ impl fmt::Debug for ProductId {
 }
 
 /// The release a product first appeared in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum FirstRelease {
     #[serde(rename = "SHORT-30")]
     Short30,
@@ -87,6 +87,119 @@ impl FirstRelease {
             "SHORT-100" => Some(Self::Short100),
             _ => None,
         }
+    }
+
+    /// `short30` or `short100`, as benchmark names spell the product set of a release: the
+    /// products that first appeared in SHORT-30, or all products up to SHORT-100.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::Short30 => "short30",
+            Self::Short100 => "short100",
+        }
+    }
+
+    /// Whether a product that first appeared in `first` is in this release's product set.
+    pub fn includes(self, first: FirstRelease) -> bool {
+        match self {
+            Self::Short30 => first == Self::Short30,
+            Self::Short100 => true,
+        }
+    }
+}
+
+/// A SHORT query group (SPEC §2): stills or video frames, taken sighted or blindfolded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum QueryGroup {
+    StSg,
+    VfSg,
+    StBf,
+    VfBf,
+}
+
+/// A query group name other than `ST-SG`, `VF-SG`, `ST-BF` and `VF-BF`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected a query group, ST-SG, VF-SG, ST-BF or VF-BF, found {0:?}")]
+pub struct ParseQueryGroupError(String);
+
+impl QueryGroup {
+    /// The four groups in the order SPEC §2 lists them.
+    pub const ALL: [QueryGroup; 4] = [Self::StSg, Self::VfSg, Self::StBf, Self::VfBf];
+
+    /// The published name: `ST-SG`, `VF-SG`, `ST-BF`, `VF-BF`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::StSg => "ST-SG",
+            Self::VfSg => "VF-SG",
+            Self::StBf => "ST-BF",
+            Self::VfBf => "VF-BF",
+        }
+    }
+
+    /// The benchmark-name form: `st-sg`, `vf-sg`, `st-bf`, `vf-bf`.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::StSg => "st-sg",
+            Self::VfSg => "vf-sg",
+            Self::StBf => "st-bf",
+            Self::VfBf => "vf-bf",
+        }
+    }
+
+    /// The group of a query: a still or a video, taken in `condition`.
+    pub fn of(video: bool, condition: Condition) -> Self {
+        match (video, condition) {
+            (false, Condition::Sighted) => Self::StSg,
+            (true, Condition::Sighted) => Self::VfSg,
+            (false, Condition::Blindfolded) => Self::StBf,
+            (true, Condition::Blindfolded) => Self::VfBf,
+        }
+    }
+
+    /// Whether the group's queries are video frames (VF) rather than stills (ST).
+    pub fn is_video(self) -> bool {
+        matches!(self, Self::VfSg | Self::VfBf)
+    }
+
+    pub fn condition(self) -> Condition {
+        match self {
+            Self::StSg | Self::VfSg => Condition::Sighted,
+            Self::StBf | Self::VfBf => Condition::Blindfolded,
+        }
+    }
+
+    /// The group's position in SPEC order, for sorting.
+    pub fn rank(self) -> usize {
+        self as usize
+    }
+}
+
+impl FromStr for QueryGroup {
+    type Err = ParseQueryGroupError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|g| g.name() == text)
+            .ok_or_else(|| ParseQueryGroupError(text.chars().take(40).collect()))
+    }
+}
+
+impl fmt::Display for QueryGroup {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for QueryGroup {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for QueryGroup {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -152,14 +265,6 @@ impl Condition {
             _ => None,
         }
     }
-
-    /// The two-letter code used in group names (`SG`, `BF`).
-    pub fn code(self) -> &'static str {
-        match self {
-            Self::Sighted => "SG",
-            Self::Blindfolded => "BF",
-        }
-    }
 }
 
 /// What a stored file is in the dataset.
@@ -196,14 +301,13 @@ impl AssetRole {
         }
     }
 
-    /// The query group (`ST-SG`, `VF-BF`, ...) for a query taken in `condition`.
-    pub fn query_group(self, condition: Condition) -> Option<String> {
-        let kind = match self {
-            Self::QueryStill => "ST",
-            Self::QueryVideo => "VF",
-            Self::ModelView | Self::ModelMask => return None,
-        };
-        Some(format!("{kind}-{}", condition.code()))
+    /// The query group (`ST-SG`, `VF-SG`, ...) for a query taken in `condition`.
+    pub fn query_group(self, condition: Condition) -> Option<QueryGroup> {
+        match self {
+            Self::QueryStill => Some(QueryGroup::of(false, condition)),
+            Self::QueryVideo => Some(QueryGroup::of(true, condition)),
+            Self::ModelView | Self::ModelMask => None,
+        }
     }
 }
 
@@ -237,7 +341,7 @@ mod tests {
         assert_eq!(
             AssetRole::QueryVideo
                 .query_group(Condition::Blindfolded)
-                .as_deref(),
+                .map(QueryGroup::name),
             Some("VF-BF")
         );
     }

@@ -69,6 +69,8 @@ pub enum StoreError {
         path: PathBuf,
         source: sqlx::migrate::MigrateError,
     },
+    #[error("database {path}: {what}")]
+    Inconsistent { path: PathBuf, what: String },
 }
 
 /// An open store.
@@ -267,6 +269,14 @@ impl Store {
         StoreError::Database {
             path: self.root.join(DATABASE_FILE),
             source,
+        }
+    }
+
+    /// A row that breaks a rule the schema's own writers keep (a value outside its set).
+    pub(crate) fn inconsistent(&self, what: String) -> StoreError {
+        StoreError::Inconsistent {
+            path: self.root.join(DATABASE_FILE),
+            what,
         }
     }
 

@@ -901,9 +901,6 @@ fn release_error(error: curator_export::prepare::PrepareError) -> ApiError {
         E::NoRelease { .. } | E::NoReleases { .. } => {
             ApiError::not_found("release-not-found", error.to_string())
         }
-        E::Benchmark(curator_export::benchmarks::BenchmarkError::Unknown { .. }) => {
-            ApiError::not_found("benchmark-not-found", error.to_string())
-        }
         E::Benchmark(e) => ApiError::unprocessable("benchmark-not-available", e.to_string()),
         E::Manifest(e) => ApiError::internal(e),
         E::Baseline { .. } | E::Store(_) => ApiError::internal(error),
@@ -921,7 +918,7 @@ async fn show_release(
     let benchmarks: Vec<String> = curator_export::benchmarks::benchmarks()
         .into_iter()
         .filter(|b| b.dataset.as_str() == row.dataset)
-        .map(|b| b.name)
+        .map(|b| b.name())
         .collect();
     Ok(Json(json!({
         "release": row,
@@ -1015,7 +1012,13 @@ async fn download_export(
     State(state): State<AppState>,
     UrlPath((name, benchmark)): UrlPath<(String, String)>,
 ) -> ApiResult<Response> {
-    let prepared = curator_export::prepare::prepare_export(state.reader(), &name, &benchmark, 0)
+    let benchmark: curator_schema::BenchmarkId =
+        benchmark
+            .parse()
+            .map_err(|e: curator_schema::UnknownBenchmark| {
+                ApiError::not_found("benchmark-not-found", e.to_string())
+            })?;
+    let prepared = curator_export::prepare::prepare_export(state.reader(), &name, benchmark, 0)
         .await
         .map_err(release_error)?;
     let folder = format!("{}-{}", prepared.row.name, benchmark);

@@ -4,10 +4,8 @@
 
 use std::collections::{BTreeMap, HashMap};
 
+use curator_schema::QueryGroup;
 use serde::Serialize;
-
-/// The four query groups, in the order SPEC §2 lists them.
-pub const GROUPS: [&str; 4] = ["ST-SG", "VF-SG", "ST-BF", "VF-BF"];
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -33,19 +31,17 @@ pub struct ShortStats {
 /// over `products` (the query set's products, SHORT-30's 30 in the published table), a product
 /// without images counting as 0; products outside that list are still counted in `images`.
 pub fn short_stats(
-    counts: &[(String, String, u64)],
+    counts: &[(String, QueryGroup, u64)],
     products: &[String],
     videos_pending_frames: u64,
 ) -> ShortStats {
-    let mut per_product: HashMap<(&str, &str), u64> = HashMap::new();
-    let mut totals: HashMap<&str, u64> = HashMap::new();
+    let mut per_product: HashMap<(&str, QueryGroup), u64> = HashMap::new();
+    let mut totals: HashMap<QueryGroup, u64> = HashMap::new();
     for (product, group, images) in counts {
-        *per_product
-            .entry((product.as_str(), group.as_str()))
-            .or_default() += images;
-        *totals.entry(group.as_str()).or_default() += images;
+        *per_product.entry((product.as_str(), *group)).or_default() += images;
+        *totals.entry(*group).or_default() += images;
     }
-    let figures = |group: Option<&str>| -> GroupStats {
+    let figures = |group: Option<QueryGroup>| -> GroupStats {
         let values: Vec<u64> = products
             .iter()
             .map(|product| match group {
@@ -53,7 +49,7 @@ pub fn short_stats(
                     .get(&(product.as_str(), group))
                     .copied()
                     .unwrap_or(0),
-                None => GROUPS
+                None => QueryGroup::ALL
                     .iter()
                     .map(|g| {
                         per_product
@@ -65,8 +61,8 @@ pub fn short_stats(
             })
             .collect();
         let images = match group {
-            Some(group) => totals.get(group).copied().unwrap_or(0),
-            None => GROUPS
+            Some(group) => totals.get(&group).copied().unwrap_or(0),
+            None => QueryGroup::ALL
                 .iter()
                 .map(|g| totals.get(g).copied().unwrap_or(0))
                 .sum(),
@@ -82,9 +78,9 @@ pub fn short_stats(
             },
         }
     };
-    let mut groups: BTreeMap<String, GroupStats> = GROUPS
+    let mut groups: BTreeMap<String, GroupStats> = QueryGroup::ALL
         .iter()
-        .map(|g| ((*g).to_string(), figures(Some(g))))
+        .map(|g| (g.to_string(), figures(Some(*g))))
         .collect();
     groups.insert("all".into(), figures(None));
     ShortStats {
@@ -101,11 +97,11 @@ mod tests {
     #[test]
     fn table_counts_groups_and_products_with_zeros() {
         let counts = vec![
-            ("prd001".to_string(), "ST-SG".to_string(), 5),
-            ("prd002".to_string(), "ST-SG".to_string(), 7),
-            ("prd001".to_string(), "VF-BF".to_string(), 150),
+            ("prd001".to_string(), QueryGroup::StSg, 5),
+            ("prd002".to_string(), QueryGroup::StSg, 7),
+            ("prd001".to_string(), QueryGroup::VfBf, 150),
             // A product outside the query set still counts in the group's images.
-            ("prd099".to_string(), "ST-SG".to_string(), 2),
+            ("prd099".to_string(), QueryGroup::StSg, 2),
         ];
         let products = vec![
             "prd001".to_string(),

@@ -142,7 +142,7 @@ fn placement(file: &AssetRecord) -> String {
                 .collect::<Vec<_>>()
                 .join(" ");
             let mut parts = vec![file.product_id.to_string()];
-            parts.extend(file.group.clone());
+            parts.extend(file.group.map(|g| g.to_string()));
             if !phone.is_empty() {
                 parts.push(phone);
             }

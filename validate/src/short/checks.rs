@@ -830,7 +830,7 @@ fn check_queries(
                     format!("expected a video for a video query, found {media}"),
                 );
             } else if let (Some(group), Some(expected)) = (
-                query.group.as_deref(),
+                query.group,
                 query.condition.and_then(|c| query.role.query_group(c)),
             ) && group != expected
             {

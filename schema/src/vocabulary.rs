@@ -1,0 +1,272 @@
+//! The words of the domain that more than one crate speaks, each declared once: the datasets,
+//! the benchmark names and device slugs. Exports, diffs, pages and the command line parse and
+//! print them through these types only, so two spellings of one fold cannot happen.
+//!
+//! The SHORT words that belong to the model-view grid and the queries (`QueryGroup`,
+//! `Elevation`, `Condition`, `FirstRelease`) live in `short.rs` beside the rest of SPEC §2.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::short::{FirstRelease, QueryGroup};
+
+/// The two datasets curator knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dataset {
+    Rsm,
+    Short,
+}
+
+/// A dataset name that is neither `rsm` nor `short`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected a dataset, rsm or short, found {0:?}")]
+pub struct ParseDatasetError(String);
+
+impl Dataset {
+    /// Both datasets, in the order the documents list them.
+    pub const ALL: [Dataset; 2] = [Dataset::Rsm, Dataset::Short];
+
+    /// `rsm` or `short`, as release names and the command line spell it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Rsm => "rsm",
+            Self::Short => "short",
+        }
+    }
+
+    /// `RSM` or `SHORT`, as people write it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Rsm => "RSM",
+            Self::Short => "SHORT",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|d| d.as_str() == text)
+    }
+}
+
+impl FromStr for Dataset {
+    type Err = ParseDatasetError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::parse(text).ok_or_else(|| ParseDatasetError(text.chars().take(40).collect()))
+    }
+}
+
+impl fmt::Display for Dataset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A named benchmark: which records of a release go on which side of which fold is decided
+/// by its protocol (the `export` crate's `benchmarks` module); this is only its identity.
+///
+/// The names are `rsm-loo`, `rsm-cross-device`, `short30-<group>` and `short100-<group>`
+/// for the four query groups (`short30-st-sg`, …), and `short-by-volunteer`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BenchmarkId {
+    /// Leave one journey out, the published RSM protocol.
+    RsmLoo,
+    /// A database from one device's passes, queries from another's.
+    RsmCrossDevice,
+    /// One query group against the model views of a product set.
+    ShortGroup {
+        /// `Short30`: the 30 SHORT-30 products; `Short100`: all 100 products.
+        products: FirstRelease,
+        group: QueryGroup,
+    },
+    /// The queries split into train, validation and test by volunteer, with a seed.
+    ShortByVolunteer,
+}
+
+/// A benchmark name curator does not know.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("no benchmark {name:?}; the benchmarks are: {known}")]
+pub struct UnknownBenchmark {
+    pub name: String,
+    pub known: String,
+}
+
+impl BenchmarkId {
+    /// Every benchmark, in the fixed order of `curator benchmarks` and of the diff's report.
+    pub fn all() -> Vec<BenchmarkId> {
+        let mut all = vec![Self::RsmLoo, Self::RsmCrossDevice];
+        for products in [FirstRelease::Short30, FirstRelease::Short100] {
+            for group in QueryGroup::ALL {
+                all.push(Self::ShortGroup { products, group });
+            }
+        }
+        all.push(Self::ShortByVolunteer);
+        all
+    }
+
+    /// The benchmarks of one dataset, in the same order as [`BenchmarkId::all`].
+    pub fn of(dataset: Dataset) -> Vec<BenchmarkId> {
+        Self::all()
+            .into_iter()
+            .filter(|b| b.dataset() == dataset)
+            .collect()
+    }
+
+    pub fn dataset(self) -> Dataset {
+        match self {
+            Self::RsmLoo | Self::RsmCrossDevice => Dataset::Rsm,
+            Self::ShortGroup { .. } | Self::ShortByVolunteer => Dataset::Short,
+        }
+    }
+
+    /// Whether the benchmark's folds are drawn with a seed (only the volunteer split is).
+    pub fn is_seeded(self) -> bool {
+        self == Self::ShortByVolunteer
+    }
+
+    /// The names of every benchmark, comma-separated, for error messages.
+    pub fn known() -> String {
+        Self::all()
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl fmt::Display for BenchmarkId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::RsmLoo => f.write_str("rsm-loo"),
+            Self::RsmCrossDevice => f.write_str("rsm-cross-device"),
+            Self::ShortGroup { products, group } => {
+                write!(f, "{}-{}", products.slug(), group.slug())
+            }
+            Self::ShortByVolunteer => f.write_str("short-by-volunteer"),
+        }
+    }
+}
+
+impl FromStr for BenchmarkId {
+    type Err = UnknownBenchmark;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::all()
+            .into_iter()
+            .find(|b| b.to_string() == text)
+            .ok_or_else(|| UnknownBenchmark {
+                name: text.chars().take(60).collect(),
+                known: Self::known(),
+            })
+    }
+}
+
+impl Serialize for BenchmarkId {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for BenchmarkId {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// The fold-name form of a recording device: lower case ASCII letters and digits, one `-` for
+/// each run of anything else, `unknown` when nothing is left ("Google Glass (Explorer)" →
+/// `google-glass-explorer`). Exports, `release diff` and the pages all name devices by it.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(transparent)]
+pub struct DeviceSlug(String);
+
+impl DeviceSlug {
+    pub fn of(device: &str) -> Self {
+        let mut slug = String::new();
+        for c in device.trim().chars() {
+            if c.is_ascii_alphanumeric() {
+                slug.push(c.to_ascii_lowercase());
+            } else if !slug.ends_with('-') {
+                slug.push('-');
+            }
+        }
+        let slug = slug.trim_matches('-');
+        Self(if slug.is_empty() {
+            "unknown".to_owned()
+        } else {
+            slug.to_owned()
+        })
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl fmt::Display for DeviceSlug {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_benchmark_name_parses_back_to_itself() {
+        let all = BenchmarkId::all();
+        assert_eq!(all.len(), 11);
+        for id in &all {
+            assert_eq!(id.to_string().parse::<BenchmarkId>().unwrap(), *id);
+        }
+        let names: Vec<String> = all.iter().map(ToString::to_string).collect();
+        assert_eq!(names[0], "rsm-loo");
+        assert_eq!(names[2], "short30-st-sg");
+        assert_eq!(names[9], "short100-vf-bf");
+        assert_eq!(names[10], "short-by-volunteer");
+        let e = "short30-xx".parse::<BenchmarkId>().unwrap_err();
+        assert!(e.to_string().contains("no benchmark \"short30-xx\""));
+        assert!(
+            e.to_string()
+                .contains("rsm-loo, rsm-cross-device, short30-st-sg")
+        );
+    }
+
+    #[test]
+    fn benchmarks_belong_to_their_dataset() {
+        assert_eq!(
+            BenchmarkId::of(Dataset::Rsm),
+            [BenchmarkId::RsmLoo, BenchmarkId::RsmCrossDevice]
+        );
+        assert_eq!(BenchmarkId::of(Dataset::Short).len(), 9);
+        assert!(BenchmarkId::ShortByVolunteer.is_seeded());
+        assert!(!BenchmarkId::RsmLoo.is_seeded());
+        let json = serde_json::to_string(&BenchmarkId::RsmCrossDevice).unwrap();
+        assert_eq!(json, "\"rsm-cross-device\"");
+        let back: BenchmarkId = serde_json::from_str("\"short100-vf-sg\"").unwrap();
+        assert_eq!(back.to_string(), "short100-vf-sg");
+    }
+
+    #[test]
+    fn datasets_parse_strictly() {
+        assert_eq!("rsm".parse::<Dataset>().unwrap(), Dataset::Rsm);
+        assert_eq!(Dataset::Short.to_string(), "short");
+        assert!("RSM".parse::<Dataset>().is_err());
+    }
+
+    #[test]
+    fn device_slugs() {
+        assert_eq!(DeviceSlug::of("nexus4").as_str(), "nexus4");
+        assert_eq!(DeviceSlug::of("Google Glass").as_str(), "google-glass");
+        assert_eq!(
+            DeviceSlug::of("Google Glass (Explorer)").as_str(),
+            "google-glass-explorer"
+        );
+        assert_eq!(DeviceSlug::of("  ").as_str(), "unknown");
+        assert_eq!(DeviceSlug::of("Ünïcode").as_str(), "n-code");
+    }
+}
