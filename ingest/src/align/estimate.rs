@@ -9,6 +9,8 @@
 //!    burst of speed; it belongs to the middle of that interval, not to the frame.
 //! 2. Both signals are smoothed by the same ±0.2 s box: the energy over frames, the wheel as
 //!    `(d(t + 0.2) − d(t − 0.2)) / 0.4` on a 100 Hz grid, which also hides the tick staircase.
+//!    The grid covers only the stretch of log the video can overlap within the search window,
+//!    so its cost follows the video, not the log.
 //! 3. For every candidate offset on a 20 ms grid over ±window, the normalised cross-correlation
 //!    (Pearson's r) of the two over the frames whose times fall inside the log; then a 2 ms grid
 //!    around the best, and a parabola through the best three points.
@@ -50,19 +52,54 @@ pub(crate) struct Estimate {
     pub(crate) best_r: f64,
 }
 
-/// The wheel's smoothed speed on a regular grid from the log's first sample.
+/// The longest stretch of wheel log that estimation resamples: the video's time span plus
+/// the search window on both sides, at most this long. Journeys last minutes; a video that
+/// claims hours of frames is refused rather than resampled at 100 Hz.
+const MAX_GRID_SPAN_S: f64 = 6.0 * 3600.0;
+
+/// The wheel's smoothed speed on a regular grid over the part of the log that the video can
+/// overlap at some candidate offset. Only that part matters: a log that goes on for hours
+/// before or after the journey (or a single row far in the future) costs nothing, and its
+/// standing still does not flatten the speed the video is matched against.
 struct SpeedGrid {
+    /// Time of index 0, seconds after the log's first sample.
+    start_s: f64,
     speed: Vec<f64>,
     /// Grid indices at least one smoothing half-width from either end.
     valid: std::ops::Range<usize>,
 }
 
 impl SpeedGrid {
-    fn new(track: &Track) -> SpeedGrid {
-        let span = track.last_s() - track.first_s();
-        let count = (span * GRID_HZ).floor() as usize + 1;
+    /// The grid over `[from_s, to_s]` (seconds after the log's first sample), clipped to the
+    /// log.
+    fn new(track: &Track, from_s: f64, to_s: f64) -> Result<SpeedGrid, AlignError> {
+        let span_s = track.last_s() - track.first_s();
+        // The grid's points sit on whole hundredths of a second of the wheel clock, so the
+        // estimate does not depend on where the log happens to begin.
+        let tick_ns = (1e9 / GRID_HZ) as i128;
+        let from_ns =
+            i128::from(track.origin_ns) + ((track.first_s() + from_s.max(0.0)) * 1e9) as i128;
+        let start_ns = from_ns.div_euclid(tick_ns) * tick_ns;
+        let start_s = (start_ns - i128::from(track.origin_ns)) as f64 * 1e-9 - track.first_s();
+        let end_s = to_s.min(span_s);
+        if !(end_s >= start_s) {
+            return Ok(SpeedGrid {
+                start_s,
+                speed: Vec::new(),
+                valid: 0..0,
+            });
+        }
+        if end_s - start_s > MAX_GRID_SPAN_S {
+            return Err(AlignError::Estimation(format!(
+                "the video and the search window span {:.1} h of the wheel log; estimation \
+                 matches at most {:.0} h: give clock_offset_s or sync events",
+                (end_s - start_s) / 3600.0,
+                MAX_GRID_SPAN_S / 3600.0
+            )));
+        }
+        let count = ((end_s - start_s) * GRID_HZ).floor() as usize + 1;
         let distance: Vec<f64> = (0..count)
-            .map(|j| track.distance_clamped(track.first_s() + j as f64 / GRID_HZ))
+            .map(|j| track.distance_clamped(track.first_s() + start_s + j as f64 / GRID_HZ))
             .collect();
         let half = (SMOOTH_HALF_S * GRID_HZ).round() as usize;
         let speed = (0..count)
@@ -79,7 +116,11 @@ impl SpeedGrid {
         } else {
             0..0
         };
-        SpeedGrid { speed, valid }
+        Ok(SpeedGrid {
+            start_s,
+            speed,
+            valid,
+        })
     }
 
     /// Speed at grid position `x` (fractional index), when inside the valid range.
@@ -142,7 +183,19 @@ pub(crate) fn estimate_offset(
         ));
     }
 
-    let grid = SpeedGrid::new(track);
+    // Frame time on the log for offset τ: (start − origin + mid − τ) − first, so the frames can
+    // fall anywhere in [base + first mid − window, base + last mid + window].
+    let origin_s = track.origin_ns as f64 * 1e-9;
+    let base_s = (start_unix_s - origin_s) - track.first_s();
+    let reach_s = window_s + SMOOTH_HALF_S + 1.0 / GRID_HZ;
+    let grid = SpeedGrid::new(
+        track,
+        base_s + mid_s[0] - reach_s,
+        base_s + mid_s[mid_s.len() - 1] + reach_s,
+    )?;
+    if grid.valid.is_empty() {
+        return Err(no_overlap(window_s));
+    }
     let speed_std = grid.std();
     if speed_std < MIN_SPEED_STD {
         return Err(AlignError::Estimation(format!(
@@ -152,14 +205,11 @@ pub(crate) fn estimate_offset(
         )));
     }
 
-    // Frame time on the grid for offset τ: (start − origin + mid − τ − first) × rate.
-    let origin_s = track.origin_ns as f64 * 1e-9;
-    let base_s = (start_unix_s - origin_s) - track.first_s();
     let min_valid = (smoothed.len() / 2).max(50);
     let correlation = |offset_s: f64| -> Option<f64> {
         let (mut n, mut se, mut ss, mut see, mut sss, mut ses) = (0usize, 0.0, 0.0, 0.0, 0.0, 0.0);
         for (mid, e) in mid_s.iter().zip(&smoothed) {
-            let Some(s) = grid.at((base_s + mid - offset_s) * GRID_HZ) else {
+            let Some(s) = grid.at((base_s + mid - offset_s - grid.start_s) * GRID_HZ) else {
                 continue;
             };
             n += 1;
@@ -198,10 +248,7 @@ pub(crate) fn estimate_offset(
                 .total_cmp(&coarse[b].1.unwrap_or(f64::NEG_INFINITY))
         })
     else {
-        return Err(AlignError::Estimation(format!(
-            "for no offset within ±{window_s:.1} s do the frames overlap the wheel log by half \
-             the video; check the video's start time and the log's clock"
-        )));
+        return Err(no_overlap(window_s));
     };
     let best_r = coarse[best].1.unwrap_or(f64::NAN);
     let value = |k: usize| coarse[k].1.unwrap_or(f64::NEG_INFINITY);
@@ -282,6 +329,13 @@ pub(crate) fn estimate_offset(
         sigma_s,
         best_r: peak_r,
     })
+}
+
+fn no_overlap(window_s: f64) -> AlignError {
+    AlignError::Estimation(format!(
+        "for no offset within ±{window_s:.1} s do the frames overlap the wheel log by half the \
+         video; check the video's start time and the log's clock"
+    ))
 }
 
 /// Half the width of the interval around `best` where the coarse curve stays above `level`,

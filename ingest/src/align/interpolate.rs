@@ -43,7 +43,7 @@ impl Track {
         let t_s: Vec<f64> = wheel
             .samples
             .iter()
-            .map(|sample| (sample.t_unix_ns - origin_ns) as f64 * 1e-9)
+            .map(|sample| (i128::from(sample.t_unix_ns) - i128::from(origin_ns)) as f64 * 1e-9)
             .collect();
         let distance_m: Vec<f64> = wheel.samples.iter().map(|s| s.distance_m).collect();
         let tick_m = wheel

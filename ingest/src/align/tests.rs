@@ -665,3 +665,89 @@ fn align_timing_60_journeys() {
     );
     assert!(estimated < 5.0);
 }
+
+/// The generated log with a row added before its first or after its last row, at the same
+/// reading: standing still for that long.
+fn with_extra_row(wheel_csv: &str, at: impl Fn(i64, i64) -> i64, before: bool) -> String {
+    let lines: Vec<&str> = wheel_csv.lines().collect();
+    let header = lines
+        .iter()
+        .position(|l| l.starts_with("t_unix_ns"))
+        .unwrap();
+    let (first, last) = (lines[header + 1], lines[lines.len() - 1]);
+    let (t_first, _) = first.split_once(',').unwrap();
+    let (t_last, ticks_last) = last.split_once(',').unwrap();
+    let (t_first, t_last): (i64, i64) = (t_first.parse().unwrap(), t_last.parse().unwrap());
+    let mut out: Vec<String> = lines.iter().map(|l| (*l).to_owned()).collect();
+    let ticks = if before {
+        first.split_once(',').unwrap().1
+    } else {
+        ticks_last
+    };
+    let row = format!("{},{ticks}", at(t_first, t_last));
+    if before {
+        out.insert(header + 1, row);
+    } else {
+        out.push(row);
+    }
+    out.join("\n") + "\n"
+}
+
+#[test]
+fn estimation_looks_only_at_the_stretch_of_log_the_video_can_overlap() {
+    const DAY_NS: i64 = 86_400 * 1_000_000_000;
+    let base = case(
+        JourneySpec {
+            seed: 11,
+            phone_clock_offset_s: 1.4,
+            ..JourneySpec::default()
+        },
+        true,
+    );
+    let reference = align(
+        &input(&base, &base.journey.frames_pts_s, &[]),
+        &AlignOptions::default(),
+    )
+    .expect("the plain journey aligns");
+    let extras: [(&str, Box<dyn Fn(i64, i64) -> i64>, bool); 4] = [
+        (
+            "a row 30 days after",
+            Box::new(|_, last| last + 30 * DAY_NS),
+            false,
+        ),
+        (
+            "a row a year after",
+            Box::new(|_, last| last + 365 * DAY_NS),
+            false,
+        ),
+        ("a row at the end of time", Box::new(|_, _| i64::MAX), false),
+        // Standing still for ten hours before the walk once flattened the speed to nothing.
+        (
+            "ten hours standing still before",
+            Box::new(|first, _| first - DAY_NS / 24 * 10),
+            true,
+        ),
+    ];
+    for (what, at, before) in extras {
+        let csv = with_extra_row(&base.journey.wheel_csv, at, before);
+        let wheel = parse_wheel_log(Path::new("wheel.csv"), csv.as_bytes())
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        let case = Case {
+            journey: base.journey.clone(),
+            wheel,
+            energy: base.energy.clone(),
+        };
+        let alignment = align(
+            &input(&case, &case.journey.frames_pts_s, &[]),
+            &AlignOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(alignment.offset_source, OffsetSource::Estimated, "{what}");
+        assert!(
+            (alignment.offset_s - reference.offset_s).abs() < 1e-6,
+            "{what}: {} against {}",
+            alignment.offset_s,
+            reference.offset_s
+        );
+    }
+}
