@@ -11,7 +11,8 @@
 //!   A key may appear once.
 //! - Known keys are checked: `metres_per_tick` (a positive decimal, required when the data column
 //!   is `ticks`) and `mode` (`per-sample` or `per-tick`, see [`WheelMode`]). Other keys are kept
-//!   as they are.
+//!   as they are. Without a `mode` line the form is inferred: a log whose count changes by
+//!   exactly one tick every row, at irregular intervals, is per-tick; any other is per-sample.
 //! - The header has exactly two columns, one time column (`t_unix_ns` or `t_unix_s`) and one
 //!   data column (`ticks` or `distance_m`), in either order: the names say which is which, so
 //!   the order carries no information worth rejecting a file over. Names are matched exactly
@@ -58,7 +59,8 @@ pub enum DataColumn {
     DistanceM,
 }
 
-/// How the logger wrote rows, from the optional `# mode:` metadata line.
+/// How the logger wrote rows, from the optional `# mode:` metadata line, or inferred from the
+/// rows where it is absent.
 ///
 /// It matters only to gap detection: a per-sample logger writes a row at a fixed rate, so a
 /// long interval between rows means lost data; a per-tick logger writes a row only when the
@@ -66,7 +68,7 @@ pub enum DataColumn {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WheelMode {
-    /// One row per sample at a fixed rate (the default when `# mode:` is absent).
+    /// One row per sample at a fixed rate.
     #[default]
     PerSample,
     /// One row per encoder tick (`# mode: per-tick`).
@@ -83,6 +85,8 @@ pub struct WheelLog {
     pub time_column: TimeColumn,
     pub data_column: DataColumn,
     pub mode: WheelMode,
+    /// Whether `mode` was inferred from the rows because the log has no `# mode:` line.
+    pub mode_inferred: bool,
 }
 
 impl WheelLog {
@@ -139,7 +143,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
     let mut previous: Option<(u64, String, i64)> = None;
     let mut first_blank: Option<u64> = None;
     let mut metres_per_tick: Option<f64> = None;
-    let mut mode = WheelMode::default();
+    let mut mode: Option<WheelMode> = None;
 
     let mut raw_lines = bytes.split(|&byte| byte == b'\n').peekable();
     let mut number = 0u64;
@@ -203,7 +207,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                     metres_per_tick = Some(parsed);
                 }
                 "mode" => {
-                    mode = match value.as_str() {
+                    mode = Some(match value.as_str() {
                         "per-sample" => WheelMode::PerSample,
                         "per-tick" => WheelMode::PerTick,
                         other => {
@@ -212,7 +216,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                                 format!("mode `{other}` is not `per-sample` or `per-tick`"),
                             ));
                         }
-                    }
+                    })
                 }
                 _ => {}
             }
@@ -309,6 +313,8 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
     if samples.is_empty() {
         return Err(fail(0, "empty log: a header but no rows".into()));
     }
+    let mode_inferred = mode.is_none();
+    let mode = mode.unwrap_or_else(|| infer_mode(&samples));
     Ok(WheelLog {
         metadata,
         metres_per_tick,
@@ -316,7 +322,50 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
         time_column: columns.time,
         data_column: columns.data,
         mode,
+        mode_inferred,
     })
+}
+
+/// Rows needed before a log without `# mode:` can be taken for a per-tick log.
+const INFER_MIN_ROWS: usize = 10;
+/// Coefficient of variation of the row intervals above which rows are irregularly spaced.
+const INFER_IRREGULAR_CV: f64 = 0.5;
+
+/// The form of a log that does not declare it (SPEC §4): a per-tick logger writes a row each
+/// time the encoder moves, so its count changes by exactly one tick every row (but for a row
+/// at start and stop), never repeats, and the rows come at irregular intervals (close together at speed, far apart when the
+/// wheel stands still). Anything else is read as one row per sample at a fixed rate.
+fn infer_mode(samples: &[WheelSample]) -> WheelMode {
+    if samples.len() < INFER_MIN_ROWS {
+        return WheelMode::PerSample;
+    }
+    // Loggers often write a row when they start and when they stop, at the count of the
+    // moment: the first and the last step may stand still.
+    let steps: Vec<Option<u64>> = samples
+        .windows(2)
+        .map(|pair| Some(pair[0].ticks?.abs_diff(pair[1].ticks?)))
+        .collect();
+    let last = steps.len() - 1;
+    let one_tick_steps = steps.iter().enumerate().all(|(k, step)| match step {
+        Some(1) => true,
+        Some(0) => k == 0 || k == last,
+        _ => false,
+    });
+    if !one_tick_steps {
+        return WheelMode::PerSample;
+    }
+    let intervals: Vec<f64> = samples
+        .windows(2)
+        .map(|pair| (i128::from(pair[1].t_unix_ns) - i128::from(pair[0].t_unix_ns)) as f64)
+        .collect();
+    let mean = intervals.iter().sum::<f64>() / intervals.len() as f64;
+    let variance =
+        intervals.iter().map(|i| (i - mean).powi(2)).sum::<f64>() / intervals.len() as f64;
+    if mean > 0.0 && variance.sqrt() / mean > INFER_IRREGULAR_CV {
+        WheelMode::PerTick
+    } else {
+        WheelMode::PerSample
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -493,6 +542,36 @@ mod tests {
 
     fn parse(text: &str) -> Result<WheelLog, WheelLogError> {
         parse_wheel_log(Path::new("j/wheel.csv"), text.as_bytes())
+    }
+
+    #[test]
+    fn the_form_is_inferred_only_where_it_is_not_declared() {
+        // One tick a row at irregular intervals: per-tick.
+        let mut rows = String::from("# metres_per_tick: 0.1\nt_unix_ns,ticks\n");
+        let mut t = 1_000_000_000i64;
+        for k in 0..20 {
+            t += if k % 5 == 0 {
+                3_000_000_000
+            } else {
+                90_000_000
+            };
+            rows.push_str(&format!("{t},{k}\n"));
+        }
+        let log = parse(&rows).unwrap();
+        assert_eq!((log.mode, log.mode_inferred), (WheelMode::PerTick, true));
+        // Declared, the declaration wins.
+        let declared = rows.replacen("t_unix_ns", "# mode: per-sample\nt_unix_ns", 1);
+        let log = parse(&declared).unwrap();
+        assert_eq!((log.mode, log.mode_inferred), (WheelMode::PerSample, false));
+        // A repeated count between moves is a periodic sampler's standing still.
+        let repeated = rows.replacen(",5\n", ",4\n", 1);
+        assert_eq!(parse(&repeated).unwrap().mode, WheelMode::PerSample);
+        // Evenly spaced single ticks are a fixed-rate sampler at walking pace.
+        let mut even = String::from("# metres_per_tick: 0.1\nt_unix_ns,ticks\n");
+        for k in 0..20i64 {
+            even.push_str(&format!("{},{k}\n", 1_000_000_000 + k * 100_000_000));
+        }
+        assert_eq!(parse(&even).unwrap().mode, WheelMode::PerSample);
     }
 
     #[test]

@@ -5,6 +5,7 @@ use super::offset::ClockModel;
 use super::{
     AlignInput, AlignOptions, AlignedFrame, FrameStatus, JourneyFinding, OffsetSource, Severity,
 };
+use crate::wheel::WheelMode;
 
 /// Every finding code, with what it means. Codes are stable: reports and the review queue key
 /// on them.
@@ -50,6 +51,12 @@ pub const FINDING_CODES: &[(&str, &str)] = &[
         "offset-at-search-edge",
         "the estimated offset lies at the edge of the searched window, so the true one may lie \
          outside it",
+    ),
+    (
+        "wheel-mode-inferred",
+        "the wheel log has no `# mode:` line and its rows read as one per tick (the count moves \
+         by one tick every row, at irregular intervals), so long intervals are standing still, \
+         not gaps (info)",
     ),
     (
         "sync-residuals-large",
@@ -105,7 +112,27 @@ pub(crate) fn run(context: &Context<'_>) -> Vec<JourneyFinding> {
     length(context, &mut findings);
     frame_rate(context, &mut findings);
     offset(context, &mut findings);
+    wheel_mode(context, &mut findings);
     findings
+}
+
+/// A log that declares no form and reads as per-tick changes how its long intervals are
+/// read (standing still, not gaps), so the report says so. A log without the line that reads
+/// as per-sample is read as logs always were, and needs no word.
+fn wheel_mode(context: &Context<'_>, findings: &mut Vec<JourneyFinding>) {
+    let wheel = context.input.wheel;
+    if !wheel.mode_inferred || wheel.mode != WheelMode::PerTick {
+        return;
+    }
+    findings.push(finding(
+        "wheel-mode-inferred",
+        Severity::Info,
+        "the wheel log has no `# mode:` line; it was read as one row per tick (its count moves \
+         by one tick every row, at irregular intervals), so a long interval is the wheel \
+         standing still, not a gap"
+            .to_owned(),
+        None,
+    ));
 }
 
 /// Frames whose wheel-clock time lies in `[start, end]`, as a span, if any.

@@ -82,7 +82,8 @@ impl SpeedGrid {
         let start_ns = from_ns.div_euclid(tick_ns) * tick_ns;
         let start_s = (start_ns - i128::from(track.origin_ns)) as f64 * 1e-9 - track.first_s();
         let end_s = to_s.min(span_s);
-        if !(end_s >= start_s) {
+        // NaN bounds (a clock of nonsense) give no grid, as does a window outside the log.
+        if end_s.is_nan() || start_s.is_nan() || end_s < start_s {
             return Ok(SpeedGrid {
                 start_s,
                 speed: Vec::new(),

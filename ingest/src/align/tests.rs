@@ -709,7 +709,8 @@ fn estimation_looks_only_at_the_stretch_of_log_the_video_can_overlap() {
         &AlignOptions::default(),
     )
     .expect("the plain journey aligns");
-    let extras: [(&str, Box<dyn Fn(i64, i64) -> i64>, bool); 4] = [
+    type Extra = (&'static str, Box<dyn Fn(i64, i64) -> i64>, bool);
+    let extras: [Extra; 4] = [
         (
             "a row 30 days after",
             Box::new(|_, last| last + 30 * DAY_NS),
@@ -750,4 +751,47 @@ fn estimation_looks_only_at_the_stretch_of_log_the_video_can_overlap() {
             reference.offset_s
         );
     }
+}
+
+#[test]
+fn a_per_tick_log_without_its_mode_line_is_read_as_per_tick_and_says_so() {
+    let declared = case(
+        JourneySpec {
+            log: WheelLogForm::TicksPerTick {
+                metres_per_tick: 0.1,
+            },
+            stops: 2,
+            rest_before_s: 3.0,
+            ..JourneySpec::default()
+        },
+        false,
+    );
+    let csv = declared.journey.wheel_csv.replace("# mode: per-tick\n", "");
+    assert_ne!(csv, declared.journey.wheel_csv);
+    let wheel = parse_wheel_log(Path::new("wheel.csv"), csv.as_bytes()).unwrap();
+    assert_eq!(wheel.mode, crate::wheel::WheelMode::PerTick);
+    assert!(wheel.mode_inferred);
+    let case = Case {
+        journey: declared.journey.clone(),
+        wheel,
+        energy: None,
+    };
+    let pts = &case.journey.frames_pts_s;
+    let alignment = align(&input(&case, pts, &[]), &exact(&case)).unwrap();
+    assert!(alignment.frames.iter().all(|f| f.status == FrameStatus::Ok));
+    assert_eq!(codes(&alignment), ["wheel-mode-inferred"]);
+    assert_eq!(alignment.findings[0].severity, Severity::Info);
+
+    // A log sampled at a fixed rate repeats its count while the wheel stands still: it stays
+    // per-sample, and nothing is said about it.
+    let periodic = case_of_default();
+    assert_eq!(periodic.wheel.mode, crate::wheel::WheelMode::PerSample);
+    assert!(periodic.wheel.mode_inferred);
+    let pts = &periodic.journey.frames_pts_s;
+    let alignment = align(&input(&periodic, pts, &[]), &exact(&periodic)).unwrap();
+    assert!(codes(&alignment).is_empty(), "{:?}", alignment.findings);
+}
+
+fn case_of_default() -> Case {
+    case(JourneySpec::default(), false)
 }
