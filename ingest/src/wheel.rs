@@ -121,6 +121,12 @@ impl fmt::Display for LineSuffix {
     }
 }
 
+/// The largest step of one encoder tick a log may declare, metres.
+const MAX_METRES_PER_TICK: f64 = 100.0;
+/// The largest distance a row may reach, metres (a thousand kilometres): beyond it the numbers
+/// are nonsense, and far beyond it they are no longer finite.
+const MAX_DISTANCE_M: f64 = 1e6;
+
 /// Parses the bytes of `wheel.csv`; `path` is only used in error messages.
 pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogError> {
     let fail = |line: u64, message: String| WheelLogError {
@@ -145,6 +151,18 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
     let mut metres_per_tick: Option<f64> = None;
     let mut mode: Option<WheelMode> = None;
 
+    if let Some(at) = bytes.iter().position(|&byte| byte == b'\r')
+        && bytes.get(at + 1) != Some(&b'\n')
+    {
+        let line = 1 + bytes[..at].iter().filter(|&&byte| byte == b'\n').count() as u64;
+        return Err(fail(
+            line,
+            "a line ends in a carriage return alone (old Mac line ends); save the log with \
+             \\n or \\r\\n line ends"
+                .into(),
+        ));
+    }
+
     let mut raw_lines = bytes.split(|&byte| byte == b'\n').peekable();
     let mut number = 0u64;
     while let Some(raw) = raw_lines.next() {
@@ -164,6 +182,15 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
             )
         })?;
 
+        if let Some(at) = line.find('\0') {
+            return Err(fail(
+                number,
+                format!(
+                    "a NUL byte at byte {} of the line: the file is binary or damaged",
+                    at + 1
+                ),
+            ));
+        }
         if line.trim().is_empty() {
             first_blank.get_or_insert(number);
             continue;
@@ -204,6 +231,15 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                                 ),
                             )
                         })?;
+                    if parsed > MAX_METRES_PER_TICK {
+                        return Err(fail(
+                            number,
+                            format!(
+                                "metres_per_tick `{value}` is more than {MAX_METRES_PER_TICK} m: \
+                                 no surveyor wheel moves that far in one tick"
+                            ),
+                        ));
+                    }
                     metres_per_tick = Some(parsed);
                 }
                 "mode" => {
@@ -288,6 +324,16 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                 (None, distance)
             }
         };
+        if !(distance_m.abs() <= MAX_DISTANCE_M) {
+            return Err(fail(
+                number,
+                format!(
+                    "{} `{data_text}` is a distance of more than {MAX_DISTANCE_M} m; a journey \
+                     along a corridor is far shorter",
+                    columns.data_name()
+                ),
+            ));
+        }
         if let Some((previous_line, previous_text, previous_ns)) = &previous
             && t_unix_ns < *previous_ns
         {
@@ -886,7 +932,31 @@ mod tests {
             "lone carriage return as separator",
             b"t_unix_s,distance_m\r1.0,0\n",
             1,
-            "unknown column",
+            "carriage return alone",
+        ),
+        (
+            "old Mac line ends throughout",
+            b"# metres_per_tick: 0.1\rt_unix_ns,ticks\r1,0\r2,1\r",
+            1,
+            "carriage return alone",
+        ),
+        (
+            "NUL bytes in a row",
+            b"t_unix_ns,distance_m\n1,0\n2\x00\x00,1\n",
+            3,
+            "NUL byte at byte 2 of the line",
+        ),
+        (
+            "a tick of 10^300 metres",
+            b"# metres_per_tick: 1000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000\nt_unix_ns,ticks\n1,0\n",
+            1,
+            "more than 100 m",
+        ),
+        (
+            "a distance beyond any corridor",
+            b"t_unix_ns,distance_m\n1,0\n2,123456789012\n",
+            3,
+            "distance_m `123456789012` is a distance of more than",
         ),
     ];
 
