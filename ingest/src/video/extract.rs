@@ -141,6 +141,34 @@ impl Drop for Cleanup {
     }
 }
 
+/// Ties a child process's life to this one: the child gets its own process group (a Ctrl-C
+/// at the terminal reaches curator, which decides), and on Linux the kernel kills it the moment
+/// the thread that started it is gone, so a killed curator leaves no ffmpeg writing frames
+/// into the store's staging folder behind the next writer's back.
+#[allow(unsafe_code)]
+fn die_with_parent(command: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    command.process_group(0);
+    #[cfg(target_os = "linux")]
+    {
+        let parent = rustix::process::getpid();
+        // SAFETY: the closure runs in the forked child before exec. It allocates nothing and
+        // makes only the prctl and getppid system calls, which are async-signal-safe.
+        unsafe {
+            command.pre_exec(move || {
+                use rustix::process::{Signal, getppid, set_parent_process_death_signal};
+                set_parent_process_death_signal(Some(Signal::KILL))?;
+                // The parent may have died between the fork and the prctl: then nobody is
+                // left to kill the child, and it must not start.
+                if getppid() != Some(parent) {
+                    return Err(std::io::Error::other("the parent process is gone"));
+                }
+                Ok(())
+            });
+        }
+    }
+}
+
 fn run_ffmpeg(
     program: &Path,
     video: &Path,
@@ -148,7 +176,9 @@ fn run_ffmpeg(
     width: u32,
     height: u32,
 ) -> Result<(), VideoError> {
-    let output = Command::new(program)
+    let mut command = Command::new(program);
+    die_with_parent(&mut command);
+    let output = command
         .args([
             "-nostdin",
             "-hide_banner",

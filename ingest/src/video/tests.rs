@@ -917,3 +917,85 @@ fn edit_list_rules() {
         [0, 10, 20]
     );
 }
+
+/// Run by `a_killed_extraction_takes_its_ffmpeg_with_it` in a process of its own: extracts
+/// with an "ffmpeg" that only records its process id and sleeps.
+#[test]
+#[ignore = "a helper process of a_killed_extraction_takes_its_ffmpeg_with_it"]
+fn helper_extracts_with_a_sleeping_ffmpeg() {
+    let Some(dir) = std::env::var_os("CURATOR_TEST_CHILD_DIR").map(PathBuf::from) else {
+        return;
+    };
+    let _ = extract::run_with(
+        &dir.join("ffmpeg"),
+        &fixture("mov/with-gps.mov"),
+        &dir.join("out"),
+        208,
+        117,
+    );
+}
+
+/// Whether a process runs (a zombie waiting for its reaper does not).
+fn running(pid: &str) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+        stat.rsplit(')')
+            .next()
+            .is_some_and(|rest| !rest.trim_start().starts_with('Z'))
+    })
+}
+
+#[test]
+fn a_killed_extraction_takes_its_ffmpeg_with_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let script = dir.path().join("ffmpeg");
+    let pid_file = dir.path().join("pid");
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/sh\necho $$ > '{0}.tmp' && mv '{0}.tmp' '{0}'\nexec sleep 120\n",
+            pid_file.display()
+        ),
+    )
+    .expect("the script");
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    std::fs::create_dir(dir.path().join("out")).expect("a folder");
+    let mut helper = Command::new(std::env::current_exe().expect("the test binary"))
+        .args([
+            "--exact",
+            "video::tests::helper_extracts_with_a_sleeping_ffmpeg",
+            "--ignored",
+            "--test-threads",
+            "1",
+        ])
+        .env("CURATOR_TEST_CHILD_DIR", dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the helper starts");
+    // Generous bounds: they only stop a broken build from hanging, they time nothing.
+    let mut pid = None;
+    for _ in 0..600 {
+        if let Ok(text) = std::fs::read_to_string(&pid_file) {
+            pid = Some(text.trim().to_owned());
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let pid = pid.expect("the fake ffmpeg started");
+    assert!(
+        running(&pid),
+        "ffmpeg {pid} runs while the extraction waits on it"
+    );
+    helper.kill().expect("SIGKILL to the helper");
+    helper.wait().expect("the helper is reaped");
+    let mut gone = false;
+    for _ in 0..600 {
+        if !running(&pid) {
+            gone = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(gone, "ffmpeg {pid} outlived the process that started it");
+}
