@@ -324,7 +324,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                 (None, distance)
             }
         };
-        if !(distance_m.abs() <= MAX_DISTANCE_M) {
+        if distance_m.is_nan() || distance_m.abs() > MAX_DISTANCE_M {
             return Err(fail(
                 number,
                 format!(
