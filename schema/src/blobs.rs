@@ -71,6 +71,17 @@ impl BlobStore {
     }
 
     /// Whether a blob with this hash is stored.
+    /// Whether any blob is stored (one shard folder with one file is enough to say yes).
+    pub fn holds_any_blob(&self) -> bool {
+        let Ok(shards) = fs::read_dir(&self.blobs) else {
+            return false;
+        };
+        shards.flatten().any(|shard| {
+            fs::read_dir(shard.path())
+                .is_ok_and(|mut files| files.any(|f| f.is_ok_and(|f| f.path().is_file())))
+        })
+    }
+
     pub fn contains(&self, sha256: &Sha256) -> bool {
         self.path_for(sha256).is_file()
     }

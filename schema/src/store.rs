@@ -71,6 +71,29 @@ pub enum StoreError {
     },
     #[error("database {path}: {what}")]
     Inconsistent { path: PathBuf, what: String },
+    #[error(
+        "database {path} is empty (0 bytes): the store is damaged; restore it from a backup \
+         (the files in blobs/ are untouched)"
+    )]
+    EmptyDatabase { path: PathBuf },
+    #[error(
+        "{path} holds stored files in blobs/ but no database {DATABASE_FILE}: refusing to \
+         create an empty store beside them; restore the database from a backup, or move the \
+         folder away to start anew"
+    )]
+    BlobsWithoutDatabase { path: PathBuf },
+}
+
+/// SQLite treats a 0-byte file as a new, empty database: opened for reading it fails with a
+/// misleading "readonly database", opened for writing it would silently become an empty store
+/// beside every blob. Nothing curator writes is ever 0 bytes, so such a file is damage.
+fn refuse_empty_database(path: &Path) -> Result<(), StoreError> {
+    match fs::metadata(path) {
+        Ok(meta) if meta.is_file() && meta.len() == 0 => Err(StoreError::EmptyDatabase {
+            path: path.to_path_buf(),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// An open store.
@@ -91,7 +114,14 @@ impl Store {
             path: root.to_path_buf(),
             source,
         })?;
-        let created = !root.join(DATABASE_FILE).exists();
+        let database = root.join(DATABASE_FILE);
+        let created = !database.exists();
+        if created && BlobStore::new(root).holds_any_blob() {
+            return Err(StoreError::BlobsWithoutDatabase {
+                path: root.to_path_buf(),
+            });
+        }
+        refuse_empty_database(&database)?;
         let store = Self::connect(root, Access::Write, true).await?;
         Ok((store, created))
     }
@@ -103,6 +133,7 @@ impl Store {
                 path: root.to_path_buf(),
             });
         }
+        refuse_empty_database(&root.join(DATABASE_FILE))?;
         Self::connect(root, access, false).await
     }
 
@@ -295,6 +326,37 @@ mod tests {
             .enable_all()
             .build()
             .unwrap()
+    }
+
+    #[test]
+    fn an_emptied_database_or_a_lost_one_beside_blobs_is_refused() {
+        runtime().block_on(async {
+            let dir = tempfile::tempdir().unwrap();
+            let root = dir.path().join("store");
+            let (store, _) = Store::init(&root).await.unwrap();
+            let staged = store.blobs().stage_bytes(b"a stored file").unwrap();
+            store.blobs().publish(vec![staged]).unwrap();
+            store.close().await;
+
+            let database = root.join(DATABASE_FILE);
+            std::fs::write(&database, b"").unwrap();
+            for access in [Access::Read, Access::Write] {
+                let error = Store::open(&root, access).await.unwrap_err();
+                assert!(matches!(error, StoreError::EmptyDatabase { .. }), "{error}");
+                assert!(error.to_string().contains("is empty (0 bytes)"), "{error}");
+            }
+            let error = Store::init(&root).await.unwrap_err();
+            assert!(matches!(error, StoreError::EmptyDatabase { .. }), "{error}");
+            assert_eq!(std::fs::metadata(&database).unwrap().len(), 0);
+
+            std::fs::remove_file(&database).unwrap();
+            let error = Store::init(&root).await.unwrap_err();
+            assert!(
+                matches!(error, StoreError::BlobsWithoutDatabase { .. }),
+                "{error}"
+            );
+            assert!(!database.exists(), "nothing was created");
+        });
     }
 
     #[test]
