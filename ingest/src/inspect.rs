@@ -1,7 +1,7 @@
 //! `curator inspect`: hash and describe files in parallel, reported in the order given.
 
 use std::collections::BTreeMap;
-use std::fs::File;
+use std::fs::{self, File};
 use std::io::{self, Cursor, Read};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -129,9 +129,46 @@ pub struct ReadFile {
     pub content: Option<Vec<u8>>,
 }
 
+/// Opens `path` for reading only if it is a regular file. Opening a FIFO blocks until a
+/// writer appears and a character device may never end, so anything else is refused before it
+/// is opened.
+pub fn open_regular(path: &Path) -> io::Result<File> {
+    let kind = fs::metadata(path)?.file_type();
+    if !kind.is_file() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("{} is not a regular file", not_regular_kind(kind)),
+        ));
+    }
+    File::open(path)
+}
+
+/// [`fs::read`] of a regular file only (see [`open_regular`]).
+pub fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    open_regular(path)?.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// What a non-regular file is, in the words of a message.
+pub fn not_regular_kind(kind: fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_dir() {
+        "a folder"
+    } else if kind.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if kind.is_socket() {
+        "a socket"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "a device"
+    } else {
+        "not a file"
+    }
+}
+
 /// Reads, hashes and describes one file.
 pub fn read_and_describe(path: &Path) -> io::Result<ReadFile> {
-    let mut file = File::open(path)?;
+    let mut file = open_regular(path)?;
     let len = file.metadata()?.len();
     if len <= IN_MEMORY_LIMIT {
         let mut content = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
@@ -193,7 +230,7 @@ pub fn inspect_file(path: &Path, options: InspectOptions) -> InspectReport {
                         &mut read.metadata,
                         options,
                     ),
-                    None => match File::open(path) {
+                    None => match open_regular(path) {
                         Ok(mut file) => {
                             describe_video(&mut file, read.bytes, &mut read.metadata, options)
                         }

@@ -18,7 +18,7 @@ use curator_schema::{
 use serde::{Deserialize, Serialize};
 
 use crate::align::SyncEvent;
-use crate::inspect::read_and_describe;
+use crate::inspect::{open_regular, read_and_describe, read_regular};
 use crate::layout::valid_pseudonym;
 use crate::metadata;
 use crate::video::{self, VideoInfo};
@@ -140,7 +140,11 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
         return Err(invalid(dir, "not a folder"));
     }
     let manifest_path = dir.join("journey.toml");
-    let manifest_text = fs::read_to_string(&manifest_path)
+    let manifest_text = read_regular(&manifest_path)
+        .and_then(|bytes| {
+            String::from_utf8(bytes)
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+        })
         .map_err(|e| invalid(&manifest_path, format!("cannot read: {e}")))?;
     let manifest: JourneyManifest = toml::from_str(&manifest_text).map_err(|e| {
         invalid(
@@ -152,7 +156,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
 
     let wheel_path = dir.join("wheel.csv");
     let wheel_bytes =
-        fs::read(&wheel_path).map_err(|e| invalid(&wheel_path, format!("cannot read: {e}")))?;
+        read_regular(&wheel_path).map_err(|e| invalid(&wheel_path, format!("cannot read: {e}")))?;
     let wheel = wheel::parse_wheel_log(&wheel_path, &wheel_bytes)?;
 
     let videos: Vec<PathBuf> = ["video.mp4", "video.mov"]
@@ -179,7 +183,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
             if info.frames_pts_s.is_empty() {
                 return Err(invalid(video, "the video track has no frames"));
             }
-            let (sha, _) = Sha256::of_reader(fs::File::open(video)?)?;
+            let (sha, _) = Sha256::of_reader(open_regular(video)?)?;
             key.update(sha.as_bytes());
             let (start, rule, uncertainty) = match (
                 manifest.start_unix_s,
@@ -234,12 +238,12 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
                     "start_unix_s is required when the journey has frames/ instead of a video",
                 )
             })?;
-            let csv_bytes = fs::read(&frames_csv)
+            let csv_bytes = read_regular(&frames_csv)
                 .map_err(|e| invalid(&frames_csv, format!("cannot read: {e}")))?;
             let pts = parse_frames_csv(&frames_csv, &csv_bytes)?;
             key.update(Sha256::of_bytes(&csv_bytes).as_bytes());
             for (_, path) in frame_files(&frames_dir, pts.len())? {
-                let (sha, _) = Sha256::of_reader(fs::File::open(&path)?)?;
+                let (sha, _) = Sha256::of_reader(open_regular(&path)?)?;
                 key.update(sha.as_bytes());
             }
             (
@@ -515,7 +519,7 @@ pub fn decode_frames(
     let mut frames = Vec::with_capacity(files.len());
     let mut greys = Vec::with_capacity(files.len());
     for ((index, path), &pts_s) in files.iter().zip(&journey.frames_pts_s) {
-        let bytes = fs::read(path)?;
+        let bytes = read_regular(path)?;
         let (jpeg, grey) = published_rendition(path, &bytes)?;
         greys.push(grey);
         frames.push(JourneyFrame {
@@ -629,8 +633,8 @@ pub async fn ingest_journey(store: &Store, dir: &Path) -> Result<JourneyOutcome,
         .tempdir_in(blobs.tmp_dir())?;
     let frames = decode_frames(&journey, scratch.path())?;
 
-    let manifest_bytes = fs::read(&journey.manifest_path)?;
-    let wheel_bytes = fs::read(&journey.wheel_path)?;
+    let manifest_bytes = read_regular(&journey.manifest_path)?;
+    let wheel_bytes = read_regular(&journey.wheel_path)?;
     let mut staged = vec![
         blobs.stage_bytes(&manifest_bytes)?,
         blobs.stage_bytes(&wheel_bytes)?,
@@ -639,7 +643,7 @@ pub async fn ingest_journey(store: &Store, dir: &Path) -> Result<JourneyOutcome,
         FrameSource::Video { path, .. } => {
             let read = read_and_describe(path)?;
             let mut staging = blobs.stage()?;
-            std::io::copy(&mut fs::File::open(path)?, &mut staging)?;
+            std::io::copy(&mut open_regular(path)?, &mut staging)?;
             let stage = staging.finish()?;
             if stage.sha256 != read.sha256 {
                 return Err(invalid(path, "the video changed while it was being read"));

@@ -329,6 +329,12 @@ impl WorkerContext {
         if entry.file_type().is_symlink() {
             return reject("is a symbolic link: copy the file itself into the tree".into());
         }
+        if !entry.file_type().is_file() {
+            return reject(format!(
+                "is {}, not a regular file: only regular files are read",
+                crate::inspect::not_regular_kind(entry.file_type())
+            ));
+        }
         let file_name = entry.file_name().to_string_lossy();
         if layout::is_clutter(&file_name) {
             return Some(Outcome::Ignored(path.display().to_string()));
@@ -472,7 +478,7 @@ impl WorkerContext {
                 // it is written, and a mismatch means the file changed under us.
                 debug_assert!(fs::metadata(path).map_or(true, |m| m.len() > IN_MEMORY_LIMIT));
                 let mut staging = blobs.stage()?;
-                std::io::copy(&mut fs::File::open(path)?, &mut staging)?;
+                std::io::copy(&mut crate::inspect::open_regular(path)?, &mut staging)?;
                 staging.finish()
             }
         }

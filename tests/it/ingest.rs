@@ -387,3 +387,38 @@ fn a_killed_ingest_run_again_ends_with_the_same_store() {
         "no trial was killed before it finished ({full_run:?} per run)"
     );
 }
+
+#[test]
+fn a_named_pipe_in_a_tree_is_named_and_skipped_not_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let queries = dir.path().join("queries");
+    let folder = queries.join("v01/sighted/prd001");
+    fs::create_dir_all(&folder).unwrap();
+    fs::copy(
+        fixtures().join("image-rs-jpeg-decoder/benches/tower.jpg"),
+        folder.join("tower.jpg"),
+    )
+    .unwrap();
+    // Opening a FIFO for reading waits for a writer that never comes: the ingest must not.
+    let status = std::process::Command::new("mkfifo")
+        .arg(folder.join("pipe.jpg"))
+        .status()
+        .expect("mkfifo runs");
+    assert!(status.success());
+    let summary = ingest_json(&store, "queries", &queries, 3);
+    assert_eq!(summary["added"], 1, "{summary}");
+    let reason = rejected_reason(&summary, "pipe.jpg");
+    assert!(
+        reason.contains("a named pipe (FIFO), not a regular file"),
+        "{reason}"
+    );
+
+    // `inspect` of the pipe itself says the same instead of hanging.
+    let output = run_expecting(
+        curator(&store).arg("inspect").arg(folder.join("pipe.jpg")),
+        3,
+    );
+    let text = format!("{}{}", stdout(&output), stderr(&output));
+    assert!(text.contains("not a regular file"), "{text}");
+}

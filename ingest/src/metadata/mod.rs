@@ -23,7 +23,6 @@ mod webp;
 #[cfg(test)]
 mod tests;
 
-use std::fs::File;
 use std::io::{Read, Seek};
 use std::path::Path;
 
@@ -115,7 +114,7 @@ pub fn describe<R: Read + Seek>(reader: &mut R, len: u64) -> MediaMetadata {
 
 /// Describes the file at `path`; a file that cannot be opened or read gives `error`.
 pub fn describe_path(path: &Path) -> MediaMetadata {
-    let opened = File::open(path).and_then(|file| {
+    let opened = crate::inspect::open_regular(path).and_then(|file| {
         let len = file.metadata()?.len();
         Ok((file, len))
     });

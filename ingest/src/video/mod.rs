@@ -20,7 +20,6 @@ mod timeline;
 #[cfg(test)]
 mod tests;
 
-use std::fs::File;
 use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
@@ -256,7 +255,7 @@ pub fn read_video<R: Read + Seek>(reader: &mut R, len: u64) -> Result<VideoInfo,
 
 /// [`read_video`] on a file.
 pub fn read_video_path(path: &Path) -> Result<VideoInfo, VideoError> {
-    let mut file = File::open(path)?;
+    let mut file = crate::inspect::open_regular(path)?;
     let len = file.metadata()?.len();
     read_video(&mut file, len)
 }
