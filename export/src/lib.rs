@@ -12,6 +12,7 @@ pub mod prepare;
 pub mod privacy;
 pub mod published;
 pub mod release;
+pub mod sums;
 pub mod verify;
 pub mod write;
 

@@ -47,7 +47,8 @@ pub enum VerifyError {
     Io { path: PathBuf, message: String },
 }
 
-/// Parses `SHA256SUMS` strictly: `<64 hex>  <relative path>` per line.
+/// Parses `SHA256SUMS` strictly: `<64 hex>  <relative path>` per line, escaped as
+/// `sha256sum` escapes a path with a backslash or a line break.
 fn parse_sums(path: &Path, text: &str) -> Result<Vec<(Sha256, String)>, VerifyError> {
     let mut entries = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -59,9 +60,8 @@ fn parse_sums(path: &Path, text: &str) -> Result<Vec<(Sha256, String)>, VerifyEr
         if line.is_empty() {
             continue;
         }
-        let (hex, file) = line
-            .split_once("  ")
-            .ok_or_else(|| bad(format!("expected `<sha256>  <path>`, found {line:?}")))?;
+        let (hex, file) = crate::sums::parse_sums_line(line).map_err(bad)?;
+        let file = file.as_str();
         let sha: Sha256 = hex
             .parse()
             .map_err(|e| bad(format!("{hex:?} is not a SHA-256: {e}")))?;

@@ -902,7 +902,7 @@ pub fn write_export(
     sums.sort();
     let mut text = String::new();
     for (path, sha) in &sums {
-        text.push_str(&format!("{sha}  {path}\n"));
+        text.push_str(&crate::sums::sums_line(sha, path));
     }
     write_document(&root, "SHA256SUMS", text.as_bytes())?;
 

@@ -342,6 +342,14 @@ impl WorkerContext {
         let Some(relative) = relative_path(&self.root, path) else {
             return reject("the path is not valid UTF-8".into());
         };
+        if let Some(c) = relative.chars().find(|c| c.is_control()) {
+            return reject(format!(
+                "the path holds a control character (U+{:04X}): names with line breaks or \
+                 other control characters break the lists and checksums a release is \
+                 published with; rename the file",
+                u32::from(c)
+            ));
+        }
         if self.kind == TreeKind::Queries
             && relative.ends_with(VOLUNTEER_FILE)
             && relative.matches('/').count() == 1

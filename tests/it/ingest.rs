@@ -389,7 +389,7 @@ fn a_killed_ingest_run_again_ends_with_the_same_store() {
 }
 
 #[test]
-fn a_named_pipe_in_a_tree_is_named_and_skipped_not_read() {
+fn a_named_pipe_or_a_name_with_a_line_break_is_named_and_skipped() {
     let dir = tempfile::tempdir().unwrap();
     let store = store_with_products(dir.path(), &[1]);
     let queries = dir.path().join("queries");
@@ -413,6 +413,16 @@ fn a_named_pipe_in_a_tree_is_named_and_skipped_not_read() {
         reason.contains("a named pipe (FIFO), not a regular file"),
         "{reason}"
     );
+
+    // A name with a line break is refused too: it would break SHA256SUMS downstream.
+    fs::copy(
+        fixtures().join("image-rs-jpeg-decoder/benches/tower.jpg"),
+        folder.join("two\nlines.jpg"),
+    )
+    .unwrap();
+    let summary = ingest_json(&store, "queries", &queries, 3);
+    let reason = rejected_reason(&summary, "lines.jpg");
+    assert!(reason.contains("control character (U+000A)"), "{reason}");
 
     // `inspect` of the pipe itself says the same instead of hanging.
     let output = run_expecting(
