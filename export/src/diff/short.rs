@@ -533,8 +533,7 @@ pub(super) fn short_benchmarks(
     };
     for benchmark in BenchmarkId::of(Dataset::Short) {
         let mut reasons = Vec::new();
-        let folds;
-        match benchmark {
+        let folds = match benchmark {
             BenchmarkId::ShortGroup { products, group } => {
                 let (views, view_label, product_set, product_label) = match products {
                     FirstRelease::Short30 => (
@@ -554,7 +553,7 @@ pub(super) fn short_benchmarks(
                     reasons.push(views.describe(view_label));
                 }
                 reasons.extend(product_reason(product_label, product_set));
-                folds = fold_names(a, b, benchmark);
+                fold_names(a, b, benchmark)
             }
             _ => {
                 if impact.queries_total.any() {
@@ -562,9 +561,9 @@ pub(super) fn short_benchmarks(
                 }
                 // The volunteer split is drawn with a seed the releases do not fix: a change
                 // to any query may move every fold, so none is named.
-                folds = Vec::new();
+                Vec::new()
             }
-        }
+        };
         if reasons.is_empty() {
             changes.comparable.push(benchmark.to_string());
         } else {
