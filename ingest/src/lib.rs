@@ -6,6 +6,7 @@
 //! reported through the [`Progress`] trait.
 
 pub mod align;
+pub mod corridors;
 pub mod inspect;
 pub mod journey;
 pub mod layout;
