@@ -7,8 +7,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use curator_export::Dataset;
 use curator_ingest::TreeKind;
+use curator_ingest::corridors::read_corridors_csv;
+use curator_ops::export::{ExportOutcome, ExportRequest, export};
+use curator_ops::release::{PendingDecision, ReleaseRequest, accept_consented};
 use curator_schema::Store;
+
+use crate::flags::journey::AlignArgs;
+use crate::flags::validate::CheckOptions;
 
 /// The sample folder of the checkout this binary was built from.
 fn default_sample() -> PathBuf {
@@ -35,8 +42,26 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         store_path.display()
     );
 
+    let reports = store_path.join("reports");
+    std::fs::create_dir_all(&reports).with_context(|| format!("creating {}", reports.display()))?;
+    short_sample(&store, &sample, &reports, jobs).await?;
+    let journeys = rsm_sample(&store, &rsm, &reports).await?;
+
+    let step = 6 + journeys;
+    release_and_export(&store, store_path, step, jobs).await?;
+    println!(
+        "next: `curator --store {0} review list`, `curator --store {0} release show short-1.0.0`, `curator benchmarks`, `curator --store {0} journey show 1`",
+        store_path.display()
+    );
+    store.close().await;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Steps 2 to 5: the SHORT catalogue, model views and queries, what the store holds, and the
+/// checks with their coverage picture.
+async fn short_sample(store: &Store, sample: &Path, reports: &Path, jobs: usize) -> Result<()> {
     let catalogue = sample.join("products.csv");
-    let products = curator_ingest::ingest_products(&store, &catalogue)
+    let products = curator_ingest::ingest_products(store, &catalogue)
         .await
         .with_context(|| format!("ingesting {}", catalogue.display()))?;
     println!(
@@ -49,7 +74,7 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         (4, TreeKind::Queries, "queries"),
     ] {
         let dir = sample.join(folder);
-        let summary = crate::ingest_tree(&store, kind, &dir, jobs).await?;
+        let summary = crate::ingest::ingest_tree(store, kind, &dir, jobs).await?;
         println!(
             "{step}. {folder}: {} added, {} already stored, {} rejected",
             summary.added,
@@ -58,7 +83,7 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         );
         for rejection in &summary.rejected {
             let path = Path::new(&rejection.path);
-            let shown = path.strip_prefix(&sample).unwrap_or(path);
+            let shown = path.strip_prefix(sample).unwrap_or(path);
             println!("   rejected {}: {}", shown.display(), rejection.reason);
         }
         if summary.video_frames > 0 {
@@ -72,46 +97,26 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         }
     }
 
-    let mut by_role: BTreeMap<String, usize> = BTreeMap::new();
-    let mut phones: BTreeMap<String, usize> = BTreeMap::new();
-    let mut after = 0;
-    loop {
-        let page = store.list_assets(after, 1000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        for record in page {
-            let key = match &record.group {
-                Some(group) => format!("{} {group}", record.role.as_str()),
-                None => record.role.as_str().to_string(),
-            };
-            *by_role.entry(key).or_default() += 1;
-            if let Some(model) = &record.device_model {
-                let make = record.device_make.as_deref().unwrap_or("?");
-                *phones.entry(format!("{make} {model}")).or_default() += 1;
-            }
-        }
-    }
+    let counts = curator_ops::records::stored_counts(store).await?;
     println!("5. the store now holds:");
-    for (role, count) in &by_role {
+    for (role, count) in &counts.by_role {
         println!("   {count:>4}  {role}");
     }
-    if !phones.is_empty() {
+    if !counts.phones.is_empty() {
         println!(
             "   query phones (from EXIF, or declared by the volunteer): {}",
-            phones.keys().cloned().collect::<Vec<_>>().join(", ")
+            counts.phones.keys().cloned().collect::<Vec<_>>().join(", ")
         );
     }
 
     // Validation of the SHORT sample: its views are a tenth of the 986×653 rendition.
-    let reports = store_path.join("reports");
-    std::fs::create_dir_all(&reports).with_context(|| format!("creating {}", reports.display()))?;
     let args = crate::validate::ShortArgs {
         json: false,
         picture: None,
-        checks: crate::validate::CheckOptions::sample(),
+        checks: CheckOptions::sample(),
         jobs,
     };
-    let report = crate::validate::run_short(&store, &args).await?;
+    let report = crate::validate::run_short(store, &args).await?;
     let picture = reports.join("coverage.svg");
     crate::validate::write_picture(&picture, &report)?;
     println!(
@@ -128,12 +133,16 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         println!("   {count:>4}  {code}");
     }
     println!("   coverage picture: {}", picture.display());
+    Ok(())
+}
 
-    // RSM: the sample journey, aligned with an estimated clock offset.
+/// The RSM sample: its corridors, and each journey ingested and aligned with an estimated
+/// clock offset, one step per journey from step 6. Gives the number of journeys.
+async fn rsm_sample(store: &Store, rsm: &Path, reports: &Path) -> Result<usize> {
     println!("curator demo: RSM sample from {}", rsm.display());
-    let corridors = crate::journeys::read_corridors_csv(&rsm.join("corridors.csv"))?;
+    let corridors = read_corridors_csv(&rsm.join("corridors.csv"))?;
     store.upsert_corridors(&corridors).await?;
-    let mut journeys: Vec<PathBuf> = std::fs::read_dir(&rsm)?
+    let mut journeys: Vec<PathBuf> = std::fs::read_dir(rsm)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.join("journey.toml").is_file())
         .collect();
@@ -142,7 +151,7 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         let name = dir
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        let outcome = curator_ingest::journey::ingest_journey(&store, dir)
+        let outcome = curator_ingest::journey::ingest_journey(store, dir)
             .await
             .with_context(|| format!("ingesting the sample journey {}", dir.display()))?;
         println!(
@@ -157,19 +166,18 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         );
         let csv = reports.join(format!("{name}-alignment.csv"));
         let plot = reports.join(format!("{name}-alignment.svg"));
-        let args = crate::journeys::AlignArgs {
+        let args = AlignArgs {
             journey: outcome.journey_id.to_string(),
             offset: None,
             scale_to_length: false,
             corridors: None,
-            search_window_s: 5.0,
-            max_gap_s: 1.0,
+            search_window: 5.0,
+            max_gap: 1.0,
             json: false,
             out: Some(csv.clone()),
             plot: Some(plot.clone()),
-            quiet: true,
         };
-        crate::journeys::align_stored(&store, &args).await?;
+        crate::journeys::align_stored(store, outcome.journey_id, &args, true).await?;
         if let Some(alignment) = store.alignment(outcome.journey_id).await? {
             let placed = alignment.frames.iter().filter(|(_, s)| s == "ok").count();
             println!(
@@ -185,14 +193,7 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
         println!("   alignment plot:   {}", plot.display());
     }
 
-    let step = 6 + journeys.len();
-    release_and_export(&store, store_path, step, jobs).await?;
-    println!(
-        "next: `curator --store {0} review list`, `curator --store {0} release show short-1.0.0`, `curator benchmarks`, `curator --store {0} journey show 1`",
-        store_path.display()
-    );
-    store.close().await;
-    Ok(ExitCode::SUCCESS)
+    Ok(journeys.len())
 }
 
 /// Review, release and export: every pending contribution with recorded consent is accepted,
@@ -203,22 +204,14 @@ async fn release_and_export(
     step: usize,
     jobs: usize,
 ) -> Result<()> {
-    use curator_export::Dataset;
-    use curator_export::release::{ReleaseRequest, create_release};
-    use curator_schema::ReviewState;
-
-    let pending = store.contributions(Some(ReviewState::Pending)).await?;
+    let pending = accept_consented(store, "demo: sample data", "demo").await?;
     println!("{step}. review: {} contributions pending", pending.len());
-    for c in &pending {
-        if c.consented() {
-            store
-                .decide(
-                    c.contribution_id,
-                    ReviewState::Accepted,
-                    Some("demo: sample data"),
-                    "demo",
-                )
-                .await?;
+    for PendingDecision {
+        contribution: c,
+        accepted,
+    } in &pending
+    {
+        if *accepted {
             println!("   accepted {} ({})", c.contribution_id, c.summary);
         } else {
             println!(
@@ -250,10 +243,10 @@ async fn release_and_export(
                     Dataset::Short => vec!["view-missing".into()],
                     Dataset::Rsm => Vec::new(),
                 },
-                short_config: crate::validate::config(&crate::validate::CheckOptions::sample())?,
+                short_config: crate::validate::config(&CheckOptions::sample())?,
                 jobs,
             };
-            let created = create_release(store, &request)
+            let created = curator_ops::release::create(store, &request)
                 .await
                 .with_context(|| format!("creating the sample release {name}"))?;
             let allowed: Vec<String> = created
@@ -281,7 +274,7 @@ async fn release_and_export(
             println!("   export {benchmark}: already at {}", out.display());
             continue;
         }
-        let request = crate::release::ExportRequest {
+        let request = ExportRequest {
             release: &name,
             benchmark,
             out: &out,
@@ -290,24 +283,20 @@ async fn release_and_export(
             with_baselines: true,
             jobs,
         };
-        let summary = crate::release::export_with(store, &request)
+        let exported = export(store, &request)
             .await
             .with_context(|| format!("exporting {benchmark} of {name}"))?;
         print!("   ");
-        crate::release::print_export(&summary);
-        print_baselines(&out)?;
+        crate::release::print_export(&exported.summary);
+        print_baselines(&exported);
     }
     Ok(())
 }
 
-/// One line per baseline computed on an export, from its baselines.json.
-fn print_baselines(export: &Path) -> Result<()> {
-    let path = export.join("baselines.json");
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let baselines: serde_json::Value = serde_json::from_str(&text)?;
-    let published = baselines["published"].as_array().map_or(0, Vec::len);
-    for entry in baselines["computed"].as_array().into_iter().flatten() {
+/// One line per baseline computed on an export, as its baselines.json lists them.
+fn print_baselines(exported: &ExportOutcome) {
+    let published = exported.published;
+    for entry in &exported.computed {
         let pooled = &entry["scores"]["pooled"];
         let figure = |key: &str| pooled[key].as_f64();
         let line = if let Some(auc) = figure("auc") {
@@ -329,5 +318,4 @@ fn print_baselines(export: &Path) -> Result<()> {
             entry["method"].as_str().unwrap_or("?")
         );
     }
-    Ok(())
 }

@@ -1,78 +1,22 @@
-//! The RSM commands: `ingest corridors`, `ingest journey`, `align`, `journey list|show`.
+//! The RSM commands: `ingest corridors`, `ingest journey`, `align`, `journey list|show`:
+//! resolving what the argument names, calling `curator_ops::journey`, and printing.
 
-use std::collections::HashMap;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use curator_ingest::align::prepared::{
-    Prepared, plot_wheel, serde_name, to_stored, wheel_from_store,
-};
+use curator_ingest::align::prepared::serde_name;
 use curator_ingest::align::{AlignOptions, Alignment, FrameStatus};
-use curator_ingest::journey;
-use curator_schema::{Store, StoredAlignment};
+use curator_ingest::corridors::read_corridors_csv;
+use curator_ops::journey::{
+    self as ops, AlignOutcome, AlignRequest, AlignSettings, AlignedJourney, JourneyError,
+};
+use curator_schema::{Access, Store};
 use serde::Serialize;
 
-/// Options of `curator align`.
-#[derive(Debug, Clone)]
-pub struct AlignArgs {
-    pub journey: String,
-    pub offset: Option<f64>,
-    pub scale_to_length: bool,
-    pub corridors: Option<PathBuf>,
-    pub search_window_s: f64,
-    pub max_gap_s: f64,
-    pub json: bool,
-    pub out: Option<PathBuf>,
-    pub plot: Option<PathBuf>,
-    /// Print no summary on stderr (the caller reports).
-    pub quiet: bool,
-}
-
-/// Reads `corridors.csv` (`corridor,length_m`).
-pub fn read_corridors_csv(path: &Path) -> Result<Vec<(String, f64)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, header))
-            if header.trim().trim_start_matches('\u{feff}') == "corridor,length_m" => {}
-        found => bail!(
-            "{}:1: expected the header \"corridor,length_m\", found {:?}",
-            path.display(),
-            found.map_or("", |(_, l)| l)
-        ),
-    }
-    let mut corridors = Vec::new();
-    for (number, line) in lines {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let Some((corridor, length)) = line.split_once(',') else {
-            bail!(
-                "{}:{}: expected corridor,length_m, found {line:?}",
-                path.display(),
-                number + 1
-            );
-        };
-        let length: f64 = length
-            .trim()
-            .parse()
-            .ok()
-            .filter(|l: &f64| l.is_finite() && *l > 0.0)
-            .with_context(|| {
-                format!(
-                    "{}:{}: length_m {length:?} is not a positive number of metres",
-                    path.display(),
-                    number + 1
-                )
-            })?;
-        corridors.push((corridor.trim().to_string(), length));
-    }
-    Ok(corridors)
-}
+use crate::flags::journey::{AlignArgs, JourneyCommand};
+use crate::output::{exit_for, open, write_atomically};
 
 pub async fn ingest_corridors(store: &Store, path: &Path) -> Result<ExitCode> {
     let corridors = read_corridors_csv(path)?;
@@ -81,75 +25,137 @@ pub async fn ingest_corridors(store: &Store, path: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-#[derive(Debug, Serialize)]
-struct JourneyRejection {
-    path: String,
-    reason: String,
-}
-
-#[derive(Debug, Default, Serialize)]
-struct JourneyIngestSummary {
-    added: usize,
-    duplicates: usize,
-    journeys: Vec<journey::JourneyOutcome>,
-    rejected: Vec<JourneyRejection>,
-}
-
 /// `curator ingest journey DIR...`: each folder whole or not at all; a bad one is reported and
 /// the others still go in.
 pub async fn ingest_journeys(store: &Store, dirs: &[PathBuf], json: bool) -> Result<ExitCode> {
-    let mut summary = JourneyIngestSummary::default();
-    for dir in dirs {
-        match journey::ingest_journey(store, dir).await {
-            Ok(outcome) => {
-                if outcome.added {
-                    summary.added += 1;
-                } else {
-                    summary.duplicates += 1;
+    let summary = ops::ingest_folders(store, dirs)
+        .await
+        .context("writing the journey to the store")?;
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+        return Ok(exit_for(summary.rejected.is_empty()));
+    }
+    for (dir, result) in &summary.order {
+        match *result {
+            Ok(index) => {
+                let outcome = &summary.journeys[index];
+                println!(
+                    "{} journey {} from {} ({} frames)",
+                    if outcome.added {
+                        "stored"
+                    } else {
+                        "already stored:"
+                    },
+                    outcome.journey_id,
+                    dir.display(),
+                    outcome.frames
+                );
+                for note in &outcome.notes {
+                    println!("  note: {note}");
                 }
-                if !json {
-                    println!(
-                        "{} journey {} from {} ({} frames)",
-                        if outcome.added {
-                            "stored"
-                        } else {
-                            "already stored:"
-                        },
-                        outcome.journey_id,
-                        dir.display(),
-                        outcome.frames
-                    );
-                    for note in &outcome.notes {
-                        println!("  note: {note}");
-                    }
-                }
-                summary.journeys.push(outcome);
             }
-            Err(journey::JourneyError::Store(error)) => {
-                return Err(error).context("writing the journey to the store");
-            }
-            Err(error) => {
-                if !json {
-                    eprintln!("rejected {}: {error}", dir.display());
-                }
-                summary.rejected.push(JourneyRejection {
-                    path: dir.display().to_string(),
-                    reason: error.to_string(),
-                });
+            Err(index) => {
+                eprintln!(
+                    "rejected {}: {}",
+                    dir.display(),
+                    summary.rejected[index].reason
+                );
             }
         }
     }
-    if json {
-        println!("{}", serde_json::to_string(&summary)?);
-    } else {
-        println!(
-            "journeys: {} added, {} already stored, {} rejected",
-            summary.added,
-            summary.duplicates,
-            summary.rejected.len()
-        );
+    println!(
+        "journeys: {} added, {} already stored, {} rejected",
+        summary.added,
+        summary.duplicates,
+        summary.rejected.len()
+    );
+    Ok(exit_for(summary.rejected.is_empty()))
+}
+
+/// The settings of `curator align`: its options and the lengths of `--corridors`.
+fn settings(args: &AlignArgs) -> Result<AlignSettings> {
+    Ok(AlignSettings {
+        options: AlignOptions {
+            offset_override_s: args.offset,
+            search_window_s: args.search_window,
+            max_gap_s: args.max_gap,
+            scale_to_length: args.scale_to_length,
+        },
+        extra_corridors: match &args.corridors {
+            Some(path) => read_corridors_csv(path)?,
+            None => Vec::new(),
+        },
+    })
+}
+
+/// A journey error in the command's words.
+fn explain(error: JourneyError, journey: &str) -> anyhow::Error {
+    match error {
+        JourneyError::NoCorridorLength { corridor } => anyhow::anyhow!(
+            "--scale-to-length needs the surveyed length of {corridor}: give --corridors FILE (corridor,length_m) or run `curator ingest corridors`"
+        )
+        .context(format!("aligning {journey}")),
+        error if error.is_alignment() => {
+            anyhow::Error::new(error).context(format!("aligning {journey}"))
+        }
+        error => error.into(),
     }
-    Ok(crate::exit_for(summary.rejected.is_empty()))
+}
+
+/// `curator align JOURNEY`: a stored journey's id (the result is stored too), a folder, or
+/// `all`.
+pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
+    let folder = Path::new(&args.journey);
+    if args.journey == "all" && !folder.is_dir() {
+        return align_all(store_path, args).await;
+    }
+    if folder.is_dir() {
+        let settings = settings(args)?;
+        let outcome = tokio::task::block_in_place(|| ops::align_folder(folder, &settings))
+            .map_err(|e| explain(e, &args.journey))?;
+        let title = format!("{} {}", outcome.prepared.corridor, args.journey);
+        return report(&outcome, &title, args, false);
+    }
+    let Ok(id) = args.journey.parse::<i64>() else {
+        bail!(
+            "{}: neither a journey folder, nor the id of a stored journey, nor `all`",
+            args.journey
+        );
+    };
+    let store = open(store_path, Access::Write).await?;
+    let aligned = align_stored(&store, id, args, false).await;
+    store.close().await;
+    match aligned {
+        Err(error) => match error.downcast::<JourneyError>() {
+            Ok(JourneyError::NoJourney(id)) => {
+                bail!("no journey {id} in the store at {}", store_path.display())
+            }
+            Ok(error) => Err(error.into()),
+            Err(error) => Err(error),
+        },
+        Ok(code) => Ok(code),
+    }
+}
+
+/// Aligns the stored journey `id` with the options of `args`, stores the result, and
+/// reports it (`quiet`: no summary on stderr, the caller reports).
+pub async fn align_stored(
+    store: &Store,
+    id: i64,
+    args: &AlignArgs,
+    quiet: bool,
+) -> Result<ExitCode> {
+    let request = AlignRequest {
+        journey_id: id,
+        settings: settings(args)?,
+    };
+    let outcome = match ops::align_stored(store, &request).await {
+        Ok(outcome) => outcome,
+        Err(error @ JourneyError::NoJourney(_)) => return Err(error.into()),
+        Err(error) => return Err(explain(error, &args.journey)),
+    };
+    let title = format!("{} journey {id}", outcome.prepared.corridor);
+    report(&outcome, &title, args, quiet)
 }
 
 /// The JSON report of `curator align`.
@@ -163,103 +169,16 @@ struct AlignReport<'a> {
     alignment: &'a Alignment,
 }
 
-/// Runs the alignment of one prepared journey with the command's options.
-fn run_alignment(
-    loaded: &Prepared,
-    corridors: &HashMap<String, f64>,
-    args: &AlignArgs,
-) -> Result<Alignment> {
-    let corridor_length_m = corridors.get(&loaded.corridor).copied();
-    if args.scale_to_length && corridor_length_m.is_none() {
-        bail!(
-            "--scale-to-length needs the surveyed length of {}: give --corridors FILE (corridor,length_m) or run `curator ingest corridors`",
-            loaded.corridor
-        );
-    }
-    let options = AlignOptions {
-        offset_override_s: args.offset,
-        search_window_s: args.search_window_s,
-        max_gap_s: args.max_gap_s,
-        scale_to_length: args.scale_to_length,
-    };
-    Ok(loaded.align(corridor_length_m, &options)?)
-}
-
-async fn corridor_lengths(store: Option<&Store>, args: &AlignArgs) -> Result<HashMap<String, f64>> {
-    let mut corridors = match store {
-        Some(store) => store.corridors().await?,
-        None => HashMap::new(),
-    };
-    if let Some(path) = &args.corridors {
-        corridors.extend(read_corridors_csv(path)?);
-    }
-    Ok(corridors)
-}
-
-/// `curator align JOURNEY`: a stored journey's id (the result is stored too), or a folder.
-pub async fn align(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
-    if args.journey == "all" && !Path::new("all").is_dir() {
-        return align_all(store_path, args).await;
-    }
-    let stored_id: Option<i64> = args.journey.parse().ok();
-    let folder = Path::new(&args.journey);
-    if !folder.is_dir()
-        && let Some(id) = stored_id
-    {
-        let store = crate::open(store_path, curator_schema::Access::Write).await?;
-        if store.journey(id).await?.is_none() {
-            bail!("no journey {id} in the store at {}", store_path.display());
-        }
-        let code = align_stored(&store, args).await;
-        store.close().await;
-        return code;
-    }
-    align_with(None, args).await
-}
-
-/// `curator align ID` on an open store (the result is stored).
-pub async fn align_stored(store: &Store, args: &AlignArgs) -> Result<ExitCode> {
-    align_with(Some(store), args).await
-}
-
-async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<ExitCode> {
-    let stored_id: Option<i64> = args.journey.parse().ok();
-    let folder = Path::new(&args.journey);
-    let (loaded, store) = if folder.is_dir() {
-        let journey = journey::read_journey_folder(folder)?;
-        let need_motion = args.offset.is_none()
-            && journey.sync.is_empty()
-            && journey.manifest.clock_offset_s.is_none();
-        (Prepared::from_folder(journey, need_motion)?, None)
-    } else if let (Some(id), Some(store)) = (stored_id, open_store) {
-        let journey = store
-            .journey(id)
-            .await?
-            .with_context(|| format!("no journey {id} in the store"))?;
-        (Prepared::from_store(store, journey)?, Some(store))
-    } else {
-        bail!(
-            "{}: neither a journey folder, nor the id of a stored journey, nor `all`",
-            args.journey
-        );
-    };
-    let corridors = corridor_lengths(store, args).await?;
-    let alignment = run_alignment(&loaded, &corridors, args)
-        .with_context(|| format!("aligning {}", args.journey))?;
-    let stored = to_stored(&alignment);
-    if let (Some(store), Some(id)) = (store, loaded.journey_id) {
-        store.save_alignment(id, &stored).await?;
-    }
+/// Writes the plot, the CSV or JSON report, and (unless `quiet`) the summary on stderr.
+fn report(outcome: &AlignOutcome, title: &str, args: &AlignArgs, quiet: bool) -> Result<ExitCode> {
+    let AlignOutcome {
+        prepared,
+        alignment,
+        ..
+    } = outcome;
     if let Some(plot) = &args.plot {
-        let title = match loaded.journey_id {
-            Some(id) => format!("{} journey {id}", loaded.corridor),
-            None => format!("{} {}", loaded.corridor, args.journey),
-        };
-        let svg =
-            curator_validate::journey_plot::render_svg(&title, &plot_wheel(&loaded.wheel), &stored);
-        crate::write_atomically(plot, svg.as_bytes())?;
+        write_atomically(plot, outcome.plot_svg(title).as_bytes())?;
     }
-
     let mut out: Box<dyn Write> = match &args.out {
         Some(path) => Box::new(io::BufWriter::new(
             std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
@@ -268,19 +187,19 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
     };
     if args.json {
         let report = AlignReport {
-            journey_id: loaded.journey_id,
-            corridor: &loaded.corridor,
-            video_start_unix_s: loaded.video_start_unix_s,
-            start_rule: &loaded.start_rule,
-            alignment: &alignment,
+            journey_id: prepared.journey_id,
+            corridor: &prepared.corridor,
+            video_start_unix_s: prepared.video_start_unix_s,
+            start_rule: &prepared.start_rule,
+            alignment,
         };
         serde_json::to_writer(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        write_csv(&mut out, &alignment)?;
+        write_csv(&mut out, alignment)?;
     }
     out.flush()?;
-    if args.quiet {
+    if quiet {
         return Ok(ExitCode::SUCCESS);
     }
     eprintln!(
@@ -290,11 +209,7 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
         alignment.confidence,
         alignment.drift_ppm,
         alignment.scale,
-        alignment
-            .frames
-            .iter()
-            .filter(|f| f.status == FrameStatus::Ok)
-            .count(),
+        placed(alignment),
         alignment.frames.len(),
         alignment.findings.len()
     );
@@ -307,6 +222,14 @@ async fn align_with(open_store: Option<&Store>, args: &AlignArgs) -> Result<Exit
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn placed(alignment: &Alignment) -> usize {
+    alignment
+        .frames
+        .iter()
+        .filter(|f| f.status == FrameStatus::Ok)
+        .count()
 }
 
 #[derive(Debug, Serialize)]
@@ -323,56 +246,65 @@ struct AlignAllLine {
     error: Option<String>,
 }
 
-/// `curator align all`: every stored journey, each result stored; one that cannot be aligned
-/// is reported and the others still are.
-async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
-    let store = crate::open(store_path, curator_schema::Access::Write).await?;
-    let corridors = corridor_lengths(Some(&store), args).await?;
-    let started = std::time::Instant::now();
-    let mut lines = Vec::new();
-    for summary in store.list_journeys().await? {
-        let id = summary.journey_id;
-        let journey = store
-            .journey(id)
-            .await?
-            .with_context(|| format!("journey {id} vanished while aligning"))?;
-        let loaded = Prepared::from_store(&store, journey)?;
-        let line = match run_alignment(&loaded, &corridors, args) {
-            Ok(alignment) => {
-                store.save_alignment(id, &to_stored(&alignment)).await?;
-                AlignAllLine {
-                    journey_id: id,
-                    corridor: summary.corridor,
-                    pass: summary.pass,
-                    offset_s: Some(alignment.offset_s),
-                    offset_source: Some(serde_name(&alignment.offset_source)),
-                    confidence: Some(alignment.confidence),
-                    frames: alignment.frames.len(),
-                    placed: alignment
-                        .frames
-                        .iter()
-                        .filter(|f| f.status == FrameStatus::Ok)
-                        .count(),
-                    findings: alignment.findings.len(),
-                    error: None,
-                }
-            }
-            Err(error) => AlignAllLine {
-                journey_id: id,
-                corridor: summary.corridor,
-                pass: summary.pass,
+impl AlignAllLine {
+    fn new(aligned: AlignedJourney) -> Self {
+        let AlignedJourney {
+            journey_id,
+            corridor,
+            pass,
+            frame_count,
+            result,
+        } = aligned;
+        match result {
+            Ok(alignment) => Self {
+                journey_id,
+                corridor,
+                pass,
+                offset_s: Some(alignment.offset_s),
+                offset_source: Some(serde_name(&alignment.offset_source)),
+                confidence: Some(alignment.confidence),
+                frames: alignment.frames.len(),
+                placed: placed(&alignment),
+                findings: alignment.findings.len(),
+                error: None,
+            },
+            Err(error) => Self {
+                journey_id,
+                corridor,
+                pass,
                 offset_s: None,
                 offset_source: None,
                 confidence: None,
-                frames: summary.frame_count,
+                frames: frame_count,
                 placed: 0,
                 findings: 0,
-                error: Some(format!("{error:#}")),
+                error: Some(format!("{:#}", explain_in_line(error))),
             },
-        };
-        lines.push(line);
+        }
     }
+}
+
+/// An error of one journey of `align all`, in the command's words but without the
+/// "aligning …" prefix (the line names the journey).
+fn explain_in_line(error: JourneyError) -> anyhow::Error {
+    match error {
+        JourneyError::NoCorridorLength { corridor } => anyhow::anyhow!(
+            "--scale-to-length needs the surveyed length of {corridor}: give --corridors FILE (corridor,length_m) or run `curator ingest corridors`"
+        ),
+        error => error.into(),
+    }
+}
+
+/// `curator align all`: every stored journey, each result stored; one that cannot be aligned
+/// is reported and the others still are.
+async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
+    let store = open(store_path, Access::Write).await?;
+    let settings = settings(args)?;
+    let started = std::time::Instant::now();
+    let aligned = ops::align_all(&store, &settings).await;
     let elapsed = started.elapsed();
+    store.close().await;
+    let lines: Vec<AlignAllLine> = aligned?.into_iter().map(AlignAllLine::new).collect();
     let mut out = io::BufWriter::new(io::stdout().lock());
     for line in &lines {
         if args.json {
@@ -408,8 +340,7 @@ async fn align_all(store_path: &Path, args: &AlignArgs) -> Result<ExitCode> {
         lines.len(),
         elapsed.as_secs_f64()
     );
-    store.close().await;
-    Ok(crate::exit_for(failed == 0))
+    Ok(exit_for(failed == 0))
 }
 
 fn write_csv(out: &mut dyn Write, alignment: &Alignment) -> io::Result<()> {
@@ -433,8 +364,19 @@ fn write_csv(out: &mut dyn Write, alignment: &Alignment) -> io::Result<()> {
     Ok(())
 }
 
+/// `curator journey list|show`.
+pub async fn journey(store_path: &Path, command: JourneyCommand) -> Result<ExitCode> {
+    let store = open(store_path, Access::Read).await?;
+    let code = match command {
+        JourneyCommand::List { json } => list(&store, json).await,
+        JourneyCommand::Show { id, json, plot } => show(&store, id, json, plot.as_deref()).await,
+    };
+    store.close().await;
+    code
+}
+
 /// `curator journey list`.
-pub async fn list(store: &Store, json: bool) -> Result<ExitCode> {
+async fn list(store: &Store, json: bool) -> Result<ExitCode> {
     let journeys = store.list_journeys().await?;
     let mut out = io::BufWriter::new(io::stdout().lock());
     if !json {
@@ -471,66 +413,15 @@ pub async fn list(store: &Store, json: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-#[derive(Debug, Serialize)]
-struct ShowReport<'a> {
-    journey_id: i64,
-    corridor: &'a str,
-    pass: u32,
-    device: &'a str,
-    volunteer: &'a str,
-    consent: Option<&'a str>,
-    frames: usize,
-    duration_s: f64,
-    wheel_samples: usize,
-    measured_length_m: Option<f64>,
-    start_rule: &'a str,
-    alignment: Option<&'a StoredAlignment>,
-}
-
 /// `curator journey show ID`: the journey, its alignment and findings, and the plot.
-pub async fn show(store: &Store, id: i64, json: bool, plot: Option<&Path>) -> Result<ExitCode> {
-    let journey = store
-        .journey(id)
-        .await?
-        .with_context(|| format!("no journey {id} in the store"))?;
-    let alignment = store.alignment(id).await?;
-    let distances: Vec<f64> = journey.wheel_samples.iter().map(|s| s.distance_m).collect();
-    let measured_length_m = match (distances.first(), distances.last()) {
-        (Some(first), Some(last)) => Some(last - first),
-        _ => None,
-    };
-    let duration_s = match (journey.frames.first(), journey.frames.last()) {
-        (Some(first), Some(last)) => last.pts_s - first.pts_s,
-        _ => 0.0,
-    };
+async fn show(store: &Store, id: i64, json: bool, plot: Option<&Path>) -> Result<ExitCode> {
+    let report = ops::show(store, id, plot.is_some()).await?;
     if let Some(plot) = plot {
-        let Some(alignment) = &alignment else {
+        let Some(svg) = &report.plot_svg else {
             bail!("journey {id} is not aligned yet: run `curator align {id}` first");
         };
-        let svg = curator_validate::journey_plot::render_svg(
-            &format!(
-                "{} pass {} (journey {id})",
-                journey.fields.corridor, journey.fields.pass
-            ),
-            &plot_wheel(&wheel_from_store(store, &journey)?),
-            alignment,
-        );
-        crate::write_atomically(plot, svg.as_bytes())?;
+        write_atomically(plot, svg.as_bytes())?;
     }
-    let report = ShowReport {
-        journey_id: id,
-        corridor: &journey.fields.corridor,
-        pass: journey.fields.pass,
-        device: &journey.fields.device,
-        volunteer: &journey.fields.volunteer,
-        consent: journey.fields.consent.as_deref(),
-        frames: journey.frames.len(),
-        duration_s,
-        wheel_samples: journey.wheel_samples.len(),
-        measured_length_m,
-        start_rule: &journey.fields.start_rule,
-        alignment: alignment.as_ref(),
-    };
     if json {
         println!("{}", serde_json::to_string(&report)?);
         return Ok(ExitCode::SUCCESS);
@@ -541,17 +432,17 @@ pub async fn show(store: &Store, id: i64, json: bool, plot: Option<&Path>) -> Re
         report.pass,
         report.device,
         report.volunteer,
-        report.consent.unwrap_or("none recorded")
+        report.consent.as_deref().unwrap_or("none recorded")
     );
     println!(
         "  {} frames over {:.2} s; wheel log of {} samples, {:.2} m; start: {}",
         report.frames,
-        duration_s,
+        report.duration_s,
         report.wheel_samples,
-        measured_length_m.unwrap_or(0.0),
+        report.measured_length_m.unwrap_or(0.0),
         report.start_rule
     );
-    match &alignment {
+    match &report.alignment {
         None => println!("  not aligned: run `curator align {id}`"),
         Some(a) => {
             let placed = a.frames.iter().filter(|(_, s)| s == "ok").count();

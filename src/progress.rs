@@ -25,7 +25,7 @@ pub struct Bar {
 
 impl Bar {
     pub fn new(what: &str) -> Self {
-        let bar = if crate::stderr_is_terminal() {
+        let bar = if crate::output::stderr_is_terminal() {
             ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
         } else {
             ProgressBar::hidden()

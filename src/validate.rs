@@ -9,34 +9,8 @@ use anyhow::{Context, Result, bail};
 use curator_schema::Store;
 use curator_validate::short::{self, Severity, ShortConfig, ShortReport};
 
-/// The settings of the SHORT checks, shared by `validate short` and `release create`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct CheckOptions {
-    /// An accepted model-view size, WIDTHxHEIGHT (repeatable; default 4928x3264 and 986x653).
-    #[arg(long = "view-size")]
-    pub view_sizes: Vec<String>,
-    /// Accepted mask grey levels, comma-separated (default 0,255).
-    #[arg(long)]
-    pub mask_levels: Option<String>,
-    /// Stills requested per volunteer, product and session.
-    #[arg(long, default_value_t = 5)]
-    pub min_stills: usize,
-    /// Largest Hamming distance of difference hashes that counts as the same picture.
-    #[arg(long, default_value_t = 6)]
-    pub dhash_threshold: u32,
-}
-
-impl CheckOptions {
-    /// The settings for the shipped sample, whose views are a tenth of the 986×653 rendition.
-    pub fn sample() -> Self {
-        Self {
-            view_sizes: vec!["99x65".into()],
-            mask_levels: None,
-            min_stills: 5,
-            dhash_threshold: 6,
-        }
-    }
-}
+use crate::flags::validate::CheckOptions;
+use crate::output::{exit_for, write_atomically};
 
 /// Options of `curator validate short`.
 #[derive(Debug, Clone)]
@@ -142,7 +116,7 @@ pub async fn short(store: &Store, args: &ShortArgs) -> Result<ExitCode> {
         .findings
         .iter()
         .any(|f| f.severity == Severity::Error);
-    Ok(crate::exit_for(!blocking))
+    Ok(exit_for(!blocking))
 }
 
 /// Writes the coverage picture (SVG).
@@ -156,7 +130,7 @@ pub fn write_picture(path: &Path, report: &ShortReport) -> Result<()> {
             path.display()
         );
     }
-    crate::write_atomically(path, short::picture::coverage_svg(report).as_bytes())
+    write_atomically(path, short::picture::coverage_svg(report).as_bytes())
 }
 
 fn print_report(report: &ShortReport, picture: Option<&Path>) {

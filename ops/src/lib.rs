@@ -6,3 +6,11 @@
 //! It must not know HTTP, clap or terminals: the adapters parse their input, call a use case
 //! here and render its outcome. Every domain decision (what a submission stores, how a stored
 //! journey is aligned, what an export holds) is made here or below, never in an adapter.
+
+pub mod baseline;
+pub mod evaluate;
+pub mod export;
+pub mod journey;
+pub mod records;
+pub mod release;
+mod scores;

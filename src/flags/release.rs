@@ -1,0 +1,125 @@
+//! Flags of `review`, `release` and `export`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+#[derive(Debug, Subcommand)]
+pub enum ReviewCommand {
+    /// Contributions with their state, volunteer, consent and what they hold.
+    List {
+        /// Only those in this state: pending, accepted or rejected.
+        #[arg(long)]
+        state: Option<String>,
+        /// One JSON object per line.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Accept contributions: they may enter the next release (if their consent is recorded).
+    Accept {
+        #[arg(required = true)]
+        ids: Vec<i64>,
+        #[arg(long)]
+        reason: Option<String>,
+        /// Who decides (default: $USER).
+        #[arg(long)]
+        by: Option<String>,
+    },
+    /// Reject contributions, saying why: they enter no release.
+    Reject {
+        #[arg(required = true)]
+        ids: Vec<i64>,
+        #[arg(long, required = true)]
+        reason: String,
+        /// Who decides (default: $USER).
+        #[arg(long)]
+        by: Option<String>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ReleaseCommand {
+    /// Freeze the accepted, consented records of a dataset into a new, immutable release.
+    Create(CreateArgs),
+    /// Every release.
+    List {
+        /// One JSON object per line.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One release: what it holds, its validation summary and contributions.
+    Show {
+        /// The release's name, like rsm-1.0.0.
+        release: String,
+        /// One JSON object: the release's facts and counts.
+        #[arg(long)]
+        json: bool,
+    },
+    /// What changed between two releases of a dataset: records, moved ground truth, counts,
+    /// and which benchmarks' results are no longer comparable.
+    Diff {
+        from: String,
+        to: String,
+        /// One JSON object: records, ground_truth, counts, benchmarks, notes.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct CreateArgs {
+    /// rsm or short.
+    #[arg(long)]
+    pub dataset: String,
+    /// X.Y.Z.
+    #[arg(long)]
+    pub version: String,
+    /// Release notes.
+    #[arg(long)]
+    pub notes: String,
+    /// The licence the release is published under (text or SPDX id).
+    #[arg(long)]
+    pub license: Option<String>,
+    /// How to cite the dataset.
+    #[arg(long)]
+    pub citation: Option<String>,
+    /// Error codes allowed to remain (each names a finding code).
+    #[arg(long = "allow-findings", num_args = 1..)]
+    pub allow_findings: Vec<String>,
+    /// Who creates the release (default: $USER).
+    #[arg(long)]
+    pub by: Option<String>,
+    /// SHORT: the settings of the checks, as `validate short` takes them.
+    #[command(flatten)]
+    pub checks: super::validate::CheckOptions,
+    /// Print the created release as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The release, like short-1.0.0 (see `curator release list`).
+    pub release: String,
+    /// The benchmark (see `curator benchmarks`).
+    #[arg(long)]
+    pub benchmark: String,
+    /// The folder to create (it must not exist).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed of seeded splits (short-by-volunteer).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Hard-link files that need no change instead of copying them. The export then shares
+    /// those bytes with the store: never edit such an export in place.
+    #[arg(long)]
+    pub link: bool,
+    /// Compute the reference baselines (random and appearance) on the export and put their
+    /// scores in baselines.json beside the published ones; scores the store already has for
+    /// this release and benchmark are reused (and are included even without this flag).
+    #[arg(long)]
+    pub with_baselines: bool,
+    /// Print the export's summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
