@@ -9,7 +9,6 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use curator_export::Dataset;
 use curator_ingest::TreeKind;
-use curator_ingest::corridors::read_corridors_csv;
 use curator_ops::export::{ExportOutcome, ExportRequest, export};
 use curator_ops::release::{PendingDecision, ReleaseRequest, accept_consented};
 use curator_schema::Store;
@@ -140,8 +139,7 @@ async fn short_sample(store: &Store, sample: &Path, reports: &Path, jobs: usize)
 /// clock offset, one step per journey from step 6. Gives the number of journeys.
 async fn rsm_sample(store: &Store, rsm: &Path, reports: &Path) -> Result<usize> {
     println!("curator demo: RSM sample from {}", rsm.display());
-    let corridors = read_corridors_csv(&rsm.join("corridors.csv"))?;
-    store.upsert_corridors(&corridors).await?;
+    curator_ops::journey::ingest_corridors(store, &rsm.join("corridors.csv")).await?;
     let mut journeys: Vec<PathBuf> = std::fs::read_dir(rsm)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.join("journey.toml").is_file())

@@ -19,9 +19,8 @@ use crate::flags::journey::{AlignArgs, JourneyCommand};
 use crate::output::{exit_for, open, write_atomically};
 
 pub async fn ingest_corridors(store: &Store, path: &Path) -> Result<ExitCode> {
-    let corridors = read_corridors_csv(path)?;
-    store.upsert_corridors(&corridors).await?;
-    println!("corridors: {} written", corridors.len());
+    let written = ops::ingest_corridors(store, path).await?;
+    println!("corridors: {written} written");
     Ok(ExitCode::SUCCESS)
 }
 

@@ -79,14 +79,14 @@ pub async fn export(
     store: &Store,
     request: &ExportRequest<'_>,
 ) -> Result<ExportOutcome, ExportError> {
+    let prepared = prepare_export(store, request.release, request.benchmark, request.seed).await?;
     let PreparedExport {
         row,
         manifest,
-        benchmark: info,
-        folds,
         split_seed,
         stored,
-    } = prepare_export(store, request.release, request.benchmark, request.seed).await?;
+        ..
+    } = &prepared;
     let missing: Vec<Method> = if request.with_baselines {
         REFERENCE_METHODS
             .into_iter()
@@ -128,10 +128,10 @@ pub async fn export(
     let summary = tokio::task::block_in_place(|| {
         write_export(
             store.blobs(),
-            &manifest,
+            manifest,
             row.manifest_sha256,
-            &info,
-            &folds,
+            &prepared.benchmark,
+            &prepared.folds,
             &options,
             &computed,
         )
@@ -139,7 +139,7 @@ pub async fn export(
     let key = EntryKey {
         release_id: row.release_id,
         benchmark: request.benchmark,
-        split_seed,
+        split_seed: *split_seed,
     };
     for (method, entry) in fresh.into_inner().expect("no panic while holding it") {
         scores::save_entry(store, key, &method, &entry).await?;
@@ -150,6 +150,6 @@ pub async fn export(
         published: curator_export::published::published_for(request.benchmark).len(),
         release_id: row.release_id,
         release_date,
-        split_seed,
+        split_seed: *split_seed,
     })
 }

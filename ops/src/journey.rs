@@ -14,6 +14,7 @@ use curator_ingest::align::prepared::{
     PrepareError, Prepared, plot_wheel, to_stored, wheel_from_store,
 };
 use curator_ingest::align::{AlignError, AlignOptions, Alignment};
+use curator_ingest::corridors::{CorridorsError, read_corridors_csv};
 use curator_ingest::journey::{self, JourneyOutcome};
 use curator_schema::{Store, StoreError, StoredAlignment};
 use serde::Serialize;
@@ -34,6 +35,8 @@ pub enum JourneyError {
     Align(#[from] AlignError),
     #[error(transparent)]
     Folder(#[from] journey::JourneyError),
+    #[error(transparent)]
+    Corridors(#[from] CorridorsError),
     #[error(transparent)]
     Store(#[from] StoreError),
 }
@@ -89,6 +92,14 @@ impl AlignOutcome {
             &self.stored,
         )
     }
+}
+
+/// Reads a `corridors.csv` into the store's catalogue (new corridors added, lengths updated).
+/// Gives how many corridors it lists.
+pub async fn ingest_corridors(store: &Store, path: &Path) -> Result<usize, JourneyError> {
+    let corridors = read_corridors_csv(path)?;
+    store.upsert_corridors(&corridors).await?;
+    Ok(corridors.len())
 }
 
 /// The corridors catalogue of the store with the caller's lengths added.
