@@ -131,7 +131,10 @@ fn run_alignment(
 }
 
 /// Aligns the stored journey of the request and stores the alignment (replacing any earlier
-/// one). A journey that cannot be aligned is left as it was.
+/// one). A journey that cannot be aligned is left as it was: [`JourneyError::Store`] is a
+/// failure of the store itself, [`JourneyError::NoJourney`] names a missing journey, and
+/// every other error means the stored journey could not be aligned (its wheel log or sync
+/// events unreadable, or the alignment refused), which a caller may report as a finding.
 pub async fn align_stored(
     store: &Store,
     request: &AlignRequest,
