@@ -614,7 +614,10 @@ pub async fn export_with(store: &Store, request: &ExportRequest<'_>) -> Result<E
     let fresh = std::sync::Mutex::new(Vec::<(String, serde_json::Value)>::new());
     let known = entries.clone();
     let summary = tokio::task::block_in_place(|| {
-        let computed = |root: &Path| -> Result<Vec<serde_json::Value>, String> {
+        let computed = |root: &Path| -> Result<
+            Vec<serde_json::Value>,
+            curator_export::write::BaselineFailure,
+        > {
             let mut all = known.clone();
             if !missing.is_empty() {
                 let set =

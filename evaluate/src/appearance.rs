@@ -33,6 +33,35 @@ use image::metadata::Orientation;
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits, RgbImage};
 use serde_json::json;
 
+/// Why a picture (or a model view's mask) cannot be described.
+#[derive(Debug, thiserror::Error)]
+pub enum AppearanceError {
+    #[error("cannot read the picture: {source}")]
+    Read { source: std::io::Error },
+    /// Only JPEG and PNG are described; `found` names the format recognised, if any.
+    #[error("expected a JPEG or PNG picture, found {found}")]
+    Format { found: String },
+    #[error("cannot decode the picture: {source}")]
+    Decode { source: image::ImageError },
+    #[error("mask: {source}")]
+    Mask { source: Box<AppearanceError> },
+    #[error("the mask is empty")]
+    EmptyMask,
+    #[error(
+        "the mask is {}×{} but its image is {}×{}: expected the same shape",
+        mask.0,
+        mask.1,
+        image.0,
+        image.1
+    )]
+    MaskShape {
+        mask: (usize, usize),
+        image: (usize, usize),
+    },
+    #[error("the mask marks no pixel as the object")]
+    NoObject,
+}
+
 use self::histogram::{
     COLOUR_BINS, DARK_VALUE, GREY_EDGES, GREY_SATURATION, GREYS, Grid, HUES, Region, Rgb,
     SATURATION_EDGES, SATURATIONS, colour_histogram, l1_normalise, orientation_histogram,
@@ -154,7 +183,7 @@ pub fn short_parameters() -> serde_json::Value {
 /// stays small instead of having its noise blown up to the weight of a door frame, and a change
 /// of exposure or contrast, which scales every gradient alike, cancels out. A flat frame gives
 /// all zeros.
-pub fn rsm_descriptor(jpeg_or_png_bytes: &[u8]) -> Result<Vec<f32>, String> {
+pub fn rsm_descriptor(jpeg_or_png_bytes: &[u8]) -> Result<Vec<f32>, AppearanceError> {
     let picture = decode(jpeg_or_png_bytes, true, RSM_MAX_SIDE_PX)?;
     let plane = picture.luma().blurred();
     let region = Region::whole(plane.width, plane.height);
@@ -173,7 +202,10 @@ pub fn rsm_descriptor(jpeg_or_png_bytes: &[u8]) -> Result<Vec<f32>, String> {
 /// histogram (12 hues × 3 bands) with four grey bins (black, and three levels of grey) for
 /// pixels whose hue is not to be trusted; the gradient part is the histogram of
 /// [`rsm_descriptor`] over the region on a 3 × 3 grid. See [`short_parameters`] for every figure.
-pub fn short_descriptor(image_bytes: &[u8], mask_png: Option<&[u8]>) -> Result<Vec<f32>, String> {
+pub fn short_descriptor(
+    image_bytes: &[u8],
+    mask_png: Option<&[u8]>,
+) -> Result<Vec<f32>, AppearanceError> {
     let (picture, mask) = match mask_png {
         Some(mask_bytes) => {
             let (width, height, pixels) = decode_full(image_bytes)?;
@@ -186,8 +218,7 @@ pub fn short_descriptor(image_bytes: &[u8], mask_png: Option<&[u8]>) -> Result<V
         None => (decode(image_bytes, true, SHORT_MAX_SIDE_PX)?, None),
     };
     let region = match &mask {
-        Some(mask) => Region::bounding(mask, picture.width)
-            .ok_or_else(|| "the mask marks no pixel as the object".to_owned())?,
+        Some(mask) => Region::bounding(mask, picture.width).ok_or(AppearanceError::NoObject)?,
         None => Region::centred(picture.width, picture.height, QUERY_CROP),
     };
     let mask = mask.as_deref();
@@ -385,7 +416,7 @@ fn in_parallel<T: Send>(
 }
 
 /// Decodes a JPEG or PNG to 8-bit RGB at full size, as stored: `(width, height, pixels)`.
-fn decode_full(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), String> {
+fn decode_full(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), AppearanceError> {
     let (image, _) = decode_image(bytes)?;
     Ok(rgb8(image))
 }
@@ -408,7 +439,7 @@ fn rgb8(image: DynamicImage) -> (usize, usize, Vec<u8>) {
 
 /// Decodes a JPEG or PNG, shrinks it to at most `max_side` px on its long side and, with
 /// `orient`, turns it upright as its EXIF orientation says (after shrinking, which is cheaper).
-fn decode(bytes: &[u8], orient: bool, max_side: usize) -> Result<Rgb, String> {
+fn decode(bytes: &[u8], orient: bool, max_side: usize) -> Result<Rgb, AppearanceError> {
     let (image, orientation) = decode_image(bytes)?;
     let (width, height, pixels) = rgb8(image);
     let small = Rgb::shrunk(width, height, &pixels, max_side);
@@ -429,14 +460,22 @@ fn decode(bytes: &[u8], orient: bool, max_side: usize) -> Result<Rgb, String> {
 
 /// Decodes a JPEG or PNG (nothing else, and nothing over 20,000 px on a side), with its EXIF
 /// orientation (none when it has no readable one).
-fn decode_image(bytes: &[u8]) -> Result<(DynamicImage, Orientation), String> {
+fn decode_image(bytes: &[u8]) -> Result<(DynamicImage, Orientation), AppearanceError> {
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|error| format!("cannot read the picture: {error}"))?;
+        .map_err(|source| AppearanceError::Read { source })?;
     match reader.format() {
         Some(ImageFormat::Jpeg | ImageFormat::Png) => {}
-        Some(other) => return Err(format!("expected a JPEG or PNG picture, found {other:?}")),
-        None => return Err("expected a JPEG or PNG picture, found an unknown format".to_owned()),
+        Some(other) => {
+            return Err(AppearanceError::Format {
+                found: format!("{other:?}"),
+            });
+        }
+        None => {
+            return Err(AppearanceError::Format {
+                found: "an unknown format".to_owned(),
+            });
+        }
     }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_DIMENSION_PX);
@@ -444,10 +483,10 @@ fn decode_image(bytes: &[u8]) -> Result<(DynamicImage, Orientation), String> {
     reader.limits(limits);
     let mut decoder = reader
         .into_decoder()
-        .map_err(|error| format!("cannot decode the picture: {error}"))?;
+        .map_err(|source| AppearanceError::Decode { source })?;
     let orientation = decoder.orientation().unwrap_or(Orientation::NoTransforms);
-    let image = DynamicImage::from_decoder(decoder)
-        .map_err(|error| format!("cannot decode the picture: {error}"))?;
+    let image =
+        DynamicImage::from_decoder(decoder).map_err(|source| AppearanceError::Decode { source })?;
     Ok((image, orientation))
 }
 
@@ -458,21 +497,24 @@ fn decode_mask(
     width: usize,
     height: usize,
     max_side: usize,
-) -> Result<Vec<bool>, String> {
+) -> Result<Vec<bool>, AppearanceError> {
     let mask = decode_image(bytes)
-        .map_err(|error| format!("mask: {error}"))?
+        .map_err(|error| AppearanceError::Mask {
+            source: Box::new(error),
+        })?
         .0
         .into_luma8();
     let (mask_width, mask_height) = (mask.width() as usize, mask.height() as usize);
     if mask_width == 0 || mask_height == 0 {
-        return Err("the mask is empty".to_owned());
+        return Err(AppearanceError::EmptyMask);
     }
     let aspect = |w: usize, h: usize| w as f64 / h as f64;
     if (aspect(mask_width, mask_height) / aspect(width, height) - 1.0).abs() > MASK_ASPECT_TOLERANCE
     {
-        return Err(format!(
-            "the mask is {mask_width}×{mask_height} but its image is {width}×{height}: expected the same shape"
-        ));
+        return Err(AppearanceError::MaskShape {
+            mask: (mask_width, mask_height),
+            image: (width, height),
+        });
     }
     let factor = histogram::factor(width, height, max_side);
     let (small_width, small_height) = (width / factor, height / factor);

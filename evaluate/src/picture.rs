@@ -10,6 +10,8 @@
 
 use std::fmt::Write as _;
 
+use curator_schema::svg::{escape, fixed};
+
 use crate::types::{ApRule, PrCurve, RsmScores, ShortScores};
 
 const WIDTH: f64 = 720.0;
@@ -961,20 +963,6 @@ fn plural<'a>(count: usize, one: &'a str, many: &'a str) -> &'a str {
     if count == 1 { one } else { many }
 }
 
-/// A number with fixed decimals, or "n/a" when it is not finite.
-fn fixed(value: f64, decimals: usize) -> String {
-    if !value.is_finite() {
-        return "n/a".to_owned();
-    }
-    let text = format!("{value:.decimals$}");
-    // "-0.00" reads as a negative number; it is zero.
-    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
-        text[1..].to_owned()
-    } else {
-        text
-    }
-}
-
 fn fixed_or(value: Option<f64>, decimals: usize) -> String {
     value.map_or_else(|| "n/a".to_owned(), |v| fixed(v, decimals))
 }
@@ -986,32 +974,13 @@ fn metres(value: Option<f64>) -> String {
     }
 }
 
-/// A coordinate, to a tenth of a pixel; the callers clamp, so a value that is not finite is a
-/// bug drawn at 0 rather than written as `NaN`.
+/// A coordinate, to a tenth of a pixel.
 fn coord(value: f64) -> String {
-    fixed(if value.is_finite() { value } else { 0.0 }, 1)
+    curator_schema::svg::coord(value, 1)
 }
 
 fn coord0(value: f64) -> String {
-    fixed(if value.is_finite() { value } else { 0.0 }, 0)
-}
-
-/// Escapes text for XML, and drops the control characters XML 1.0 cannot hold.
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\t' | '\n' | '\r' => out.push(c),
-            c if c.is_control() => {}
-            c => out.push(c),
-        }
-    }
-    out
+    curator_schema::svg::coord(value, 0)
 }
 
 #[cfg(test)]

@@ -397,23 +397,6 @@ mod tests {
     const PINNED_10000: [u64; 8] = [388, 3328, 3646, 4407, 466, 3699, 1618, 724];
     const PINNED_7: [u64; 8] = [0, 2, 2, 3, 0, 2, 1, 0];
 
-    #[test]
-    fn reduction_is_exactly_uniform_where_multiply_shift_is_not() {
-        // With a bound of 3 × 2⁶², a plain multiply-shift gives the values ≡ 0 (mod 3) half of
-        // the time instead of a third.
-        let bound = 3u64 << 62;
-        let mut generator = SplitMix64::new(3);
-        let mut residues = [0u32; 3];
-        for _ in 0..6000 {
-            residues[(generator.below(bound) % 3) as usize] += 1;
-        }
-        assert!(
-            residues.iter().all(|count| (1800..2200).contains(count)),
-            "{residues:?}"
-        );
-        assert!((0..100).all(|_| generator.below(1) == 0));
-    }
-
     fn sample(n: usize) -> Vec<RsmQuery> {
         let mut generator = SplitMix64::new(99);
         (0..n)

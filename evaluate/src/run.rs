@@ -411,7 +411,7 @@ pub fn run_baseline(
                 set,
                 &files.into_iter().collect::<Vec<_>>(),
                 jobs,
-                |bytes, _| appearance::rsm_descriptor(bytes),
+                |bytes, _| Ok(appearance::rsm_descriptor(bytes)?),
             )?;
             let mut out = Vec::new();
             for fold in &set.folds {
@@ -454,12 +454,15 @@ pub fn run_baseline(
             let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
             let descriptors = describe_all(set, &list, jobs, |bytes, file| {
                 let mask = match masks.get(file).copied().flatten() {
-                    Some(mask) => Some(
-                        std::fs::read(set.dir.join(mask)).map_err(|e| format!("{mask}: {e}"))?,
-                    ),
+                    Some(mask) => Some(std::fs::read(set.dir.join(mask)).map_err(|source| {
+                        PictureError::Mask {
+                            mask: mask.to_owned(),
+                            source,
+                        }
+                    })?),
                     None => None,
                 };
-                appearance::short_descriptor(bytes, mask.as_deref())
+                Ok(appearance::short_descriptor(bytes, mask.as_deref())?)
             })?;
             for fold in &set.folds {
                 let products = short_products(set, fold);
@@ -517,16 +520,31 @@ fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPredictio
     }
 }
 
+/// Why one file of an export could not be described; each becomes a line of
+/// [`EvaluateError::Pictures`], after the file's name.
+#[derive(Debug, thiserror::Error)]
+enum PictureError {
+    #[error("{source}")]
+    Read { source: std::io::Error },
+    #[error("{mask}: {source}")]
+    Mask {
+        mask: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Describe(#[from] appearance::AppearanceError),
+}
+
 /// Describes every file once, on `jobs` threads; an unreadable file is an error naming it.
 fn describe_all<'a>(
     set: &ExportSet,
     files: &[&'a str],
     jobs: usize,
-    describe: impl Fn(&[u8], &str) -> Result<Vec<f32>, String> + Sync,
+    describe: impl Fn(&[u8], &str) -> Result<Vec<f32>, PictureError> + Sync,
 ) -> Result<HashMap<&'a str, Vec<f32>>, EvaluateError> {
     let next = AtomicUsize::new(0);
     let jobs = jobs.clamp(1, files.len().max(1));
-    let results: Vec<(usize, Result<Vec<f32>, String>)> = std::thread::scope(|scope| {
+    let results: Vec<(usize, Result<Vec<f32>, PictureError>)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..jobs)
             .map(|_| {
                 scope.spawn(|| {
@@ -535,7 +553,7 @@ fn describe_all<'a>(
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(file) = files.get(i) else { break };
                         let result = std::fs::read(set.dir.join(file))
-                            .map_err(|e| e.to_string())
+                            .map_err(|source| PictureError::Read { source })
                             .and_then(|bytes| describe(&bytes, file));
                         out.push((i, result));
                     }

@@ -4,8 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use curator_schema::{BlobAnalysis, Sha256};
-use curator_validate::short::analyse::{hamming, thumbnail_difference};
-use curator_validate::short::checks::THUMBNAIL_MAX_DIFFERENCE;
+use curator_validate::short::analyse::{hamming, same_picture};
 
 use crate::description::Dataset;
 use crate::manifest::Manifest;
@@ -599,19 +598,10 @@ fn perceptual_pairs(
                 if a.0 == b.0 || a.2 == b.2 || found.contains(&(i.min(k), i.max(k))) {
                     continue;
                 }
-                if hamming(a.3, b.3) > threshold {
+                let (Some(x), Some(y)) = (analyses.get(&a.2), analyses.get(&b.2)) else {
                     continue;
-                }
-                let confirmed = match (
-                    analyses.get(&a.2).and_then(|x| x.thumbnail.as_deref()),
-                    analyses.get(&b.2).and_then(|x| x.thumbnail.as_deref()),
-                ) {
-                    (Some(ta), Some(tb)) => {
-                        thumbnail_difference(ta, tb).is_none_or(|d| d <= THUMBNAIL_MAX_DIFFERENCE)
-                    }
-                    _ => true,
                 };
-                if confirmed {
+                if same_picture(x, y, threshold).is_some() {
                     found.insert((i.min(k), i.max(k)));
                 }
             }

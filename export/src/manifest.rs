@@ -9,6 +9,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::description::Dataset;
 
+/// Why bytes are not a manifest this curator can read.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    #[error("not a release manifest: {source}")]
+    NotAManifest { source: serde_json::Error },
+    /// A manifest written by a newer curator, whose fields this one may misread.
+    #[error("expected manifest format {MANIFEST_FORMAT}, found {found:?}: use a newer curator")]
+    Format { found: String },
+}
+
 /// The `format` of manifests this curator writes and reads.
 pub const MANIFEST_FORMAT: &str = "curator-release-manifest/1";
 
@@ -245,14 +255,13 @@ impl Manifest {
     }
 
     /// Reads a stored manifest.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        let manifest: Self =
-            serde_json::from_slice(bytes).map_err(|e| format!("not a release manifest: {e}"))?;
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, ManifestError> {
+        let manifest: Self = serde_json::from_slice(bytes)
+            .map_err(|source| ManifestError::NotAManifest { source })?;
         if manifest.format != MANIFEST_FORMAT {
-            return Err(format!(
-                "expected manifest format {MANIFEST_FORMAT}, found {:?}: use a newer curator",
-                manifest.format
-            ));
+            return Err(ManifestError::Format {
+                found: manifest.format,
+            });
         }
         Ok(manifest)
     }

@@ -6,6 +6,7 @@ use curator_schema::{ReleaseRow, Store, StoreError};
 
 use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold};
 use crate::manifest::Manifest;
+use crate::release::StoredManifestError;
 
 /// An export ready to be written.
 #[derive(Debug, Clone)]
@@ -27,8 +28,8 @@ pub enum PrepareError {
     NoReleases { name: String },
     #[error("no release {name:?}; the releases are: {known}")]
     NoRelease { name: String, known: String },
-    #[error("{0}")]
-    Manifest(String),
+    #[error(transparent)]
+    Manifest(#[from] StoredManifestError),
     #[error(transparent)]
     Benchmark(#[from] BenchmarkError),
     #[error("the stored {method} baseline of {release} is not JSON: {source}")]
@@ -60,7 +61,7 @@ pub async fn find_release(
                 .join(", "),
         });
     };
-    let manifest = crate::release::read_manifest(store, &row).map_err(PrepareError::Manifest)?;
+    let manifest = crate::release::read_manifest(store, &row)?;
     Ok((row, manifest))
 }
 

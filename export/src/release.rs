@@ -3,6 +3,7 @@
 //! maintainer allows its code.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::path::PathBuf;
 
 use curator_schema::{
     AssetRecord, AssetRole, Contribution, ContributionKind, NewRelease, ReleaseRow, ReviewState,
@@ -12,10 +13,10 @@ use curator_validate::short::{self, Severity, ShortConfig, ShortInventory};
 
 use crate::description::Dataset;
 use crate::manifest::{
-    CodeCount, Corridor, LeftOut, MANIFEST_FORMAT, Manifest, ParentRef, PrivacyEntry,
-    ReleasedContribution, ReleasedFinding, ReleasedFrame, ReleasedJourney, ReleasedProduct,
-    ReleasedQuery, ReleasedVideoFrame, ReleasedView, RemovedField, RsmRelease, ShortRelease,
-    ValidationSummary, journey_record_id, parse_version,
+    CodeCount, Corridor, LeftOut, MANIFEST_FORMAT, Manifest, ManifestError, ParentRef,
+    PrivacyEntry, ReleasedContribution, ReleasedFinding, ReleasedFrame, ReleasedJourney,
+    ReleasedProduct, ReleasedQuery, ReleasedVideoFrame, ReleasedView, RemovedField, RsmRelease,
+    ShortRelease, ValidationSummary, journey_record_id, parse_version,
 };
 use crate::privacy;
 
@@ -86,10 +87,27 @@ pub enum ReleaseError {
     Unpublishable {
         count: usize,
         first: String,
-        all: Vec<String>,
+        all: Vec<PrivacyScanError>,
     },
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+/// Why one file of a release cannot be published: its private metadata cannot be removed.
+#[derive(Debug, thiserror::Error)]
+pub enum PrivacyScanError {
+    #[error("{record} (blob {}): cannot be read: {source}", path.display())]
+    Read {
+        record: String,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{record} (blob {sha256}): {source}")]
+    Strip {
+        record: String,
+        sha256: Sha256,
+        source: privacy::PrivacyError,
+    },
 }
 
 fn unix_ns_to_rfc3339(ns: i64) -> String {
@@ -461,17 +479,9 @@ async fn gather_short(
     jobs: usize,
     findings: &mut Vec<ReleasedFinding>,
 ) -> Result<(ShortRelease, Vec<PrivacyEntry>), ReleaseError> {
-    let mut records = Vec::new();
-    let mut after = 0;
-    loop {
-        let page = store.list_assets(after, 5000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        records.extend(
-            page.into_iter()
-                .filter(|r| r.contribution_id.is_some_and(|id| ids.contains(&id))),
-        );
-    }
+    let records = store
+        .assets_where(|r| r.contribution_id.is_some_and(|id| ids.contains(&id)))
+        .await?;
     let mut products: Vec<_> = store.products().await?.into_values().collect();
     products.sort_by_key(|p| p.product_id);
 
@@ -647,10 +657,10 @@ async fn privacy_record(
         }
     }
     if !failures.is_empty() {
-        failures.sort();
+        failures.sort_by_cached_key(PrivacyScanError::to_string);
         return Err(ReleaseError::Unpublishable {
             count: failures.len(),
-            first: failures[0].clone(),
+            first: failures[0].to_string(),
             all: failures,
         });
     }
@@ -663,12 +673,24 @@ fn strip_record(
     sha256: Sha256,
     media_type: &str,
     record: &str,
-) -> Result<Option<PrivacyEntry>, String> {
+) -> Result<Option<PrivacyEntry>, PrivacyScanError> {
     let path = blobs.path_for(&sha256);
-    let bytes = std::fs::read(&path)
-        .map_err(|e| format!("{record} (blob {}): cannot be read: {e}", path.display()))?;
+    let bytes = match std::fs::read(&path) {
+        Ok(bytes) => bytes,
+        Err(source) => {
+            return Err(PrivacyScanError::Read {
+                record: record.to_owned(),
+                path,
+                source,
+            });
+        }
+    };
     let (_, report) =
-        privacy::strip(media_type, &bytes).map_err(|e| format!("{record} (blob {sha256}): {e}"))?;
+        privacy::strip(media_type, &bytes).map_err(|source| PrivacyScanError::Strip {
+            record: record.to_owned(),
+            sha256,
+            source,
+        })?;
     Ok((!report.removed.is_empty()).then(|| PrivacyEntry {
         sha256,
         removed: removed_fields(&report),
@@ -691,24 +713,57 @@ pub fn removed_fields(report: &privacy::PrivacyReport) -> Vec<RemovedField> {
         .collect()
 }
 
+/// Why a release's stored manifest cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StoredManifestError {
+    #[error("{}: the manifest of {release} cannot be read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        release: String,
+        source: std::io::Error,
+    },
+    /// The blob's bytes no longer hash to the release's identity.
+    #[error(
+        "{}: the manifest of {release} is damaged: expected SHA-256 {expected}, found {found}",
+        path.display()
+    )]
+    Damaged {
+        path: PathBuf,
+        release: String,
+        expected: Sha256,
+        found: Sha256,
+    },
+    #[error("{release}: {source}")]
+    Invalid {
+        release: String,
+        source: ManifestError,
+    },
+}
+
 /// Reads a release's manifest from the store.
-pub fn read_manifest(store: &Store, row: &ReleaseRow) -> Result<Manifest, String> {
+pub fn read_manifest(store: &Store, row: &ReleaseRow) -> Result<Manifest, StoredManifestError> {
     let path = store.blobs().path_for(&row.manifest_sha256);
-    let bytes = std::fs::read(&path).map_err(|e| {
-        format!(
-            "{}: the manifest of {} cannot be read: {e}",
-            path.display(),
-            row.name
-        )
-    })?;
-    let found = curator_schema::Sha256::of_bytes(&bytes);
+    let bytes = match std::fs::read(&path) {
+        Ok(bytes) => bytes,
+        Err(source) => {
+            return Err(StoredManifestError::Read {
+                path,
+                release: row.name.clone(),
+                source,
+            });
+        }
+    };
+    let found = Sha256::of_bytes(&bytes);
     if found != row.manifest_sha256 {
-        return Err(format!(
-            "{}: the manifest of {} is damaged: expected SHA-256 {}, found {found}",
-            path.display(),
-            row.name,
-            row.manifest_sha256
-        ));
+        return Err(StoredManifestError::Damaged {
+            path,
+            release: row.name.clone(),
+            expected: row.manifest_sha256,
+            found,
+        });
     }
-    Manifest::from_bytes(&bytes).map_err(|e| format!("{}: {e}", row.name))
+    Manifest::from_bytes(&bytes).map_err(|source| StoredManifestError::Invalid {
+        release: row.name.clone(),
+        source,
+    })
 }

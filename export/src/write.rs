@@ -23,7 +23,11 @@ pub const VIEW_RENDITION: (u32, u32) = (986, 653);
 /// Gives the `computed` entries of `baselines.json`, given the folder being built (its files,
 /// split tables and `benchmark.json` are written when it is called).
 pub type ComputedBaselines<'a> =
-    dyn Fn(&Path) -> Result<Vec<serde_json::Value>, String> + Sync + 'a;
+    dyn Fn(&Path) -> Result<Vec<serde_json::Value>, BaselineFailure> + Sync + 'a;
+
+/// Why the callback could not give the computed baselines: its own error, whatever crate it
+/// comes from (scoring knows nothing of exports), kept whole as the export error's source.
+pub type BaselineFailure = Box<dyn std::error::Error + Send + Sync>;
 
 /// Options of an export.
 #[derive(Debug, Clone)]
@@ -65,6 +69,20 @@ pub enum ExportError {
     },
     #[error("{record}: {message}")]
     File { record: String, message: String },
+    #[error(
+        "{record}: making the {}×{} rendition: {source}",
+        VIEW_RENDITION.0,
+        VIEW_RENDITION.1
+    )]
+    Rendition {
+        record: String,
+        source: image::ImageError,
+    },
+    #[error("{path}: computing the baselines: {source}")]
+    Baselines {
+        path: PathBuf,
+        source: BaselineFailure,
+    },
     #[error("{} file(s) could not be exported, so no export was written:\n  {}", .0.len(), .0.join("\n  "))]
     Failed(Vec<String>),
 }
@@ -534,11 +552,11 @@ fn make_file(
             (cleaned, removed_fields(&report))
         }
         Make::ResizeView | Make::ResizeMask => {
-            let resized = resize(&bytes, planned.make == Make::ResizeMask).map_err(|e| {
-                file_error(format!(
-                    "making the {}×{} rendition: {e}",
-                    VIEW_RENDITION.0, VIEW_RENDITION.1
-                ))
+            let resized = resize(&bytes, planned.make == Make::ResizeMask).map_err(|source| {
+                ExportError::Rendition {
+                    record: planned.record.clone(),
+                    source,
+                }
             })?;
             (
                 Some(resized),
@@ -584,8 +602,8 @@ fn make_file(
 }
 
 /// The rendition of a model view (JPEG) or of its mask (PNG, nearest neighbour).
-fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
-    let image = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, image::ImageError> {
+    let image = image::load_from_memory(bytes)?;
     let (w, h) = (image.width(), image.height());
     let height = ((u64::from(VIEW_RENDITION.0) * u64::from(h) + u64::from(w) / 2)
         / u64::from(w.max(1))) as u32;
@@ -598,9 +616,7 @@ fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
             height.max(1),
             image::imageops::FilterType::Nearest,
         );
-        small
-            .write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
-            .map_err(|e| e.to_string())?;
+        small.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)?;
     } else {
         let rgb = image.to_rgb8();
         let small = image::imageops::resize(
@@ -610,22 +626,22 @@ fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
             image::imageops::FilterType::Triangle,
         );
         let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92);
-        encoder.encode_image(&small).map_err(|e| e.to_string())?;
+        encoder.encode_image(&small)?;
     }
     Ok(out)
 }
 
-fn csv_bytes(columns: &[Column], rows: &[Vec<String>]) -> Result<Vec<u8>, String> {
+fn csv_bytes(columns: &[Column], rows: &[Vec<String>]) -> Result<Vec<u8>, csv::Error> {
     let mut writer = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
-    writer
-        .write_record(columns.iter().map(|c| c.name))
-        .map_err(|e| e.to_string())?;
+    writer.write_record(columns.iter().map(|c| c.name))?;
     for row in rows {
-        writer.write_record(row).map_err(|e| e.to_string())?;
+        writer.write_record(row)?;
     }
-    writer.into_inner().map_err(|e| e.to_string())
+    writer
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))
 }
 
 fn write_document(root: &Path, name: &str, bytes: &[u8]) -> Result<ExportFile, ExportError> {
@@ -865,8 +881,10 @@ pub fn write_export(
     )?);
     // Scores computed by curator itself, on this very folder (its tables and files are
     // complete by now), beside the published ones.
-    let computed = computed(&root)
-        .map_err(|message| io_error(&root, format!("computing the baselines: {message}")))?;
+    let computed = computed(&root).map_err(|source| ExportError::Baselines {
+        path: root.clone(),
+        source,
+    })?;
     documents.push(write_document(
         &root,
         "baselines.json",
@@ -916,9 +934,9 @@ pub fn write_export(
         let _ = fs::remove_dir_all(&kept);
         io_error(out, format!("moving the finished export into place: {e}"))
     })?;
-    if let Ok(dir) = fs::File::open(&parent) {
-        let _ = dir.sync_all();
-    }
+    // The export is in place and whole; a failed sync of its folder only leaves the new name
+    // less durable, which is no reason to report the export as failed.
+    let _ = curator_schema::durable::sync_folder(&parent);
     Ok(ExportSummary {
         out: out.clone(),
         benchmark: benchmark.name.clone(),

@@ -13,6 +13,58 @@ use serde::Deserialize;
 /// The file a volunteer may put in their folder to declare consent and phone.
 pub const VOLUNTEER_FILE: &str = "volunteer.toml";
 
+const MODEL_EXPECTED: &str = "expected prdNNN/prdNNN_eE_rRR.jpg or prdNNN/prdNNN_eE_rRR_mask.png";
+const QUERY_EXPECTED: &str = "expected <volunteer>/<sighted|blindfolded>/prdNNN/<photo or video>";
+
+/// Why a path, a file's content or a layout file does not follow SPEC §4.
+#[derive(Debug, thiserror::Error)]
+pub enum LayoutError {
+    #[error("wrong place in the model layout: {MODEL_EXPECTED}, found {found:?}")]
+    ModelPlace { found: String },
+    #[error("folder {folder:?} is not a product id: {MODEL_EXPECTED}")]
+    ModelFolder { folder: String },
+    #[error("file name {file:?} does not follow the layout: {MODEL_EXPECTED}")]
+    ModelFileName { file: String },
+    #[error("file name {file:?} does not start with a product id: {MODEL_EXPECTED}")]
+    ModelFileProduct { file: String },
+    #[error("file {file:?} names product {named} but lies in the folder of {folder}")]
+    ProductOutsideItsFolder {
+        file: String,
+        named: ProductId,
+        folder: ProductId,
+    },
+    #[error("elevation {found:?} in {file:?} is not one of e1, e2, e3 (17, 47, 68 cm)")]
+    Elevation { found: String, file: String },
+    #[error("rotation {found:?} in {file:?} is not one of r00..r11 (0°..330° by 30°)")]
+    Rotation { found: String, file: String },
+    #[error("wrong place in the query layout: {QUERY_EXPECTED}, found {found:?}")]
+    QueryPlace { found: String },
+    #[error(
+        "volunteer folder {volunteer:?} is not a pseudonym (1 to 64 letters, digits, '-' or '_')"
+    )]
+    Pseudonym { volunteer: String },
+    #[error(
+        "session folder {found:?} is neither \"sighted\" nor \"blindfolded\": {QUERY_EXPECTED}"
+    )]
+    Condition { found: String },
+    #[error("product folder {found:?} is not a product id like prd001: {QUERY_EXPECTED}")]
+    QueryProduct { found: String },
+    #[error("file {file:?} is neither a still (.jpg, .jpeg, .png) nor a video (.mp4, .mov, .3gp)")]
+    QueryFileKind { file: String },
+    /// The bytes are not what the file's name and place promise.
+    #[error("content is {found} but the name promises {expected}")]
+    Content { found: String, expected: String },
+    #[error("cannot read: {source}")]
+    Read { source: std::io::Error },
+    #[error("line 1: cannot read the header: {source}")]
+    CatalogueUnreadableHeader { source: csv::Error },
+    #[error("line 1: expected the header \"product_id,name,first_release\", found {found:?}")]
+    CatalogueHeader { found: String },
+    /// A TOML file that does not parse, or holds an unknown key; `message` names the line.
+    #[error("{message}")]
+    Toml { message: String },
+}
+
 /// Where a model-tree file belongs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelPlace {
@@ -40,55 +92,57 @@ pub fn is_clutter(file_name: &str) -> bool {
 }
 
 /// Parses `prdNNN/prdNNN_eE_rRR.jpg` or `prdNNN/prdNNN_eE_rRR_mask.png` (relative path with `/`).
-pub fn parse_model_path(relative: &str) -> Result<ModelPlace, String> {
-    const EXPECTED: &str = "expected prdNNN/prdNNN_eE_rRR.jpg or prdNNN/prdNNN_eE_rRR_mask.png";
+pub fn parse_model_path(relative: &str) -> Result<ModelPlace, LayoutError> {
     let parts: Vec<&str> = relative.split('/').collect();
     let [folder, file] = parts[..] else {
-        return Err(format!(
-            "wrong place in the model layout: {EXPECTED}, found {relative:?}"
-        ));
+        return Err(LayoutError::ModelPlace {
+            found: relative.to_owned(),
+        });
     };
-    let folder_product: ProductId = folder
-        .parse()
-        .map_err(|_| format!("folder {folder:?} is not a product id: {EXPECTED}"))?;
+    let folder_product: ProductId = folder.parse().map_err(|_| LayoutError::ModelFolder {
+        folder: folder.to_owned(),
+    })?;
+    let bad_name = || LayoutError::ModelFileName {
+        file: file.to_owned(),
+    };
     let (stem, role) = if let Some(stem) = file.strip_suffix("_mask.png") {
         (stem, AssetRole::ModelMask)
     } else if let Some(stem) = file.strip_suffix(".jpg") {
         (stem, AssetRole::ModelView)
     } else {
-        return Err(format!(
-            "file name {file:?} does not follow the layout: {EXPECTED}"
-        ));
+        return Err(bad_name());
     };
     let fields: Vec<&str> = stem.split('_').collect();
     let [product, elevation, rotation] = fields[..] else {
-        return Err(format!(
-            "file name {file:?} does not follow the layout: {EXPECTED}"
-        ));
+        return Err(bad_name());
     };
-    let product_id: ProductId = product
-        .parse()
-        .map_err(|_| format!("file name {file:?} does not start with a product id: {EXPECTED}"))?;
+    let product_id: ProductId = product.parse().map_err(|_| LayoutError::ModelFileProduct {
+        file: file.to_owned(),
+    })?;
     if product_id != folder_product {
-        return Err(format!(
-            "file {file:?} names product {product_id} but lies in the folder of {folder_product}"
-        ));
+        return Err(LayoutError::ProductOutsideItsFolder {
+            file: file.to_owned(),
+            named: product_id,
+            folder: folder_product,
+        });
     }
     let elevation = elevation
         .strip_prefix('e')
         .filter(|d| d.len() == 1)
         .and_then(|d| d.parse().ok())
         .and_then(Elevation::from_index)
-        .ok_or_else(|| {
-            format!("elevation {elevation:?} in {file:?} is not one of e1, e2, e3 (17, 47, 68 cm)")
+        .ok_or_else(|| LayoutError::Elevation {
+            found: elevation.to_owned(),
+            file: file.to_owned(),
         })?;
     let rotation = rotation
         .strip_prefix('r')
         .filter(|d| d.len() == 2 && d.bytes().all(|b| b.is_ascii_digit()))
         .and_then(|d| d.parse().ok())
         .and_then(Rotation::from_index)
-        .ok_or_else(|| {
-            format!("rotation {rotation:?} in {file:?} is not one of r00..r11 (0°..330° by 30°)")
+        .ok_or_else(|| LayoutError::Rotation {
+            found: rotation.to_owned(),
+            file: file.to_owned(),
         })?;
     Ok(ModelPlace {
         role,
@@ -109,26 +163,23 @@ pub fn valid_pseudonym(name: &str) -> bool {
 }
 
 /// Parses `<volunteer>/<sighted|blindfolded>/prdNNN/<file>` (relative path with `/`).
-pub fn parse_query_path(relative: &str) -> Result<QueryPlace, String> {
-    const EXPECTED: &str = "expected <volunteer>/<sighted|blindfolded>/prdNNN/<photo or video>";
+pub fn parse_query_path(relative: &str) -> Result<QueryPlace, LayoutError> {
     let parts: Vec<&str> = relative.split('/').collect();
     let [volunteer, condition, product, file] = parts[..] else {
-        return Err(format!(
-            "wrong place in the query layout: {EXPECTED}, found {relative:?}"
-        ));
+        return Err(LayoutError::QueryPlace {
+            found: relative.to_owned(),
+        });
     };
     if !valid_pseudonym(volunteer) {
-        return Err(format!(
-            "volunteer folder {volunteer:?} is not a pseudonym (1 to 64 letters, digits, '-' or '_')"
-        ));
+        return Err(LayoutError::Pseudonym {
+            volunteer: volunteer.to_owned(),
+        });
     }
-    let condition = Condition::parse(condition).ok_or_else(|| {
-        format!(
-            "session folder {condition:?} is neither \"sighted\" nor \"blindfolded\": {EXPECTED}"
-        )
+    let condition = Condition::parse(condition).ok_or_else(|| LayoutError::Condition {
+        found: condition.to_owned(),
     })?;
-    let product_id: ProductId = product.parse().map_err(|_| {
-        format!("product folder {product:?} is not a product id like prd001: {EXPECTED}")
+    let product_id: ProductId = product.parse().map_err(|_| LayoutError::QueryProduct {
+        found: product.to_owned(),
     })?;
     let extension = file
         .rsplit_once('.')
@@ -138,9 +189,9 @@ pub fn parse_query_path(relative: &str) -> Result<QueryPlace, String> {
         "jpg" | "jpeg" | "png" => AssetRole::QueryStill,
         "mp4" | "mov" | "3gp" => AssetRole::QueryVideo,
         _ => {
-            return Err(format!(
-                "file {file:?} is neither a still (.jpg, .jpeg, .png) nor a video (.mp4, .mov, .3gp)"
-            ));
+            return Err(LayoutError::QueryFileKind {
+                file: file.to_owned(),
+            });
         }
     };
     Ok(QueryPlace {
@@ -157,7 +208,7 @@ pub fn check_content(
     relative: &str,
     role: AssetRole,
     media_type: Option<&str>,
-) -> Result<(), String> {
+) -> Result<(), LayoutError> {
     let extension = relative
         .rsplit_once('.')
         .map(|(_, e)| e.to_ascii_lowercase())
@@ -173,10 +224,10 @@ pub fn check_content(
     if media_type.is_some_and(|t| expected.contains(&t)) {
         Ok(())
     } else {
-        Err(format!(
-            "content is {found} but the name promises {}",
-            expected.join(" or ")
-        ))
+        Err(LayoutError::Content {
+            found: found.to_owned(),
+            expected: expected.join(" or "),
+        })
     }
 }
 
@@ -190,8 +241,8 @@ pub struct LineError {
 /// Reads `products.csv` (`product_id,name,first_release`). A header that is not exactly that is
 /// an error for the whole file; a bad row is an error for that row only, and the good rows are
 /// returned beside the bad ones.
-pub fn read_products_csv(path: &Path) -> Result<(Vec<Product>, Vec<LineError>), String> {
-    let bytes = fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+pub fn read_products_csv(path: &Path) -> Result<(Vec<Product>, Vec<LineError>), LayoutError> {
+    let bytes = fs::read(path).map_err(|source| LayoutError::Read { source })?;
     // Spreadsheets often save CSV with a byte-order mark; it is not part of the header.
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
     let mut reader = csv::ReaderBuilder::new()
@@ -200,14 +251,13 @@ pub fn read_products_csv(path: &Path) -> Result<(Vec<Product>, Vec<LineError>), 
         .from_reader(bytes);
     let header = reader
         .headers()
-        .map_err(|e| format!("line 1: cannot read the header: {e}"))?
+        .map_err(|source| LayoutError::CatalogueUnreadableHeader { source })?
         .clone();
     let expected = ["product_id", "name", "first_release"];
     if header.iter().collect::<Vec<_>>() != expected {
-        return Err(format!(
-            "line 1: expected the header \"product_id,name,first_release\", found {:?}",
-            header.iter().collect::<Vec<_>>().join(",")
-        ));
+        return Err(LayoutError::CatalogueHeader {
+            found: header.iter().collect::<Vec<_>>().join(","),
+        });
     }
     let mut products = Vec::new();
     let mut errors = Vec::new();
@@ -301,9 +351,11 @@ struct VolunteerFile {
 }
 
 /// Reads `<volunteer>/volunteer.toml`: optional `consent`, `phone_make`, `phone_model`.
-pub fn read_volunteer_file(volunteer: &str, path: &Path) -> Result<Volunteer, String> {
-    let text = fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
-    let parsed: VolunteerFile = toml::from_str(&text).map_err(|e| toml_error(&text, &e))?;
+pub fn read_volunteer_file(volunteer: &str, path: &Path) -> Result<Volunteer, LayoutError> {
+    let text = fs::read_to_string(path).map_err(|source| LayoutError::Read { source })?;
+    let parsed: VolunteerFile = toml::from_str(&text).map_err(|e| LayoutError::Toml {
+        message: toml_error(&text, &e),
+    })?;
     let clean = |value: Option<String>| {
         value
             .map(|v| v.trim().to_string())
@@ -339,7 +391,7 @@ mod tests {
             ("prd007/sub/prd007_e1_r01.jpg", "wrong place"),
             ("stuff/prd007_e1_r01.jpg", "not a product id"),
         ] {
-            let error = parse_model_path(bad).unwrap_err();
+            let error = parse_model_path(bad).unwrap_err().to_string();
             assert!(error.contains(needle), "{bad}: {error}");
         }
     }
@@ -358,7 +410,7 @@ mod tests {
             ("v 01/sighted/prd003/a.jpg", "pseudonym"),
             ("v01/sighted/a.jpg", "wrong place"),
         ] {
-            let error = parse_query_path(bad).unwrap_err();
+            let error = parse_query_path(bad).unwrap_err().to_string();
             assert!(error.contains(needle), "{bad}: {error}");
         }
     }
@@ -369,7 +421,7 @@ mod tests {
         let error =
             check_content("a/b.jpg", AssetRole::QueryStill, Some("image/heic")).unwrap_err();
         assert_eq!(
-            error,
+            error.to_string(),
             "content is image/heic but the name promises image/jpeg"
         );
         assert!(check_content("a/b.png", AssetRole::QueryStill, Some("image/png")).is_ok());
@@ -397,6 +449,7 @@ mod tests {
         assert!(
             read_products_csv(&path)
                 .unwrap_err()
+                .to_string()
                 .starts_with("line 1: expected the header")
         );
     }

@@ -98,8 +98,11 @@ impl Default for IngestOptions {
 pub enum IngestError {
     #[error("{path}: not a folder")]
     NotAFolder { path: PathBuf },
-    #[error("{path}: {reason}")]
-    Catalogue { path: PathBuf, reason: String },
+    #[error("{path}: {source}")]
+    Catalogue {
+        path: PathBuf,
+        source: layout::LayoutError,
+    },
     #[error("the product catalogue is empty: run `curator ingest products products.csv` first")]
     NoCatalogue,
     #[error("writing to the blob folder of {store}: {source}")]
@@ -123,9 +126,9 @@ pub struct CatalogueSummary {
 /// Reads `products.csv` and writes its valid rows to the catalogue.
 pub async fn ingest_products(store: &Store, path: &Path) -> Result<CatalogueSummary, IngestError> {
     let (products, errors) =
-        layout::read_products_csv(path).map_err(|reason| IngestError::Catalogue {
+        layout::read_products_csv(path).map_err(|source| IngestError::Catalogue {
             path: path.to_path_buf(),
-            reason,
+            source,
         })?;
     let change = store.upsert_products(&products).await?;
     Ok(CatalogueSummary {
@@ -181,10 +184,10 @@ pub async fn ingest_tree(
                     store.upsert_volunteer(&declared).await?;
                     volunteers.insert(volunteer, declared);
                 }
-                Err(reason) => summary.rejected.push(Rejection {
+                Err(error) => summary.rejected.push(Rejection {
                     path: path.display().to_string(),
                     line: None,
-                    reason,
+                    reason: error.to_string(),
                 }),
             }
         }
@@ -345,7 +348,7 @@ impl WorkerContext {
         }
         let place = match self.place(&relative) {
             Ok(place) => place,
-            Err(reason) => return reject(reason),
+            Err(error) => return reject(error.to_string()),
         };
         let read = match read_and_describe(path) {
             Ok(read) => read,
@@ -365,10 +368,10 @@ impl WorkerContext {
         if !self.products.contains_key(&product_id) {
             return reject(format!("product {product_id} is not in the catalogue"));
         }
-        if let Err(reason) =
+        if let Err(error) =
             layout::check_content(&relative, role, read.metadata.media_type.as_deref())
         {
-            return reject(reason);
+            return reject(error.to_string());
         }
         let placement = self.with_device(place, &read.metadata);
         // Content the store already has is not copied again: that is what makes a re-run cheap.
@@ -393,7 +396,7 @@ impl WorkerContext {
         })
     }
 
-    fn place(&self, relative: &str) -> Result<Placement, String> {
+    fn place(&self, relative: &str) -> Result<Placement, layout::LayoutError> {
         match self.kind {
             TreeKind::Models => {
                 let place = layout::parse_model_path(relative)?;
@@ -629,36 +632,50 @@ async fn extract_query_video_frames(
                 store.insert_video_frames(asset_id, &frames).await?;
                 summary.video_frames += frames.len();
             }
-            Err(reason) => summary.videos_pending.push(Rejection {
+            Err(error) => summary.videos_pending.push(Rejection {
                 path: label,
                 line: None,
-                reason,
+                reason: error.to_string(),
             }),
         }
     }
     Ok(())
 }
 
+/// Why the frames of a stored query video could not be had; the video stays pending.
+#[derive(Debug, thiserror::Error)]
+enum VideoFramesError {
+    #[error(transparent)]
+    Video(#[from] crate::video::VideoError),
+    #[error("the video track does not give its pixel size")]
+    NoPixelSize,
+    #[error("cannot create a scratch folder: {source}")]
+    Scratch { source: std::io::Error },
+    #[error("cannot read a decoded frame: {source}")]
+    ReadFrame { source: std::io::Error },
+    #[error("cannot stage a frame: {source}")]
+    Stage { source: std::io::Error },
+}
+
 /// Decodes one stored video into staged frame blobs. Runs on a blocking thread.
 fn extract_video_blobs(
     blobs: &BlobStore,
     video_path: &Path,
-) -> Result<(Vec<curator_schema::NewFrame>, Vec<Staged>), String> {
-    let info = crate::video::read_video_path(video_path).map_err(|e| e.to_string())?;
+) -> Result<(Vec<curator_schema::NewFrame>, Vec<Staged>), VideoFramesError> {
+    let info = crate::video::read_video_path(video_path)?;
     let (Some(width), Some(height)) = (info.width, info.height) else {
-        return Err("the video track does not give its pixel size".into());
+        return Err(VideoFramesError::NoPixelSize);
     };
     let scratch = tempfile::Builder::new()
         .prefix("frames-")
         .tempdir_in(blobs.tmp_dir())
-        .map_err(|e| format!("cannot create a scratch folder: {e}"))?;
-    let extracted = crate::video::extract_frames(video_path, scratch.path(), width, height)
-        .map_err(|e| e.to_string())?;
+        .map_err(|source| VideoFramesError::Scratch { source })?;
+    let extracted = crate::video::extract_frames(video_path, scratch.path(), width, height)?;
     let mut frames = Vec::with_capacity(extracted.len());
     let mut staged = Vec::new();
     for frame in extracted {
         let bytes =
-            fs::read(&frame.path).map_err(|e| format!("cannot read a decoded frame: {e}"))?;
+            fs::read(&frame.path).map_err(|source| VideoFramesError::ReadFrame { source })?;
         let sha256 = curator_schema::Sha256::of_bytes(&bytes);
         let metadata =
             crate::metadata::describe(&mut std::io::Cursor::new(&bytes[..]), bytes.len() as u64);
@@ -666,7 +683,7 @@ fn extract_video_blobs(
             staged.push(
                 blobs
                     .stage_bytes(&bytes)
-                    .map_err(|e| format!("cannot stage a frame: {e}"))?,
+                    .map_err(|source| VideoFramesError::Stage { source })?,
             );
         }
         frames.push(curator_schema::NewFrame {

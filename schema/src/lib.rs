@@ -5,13 +5,16 @@
 
 mod analysis;
 mod blobs;
+pub mod durable;
 mod journeys;
 mod media;
+pub mod random;
 mod records;
 mod review;
 mod sha256;
 mod short;
 mod store;
+pub mod svg;
 mod tokens;
 
 pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};

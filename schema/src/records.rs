@@ -506,6 +506,24 @@ impl Store {
         }
         Ok(records)
     }
+
+    /// Every record for which `keep` is true, in id order. The table is read 5,000 rows at a
+    /// time, so that only the kept records, never the whole table, are held at once.
+    pub async fn assets_where(
+        &self,
+        mut keep: impl FnMut(&AssetRecord) -> bool,
+    ) -> Result<Vec<AssetRecord>, StoreError> {
+        const PAGE: u32 = 5000;
+        let mut records = Vec::new();
+        let mut after = 0;
+        loop {
+            let page = self.list_assets(after, PAGE).await?;
+            let Some(last) = page.last() else { break };
+            after = last.asset_id;
+            records.extend(page.into_iter().filter(|record| keep(record)));
+        }
+        Ok(records)
+    }
 }
 
 /// Puts every record without a contribution into its subject's pending contribution (a

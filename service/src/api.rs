@@ -1075,7 +1075,9 @@ fn build_export_tar(
         seed: 0,
     };
     let stored: Vec<Value> = prepared.stored.iter().map(|(_, e)| e.clone()).collect();
-    let computed = |_: &Path| -> Result<Vec<Value>, String> { Ok(stored.clone()) };
+    let computed = |_: &Path| -> Result<Vec<Value>, curator_export::write::BaselineFailure> {
+        Ok(stored.clone())
+    };
     curator_export::write::write_export(
         blobs,
         &prepared.manifest,

@@ -17,10 +17,7 @@ impl Rng {
     pub(crate) fn new(seed: u64) -> Rng {
         // Run the seed through splitmix64 so that nearby seeds give unrelated streams and a zero
         // seed does not lock xorshift at zero.
-        let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
+        let z = curator_schema::random::splitmix64(seed);
         Rng(if z == 0 { 1 } else { z })
     }
 

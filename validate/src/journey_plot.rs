@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 
 use curator_schema::StoredAlignment;
+use curator_schema::svg::escape;
 
 const WIDTH: f64 = 960.0;
 const HEIGHT: f64 = 580.0;
@@ -252,13 +253,6 @@ fn speed_series(wheel: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
         }
     }
     speeds
-}
-
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 #[cfg(test)]

@@ -291,10 +291,14 @@ fn descriptors_are_pinned_bit_for_bit() {
 
 #[test]
 fn descriptors_refuse_what_is_not_a_jpeg_or_png() {
-    let error = rsm_descriptor(b"not a picture at all").unwrap_err();
+    let error = rsm_descriptor(b"not a picture at all")
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("expected a JPEG or PNG"), "{error}");
     // A GIF header is recognised, and refused by name.
-    let error = short_descriptor(b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", None).unwrap_err();
+    let error = short_descriptor(b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", None)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("Gif"), "{error}");
     let mut truncated = corridor_frame_jpeg(
         &generate_journey(&JourneySpec {
@@ -394,13 +398,17 @@ fn short_descriptor_counts_the_object_of_a_view_and_the_centre_of_a_query() {
         chi2(&from_half, &with_mask)
     );
     // Refused: a mask of another shape, a mask with no object.
-    let error = short_descriptor(&photo, Some(&model_view_mask_png(shot, 200, 200))).unwrap_err();
+    let error = short_descriptor(&photo, Some(&model_view_mask_png(shot, 200, 200)))
+        .unwrap_err()
+        .to_string();
     assert!(
         error.contains("200×200") && error.contains("300×200"),
         "{error}"
     );
     let empty = png(&vec![0; 300 * 200], 300, 200, ExtendedColorType::L8);
-    let error = short_descriptor(&photo, Some(&empty)).unwrap_err();
+    let error = short_descriptor(&photo, Some(&empty))
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("no pixel"), "{error}");
 }
 

@@ -58,7 +58,7 @@ pub fn analyse(sha256: Sha256, bytes: &[u8], kind: AnalysisKind) -> BlobAnalysis
             out.thumbnail = pixels.thumbnail;
             out.mask = pixels.mask;
         }
-        Ok(Err(reason)) => out.error = Some(reason),
+        Ok(Err(error)) => out.error = Some(error.to_string()),
         Err(_) => out.error = Some("the image decoder failed unexpectedly".to_owned()),
     }
     out
@@ -67,6 +67,22 @@ pub fn analyse(sha256: Sha256, bytes: &[u8], kind: AnalysisKind) -> BlobAnalysis
 /// The Hamming distance between two difference hashes: how many of the 64 bits differ.
 pub fn hamming(a: u64, b: u64) -> u32 {
     (a ^ b).count_ones()
+}
+
+/// Why a blob's pixels cannot be analysed; its text is the analysis's stored `error`.
+#[derive(Debug, thiserror::Error)]
+enum PixelError {
+    #[error("the image cannot be read: {}", lower_first(&.source.to_string()))]
+    Read { source: std::io::Error },
+    #[error("the file is not a recognised image format")]
+    UnknownFormat,
+    /// The decoder refused the pixels: beyond the limits, unsupported, truncated or corrupt.
+    #[error("{}", decode_reason(.source))]
+    Decode { source: ImageError },
+    #[error("the jpeg is truncated: it has no end-of-image marker")]
+    NoEndMarker,
+    #[error("the image has no pixels")]
+    NoPixels,
 }
 
 /// What a successful decode yields.
@@ -78,12 +94,12 @@ struct Pixels {
     mask: Option<MaskStats>,
 }
 
-fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, String> {
+fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError> {
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| format!("the image cannot be read: {}", lower_first(&e.to_string())))?;
+        .map_err(|source| PixelError::Read { source })?;
     if reader.format().is_none() {
-        return Err("the file is not a recognised image format".to_owned());
+        return Err(PixelError::UnknownFormat);
     }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
@@ -91,15 +107,17 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, String> {
     limits.max_alloc = Some(MAX_ALLOC);
     reader.limits(limits);
     let is_jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
-    let image = reader.decode().map_err(|e| decode_reason(&e))?;
+    let image = reader
+        .decode()
+        .map_err(|source| PixelError::Decode { source })?;
     // The JPEG decoder is lenient: a file cut short decodes, with the missing part filled in.
     // A complete JPEG ends with the end-of-image marker, so its absence means truncation.
     if is_jpeg && !ends_with_jpeg_eoi(bytes) {
-        return Err("the jpeg is truncated: it has no end-of-image marker".to_owned());
+        return Err(PixelError::NoEndMarker);
     }
     let (width, height) = (image.width(), image.height());
     if width == 0 || height == 0 {
-        return Err("the image has no pixels".to_owned());
+        return Err(PixelError::NoPixels);
     }
     Ok(match kind {
         AnalysisKind::Picture => {
@@ -191,6 +209,34 @@ pub const THUMBNAIL_SIDE: u32 = 16;
 /// turntable apart, whose outlines against the same cloth are alike.
 fn thumbnail(grey: &image::GrayImage) -> Vec<u8> {
     resize(grey, THUMBNAIL_SIDE, THUMBNAIL_SIDE, FilterType::Triangle).into_raw()
+}
+
+/// RMS grey-level difference of two 16 × 16 thumbnails up to which a close hash is confirmed
+/// as the same picture. On generated views of 99 × 65 and more, re-encoded and half-size copies
+/// differ by at most 2 levels, and different faces of one product by 4.5 or more.
+pub const THUMBNAIL_MAX_DIFFERENCE: f64 = 3.0;
+
+/// Whether two analysed blobs are the same picture, and if so how many bits their difference
+/// hashes are apart: both decoded, hashes within `threshold` bits, and, when both have a
+/// thumbnail, thumbnails within [`THUMBNAIL_MAX_DIFFERENCE`]. Without thumbnails (an older
+/// analysis) the hash alone decides. The one rule for the SHORT duplicate checks and for the
+/// duplicate check across the sides of an export's folds.
+pub fn same_picture(a: &BlobAnalysis, b: &BlobAnalysis, threshold: u32) -> Option<u32> {
+    let (Some(hash_a), Some(hash_b)) =
+        (a.dhash.filter(|_| a.decoded), b.dhash.filter(|_| b.decoded))
+    else {
+        return None;
+    };
+    let distance = hamming(hash_a, hash_b);
+    if distance > threshold {
+        return None;
+    }
+    let confirmed = match (a.thumbnail.as_deref(), b.thumbnail.as_deref()) {
+        (Some(a), Some(b)) => thumbnail_difference(a, b)
+            .is_none_or(|difference| difference <= THUMBNAIL_MAX_DIFFERENCE),
+        _ => true,
+    };
+    confirmed.then_some(distance)
 }
 
 /// Root-mean-square difference of two thumbnails, in grey levels (`None` when sizes differ).

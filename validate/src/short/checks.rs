@@ -8,6 +8,7 @@ use curator_schema::{
     AssetRecord, AssetRole, BlobAnalysis, Elevation, FirstRelease, Product, ProductId, Sha256,
 };
 
+use super::analyse::same_picture;
 use super::codes::severity;
 use super::{
     CellState, Finding, ProductCoverage, ShortConfig, ShortInventory, ShortReport, Subsets,
@@ -116,10 +117,6 @@ fn majority_camera(records: &[AssetRecord], grid: &Grid) -> Option<Camera> {
         }
     }
     best.map(|(camera, _)| camera)
-}
-
-fn popcount_distance(a: u64, b: u64) -> u32 {
-    (a ^ b).count_ones()
 }
 
 /// Runs every SHORT check over the inventory with the cached analyses.
@@ -314,28 +311,25 @@ fn find_view_duplicates(
         }
     }
 
-    // A tight loop over (hash, cell key, record): 3,600 views make 6.5 M pairs.
-    let hashed: Vec<(u64, u32, usize)> = views
+    // A tight loop over (analysis, cell key, record): 3,600 views make 6.5 M pairs.
+    let hashed: Vec<(&BlobAnalysis, u32, usize)> = views
         .iter()
         .filter_map(|&(i, key)| {
             let analysis = analyses.get(&records[i].sha256)?;
-            analysis
-                .dhash
-                .filter(|_| analysis.decoded)
-                .map(|h| (h, key, i))
+            (analysis.decoded && analysis.dhash.is_some()).then_some((analysis, key, i))
         })
         .collect();
-    for (j, &(hj, kj, rj)) in hashed.iter().enumerate() {
+    for (j, &(aj, kj, rj)) in hashed.iter().enumerate() {
         if duplicated.contains(&rj) {
             continue;
         }
-        let found = hashed[..j].iter().find(|&&(hi, ki, ri)| {
-            ki != kj
-                && popcount_distance(hi, hj) <= config.dhash_threshold
-                && records[ri].sha256 != records[rj].sha256
-                && thumbnails_agree(analyses, &records[ri].sha256, &records[rj].sha256)
+        let found = hashed[..j].iter().find_map(|&(ai, ki, ri)| {
+            if ki == kj || records[ri].sha256 == records[rj].sha256 {
+                return None;
+            }
+            same_picture(ai, aj, config.dhash_threshold).map(|distance| (distance, ri))
         });
-        if let Some(&(hi, _, ri)) = found {
+        if let Some((distance, ri)) = found {
             let record = &records[rj];
             out.push(
                 "duplicate-perceptual",
@@ -346,7 +340,7 @@ fn find_view_duplicates(
                     "expected a distinct picture per view, found the same picture as {} \
                      (dhash distance {}, threshold {})",
                     describe(&records[ri]),
-                    popcount_distance(hi, hj),
+                    distance,
                     config.dhash_threshold
                 ),
             );
@@ -356,21 +350,7 @@ fn find_view_duplicates(
     duplicated
 }
 
-/// RMS grey-level difference of two 16 × 16 thumbnails up to which a close hash is confirmed
-/// as the same picture. On generated views of 99 × 65 and more, re-encoded and half-size copies
-/// differ by at most 2 levels, and different faces of one product by 4.5 or more.
-pub const THUMBNAIL_MAX_DIFFERENCE: f64 = 3.0;
-
-/// Whether two pictures with close hashes are also alike at 16 × 16. Without thumbnails (an
-/// older analysis), the hash alone decides.
-fn thumbnails_agree(analyses: &HashMap<Sha256, BlobAnalysis>, a: &Sha256, b: &Sha256) -> bool {
-    let thumbnail = |sha: &Sha256| analyses.get(sha).and_then(|x| x.thumbnail.as_deref());
-    match (thumbnail(a), thumbnail(b)) {
-        (Some(a), Some(b)) => super::analyse::thumbnail_difference(a, b)
-            .is_none_or(|difference| difference <= THUMBNAIL_MAX_DIFFERENCE),
-        _ => true,
-    }
-}
+pub use super::analyse::THUMBNAIL_MAX_DIFFERENCE;
 
 /// Query stills equal to a model view, exactly or perceptually: training data in a test.
 fn check_queries_against_views(
@@ -385,11 +365,11 @@ fn check_queries_against_views(
     for &(i, _) in views {
         by_sha.entry(records[i].sha256).or_insert(i);
     }
-    let hashes: Vec<(u64, usize)> = views
+    let hashed: Vec<(&BlobAnalysis, usize)> = views
         .iter()
         .filter_map(|&(i, _)| {
             let analysis = analyses.get(&records[i].sha256)?;
-            analysis.dhash.filter(|_| analysis.decoded).map(|h| (h, i))
+            (analysis.decoded && analysis.dhash.is_some()).then_some((analysis, i))
         })
         .collect();
     for &q in queries {
@@ -410,18 +390,13 @@ fn check_queries_against_views(
             );
             continue;
         }
-        let Some(hq) = analyses
-            .get(&query.sha256)
-            .filter(|a| a.decoded)
-            .and_then(|a| a.dhash)
-        else {
+        let Some(aq) = analyses.get(&query.sha256) else {
             continue;
         };
-        let found = hashes.iter().find(|&&(h, view)| {
-            popcount_distance(h, hq) <= config.dhash_threshold
-                && thumbnails_agree(analyses, &records[view].sha256, &query.sha256)
+        let found = hashed.iter().find_map(|&(av, view)| {
+            same_picture(av, aq, config.dhash_threshold).map(|distance| (distance, view))
         });
-        if let Some(&(h, view)) = found {
+        if let Some((distance, view)) = found {
             out.push(
                 "duplicate-perceptual",
                 Some(query.product_id),
@@ -431,7 +406,7 @@ fn check_queries_against_views(
                     "expected a query distinct from every model view, found the same picture \
                      as {} (dhash distance {}, threshold {})",
                     describe(&records[view]),
-                    popcount_distance(h, hq),
+                    distance,
                     config.dhash_threshold
                 ),
             );
@@ -924,10 +899,7 @@ pub(crate) mod tests {
     /// A far-from-everything 64-bit value per seed (splitmix64), so that random pairs sit
     /// about 32 bits apart, far above the threshold.
     pub(crate) fn scramble(seed: u64) -> u64 {
-        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1330_11eb);
-        z ^ (z >> 31)
+        curator_schema::random::splitmix64(seed)
     }
 
     pub(crate) fn record(role: AssetRole, product: u16, path: &str, sha: Sha256) -> AssetRecord {

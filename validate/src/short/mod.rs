@@ -154,14 +154,7 @@ pub struct ShortReport {
 pub async fn inventory(store: &Store) -> Result<ShortInventory, StoreError> {
     let mut products: Vec<_> = store.products().await?.into_values().collect();
     products.sort_by_key(|p| p.product_id);
-    let mut records = Vec::new();
-    let mut after = 0;
-    loop {
-        let page = store.list_assets(after, 5000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        records.extend(page);
-    }
+    let records = store.assets_where(|_| true).await?;
     Ok(ShortInventory { products, records })
 }
 

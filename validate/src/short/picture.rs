@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use curator_schema::Elevation;
+use curator_schema::svg::escape;
 
 use super::{CellState, ShortReport};
 
@@ -29,21 +30,6 @@ fn style(state: CellState) -> (&'static str, &'static str, &'static str) {
         CellState::WrongSize => ("#e53935", "none", "wrong size"),
         CellState::Unsound => ("#7b1010", "none", "unsound"),
     }
-}
-
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// Draws the report's coverage as an SVG document.
