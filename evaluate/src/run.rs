@@ -437,78 +437,83 @@ pub fn run_baseline(
                 parameters: appearance::rsm_parameters(),
             })
         }
-        ("short", Method::Appearance) => {
-            let mut out = Vec::new();
-            let files: BTreeSet<(&str, Option<&str>)> = set
-                .folds
-                .iter()
-                .flat_map(|f| f.queries.iter().chain(&f.references))
-                .map(|r| {
-                    let mask = (r.kind.as_deref() == Some("model_view"))
-                        .then_some(r.mask_file.as_deref())
-                        .flatten();
-                    (r.file.as_str(), mask)
-                })
-                .collect();
-            let masks: HashMap<&str, Option<&str>> = files.iter().copied().collect();
-            let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
-            let descriptors = describe_all(set, &list, jobs, |bytes, file| {
-                let mask = match masks.get(file).copied().flatten() {
-                    Some(mask) => Some(std::fs::read(set.dir.join(mask)).map_err(|source| {
-                        PictureError::Mask {
-                            mask: mask.to_owned(),
-                            source,
-                        }
-                    })?),
-                    None => None,
-                };
-                Ok(appearance::short_descriptor(bytes, mask.as_deref())?)
-            })?;
-            for fold in &set.folds {
-                let products = short_products(set, fold);
-                let index: HashMap<&str, usize> = products
-                    .iter()
-                    .enumerate()
-                    .map(|(i, p)| (p.as_str(), i))
-                    .collect();
-                let train: Vec<(usize, Vec<f32>)> = fold
-                    .references
-                    .iter()
-                    .filter_map(|r| {
-                        let p = *index.get(r.product_id.as_deref()?)?;
-                        Some((p, descriptors[r.file.as_str()].clone()))
-                    })
-                    .collect();
-                let queries: Vec<Vec<f32>> = fold
-                    .queries
-                    .iter()
-                    .map(|r| descriptors[r.file.as_str()].clone())
-                    .collect();
-                let scores = appearance::product_scores(&queries, &train, products.len(), jobs);
-                for (row, per_product) in fold.queries.iter().zip(scores) {
-                    for (p, score) in per_product.into_iter().enumerate() {
-                        if score.is_finite() {
-                            out.push(ShortPrediction {
-                                line: 0,
-                                fold: Some(fold.name.clone()),
-                                record_id: row.record_id.clone(),
-                                product_id: products[p].clone(),
-                                score,
-                            });
-                        }
-                    }
-                }
-            }
-            Ok(BaselineRun {
-                predictions: Predictions::Short(out),
-                parameters: appearance::short_parameters(),
-            })
-        }
+        ("short", Method::Appearance) => short_appearance(set, jobs),
         (other, _) => Err(EvaluateError::Prediction {
             line: 0,
             message: format!("dataset {other:?}: expected rsm or short"),
         }),
     }
+}
+
+/// The SHORT appearance baseline: every file described once, then each query scored against
+/// the model views of its fold's products.
+fn short_appearance(set: &ExportSet, jobs: usize) -> Result<BaselineRun, EvaluateError> {
+    let mut out = Vec::new();
+    let files: BTreeSet<(&str, Option<&str>)> = set
+        .folds
+        .iter()
+        .flat_map(|f| f.queries.iter().chain(&f.references))
+        .map(|r| {
+            let mask = (r.kind.as_deref() == Some("model_view"))
+                .then_some(r.mask_file.as_deref())
+                .flatten();
+            (r.file.as_str(), mask)
+        })
+        .collect();
+    let masks: HashMap<&str, Option<&str>> = files.iter().copied().collect();
+    let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
+    let descriptors = describe_all(set, &list, jobs, |bytes, file| {
+        let mask =
+            match masks.get(file).copied().flatten() {
+                Some(mask) => Some(std::fs::read(set.dir.join(mask)).map_err(|source| {
+                    PictureError::Mask {
+                        mask: mask.to_owned(),
+                        source,
+                    }
+                })?),
+                None => None,
+            };
+        Ok(appearance::short_descriptor(bytes, mask.as_deref())?)
+    })?;
+    for fold in &set.folds {
+        let products = short_products(set, fold);
+        let index: HashMap<&str, usize> = products
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.as_str(), i))
+            .collect();
+        let train: Vec<(usize, Vec<f32>)> = fold
+            .references
+            .iter()
+            .filter_map(|r| {
+                let p = *index.get(r.product_id.as_deref()?)?;
+                Some((p, descriptors[r.file.as_str()].clone()))
+            })
+            .collect();
+        let queries: Vec<Vec<f32>> = fold
+            .queries
+            .iter()
+            .map(|r| descriptors[r.file.as_str()].clone())
+            .collect();
+        let scores = appearance::product_scores(&queries, &train, products.len(), jobs);
+        for (row, per_product) in fold.queries.iter().zip(scores) {
+            for (p, score) in per_product.into_iter().enumerate() {
+                if score.is_finite() {
+                    out.push(ShortPrediction {
+                        line: 0,
+                        fold: Some(fold.name.clone()),
+                        record_id: row.record_id.clone(),
+                        product_id: products[p].clone(),
+                        score,
+                    });
+                }
+            }
+        }
+    }
+    Ok(BaselineRun {
+        predictions: Predictions::Short(out),
+        parameters: appearance::short_parameters(),
+    })
 }
 
 fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPrediction {

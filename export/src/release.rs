@@ -472,6 +472,25 @@ fn view_record_id(record: &AssetRecord) -> Option<String> {
     ))
 }
 
+/// A SHORT finding as the manifest records it, its subject named by path or by cell.
+fn released_finding(f: &short::Finding) -> ReleasedFinding {
+    let subject = match (&f.path, &f.product_id, f.elevation_cm, f.rotation_deg) {
+        (Some(path), _, _, _) => path.clone(),
+        (None, Some(p), Some(e), Some(r)) => format!("{p} {e} cm {r}°"),
+        (None, Some(p), _, _) => p.clone(),
+        _ => String::new(),
+    };
+    ReleasedFinding {
+        code: f.code.into(),
+        severity: match f.severity {
+            Severity::Error => "error".into(),
+            Severity::Warning => "warning".into(),
+        },
+        subject,
+        message: f.message.clone(),
+    }
+}
+
 async fn gather_short(
     store: &Store,
     ids: &HashSet<i64>,
@@ -497,23 +516,7 @@ async fn gather_short(
     };
     let analyses = store.analyses().await?;
     let report = short::checks::check_short(&inventory, &analyses, config);
-    findings.extend(report.findings.iter().map(|f| {
-        let subject = match (&f.path, &f.product_id, f.elevation_cm, f.rotation_deg) {
-            (Some(path), _, _, _) => path.clone(),
-            (None, Some(p), Some(e), Some(r)) => format!("{p} {e} cm {r}°"),
-            (None, Some(p), _, _) => p.clone(),
-            _ => String::new(),
-        };
-        ReleasedFinding {
-            code: f.code.into(),
-            severity: match f.severity {
-                Severity::Error => "error".into(),
-                Severity::Warning => "warning".into(),
-            },
-            subject,
-            message: f.message.clone(),
-        }
-    }));
+    findings.extend(report.findings.iter().map(released_finding));
 
     let frames_by_video = store.video_frames_by_asset().await?;
     let mut masks: HashMap<String, Sha256> = HashMap::new();

@@ -775,62 +775,13 @@ pub fn write_export(
         Dataset::Short => short_columns(),
     };
 
-    // The files, on `jobs` threads.
-    let planned: Vec<(&String, &Planned)> = files.iter().collect();
-    let results = crate::parallel::map_in_order(&planned, options.jobs, |(path, item)| {
-        make_file(blobs, &root, path, item, options.link)
-    });
-    // Every file is tried, so that one run names every file that cannot be exported.
-    let mut made = Vec::with_capacity(results.len());
-    let mut failures = Vec::new();
-    for result in results {
-        match result {
-            Ok(file) => made.push(file),
-            Err(e) => failures.push(e.to_string()),
-        }
-    }
-    if !failures.is_empty() {
-        failures.sort();
-        return Err(ExportError::Failed(failures));
-    }
     // `made` is in path order: the plan is, and the workers' results come back in its order.
-
-    // Split tables.
-    let mut tables = Vec::new();
-    let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
-    let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
-    for (fold, side) in folds
-        .iter()
-        .flat_map(|f| f.sides.iter().map(move |s| (&f.name, s)))
-    {
-        let role = &side.role;
-        let mut rows = side
-            .rows
-            .iter()
-            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
-            .collect::<Result<Vec<_>, _>>()?;
-        rows.sort();
-        let name = format!("splits/{fold}/{role}.csv");
-        let bytes = csv_bytes(&columns, &rows).map_err(|e| io_error(&root.join(&name), e))?;
-        let file = write_document(&root, &name, &bytes)?;
-        *rows_per_role.entry((*role).to_string()).or_default() += rows.len();
-        let entry = fold_entries
-            .entry(fold.clone())
-            .or_insert_with(|| BenchmarkFold {
-                name: fold.clone(),
-                splits: BTreeMap::new(),
-                rows: BTreeMap::new(),
-            });
-        entry.splits.insert(role, name.clone());
-        entry.rows.insert(role, rows.len());
-        tables.push(SplitTable {
-            fold: fold.clone(),
-            role: (*role).to_string(),
-            file,
-            rows: rows.len(),
-        });
-    }
-    tables.sort_by(|a, b| a.file.path.cmp(&b.file.path));
+    let made = make_files(blobs, &root, &files, options)?;
+    let Tables {
+        tables,
+        rows_per_role,
+        fold_entries,
+    } = write_tables(manifest, folds, &columns, &root)?;
 
     let mut documents = Vec::new();
     let benchmark_file = BenchmarkFile {
@@ -924,19 +875,7 @@ pub fn write_export(
     }
     write_document(&root, "SHA256SUMS", text.as_bytes())?;
 
-    sync_tree(&root)?;
-    let kept = building.keep();
-    if out.exists() {
-        let _ = fs::remove_dir_all(&kept);
-        return Err(ExportError::Exists(out.clone()));
-    }
-    fs::rename(&kept, out).map_err(|e| {
-        let _ = fs::remove_dir_all(&kept);
-        io_error(out, format!("moving the finished export into place: {e}"))
-    })?;
-    // The export is in place and whole; a failed sync of its folder only leaves the new name
-    // less durable, which is no reason to report the export as failed.
-    let _ = curator_schema::durable::sync_folder(&parent);
+    move_into_place(building, out, &parent)?;
     Ok(ExportSummary {
         out: out.clone(),
         benchmark: benchmark.name.clone(),
@@ -948,6 +887,111 @@ pub fn write_export(
         stripped: made.iter().filter(|m| !m.removed.is_empty()).count(),
         linked: made.iter().filter(|m| m.linked).count(),
     })
+}
+
+/// Makes every planned file on `options.jobs` threads, in path order. Every file is tried, so
+/// that one run names every file that cannot be exported.
+fn make_files(
+    blobs: &BlobStore,
+    root: &Path,
+    files: &BTreeMap<String, Planned>,
+    options: &ExportOptions,
+) -> Result<Vec<Made>, ExportError> {
+    let planned: Vec<(&String, &Planned)> = files.iter().collect();
+    let results = crate::parallel::map_in_order(&planned, options.jobs, |(path, item)| {
+        make_file(blobs, root, path, item, options.link)
+    });
+    let mut made = Vec::with_capacity(results.len());
+    let mut failures = Vec::new();
+    for result in results {
+        match result {
+            Ok(file) => made.push(file),
+            Err(e) => failures.push(e.to_string()),
+        }
+    }
+    if !failures.is_empty() {
+        failures.sort();
+        return Err(ExportError::Failed(failures));
+    }
+    Ok(made)
+}
+
+/// The split tables written, and what `benchmark.json` and the summary say of them.
+struct Tables {
+    tables: Vec<SplitTable>,
+    rows_per_role: BTreeMap<String, usize>,
+    fold_entries: BTreeMap<String, BenchmarkFold>,
+}
+
+/// Writes `splits/<fold>/<role>.csv` for every side of every fold, rows sorted.
+fn write_tables(
+    manifest: &Manifest,
+    folds: &[Fold],
+    columns: &[Column],
+    root: &Path,
+) -> Result<Tables, ExportError> {
+    let mut tables = Vec::new();
+    let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
+    let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
+    for (fold, side) in folds
+        .iter()
+        .flat_map(|f| f.sides.iter().map(move |s| (&f.name, s)))
+    {
+        let role = &side.role;
+        let mut rows = side
+            .rows
+            .iter()
+            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
+            .collect::<Result<Vec<_>, _>>()?;
+        rows.sort();
+        let name = format!("splits/{fold}/{role}.csv");
+        let bytes = csv_bytes(columns, &rows).map_err(|e| io_error(&root.join(&name), e))?;
+        let file = write_document(root, &name, &bytes)?;
+        *rows_per_role.entry((*role).to_string()).or_default() += rows.len();
+        let entry = fold_entries
+            .entry(fold.clone())
+            .or_insert_with(|| BenchmarkFold {
+                name: fold.clone(),
+                splits: BTreeMap::new(),
+                rows: BTreeMap::new(),
+            });
+        entry.splits.insert(role, name.clone());
+        entry.rows.insert(role, rows.len());
+        tables.push(SplitTable {
+            fold: fold.clone(),
+            role: (*role).to_string(),
+            file,
+            rows: rows.len(),
+        });
+    }
+    tables.sort_by(|a, b| a.file.path.cmp(&b.file.path));
+    Ok(Tables {
+        tables,
+        rows_per_role,
+        fold_entries,
+    })
+}
+
+/// Syncs the finished folder, then renames it to `out`; a failure removes it.
+fn move_into_place(
+    building: tempfile::TempDir,
+    out: &Path,
+    parent: &Path,
+) -> Result<(), ExportError> {
+    sync_tree(building.path())?;
+    let kept = building.keep();
+    if out.exists() {
+        let _ = fs::remove_dir_all(&kept);
+        return Err(ExportError::Exists(out.to_path_buf()));
+    }
+    fs::rename(&kept, out).map_err(|e| {
+        let _ = fs::remove_dir_all(&kept);
+        io_error(out, format!("moving the finished export into place: {e}"))
+    })?;
+    // The export is in place and whole; a failed sync of its folder only leaves the new name
+    // less durable, which is no reason to report the export as failed.
+    let _ = curator_schema::durable::sync_folder(parent);
+    Ok(())
 }
 
 /// Makes the finished tree durable before it is renamed into place: one sync of the

@@ -11,8 +11,8 @@
 const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
 /// SplitMix64's output function: a bijection of 64-bit values that spreads every input bit over
-/// the whole output.
-fn finalise(mut z: u64) -> u64 {
+/// the whole output. Also a good hash of a value already combined from several (lattice noise).
+pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -22,7 +22,7 @@ fn finalise(mut z: u64) -> u64 {
 /// `seed`, for seeded orders and seeds of other generators, where nearby inputs must give
 /// unrelated outputs.
 pub fn splitmix64(seed: u64) -> u64 {
-    finalise(seed.wrapping_add(GAMMA))
+    mix64(seed.wrapping_add(GAMMA))
 }
 
 /// SplitMix64: a 64-bit state advanced by a fixed odd constant, output through a mixing
@@ -39,7 +39,7 @@ impl SplitMix64 {
 
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(GAMMA);
-        finalise(self.state)
+        mix64(self.state)
     }
 
     /// A value in `0..bound`, exactly uniform (`bound > 0`).
@@ -99,6 +99,7 @@ mod tests {
         ];
         for (seed, value) in pinned {
             assert_eq!(splitmix64(seed), value, "seed {seed}");
+            assert_eq!(mix64(seed.wrapping_add(GAMMA)), value, "seed {seed}");
             assert_eq!(SplitMix64::new(seed).next_u64(), value, "seed {seed}");
         }
     }
