@@ -17,7 +17,7 @@ pub async fn ingest(store: &Store, command: IngestCommand, jobs: usize) -> Resul
         IngestCommand::Products { file, json } => {
             let summary = curator_ingest::ingest_products(store, &file)
                 .await
-                .with_context(|| format!("ingesting the product catalogue {}", file.display()))?;
+                .context("ingesting the product catalogue")?;
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
             } else {

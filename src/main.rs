@@ -38,7 +38,7 @@ fn main() -> ExitCode {
             runtime.block_on(serve::run(&cli.global.store, config))
         });
         return served.unwrap_or_else(|error| {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", output::error_line(&error));
             ExitCode::FAILURE
         });
     }
@@ -46,7 +46,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", output::error_line(&error));
             ExitCode::FAILURE
         }
     }

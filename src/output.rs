@@ -1,6 +1,6 @@
 //! What every command shares: opening the store, exit codes, and writing output files whole.
 
-use std::io::{self, IsTerminal, Write};
+use std::io::{self, IsTerminal};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -10,26 +10,30 @@ use curator_schema::{Access, Store};
 /// Exit status when a run finished but rejected some input.
 pub const EXIT_REJECTED: u8 = 3;
 
-/// Writes a file whole or not at all: a temporary file beside it, synced, then renamed.
+/// Writes a file whole or not at all (the store's one write-sync-rename).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let folder = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
-    let mut file = tempfile::NamedTempFile::new_in(folder)
-        .with_context(|| format!("creating a temporary file in {}", folder.display()))?;
-    file.write_all(bytes)
-        .and_then(|()| file.as_file().sync_all())
-        .with_context(|| format!("writing {}", path.display()))?;
-    file.persist(path)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    curator_schema::durable::write_file(path, bytes)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
+/// An error and its causes as one line, `outer: cause: …`, leaving out a cause whose text the
+/// line already holds (library errors often name their source in their own message as well
+/// as returning it).
+pub fn error_line(error: &anyhow::Error) -> String {
+    let mut line = error.to_string();
+    for cause in error.chain().skip(1) {
+        let text = cause.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+    }
+    line
+}
+
+/// Opens the store; its errors name the store's folder themselves.
 pub async fn open(path: &Path, access: Access) -> Result<Store> {
-    Store::open(path, access)
-        .await
-        .with_context(|| format!("opening the store at {}", path.display()))
+    Ok(Store::open(path, access).await?)
 }
 
 pub fn exit_for(clean: bool) -> ExitCode {

@@ -411,7 +411,7 @@ pub fn run_baseline(
                 set,
                 &files.into_iter().collect::<Vec<_>>(),
                 jobs,
-                |bytes, _| appearance::rsm_descriptor(bytes),
+                |bytes, _| Ok(appearance::rsm_descriptor(bytes)?),
             )?;
             let mut out = Vec::new();
             for fold in &set.folds {
@@ -437,75 +437,83 @@ pub fn run_baseline(
                 parameters: appearance::rsm_parameters(),
             })
         }
-        ("short", Method::Appearance) => {
-            let mut out = Vec::new();
-            let files: BTreeSet<(&str, Option<&str>)> = set
-                .folds
-                .iter()
-                .flat_map(|f| f.queries.iter().chain(&f.references))
-                .map(|r| {
-                    let mask = (r.kind.as_deref() == Some("model_view"))
-                        .then_some(r.mask_file.as_deref())
-                        .flatten();
-                    (r.file.as_str(), mask)
-                })
-                .collect();
-            let masks: HashMap<&str, Option<&str>> = files.iter().copied().collect();
-            let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
-            let descriptors = describe_all(set, &list, jobs, |bytes, file| {
-                let mask = match masks.get(file).copied().flatten() {
-                    Some(mask) => Some(
-                        std::fs::read(set.dir.join(mask)).map_err(|e| format!("{mask}: {e}"))?,
-                    ),
-                    None => None,
-                };
-                appearance::short_descriptor(bytes, mask.as_deref())
-            })?;
-            for fold in &set.folds {
-                let products = short_products(set, fold);
-                let index: HashMap<&str, usize> = products
-                    .iter()
-                    .enumerate()
-                    .map(|(i, p)| (p.as_str(), i))
-                    .collect();
-                let train: Vec<(usize, Vec<f32>)> = fold
-                    .references
-                    .iter()
-                    .filter_map(|r| {
-                        let p = *index.get(r.product_id.as_deref()?)?;
-                        Some((p, descriptors[r.file.as_str()].clone()))
-                    })
-                    .collect();
-                let queries: Vec<Vec<f32>> = fold
-                    .queries
-                    .iter()
-                    .map(|r| descriptors[r.file.as_str()].clone())
-                    .collect();
-                let scores = appearance::product_scores(&queries, &train, products.len(), jobs);
-                for (row, per_product) in fold.queries.iter().zip(scores) {
-                    for (p, score) in per_product.into_iter().enumerate() {
-                        if score.is_finite() {
-                            out.push(ShortPrediction {
-                                line: 0,
-                                fold: Some(fold.name.clone()),
-                                record_id: row.record_id.clone(),
-                                product_id: products[p].clone(),
-                                score,
-                            });
-                        }
-                    }
-                }
-            }
-            Ok(BaselineRun {
-                predictions: Predictions::Short(out),
-                parameters: appearance::short_parameters(),
-            })
-        }
+        ("short", Method::Appearance) => short_appearance(set, jobs),
         (other, _) => Err(EvaluateError::Prediction {
             line: 0,
             message: format!("dataset {other:?}: expected rsm or short"),
         }),
     }
+}
+
+/// The SHORT appearance baseline: every file described once, then each query scored against
+/// the model views of its fold's products.
+fn short_appearance(set: &ExportSet, jobs: usize) -> Result<BaselineRun, EvaluateError> {
+    let mut out = Vec::new();
+    let files: BTreeSet<(&str, Option<&str>)> = set
+        .folds
+        .iter()
+        .flat_map(|f| f.queries.iter().chain(&f.references))
+        .map(|r| {
+            let mask = (r.kind.as_deref() == Some("model_view"))
+                .then_some(r.mask_file.as_deref())
+                .flatten();
+            (r.file.as_str(), mask)
+        })
+        .collect();
+    let masks: HashMap<&str, Option<&str>> = files.iter().copied().collect();
+    let list: Vec<&str> = files.iter().map(|(f, _)| *f).collect();
+    let descriptors = describe_all(set, &list, jobs, |bytes, file| {
+        let mask =
+            match masks.get(file).copied().flatten() {
+                Some(mask) => Some(std::fs::read(set.dir.join(mask)).map_err(|source| {
+                    PictureError::Mask {
+                        mask: mask.to_owned(),
+                        source,
+                    }
+                })?),
+                None => None,
+            };
+        Ok(appearance::short_descriptor(bytes, mask.as_deref())?)
+    })?;
+    for fold in &set.folds {
+        let products = short_products(set, fold);
+        let index: HashMap<&str, usize> = products
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.as_str(), i))
+            .collect();
+        let train: Vec<(usize, Vec<f32>)> = fold
+            .references
+            .iter()
+            .filter_map(|r| {
+                let p = *index.get(r.product_id.as_deref()?)?;
+                Some((p, descriptors[r.file.as_str()].clone()))
+            })
+            .collect();
+        let queries: Vec<Vec<f32>> = fold
+            .queries
+            .iter()
+            .map(|r| descriptors[r.file.as_str()].clone())
+            .collect();
+        let scores = appearance::product_scores(&queries, &train, products.len(), jobs);
+        for (row, per_product) in fold.queries.iter().zip(scores) {
+            for (p, score) in per_product.into_iter().enumerate() {
+                if score.is_finite() {
+                    out.push(ShortPrediction {
+                        line: 0,
+                        fold: Some(fold.name.clone()),
+                        record_id: row.record_id.clone(),
+                        product_id: products[p].clone(),
+                        score,
+                    });
+                }
+            }
+        }
+    }
+    Ok(BaselineRun {
+        predictions: Predictions::Short(out),
+        parameters: appearance::short_parameters(),
+    })
 }
 
 fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPrediction {
@@ -517,16 +525,31 @@ fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPredictio
     }
 }
 
+/// Why one file of an export could not be described; each becomes a line of
+/// [`EvaluateError::Pictures`], after the file's name.
+#[derive(Debug, thiserror::Error)]
+enum PictureError {
+    #[error("{source}")]
+    Read { source: std::io::Error },
+    #[error("{mask}: {source}")]
+    Mask {
+        mask: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Describe(#[from] appearance::AppearanceError),
+}
+
 /// Describes every file once, on `jobs` threads; an unreadable file is an error naming it.
 fn describe_all<'a>(
     set: &ExportSet,
     files: &[&'a str],
     jobs: usize,
-    describe: impl Fn(&[u8], &str) -> Result<Vec<f32>, String> + Sync,
+    describe: impl Fn(&[u8], &str) -> Result<Vec<f32>, PictureError> + Sync,
 ) -> Result<HashMap<&'a str, Vec<f32>>, EvaluateError> {
     let next = AtomicUsize::new(0);
     let jobs = jobs.clamp(1, files.len().max(1));
-    let results: Vec<(usize, Result<Vec<f32>, String>)> = std::thread::scope(|scope| {
+    let results: Vec<(usize, Result<Vec<f32>, PictureError>)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..jobs)
             .map(|_| {
                 scope.spawn(|| {
@@ -535,7 +558,7 @@ fn describe_all<'a>(
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(file) = files.get(i) else { break };
                         let result = std::fs::read(set.dir.join(file))
-                            .map_err(|e| e.to_string())
+                            .map_err(|source| PictureError::Read { source })
                             .and_then(|bytes| describe(&bytes, file));
                         out.push((i, result));
                     }

@@ -3,9 +3,9 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
+use curator_schema::random::splitmix64;
 use curator_schema::{BenchmarkId, BlobAnalysis, DeviceSlug, FirstRelease, QueryGroup, Sha256};
-use curator_validate::short::analyse::{hamming, thumbnail_difference};
-use curator_validate::short::checks::THUMBNAIL_MAX_DIFFERENCE;
+use curator_validate::short::analyse::{hamming, same_picture};
 
 use crate::description::Dataset;
 use crate::manifest::Manifest;
@@ -350,21 +350,13 @@ fn short_group(manifest: &Manifest, group: QueryGroup, products: FirstRelease) -
     }]
 }
 
-/// A fixed 64-bit mix (SplitMix64's finaliser), for seeded orders that never change.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
 fn seeded_key(seed: u64, text: &str) -> u64 {
     // FNV-1a of the text, then mixed with the seed: stable across platforms and versions.
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
     }
-    mix(h ^ mix(seed))
+    splitmix64(h ^ splitmix64(seed))
 }
 
 fn by_volunteer(manifest: &Manifest, seed: u64) -> Vec<Fold> {
@@ -593,19 +585,10 @@ fn perceptual_pairs(
                 if a.0 == b.0 || a.2 == b.2 || found.contains(&(i.min(k), i.max(k))) {
                     continue;
                 }
-                if hamming(a.3, b.3) > threshold {
+                let (Some(x), Some(y)) = (analyses.get(&a.2), analyses.get(&b.2)) else {
                     continue;
-                }
-                let confirmed = match (
-                    analyses.get(&a.2).and_then(|x| x.thumbnail.as_deref()),
-                    analyses.get(&b.2).and_then(|x| x.thumbnail.as_deref()),
-                ) {
-                    (Some(ta), Some(tb)) => {
-                        thumbnail_difference(ta, tb).is_none_or(|d| d <= THUMBNAIL_MAX_DIFFERENCE)
-                    }
-                    _ => true,
                 };
-                if confirmed {
+                if same_picture(x, y, threshold).is_some() {
                     found.insert((i.min(k), i.max(k)));
                 }
             }

@@ -23,7 +23,11 @@ pub const VIEW_RENDITION: (u32, u32) = (986, 653);
 /// Gives the `computed` entries of `baselines.json`, given the folder being built (its files,
 /// split tables and `benchmark.json` are written when it is called).
 pub type ComputedBaselines<'a> =
-    dyn Fn(&Path) -> Result<Vec<serde_json::Value>, String> + Sync + 'a;
+    dyn Fn(&Path) -> Result<Vec<serde_json::Value>, BaselineFailure> + Sync + 'a;
+
+/// Why the callback could not give the computed baselines: its own error, whatever crate it
+/// comes from (scoring knows nothing of exports), kept whole as the export error's source.
+pub type BaselineFailure = Box<dyn std::error::Error + Send + Sync>;
 
 /// Options of an export.
 #[derive(Debug, Clone)]
@@ -65,6 +69,20 @@ pub enum ExportError {
     },
     #[error("{record}: {message}")]
     File { record: String, message: String },
+    #[error(
+        "{record}: making the {}×{} rendition: {source}",
+        VIEW_RENDITION.0,
+        VIEW_RENDITION.1
+    )]
+    Rendition {
+        record: String,
+        source: image::ImageError,
+    },
+    #[error("{path}: computing the baselines: {source}")]
+    Baselines {
+        path: PathBuf,
+        source: BaselineFailure,
+    },
     #[error("{} file(s) could not be exported, so no export was written:\n  {}", .0.len(), .0.join("\n  "))]
     Failed(Vec<String>),
 }
@@ -534,11 +552,11 @@ fn make_file(
             (cleaned, removed_fields(&report))
         }
         Make::ResizeView | Make::ResizeMask => {
-            let resized = resize(&bytes, planned.make == Make::ResizeMask).map_err(|e| {
-                file_error(format!(
-                    "making the {}×{} rendition: {e}",
-                    VIEW_RENDITION.0, VIEW_RENDITION.1
-                ))
+            let resized = resize(&bytes, planned.make == Make::ResizeMask).map_err(|source| {
+                ExportError::Rendition {
+                    record: planned.record.clone(),
+                    source,
+                }
             })?;
             (
                 Some(resized),
@@ -584,8 +602,8 @@ fn make_file(
 }
 
 /// The rendition of a model view (JPEG) or of its mask (PNG, nearest neighbour).
-fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
-    let image = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, image::ImageError> {
+    let image = image::load_from_memory(bytes)?;
     let (w, h) = (image.width(), image.height());
     let height = ((u64::from(VIEW_RENDITION.0) * u64::from(h) + u64::from(w) / 2)
         / u64::from(w.max(1))) as u32;
@@ -598,9 +616,7 @@ fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
             height.max(1),
             image::imageops::FilterType::Nearest,
         );
-        small
-            .write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
-            .map_err(|e| e.to_string())?;
+        small.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)?;
     } else {
         let rgb = image.to_rgb8();
         let small = image::imageops::resize(
@@ -610,22 +626,22 @@ fn resize(bytes: &[u8], mask: bool) -> Result<Vec<u8>, String> {
             image::imageops::FilterType::Triangle,
         );
         let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92);
-        encoder.encode_image(&small).map_err(|e| e.to_string())?;
+        encoder.encode_image(&small)?;
     }
     Ok(out)
 }
 
-fn csv_bytes(columns: &[Column], rows: &[Vec<String>]) -> Result<Vec<u8>, String> {
+fn csv_bytes(columns: &[Column], rows: &[Vec<String>]) -> Result<Vec<u8>, csv::Error> {
     let mut writer = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
-    writer
-        .write_record(columns.iter().map(|c| c.name))
-        .map_err(|e| e.to_string())?;
+    writer.write_record(columns.iter().map(|c| c.name))?;
     for row in rows {
-        writer.write_record(row).map_err(|e| e.to_string())?;
+        writer.write_record(row)?;
     }
-    writer.into_inner().map_err(|e| e.to_string())
+    writer
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))
 }
 
 fn write_document(root: &Path, name: &str, bytes: &[u8]) -> Result<ExportFile, ExportError> {
@@ -759,62 +775,13 @@ pub fn write_export(
         Dataset::Short => short_columns(),
     };
 
-    // The files, on `jobs` threads.
-    let planned: Vec<(&String, &Planned)> = files.iter().collect();
-    let results = crate::parallel::map_in_order(&planned, options.jobs, |(path, item)| {
-        make_file(blobs, &root, path, item, options.link)
-    });
-    // Every file is tried, so that one run names every file that cannot be exported.
-    let mut made = Vec::with_capacity(results.len());
-    let mut failures = Vec::new();
-    for result in results {
-        match result {
-            Ok(file) => made.push(file),
-            Err(e) => failures.push(e.to_string()),
-        }
-    }
-    if !failures.is_empty() {
-        failures.sort();
-        return Err(ExportError::Failed(failures));
-    }
     // `made` is in path order: the plan is, and the workers' results come back in its order.
-
-    // Split tables.
-    let mut tables = Vec::new();
-    let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
-    let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
-    for (fold, side) in folds
-        .iter()
-        .flat_map(|f| f.sides.iter().map(move |s| (&f.name, s)))
-    {
-        let role = &side.role;
-        let mut rows = side
-            .rows
-            .iter()
-            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
-            .collect::<Result<Vec<_>, _>>()?;
-        rows.sort();
-        let name = format!("splits/{fold}/{role}.csv");
-        let bytes = csv_bytes(&columns, &rows).map_err(|e| io_error(&root.join(&name), e))?;
-        let file = write_document(&root, &name, &bytes)?;
-        *rows_per_role.entry((*role).to_string()).or_default() += rows.len();
-        let entry = fold_entries
-            .entry(fold.clone())
-            .or_insert_with(|| BenchmarkFold {
-                name: fold.clone(),
-                splits: BTreeMap::new(),
-                rows: BTreeMap::new(),
-            });
-        entry.splits.insert(role, name.clone());
-        entry.rows.insert(role, rows.len());
-        tables.push(SplitTable {
-            fold: fold.clone(),
-            role: (*role).to_string(),
-            file,
-            rows: rows.len(),
-        });
-    }
-    tables.sort_by(|a, b| a.file.path.cmp(&b.file.path));
+    let made = make_files(blobs, &root, &files, options)?;
+    let Tables {
+        tables,
+        rows_per_role,
+        fold_entries,
+    } = write_tables(manifest, folds, &columns, &root)?;
 
     let mut documents = Vec::new();
     let benchmark_file = BenchmarkFile {
@@ -865,8 +832,10 @@ pub fn write_export(
     )?);
     // Scores computed by curator itself, on this very folder (its tables and files are
     // complete by now), beside the published ones.
-    let computed = computed(&root)
-        .map_err(|message| io_error(&root, format!("computing the baselines: {message}")))?;
+    let computed = computed(&root).map_err(|source| ExportError::Baselines {
+        path: root.clone(),
+        source,
+    })?;
     documents.push(write_document(
         &root,
         "baselines.json",
@@ -906,19 +875,7 @@ pub fn write_export(
     }
     write_document(&root, "SHA256SUMS", text.as_bytes())?;
 
-    sync_tree(&root)?;
-    let kept = building.keep();
-    if out.exists() {
-        let _ = fs::remove_dir_all(&kept);
-        return Err(ExportError::Exists(out.clone()));
-    }
-    fs::rename(&kept, out).map_err(|e| {
-        let _ = fs::remove_dir_all(&kept);
-        io_error(out, format!("moving the finished export into place: {e}"))
-    })?;
-    if let Ok(dir) = fs::File::open(&parent) {
-        let _ = dir.sync_all();
-    }
+    move_into_place(building, out, &parent)?;
     Ok(ExportSummary {
         out: out.clone(),
         benchmark: benchmark.id,
@@ -930,6 +887,111 @@ pub fn write_export(
         stripped: made.iter().filter(|m| !m.removed.is_empty()).count(),
         linked: made.iter().filter(|m| m.linked).count(),
     })
+}
+
+/// Makes every planned file on `options.jobs` threads, in path order. Every file is tried, so
+/// that one run names every file that cannot be exported.
+fn make_files(
+    blobs: &BlobStore,
+    root: &Path,
+    files: &BTreeMap<String, Planned>,
+    options: &ExportOptions,
+) -> Result<Vec<Made>, ExportError> {
+    let planned: Vec<(&String, &Planned)> = files.iter().collect();
+    let results = crate::parallel::map_in_order(&planned, options.jobs, |(path, item)| {
+        make_file(blobs, root, path, item, options.link)
+    });
+    let mut made = Vec::with_capacity(results.len());
+    let mut failures = Vec::new();
+    for result in results {
+        match result {
+            Ok(file) => made.push(file),
+            Err(e) => failures.push(e.to_string()),
+        }
+    }
+    if !failures.is_empty() {
+        failures.sort();
+        return Err(ExportError::Failed(failures));
+    }
+    Ok(made)
+}
+
+/// The split tables written, and what `benchmark.json` and the summary say of them.
+struct Tables {
+    tables: Vec<SplitTable>,
+    rows_per_role: BTreeMap<String, usize>,
+    fold_entries: BTreeMap<String, BenchmarkFold>,
+}
+
+/// Writes `splits/<fold>/<role>.csv` for every side of every fold, rows sorted.
+fn write_tables(
+    manifest: &Manifest,
+    folds: &[Fold],
+    columns: &[Column],
+    root: &Path,
+) -> Result<Tables, ExportError> {
+    let mut tables = Vec::new();
+    let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
+    let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
+    for (fold, side) in folds
+        .iter()
+        .flat_map(|f| f.sides.iter().map(move |s| (&f.name, s)))
+    {
+        let role = &side.role;
+        let mut rows = side
+            .rows
+            .iter()
+            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
+            .collect::<Result<Vec<_>, _>>()?;
+        rows.sort();
+        let name = format!("splits/{fold}/{role}.csv");
+        let bytes = csv_bytes(columns, &rows).map_err(|e| io_error(&root.join(&name), e))?;
+        let file = write_document(root, &name, &bytes)?;
+        *rows_per_role.entry((*role).to_string()).or_default() += rows.len();
+        let entry = fold_entries
+            .entry(fold.clone())
+            .or_insert_with(|| BenchmarkFold {
+                name: fold.clone(),
+                splits: BTreeMap::new(),
+                rows: BTreeMap::new(),
+            });
+        entry.splits.insert(role, name.clone());
+        entry.rows.insert(role, rows.len());
+        tables.push(SplitTable {
+            fold: fold.clone(),
+            role: (*role).to_string(),
+            file,
+            rows: rows.len(),
+        });
+    }
+    tables.sort_by(|a, b| a.file.path.cmp(&b.file.path));
+    Ok(Tables {
+        tables,
+        rows_per_role,
+        fold_entries,
+    })
+}
+
+/// Syncs the finished folder, then renames it to `out`; a failure removes it.
+fn move_into_place(
+    building: tempfile::TempDir,
+    out: &Path,
+    parent: &Path,
+) -> Result<(), ExportError> {
+    sync_tree(building.path())?;
+    let kept = building.keep();
+    if out.exists() {
+        let _ = fs::remove_dir_all(&kept);
+        return Err(ExportError::Exists(out.to_path_buf()));
+    }
+    fs::rename(&kept, out).map_err(|e| {
+        let _ = fs::remove_dir_all(&kept);
+        io_error(out, format!("moving the finished export into place: {e}"))
+    })?;
+    // The export is in place and whole; a failed sync of its folder only leaves the new name
+    // less durable, which is no reason to report the export as failed.
+    let _ = curator_schema::durable::sync_folder(parent);
+    Ok(())
 }
 
 /// Makes the finished tree durable before it is renamed into place: one sync of the

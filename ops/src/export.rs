@@ -9,6 +9,7 @@ use std::sync::Mutex;
 use curator_evaluate::export_dir::load_export;
 use curator_evaluate::run::Method;
 use curator_export::prepare::{PrepareError, PreparedExport, prepare_export};
+use curator_export::write::BaselineFailure;
 use curator_export::write::{ExportOptions, ExportSummary, write_export};
 use curator_schema::{Access, BenchmarkId, Store, StoreError};
 
@@ -105,14 +106,13 @@ pub async fn export(
     let jobs = request.jobs;
     let fresh = Mutex::new(Vec::<(String, serde_json::Value)>::new());
     let all = Mutex::new(Vec::<serde_json::Value>::new());
-    let computed = |root: &Path| -> Result<Vec<serde_json::Value>, String> {
+    let computed = |root: &Path| -> Result<Vec<serde_json::Value>, BaselineFailure> {
         let mut entries = stored.clone();
         if !missing.is_empty() {
-            let set = load_export(root).map_err(|e| e.to_string())?;
+            let set = load_export(root)?;
             for &method in &missing {
                 tracing::info!(method = method.as_str(), "computing a baseline");
-                let entry = scores::baseline_entry(&set, method, &release_date, jobs)
-                    .map_err(|e| scores::with_causes(&e))?;
+                let entry = scores::baseline_entry(&set, method, &release_date, jobs)?;
                 fresh
                     .lock()
                     .expect("no panic while holding it")

@@ -88,18 +88,6 @@ pub(crate) fn baseline_entry(
     ))
 }
 
-/// An error with its causes, `outer: inner: …`, for callers that carry errors as text.
-pub(crate) fn with_causes(error: &dyn std::error::Error) -> String {
-    let mut text = error.to_string();
-    let mut cause = error.source();
-    while let Some(inner) = cause {
-        text.push_str(": ");
-        text.push_str(&inner.to_string());
-        cause = inner.source();
-    }
-    text
-}
-
 /// Where a computed entry is kept: the release, the benchmark and the seed its splits
 /// depend on.
 #[derive(Debug, Clone, Copy)]
