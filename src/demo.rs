@@ -16,13 +16,13 @@ use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Store};
 use crate::flags::journey::AlignArgs;
 use crate::flags::validate::CheckOptions;
 
-/// The sample folder of the checkout this binary was built from.
-
 /// The SHORT benchmark the demo exports: the published protocol's first group.
 const SHORT_BENCHMARK: BenchmarkId = BenchmarkId::ShortGroup {
     products: FirstRelease::Short30,
     group: QueryGroup::StSg,
 };
+
+/// The sample folder of the checkout this binary was built from.
 fn default_sample() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sample")
 }
