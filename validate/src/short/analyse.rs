@@ -27,6 +27,11 @@ const MAX_SIDE: u32 = 20_000;
 /// Largest allocation a decoder may make (the image crate's own default, stated explicitly).
 const MAX_ALLOC: u64 = 512 * 1024 * 1024;
 
+/// Largest mask decoded, in pixels. A mask is the size of its view, and SHORT's largest views
+/// are 4928 × 3264 (16 megapixels); a mask header claiming far more is refused from its
+/// header, before hundreds of megabytes are decoded for it.
+const MAX_MASK_PIXELS: u64 = 40_000_000;
+
 /// Analyses saved per transaction: large enough to be quick, small enough that an interrupted
 /// run keeps most of its work.
 const SAVE_BATCH: usize = 500;
@@ -83,6 +88,13 @@ enum PixelError {
     NoEndMarker,
     #[error("the image has no pixels")]
     NoPixels,
+    #[error(
+        "the mask is {width}×{height} ({} megapixels): a mask is the size of its view, and \
+         masks above {} megapixels are not decoded",
+        (*.width as u64 * *.height as u64) / 1_000_000,
+        MAX_MASK_PIXELS / 1_000_000
+    )]
+    MaskTooLarge { width: u32, height: u32 },
 }
 
 /// What a successful decode yields.
@@ -107,6 +119,17 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
     limits.max_alloc = Some(MAX_ALLOC);
     reader.limits(limits);
     let is_jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
+    if kind == AnalysisKind::Mask {
+        // The header alone says the size: a second reader reads it without decoding.
+        let header = ImageReader::new(Cursor::new(bytes)).with_guessed_format();
+        if let Ok((width, height)) = header
+            .map_err(image::ImageError::IoError)
+            .and_then(ImageReader::into_dimensions)
+            && u64::from(width) * u64::from(height) > MAX_MASK_PIXELS
+        {
+            return Err(PixelError::MaskTooLarge { width, height });
+        }
+    }
     let image = reader
         .decode()
         .map_err(|source| PixelError::Decode { source })?;
@@ -526,6 +549,45 @@ mod tests {
         assert_eq!(grey.object_pixels, 2);
         assert_eq!(grey.bbox, Some((10, 0, 39, 12)));
         assert_eq!(grey.edges, "tr");
+    }
+
+    /// A real PNG whose header is rewritten to claim `width`×`height` (CRC fixed), so the
+    /// claim is read from the header without a picture of that size being made.
+    fn png_claiming(width: u32, height: u32) -> Vec<u8> {
+        fn crc32(bytes: &[u8]) -> u32 {
+            let mut crc = !0u32;
+            for &byte in bytes {
+                crc ^= u32::from(byte);
+                for _ in 0..8 {
+                    crc = if crc & 1 == 1 {
+                        (crc >> 1) ^ 0xEDB8_8320
+                    } else {
+                        crc >> 1
+                    };
+                }
+            }
+            !crc
+        }
+        let mut bytes = png(&GrayImage::from_pixel(8, 8, Luma([255])));
+        // Signature (8), IHDR length (4), "IHDR" (4), width, height, 5 more bytes, CRC.
+        bytes[16..20].copy_from_slice(&width.to_be_bytes());
+        bytes[20..24].copy_from_slice(&height.to_be_bytes());
+        let crc = crc32(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        bytes
+    }
+
+    #[test]
+    fn a_mask_claiming_hundreds_of_megapixels_is_refused_from_its_header() {
+        let error = mask(&png_claiming(20_000, 20_000)).error.unwrap();
+        assert_eq!(
+            error,
+            "the mask is 20000×20000 (400 megapixels): a mask is the size of its view, and masks \
+             above 40 megapixels are not decoded"
+        );
+        // A view-sized mask is still decoded (and here found to be cut short).
+        let error = mask(&png_claiming(4928, 3264)).error.unwrap();
+        assert!(!error.contains("megapixels"), "{error}");
     }
 
     #[test]

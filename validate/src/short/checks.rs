@@ -706,11 +706,15 @@ fn check_mask(
             product,
             cell,
             path,
-            format!(
-                "expected an object inside the frame, found one touching all four edges \
-                 (bounding box {:?})",
-                stats.bbox
-            ),
+            match stats.bbox {
+                Some((x0, y0, x1, y1)) => format!(
+                    "expected an object inside the frame, found one touching all four edges \
+                     (bounding box x {x0}–{x1}, y {y0}–{y1})"
+                ),
+                None => "expected an object inside the frame, found one touching all four \
+                         edges"
+                    .to_owned(),
+            },
         );
         sound = false;
     }
