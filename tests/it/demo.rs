@@ -215,7 +215,8 @@ fn an_export_that_fails_leaves_nothing_behind() {
         curator(&store)
             .args(["export", "short-1.0.0", "--benchmark", "short30", "--out"])
             .arg(&out),
-        1,
+        // A name outside the list is a usage error, found while the arguments are parsed.
+        2,
     );
     assert!(
         stderr(&unknown).contains("short30-st-sg"),
