@@ -742,6 +742,44 @@ fn corridor_lengths(manifest: &Manifest) -> BTreeMap<String, CorridorLength> {
 }
 
 /// Writes the export of `folds` of `benchmark` from `manifest` to `options.out`.
+/// What marks an export being built: `.<name>.partial-<pid>-<random>` beside its destination.
+const PARTIAL_MARK: &str = ".partial-";
+
+/// Removes the half-built exports in `parent` whose builder is gone. A killed export cannot
+/// remove its own folder, so the next export into the same place does; one whose process
+/// still runs (or whose name does not carry a process id) is left alone.
+fn remove_stale_partials(parent: &Path) {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str().filter(|n| n.starts_with('.')) else {
+            continue;
+        };
+        let Some((_, rest)) = name.rsplit_once(PARTIAL_MARK) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if Path::new(&format!("/proc/{pid}")).exists() || !entry.path().is_dir() {
+            continue;
+        }
+        match fs::remove_dir_all(entry.path()) {
+            Ok(()) => tracing::info!(
+                folder = %entry.path().display(),
+                "removed an export left half-built by a process that is gone"
+            ),
+            Err(error) => tracing::warn!(
+                folder = %entry.path().display(),
+                %error,
+                "cannot remove a half-built export"
+            ),
+        }
+    }
+}
+
 pub fn write_export(
     blobs: &BlobStore,
     manifest: &Manifest,
@@ -763,8 +801,9 @@ pub fn write_export(
     let name = out
         .file_name()
         .map_or_else(|| "export".into(), |n| n.to_string_lossy().into_owned());
+    remove_stale_partials(&parent);
     let building = tempfile::Builder::new()
-        .prefix(&format!(".{name}.partial-"))
+        .prefix(&format!(".{name}{PARTIAL_MARK}{}-", std::process::id()))
         .tempdir_in(&parent)
         .map_err(|e| io_error(&parent, e))?;
     let root = building.path().to_path_buf();
@@ -1072,4 +1111,31 @@ fn pretty(value: &impl Serialize) -> String {
     let mut text = serde_json::to_string_pretty(value).expect("documents serialise");
     text.push('\n');
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_built_exports_of_dead_processes_are_removed_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // No process has an id this high (Linux caps them at 2^22).
+        let dead = dir
+            .path()
+            .join(".rsm-1.0.0-rsm-loo.partial-999999999-a1b2c3");
+        let live = dir.path().join(format!(
+            ".short-export.partial-{}-d4e5f6",
+            std::process::id()
+        ));
+        let unmarked = dir.path().join(".old.partial-x7y8z9");
+        let finished = dir.path().join("rsm-1.0.0-rsm-loo");
+        for folder in [&dead, &live, &unmarked, &finished] {
+            fs::create_dir_all(folder.join("splits")).unwrap();
+            fs::write(folder.join("splits/a.csv"), b"x").unwrap();
+        }
+        remove_stale_partials(dir.path());
+        assert!(!dead.exists());
+        assert!(live.exists() && unmarked.exists() && finished.exists());
+    }
 }
