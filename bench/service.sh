@@ -7,5 +7,6 @@
 # usage: bench/service.sh
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-cargo test --release --test it service::twenty_volunteers -- --nocapture 2>&1 |
+CURATOR_LOAD_VOLUNTEERS=20 CURATOR_LOAD_STILLS=1000 \
+    cargo test --release --test it service::concurrent_volunteers -- --nocapture 2>&1 |
     grep -E '^load:|test result'

@@ -5,6 +5,8 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use curator_schema::Dataset;
+
 use serde::Deserialize;
 
 use crate::EvaluateError;
@@ -47,7 +49,7 @@ pub struct ExportSet {
     pub dir: PathBuf,
     pub benchmark: String,
     /// `rsm` or `short`.
-    pub dataset: String,
+    pub dataset: Dataset,
     pub release: String,
     pub manifest_sha256: String,
     pub folds: Vec<Fold>,
@@ -61,7 +63,7 @@ pub struct ExportSet {
 struct BenchmarkFile {
     format: String,
     benchmark: String,
-    dataset: String,
+    dataset: Dataset,
     release: String,
     manifest_sha256: String,
     folds: Vec<BenchmarkFold>,
@@ -178,16 +180,9 @@ pub fn load_export(dir: &Path) -> Result<ExportSet, EvaluateError> {
             ),
         });
     }
-    let (query_role, reference_role) = match file.dataset.as_str() {
-        "rsm" => ("query", "database"),
-        "short" => ("test", "train"),
-        other => {
-            return Err(EvaluateError::File {
-                path,
-                line: None,
-                message: format!("dataset {other:?}: expected rsm or short"),
-            });
-        }
+    let (query_role, reference_role) = match file.dataset {
+        Dataset::Rsm => ("query", "database"),
+        Dataset::Short => ("test", "train"),
     };
     let mut folds = Vec::with_capacity(file.folds.len());
     for fold in &file.folds {

@@ -12,6 +12,8 @@
 use std::collections::HashSet;
 use std::path::Path;
 
+use curator_schema::Dataset;
+
 use crate::EvaluateError;
 
 /// What an RSM prediction says about a query.
@@ -57,8 +59,8 @@ impl Predictions {
     }
 }
 
-/// Reads a predictions CSV for a benchmark of `dataset` (`rsm` or `short`).
-pub fn read_predictions(path: &Path, dataset: &str) -> Result<Predictions, EvaluateError> {
+/// Reads a predictions CSV for a benchmark of `dataset`.
+pub fn read_predictions(path: &Path, dataset: Dataset) -> Result<Predictions, EvaluateError> {
     let text = std::fs::read(path).map_err(|e| EvaluateError::File {
         path: path.to_path_buf(),
         line: None,
@@ -71,7 +73,7 @@ pub fn read_predictions(path: &Path, dataset: &str) -> Result<Predictions, Evalu
 pub fn parse_predictions(
     path: &Path,
     bytes: &[u8],
-    dataset: &str,
+    dataset: Dataset,
 ) -> Result<Predictions, EvaluateError> {
     let bad = |line: u64, message: String| EvaluateError::File {
         path: path.to_path_buf(),
@@ -88,7 +90,7 @@ pub fn parse_predictions(
         .ok_or_else(|| bad(1, format!("expected a record_id column, found {headers:?}")))?;
     let mut seen = HashSet::new();
     match dataset {
-        "rsm" => {
+        Dataset::Rsm => {
             let (position, matched) = (column("position_m"), column("matched_record_id"));
             if position.is_some() == matched.is_some() {
                 return Err(bad(
@@ -145,7 +147,7 @@ pub fn parse_predictions(
             }
             Ok(Predictions::Rsm(out))
         }
-        "short" => {
+        Dataset::Short => {
             let (Some(product), Some(score)) = (column("product_id"), column("score")) else {
                 return Err(bad(
                     1,
@@ -199,7 +201,6 @@ pub fn parse_predictions(
             }
             Ok(Predictions::Short(out))
         }
-        other => Err(bad(0, format!("dataset {other:?}: expected rsm or short"))),
     }
 }
 
@@ -261,7 +262,11 @@ mod tests {
     use super::*;
 
     fn parse(text: &str, dataset: &str) -> Result<Predictions, EvaluateError> {
-        parse_predictions(Path::new("p.csv"), text.as_bytes(), dataset)
+        parse_predictions(
+            Path::new("p.csv"),
+            text.as_bytes(),
+            dataset.parse().unwrap(),
+        )
     }
 
     #[test]

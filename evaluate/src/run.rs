@@ -4,6 +4,8 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use curator_schema::Dataset;
+
 use serde::Serialize;
 
 use crate::export_dir::{ExportSet, Fold, Row};
@@ -33,7 +35,7 @@ pub enum Scores {
 pub struct Evaluation {
     pub benchmark: String,
     pub release: String,
-    pub dataset: String,
+    pub dataset: Dataset,
     /// Where the definitions come from.
     pub metrics: &'static str,
     pub pooled: Scores,
@@ -115,9 +117,9 @@ pub fn evaluate(
             }
         };
 
-    match (set.dataset.as_str(), predictions) {
-        ("rsm", Predictions::Rsm(rows)) => evaluate_rsm(set, rows, options, &targets),
-        ("short", Predictions::Short(rows)) => evaluate_short(set, rows, options, &targets),
+    match (set.dataset, predictions) {
+        (Dataset::Rsm, Predictions::Rsm(rows)) => evaluate_rsm(set, rows, options, &targets),
+        (Dataset::Short, Predictions::Short(rows)) => evaluate_short(set, rows, options, &targets),
         (dataset, _) => Err(EvaluateError::Prediction {
             line: 1,
             message: format!(
@@ -198,7 +200,7 @@ fn evaluate_rsm(
     Ok(Evaluation {
         benchmark: set.benchmark.clone(),
         release: set.release.clone(),
-        dataset: set.dataset.clone(),
+        dataset: set.dataset,
         metrics: METRICS,
         pooled: Scores::Rsm(crate::rsm::score_rsm(&pooled, options.bootstrap)),
         folds,
@@ -281,7 +283,7 @@ fn evaluate_short(
     Ok(Evaluation {
         benchmark: set.benchmark.clone(),
         release: set.release.clone(),
-        dataset: set.dataset.clone(),
+        dataset: set.dataset,
         metrics: METRICS,
         pooled: Scores::Short(crate::short::score_short(&pooled, &products, options.rule)),
         folds,
@@ -352,8 +354,8 @@ pub fn run_baseline(
     seed: u64,
     jobs: usize,
 ) -> Result<BaselineRun, EvaluateError> {
-    match (set.dataset.as_str(), method) {
-        ("rsm", Method::Random) => {
+    match (set.dataset, method) {
+        (Dataset::Rsm, Method::Random) => {
             let mut out = Vec::new();
             for fold in &set.folds {
                 let picks = random::random_matches(
@@ -373,7 +375,7 @@ pub fn run_baseline(
                     "rule": "a database frame of the fold drawn uniformly per query (SplitMix64, seed mixed with the fold name)" }),
             })
         }
-        ("short", Method::Random) => {
+        (Dataset::Short, Method::Random) => {
             let mut out = Vec::new();
             for fold in &set.folds {
                 let products = short_products(set, fold);
@@ -400,7 +402,7 @@ pub fn run_baseline(
                     "rule": "one product of the fold drawn uniformly per query, score 1 (SplitMix64, seed mixed with the fold name)" }),
             })
         }
-        ("rsm", Method::Appearance) => {
+        (Dataset::Rsm, Method::Appearance) => {
             let files: BTreeSet<&str> = set
                 .folds
                 .iter()
@@ -437,11 +439,7 @@ pub fn run_baseline(
                 parameters: appearance::rsm_parameters(),
             })
         }
-        ("short", Method::Appearance) => short_appearance(set, jobs),
-        (other, _) => Err(EvaluateError::Prediction {
-            line: 0,
-            message: format!("dataset {other:?}: expected rsm or short"),
-        }),
+        (Dataset::Short, Method::Appearance) => short_appearance(set, jobs),
     }
 }
 

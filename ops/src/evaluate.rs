@@ -34,7 +34,7 @@ pub struct ScoringRequest<'a> {
 /// Scores the predictions: per fold, per corridor or group, and pooled.
 pub fn evaluate(request: &ScoringRequest<'_>) -> Result<Evaluation, ScoringError> {
     let set = load_export(request.export)?;
-    let predictions = read_predictions(request.predictions, &set.dataset)?;
+    let predictions = read_predictions(request.predictions, set.dataset)?;
     curator_evaluate::run::evaluate(&set, &predictions, request.options).map_err(|source| {
         ScoringError::Score {
             predictions: request.predictions.to_path_buf(),

@@ -84,6 +84,10 @@ pub enum StoreError {
     BlobsWithoutDatabase { path: PathBuf },
 }
 
+/// How often, and how far apart, a busy writer lock is asked again before it is reported.
+const LOCK_ATTEMPTS: u32 = 20;
+const LOCK_RETRY: Duration = Duration::from_millis(50);
+
 /// SQLite treats a 0-byte file as a new, empty database: opened for reading it fails with a
 /// misleading "readonly database", opened for writing it would silently become an empty store
 /// beside every blob. Nothing curator writes is ever 0 bytes, so such a file is damage.
@@ -156,19 +160,30 @@ impl Store {
                     .write(true)
                     .open(&lock_path)
                     .map_err(io_error("opening the lock file", &lock_path))?;
-                match file.try_lock() {
-                    Ok(()) => Some(file),
-                    Err(TryLockError::WouldBlock) => {
-                        return Err(StoreError::Locked {
-                            path: root.to_path_buf(),
-                        });
-                    }
-                    Err(TryLockError::Error(source)) => {
-                        return Err(StoreError::Io {
-                            action: "locking",
-                            path: lock_path,
-                            source,
-                        });
+                // A child process forked by another thread of this process holds a copy of
+                // every open file until it execs, the lock's included, for a moment: a lock
+                // that is busy is asked again for a second before it counts as another
+                // writer's.
+                let mut attempts = 0;
+                loop {
+                    match file.try_lock() {
+                        Ok(()) => break Some(file),
+                        Err(TryLockError::WouldBlock) if attempts < LOCK_ATTEMPTS => {
+                            attempts += 1;
+                            tokio::time::sleep(LOCK_RETRY).await;
+                        }
+                        Err(TryLockError::WouldBlock) => {
+                            return Err(StoreError::Locked {
+                                path: root.to_path_buf(),
+                            });
+                        }
+                        Err(TryLockError::Error(source)) => {
+                            return Err(StoreError::Io {
+                                action: "locking",
+                                path: lock_path,
+                                source,
+                            });
+                        }
                     }
                 }
             }

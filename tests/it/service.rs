@@ -410,14 +410,24 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
     sorted[index.min(sorted.len() - 1)]
 }
 
+/// A count from the environment, for the load benchmark (`bench/service.sh` runs this test
+/// with 20 volunteers × 1,000 stills); the test command runs a size that cannot time out on a
+/// busy machine, since its assertions are about correctness, not speed.
+fn load_size(variable: &str, default: usize) -> usize {
+    std::env::var(variable)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 #[test]
-fn twenty_volunteers_upload_a_thousand_stills_each() {
-    const VOLUNTEERS: usize = 20;
-    const STILLS: usize = 1000;
+fn concurrent_volunteers_upload_and_submit_stills() {
+    let volunteers = load_size("CURATOR_LOAD_VOLUNTEERS", 4);
+    let stills = load_size("CURATOR_LOAD_STILLS", 50);
     let dir = tempfile::tempdir().unwrap();
     let products: Vec<u32> = (1..=30).collect();
     let store = store_with_products(dir.path(), &products);
-    let tokens: Vec<(String, String)> = (0..VOLUNTEERS)
+    let tokens: Vec<(String, String)> = (0..volunteers)
         .map(|v| {
             let name = format!("load{v:02}");
             let token = token(&store, "volunteer", &name);
@@ -436,12 +446,12 @@ fn twenty_volunteers_upload_a_thousand_stills_each() {
                 let products = &products;
                 scope.spawn(move || {
                     let http = client();
-                    let mut latencies = Vec::with_capacity(STILLS);
+                    let mut latencies = Vec::with_capacity(stills);
                     let mut files = vec![];
                     let declaration = "consent = \"short-consent-2014-v1\"\nphone_make = \"LG\"\nphone_model = \"Nexus 4\"\n".to_string();
                     let mut contents = vec![("volunteer.toml".to_string(), declaration.into_bytes())];
-                    for i in 0..STILLS {
-                        let seed = (v * STILLS + i) as u64;
+                    for i in 0..stills {
+                        let seed = (v * stills + i) as u64;
                         let product = products[i % products.len()];
                         contents.push((
                             format!("sighted/prd{product:03}/IMG_{i:04}.jpg"),
@@ -488,13 +498,13 @@ fn twenty_volunteers_upload_a_thousand_stills_each() {
     let mut latencies: Vec<Duration> = results.iter().flat_map(|(l, _)| l.clone()).collect();
     latencies.sort();
     for (_, body) in &results {
-        assert_eq!(body["accepted"], STILLS + 1, "{}", body["files"]);
+        assert_eq!(body["accepted"], stills + 1, "{}", body["files"]);
         assert_eq!(body["rejected"], 0);
-        assert_eq!(body["contribution"]["counts"]["stills"], STILLS);
+        assert_eq!(body["contribution"]["counts"]["stills"], stills);
     }
     let uploads = latencies.len();
     println!(
-        "load: {VOLUNTEERS} volunteers × {STILLS} stills: {uploads} uploads in {:.1} s ({:.0} uploads/s including the ingest of 20 submissions); upload latency p50 {:.1} ms, p99 {:.1} ms; server peak RSS {:.0} MB",
+        "load: {volunteers} volunteers × {stills} stills: {uploads} uploads in {:.1} s ({:.0} uploads/s including the ingest of {volunteers} submissions); upload latency p50 {:.1} ms, p99 {:.1} ms; server peak RSS {:.0} MB",
         elapsed.as_secs_f64(),
         uploads as f64 / elapsed.as_secs_f64(),
         percentile(&latencies, 0.5).as_secs_f64() * 1e3,
@@ -510,13 +520,13 @@ fn twenty_volunteers_upload_a_thousand_stills_each() {
         .json()
         .unwrap();
     let contributions = all["contributions"].as_array().unwrap();
-    assert_eq!(contributions.len(), VOLUNTEERS);
+    assert_eq!(contributions.len(), volunteers);
     drop(server);
     let records = super::support::json_lines(&stdout(&run_expecting(
         curator(&store).args(["list", "assets", "--json"]),
         0,
     )));
-    assert_eq!(records.len(), VOLUNTEERS * STILLS);
+    assert_eq!(records.len(), volunteers * stills);
     let distinct: BTreeSet<(String, String)> = records
         .iter()
         .map(|r| {
@@ -526,13 +536,13 @@ fn twenty_volunteers_upload_a_thousand_stills_each() {
             )
         })
         .collect();
-    assert_eq!(distinct.len(), VOLUNTEERS * STILLS);
+    assert_eq!(distinct.len(), volunteers * stills);
     for (name, _) in &tokens {
         let theirs = records
             .iter()
             .filter(|r| r["volunteer"].as_str() == Some(name.as_str()))
             .count();
-        assert_eq!(theirs, STILLS, "{name}");
+        assert_eq!(theirs, stills, "{name}");
     }
     super::support::verified_blobs(&store);
 }
