@@ -6,3 +6,10 @@
 //! It must not know HTTP, clap or terminals: the adapters parse their input, call a use case
 //! here and render its outcome. Every domain decision (what a submission stores, how a stored
 //! journey is aligned, what an export holds) is made here or below, never in an adapter.
+
+pub mod curation;
+pub mod download;
+pub mod review;
+pub mod submission;
+pub mod uploads;
+pub mod wire;

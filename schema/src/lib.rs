@@ -6,6 +6,7 @@
 mod analysis;
 mod blobs;
 mod journeys;
+pub mod layout;
 mod media;
 mod records;
 mod review;

@@ -1,0 +1,149 @@
+//! Export downloads: the export of a release as one benchmark, as an uncompressed tar of one
+//! folder (`<release>-<benchmark>/`), built once into the store's `exports-cache/` and kept for
+//! the next download: a release never changes, so neither does its export.
+//!
+//! The export itself is `curator_export`'s, with the baseline scores stored with the release.
+
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::Path;
+
+use curator_export::prepare::{PrepareError, PreparedExport};
+use curator_schema::{BlobStore, layout};
+use serde_json::Value;
+
+use crate::curation::Curation;
+
+/// Why an export could not be downloaded.
+#[derive(Debug, thiserror::Error)]
+pub enum DownloadError {
+    /// No such release or benchmark, or the benchmark does not apply to the release.
+    #[error(transparent)]
+    Prepare(#[from] PrepareError),
+    #[error("writing the export {folder}: {message}")]
+    Export { folder: String, message: String },
+    #[error("{action} the export tar {folder}: {source}")]
+    Io {
+        action: &'static str,
+        folder: String,
+        source: io::Error,
+    },
+}
+
+/// An export tar ready to be sent.
+#[derive(Debug)]
+pub struct ExportTar {
+    /// The folder inside the tar, and the tar's name without `.tar`.
+    pub folder: String,
+    pub file: File,
+    pub length: u64,
+}
+
+/// The tar of release `name` exported as `benchmark`, built on the first download.
+pub async fn export_tar(
+    curation: &Curation,
+    name: &str,
+    benchmark: &str,
+) -> Result<ExportTar, DownloadError> {
+    let prepared =
+        curator_export::prepare::prepare_export(curation.reader(), name, benchmark, 0).await?;
+    let folder = format!("{}-{}", prepared.row.name, benchmark);
+    let root = curation.store().root();
+    let tar_path = layout::export_tar(root, &folder);
+    if !tar_path.is_file() {
+        // Exports read only the release's manifest and blobs, which never change: no need to
+        // wait for ingests, only for another download building the same file.
+        let _guard = curation.export_guard().await;
+        if !tar_path.is_file() {
+            let blobs = curation.store().blobs().clone();
+            let root = root.to_path_buf();
+            let building = folder.clone();
+            tokio::task::spawn_blocking(move || build_export_tar(&blobs, &prepared, &root, &building))
+                .await
+                .map_err(|e| DownloadError::Io {
+                    action: "building",
+                    folder: folder.clone(),
+                    source: io::Error::other(e),
+                })??;
+        }
+    }
+    let io_error = |action| {
+        let folder = folder.clone();
+        move |source| DownloadError::Io {
+            action,
+            folder,
+            source,
+        }
+    };
+    let file = File::open(&tar_path).map_err(io_error("opening"))?;
+    let length = file.metadata().map_err(io_error("measuring"))?.len();
+    Ok(ExportTar {
+        folder,
+        file,
+        length,
+    })
+}
+
+/// Writes the export into a scratch folder of the cache, tars it, syncs the tar and renames it
+/// into place, so that a tar under its name is always whole.
+fn build_export_tar(
+    blobs: &BlobStore,
+    prepared: &PreparedExport,
+    root: &Path,
+    folder: &str,
+) -> Result<(), DownloadError> {
+    let io_error = |action| {
+        move |source| DownloadError::Io {
+            action,
+            folder: folder.to_string(),
+            source,
+        }
+    };
+    let cache = layout::exports_cache_dir(root);
+    std::fs::create_dir_all(&cache).map_err(io_error("creating the folder of"))?;
+    let scratch = tempfile::Builder::new()
+        .prefix(".export-")
+        .tempdir_in(&cache)
+        .map_err(io_error("creating the scratch folder of"))?;
+    let out = scratch.path().join(folder);
+    let options = curator_export::write::ExportOptions {
+        out: out.clone(),
+        jobs: 2,
+        link: true,
+        seed: 0,
+    };
+    let stored: Vec<Value> = prepared.stored.iter().map(|(_, e)| e.clone()).collect();
+    let computed = |_: &Path| -> Result<Vec<Value>, String> { Ok(stored.clone()) };
+    curator_export::write::write_export(
+        blobs,
+        &prepared.manifest,
+        prepared.row.manifest_sha256,
+        &prepared.benchmark,
+        &prepared.folds,
+        &options,
+        &computed,
+    )
+    .map_err(|e| DownloadError::Export {
+        folder: folder.to_string(),
+        message: e.to_string(),
+    })?;
+    let tar_temp = scratch.path().join("export.tar");
+    let file = File::create(&tar_temp).map_err(io_error("creating"))?;
+    let mut builder = tar::Builder::new(BufWriter::new(file));
+    builder.follow_symlinks(false);
+    builder.mode(tar::HeaderMode::Deterministic);
+    builder
+        .append_dir_all(folder, &out)
+        .map_err(io_error("writing"))?;
+    let writer = builder.into_inner().map_err(io_error("writing"))?;
+    let file = writer
+        .into_inner()
+        .map_err(|e| io_error("writing")(e.into_error()))?;
+    file.sync_all().map_err(io_error("syncing"))?;
+    std::fs::rename(&tar_temp, layout::export_tar(root, folder))
+        .map_err(io_error("renaming"))?;
+    File::open(&cache)
+        .and_then(|d| d.sync_all())
+        .map_err(io_error("syncing the folder of"))?;
+    Ok(())
+}

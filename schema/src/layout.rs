@@ -1,0 +1,74 @@
+//! The folders of a store that hold files beside the database and the blobs: the uploads that
+//! have not become blobs yet (`uploads/`) and the export tars built for download
+//! (`exports-cache/`). The blob folder and its staging folder are [`crate::BlobStore`]'s.
+//!
+//! Only the names and the path builders live here; what goes into each folder is decided by
+//! the code that writes it.
+
+use std::path::{Path, PathBuf};
+
+/// Resumable uploads, one folder per upload.
+pub const UPLOADS_DIR: &str = "uploads";
+
+/// Export tars kept for the next download (releases never change).
+pub const EXPORTS_CACHE_DIR: &str = "exports-cache";
+
+/// The uploads folder of the store at `root`.
+pub fn uploads_dir(root: &Path) -> PathBuf {
+    root.join(UPLOADS_DIR)
+}
+
+/// The folder of the upload `id` inside the uploads folder `uploads`.
+pub fn upload_dir(uploads: &Path, id: &str) -> PathBuf {
+    uploads.join(id)
+}
+
+/// The bytes of the upload `id` received so far.
+pub fn upload_data(uploads: &Path, id: &str) -> PathBuf {
+    upload_dir(uploads, id).join("data")
+}
+
+/// What is known of the upload `id`, written once at its creation.
+pub fn upload_info(uploads: &Path, id: &str) -> PathBuf {
+    upload_dir(uploads, id).join("info.json")
+}
+
+/// The mark of a complete upload `id`: its content's SHA-256.
+pub fn upload_sha256(uploads: &Path, id: &str) -> PathBuf {
+    upload_dir(uploads, id).join("sha256")
+}
+
+/// The export tars of the store at `root`.
+pub fn exports_cache_dir(root: &Path) -> PathBuf {
+    root.join(EXPORTS_CACHE_DIR)
+}
+
+/// The tar of the export folder `folder` (`<release>-<benchmark>`) in the cache at `root`.
+pub fn export_tar(root: &Path, folder: &str) -> PathBuf {
+    exports_cache_dir(root).join(format!("{folder}.tar"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_inside_the_store() {
+        let root = Path::new("/store");
+        let uploads = uploads_dir(root);
+        assert_eq!(uploads, Path::new("/store/uploads"));
+        assert_eq!(upload_data(&uploads, "ab"), Path::new("/store/uploads/ab/data"));
+        assert_eq!(
+            upload_info(&uploads, "ab"),
+            Path::new("/store/uploads/ab/info.json")
+        );
+        assert_eq!(
+            upload_sha256(&uploads, "ab"),
+            Path::new("/store/uploads/ab/sha256")
+        );
+        assert_eq!(
+            export_tar(root, "rsm-1.0.0-rsm-cross-device"),
+            Path::new("/store/exports-cache/rsm-1.0.0-rsm-cross-device.tar")
+        );
+    }
+}
