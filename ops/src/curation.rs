@@ -22,6 +22,15 @@ pub struct Caller {
     pub maintainer: bool,
 }
 
+impl From<&curator_schema::TokenInfo> for Caller {
+    fn from(token: &curator_schema::TokenInfo) -> Self {
+        Self {
+            name: token.name.clone(),
+            maintainer: token.role == curator_schema::Role::Maintainer,
+        }
+    }
+}
+
 /// The store, its uploads and the locks of one running service.
 #[derive(Debug)]
 pub struct Curation {

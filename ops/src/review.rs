@@ -280,7 +280,7 @@ pub async fn dashboard(curation: &Curation) -> Result<Dashboard, StoreError> {
 }
 
 /// Journey `id` if `caller` may see it: a maintainer sees all, a volunteer their own.
-pub async fn visible_journey(
+async fn visible_journey(
     curation: &Curation,
     caller: &Caller,
     id: &str,
@@ -293,6 +293,19 @@ pub async fn visible_journey(
         .journey(journey_id)
         .await?
         .filter(|j| caller.maintainer || j.fields.volunteer == caller.name))
+}
+
+/// Journey `id` and its alignment, if `caller` may see the journey.
+pub async fn aligned_journey(
+    curation: &Curation,
+    caller: &Caller,
+    id: &str,
+) -> Result<Option<(StoredJourney, Option<StoredAlignment>)>, StoreError> {
+    let Some(journey) = visible_journey(curation, caller, id).await? else {
+        return Ok(None);
+    };
+    let alignment = curation.reader().alignment(journey.journey_id).await?;
+    Ok(Some((journey, alignment)))
 }
 
 /// A journey with its alignment and the contribution it arrived in.
@@ -309,11 +322,10 @@ pub async fn journey_view(
     caller: &Caller,
     id: &str,
 ) -> Result<Option<JourneyView>, StoreError> {
-    let Some(journey) = visible_journey(curation, caller, id).await? else {
+    let Some((journey, alignment)) = aligned_journey(curation, caller, id).await? else {
         return Ok(None);
     };
     let reader = curation.reader();
-    let alignment = reader.alignment(journey.journey_id).await?;
     let contribution = match reader
         .list_journeys()
         .await?
@@ -388,6 +400,7 @@ pub async fn open_blob(
     let opened = tokio::task::spawn_blocking(move || -> std::io::Result<_> {
         let mut file = std::fs::File::open(&path)?;
         let length = file.metadata()?.len();
+        // The same header-only recognition that described the blob when it was stored.
         let media_type = curator_ingest::metadata::describe(&mut file, length).media_type;
         file.rewind()?;
         Ok(BlobFile {

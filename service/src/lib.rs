@@ -24,7 +24,9 @@ use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderName, Request, StatusCode};
 use axum::response::IntoResponse;
 use axum::routing::get;
-use curator_schema::{Access, Store, StoreError};
+use curator_ops::curation::Curation;
+use curator_ops::uploads::{UploadLimits, Uploads};
+use curator_schema::{Store, StoreError};
 use tower_http::request_id::{
     MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
 };
@@ -37,7 +39,8 @@ use error::ApiError;
 /// The header carrying each request's id, set by the service (or kept from a proxy in front).
 pub const REQUEST_ID_HEADER: &str = "x-request-id";
 
-/// What every handler shares.
+/// What every handler shares: the store as the use cases of `curator-ops` see it, and the
+/// service's settings.
 #[derive(Debug, Clone)]
 pub struct AppState {
     inner: Arc<Inner>,
@@ -45,118 +48,45 @@ pub struct AppState {
 
 #[derive(Debug)]
 struct Inner {
-    store: Store,
-    reader: Store,
+    curation: Curation,
     config: ServiceConfig,
-    uploads: uploads::Uploads,
-    /// Contributions are ingested one at a time: the store has one writer.
-    ingest: tokio::sync::Mutex<()>,
-    /// Exports for download are built one at a time (each only once).
-    exports: tokio::sync::Mutex<()>,
-    /// Bumped whenever records are added. The service is the store's only writer while it
-    /// runs, so an unchanged generation means unchanged records.
-    generation: AtomicU64,
-    /// The last SHORT checks, with the generation they saw.
-    short: tokio::sync::Mutex<Option<(u64, Arc<ShortSnapshot>)>>,
-}
-
-/// The SHORT checks over the whole store, with the records they looked at.
-#[derive(Debug)]
-pub struct ShortSnapshot {
-    pub report: curator_validate::short::ShortReport,
-    pub inventory: curator_validate::short::ShortInventory,
 }
 
 impl AppState {
     /// Opens the store at `root` for writing (holding its lock) and for reading.
     pub async fn open(root: &Path, config: ServiceConfig) -> Result<Self, StoreError> {
-        let store = Store::open(root, Access::Write).await?;
-        let reader = Store::open(root, Access::Read).await?;
-        let uploads = uploads::Uploads::open(root, &config).map_err(|source| StoreError::Io {
-            action: "opening the uploads folder of",
-            path: root.to_path_buf(),
-            source,
-        })?;
+        let limits = UploadLimits {
+            max_upload_bytes: config.max_upload_bytes,
+            max_concurrent: config.max_concurrent_uploads,
+            expiry: Duration::from_secs(config.upload_expiry_hours.saturating_mul(3600)),
+        };
+        let curation = Curation::open(root, limits, config.short_config()).await?;
         Ok(Self {
-            inner: Arc::new(Inner {
-                store,
-                reader,
-                config,
-                uploads,
-                ingest: tokio::sync::Mutex::new(()),
-                exports: tokio::sync::Mutex::new(()),
-                generation: AtomicU64::new(0),
-                short: tokio::sync::Mutex::new(None),
-            }),
+            inner: Arc::new(Inner { curation, config }),
         })
+    }
+
+    /// The store, its uploads and locks, for the use cases.
+    pub fn curation(&self) -> &Curation {
+        &self.inner.curation
     }
 
     /// The writing store.
     pub fn store(&self) -> &Store {
-        &self.inner.store
+        self.inner.curation.store()
     }
 
     /// The read-only pool over the same store.
     pub fn reader(&self) -> &Store {
-        &self.inner.reader
+        self.inner.curation.reader()
     }
 
     pub fn config(&self) -> &ServiceConfig {
         &self.inner.config
     }
 
-    pub fn uploads(&self) -> &uploads::Uploads {
-        &self.inner.uploads
-    }
-
-    /// Held while a contribution is ingested.
-    pub async fn ingest_guard(&self) -> tokio::sync::MutexGuard<'_, ()> {
-        self.inner.ingest.lock().await
-    }
-
-    /// Held while an export is built for download.
-    pub async fn export_guard(&self) -> tokio::sync::MutexGuard<'_, ()> {
-        self.inner.exports.lock().await
-    }
-
-    /// Records were added: the next SHORT snapshot is computed anew.
-    pub fn records_changed(&self) {
-        self.inner.generation.fetch_add(1, Ordering::SeqCst);
-    }
-
-    /// The SHORT checks over the whole store (what `validate short` reports), computed again
-    /// only when records were added since the last time: the analysis of new blobs runs through
-    /// the writing store under the ingest lock, the checks on a blocking thread.
-    pub async fn short_snapshot(&self) -> Result<Arc<ShortSnapshot>, StoreError> {
-        use curator_validate::short;
-        let mut cached = self.inner.short.lock().await;
-        let generation = self.inner.generation.load(Ordering::SeqCst);
-        if let Some((seen, snapshot)) = cached.as_ref()
-            && *seen == generation
-        {
-            return Ok(Arc::clone(snapshot));
-        }
-        let jobs = std::thread::available_parallelism().map_or(2, std::num::NonZero::get);
-        {
-            let _guard = self.ingest_guard().await;
-            short::analyse_new(self.store(), jobs).await?;
-        }
-        let inventory = short::inventory(self.reader()).await?;
-        let analyses = self.reader().analyses().await?;
-        let config = self.config().short_config();
-        let snapshot = tokio::task::spawn_blocking(move || ShortSnapshot {
-            report: short::checks::check_short(&inventory, &analyses, &config),
-            inventory,
-        })
-        .await
-        .map_err(|error| StoreError::Io {
-            action: "checking the SHORT records of",
-            path: self.store().root().to_path_buf(),
-            source: std::io::Error::other(error),
-        })?;
-        let snapshot = Arc::new(snapshot);
-        *cached = Some((generation, Arc::clone(&snapshot)));
-        Ok(snapshot)
+    pub fn uploads(&self) -> &Arc<Uploads> {
+        self.inner.curation.uploads()
     }
 }
 

@@ -3,13 +3,13 @@
 //! themselves, for maintainers.
 
 use std::collections::{BTreeMap, HashMap};
-use std::io::Seek;
 
 use axum::body::Body;
 use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::IntoResponse;
-use curator_schema::{AssetRecord, AssetRole, Elevation, Sha256};
+use curator_ops::review::{self, BlobFile, Cell, CellFiles};
+use curator_schema::{AssetRecord, Elevation, Sha256};
 use curator_validate::short::{self, CellState, Finding, ShortReport};
 use maud::{Markup, html};
 
@@ -38,41 +38,6 @@ fn state_class(state: CellState) -> &'static str {
         CellState::WrongSize => "cell-wrong-size",
         CellState::Unsound => "cell-unsound",
     }
-}
-
-/// The views and masks that claim one cell.
-#[derive(Default)]
-struct CellFiles<'a> {
-    views: Vec<&'a AssetRecord>,
-    masks: Vec<&'a AssetRecord>,
-}
-
-/// The model records by (product, elevation index, rotation index), in path order.
-fn cell_files(records: &[AssetRecord]) -> HashMap<(String, usize, usize), CellFiles<'_>> {
-    let mut cells: HashMap<(String, usize, usize), CellFiles<'_>> = HashMap::new();
-    for record in records {
-        let (Some(cm), Some(deg)) = (record.elevation_cm, record.rotation_deg) else {
-            continue;
-        };
-        let Some(e) = Elevation::HEIGHTS_CM.iter().position(|&h| h == cm) else {
-            continue;
-        };
-        if deg % 30 != 0 || deg > 330 {
-            continue;
-        }
-        let key = (record.product_id.to_string(), e, usize::from(deg / 30));
-        let files = cells.entry(key).or_default();
-        match record.role {
-            AssetRole::ModelView => files.views.push(record),
-            AssetRole::ModelMask => files.masks.push(record),
-            AssetRole::QueryStill | AssetRole::QueryVideo => {}
-        }
-    }
-    for files in cells.values_mut() {
-        files.views.sort_by(|a, b| a.path.cmp(&b.path));
-        files.masks.sort_by(|a, b| a.path.cmp(&b.path));
-    }
-    cells
 }
 
 /// Counts of cell states over every product, in [`CellState::ALL`] order.
@@ -137,7 +102,7 @@ fn finding_cell(finding: &Finding) -> String {
 fn product_section(
     coverage: &short::ProductCoverage,
     name: Option<&str>,
-    files: &HashMap<(String, usize, usize), CellFiles<'_>>,
+    files: &HashMap<Cell, CellFiles<'_>>,
     findings: &[&Finding],
 ) -> Markup {
     let id = &coverage.product_id;
@@ -221,14 +186,14 @@ pub(super) async fn page(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
 ) -> PageResult {
-    let view = state.short_snapshot().await?;
+    let view = state.curation().short_snapshot().await?;
     let (report, inventory) = (&view.report, &view.inventory);
     let names: HashMap<String, &str> = inventory
         .products
         .iter()
         .map(|p| (p.product_id.to_string(), p.name.as_str()))
         .collect();
-    let files = cell_files(&inventory.records);
+    let files = review::cell_files(&inventory.records);
     let mut by_product: BTreeMap<&str, Vec<&Finding>> = BTreeMap::new();
     for finding in &report.findings {
         if let Some(product) = finding.product_id.as_deref() {
@@ -304,7 +269,7 @@ pub(super) async fn picture(
     MaintainerViewer(_viewer): MaintainerViewer,
     State(state): State<AppState>,
 ) -> PageResult {
-    let view = state.short_snapshot().await?;
+    let view = state.curation().short_snapshot().await?;
     Ok(layout::svg(short::picture::coverage_svg(&view.report)))
 }
 
@@ -327,20 +292,13 @@ pub(super) async fn file(
             "A file is named by its SHA-256: 64 hexadecimal digits.",
         ));
     };
-    let path = state.store().blobs().path_for(&sha);
-    let opened = tokio::task::spawn_blocking(move || -> std::io::Result<_> {
-        let mut file = std::fs::File::open(&path)?;
-        let len = file.metadata()?.len();
-        // The same header-only recognition that described the blob when it was stored.
-        let media_type = curator_ingest::metadata::describe(&mut file, len).media_type;
-        file.rewind()?;
-        Ok((file, len, media_type))
-    })
-    .await
-    .map_err(PageError::internal)?;
-    let (file, len, media_type) = match opened {
-        Ok(found) => found,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+    let BlobFile {
+        file,
+        length: len,
+        media_type,
+    } = match review::open_blob(state.curation(), sha).await {
+        Ok(Some(found)) => found,
+        Ok(None) => {
             return Err(PageError::not_found(
                 &viewer,
                 format!("The store holds no file with SHA-256 {sha}."),

@@ -1,31 +1,15 @@
 //! The maintainers' dashboard (what waits for review, the latest releases, what the checks
 //! found) and every caller's own contributions.
 
-use std::collections::BTreeMap;
-
 use axum::extract::State;
 use axum::response::{IntoResponse, Redirect, Response};
-use curator_schema::{ContributionKind, ReviewState, Role};
-use curator_validate::short::Severity;
+use curator_ops::review;
+use curator_schema::{ContributionKind, Role};
 use maud::html;
 
 use super::layout::{self, Nav, consent_words, kind_words};
 use super::{MaybeViewer, PageResult, Viewer, format_time};
 use crate::AppState;
-
-/// Releases the dashboard lists, newest first.
-const LATEST_RELEASES: usize = 10;
-
-/// A journey whose alignment found something.
-struct FlaggedJourney {
-    journey_id: i64,
-    corridor: String,
-    pass: u32,
-    volunteer: String,
-    errors: usize,
-    warnings: usize,
-    codes: Vec<String>,
-}
 
 /// `GET /`: the dashboard for maintainers; volunteers go to their contributions, and a browser
 /// without a session to the sign-in form.
@@ -39,55 +23,15 @@ pub(super) async fn dashboard(
     if viewer.role != Role::Maintainer {
         return Ok(Redirect::to("/me").into_response());
     }
-    let reader = state.reader();
-    let pending = reader.contributions(Some(ReviewState::Pending)).await?;
-    let mut releases = reader.releases().await?;
-    releases.sort_by_key(|r| std::cmp::Reverse(r.created_unix_ns));
-    releases.truncate(LATEST_RELEASES);
-
-    let short = state.short_snapshot().await?;
-    // code → (severity, count)
-    let mut short_codes: BTreeMap<&str, (Severity, usize)> = BTreeMap::new();
-    for finding in &short.report.findings {
-        short_codes
-            .entry(finding.code)
-            .or_insert((finding.severity, 0))
-            .1 += 1;
-    }
-
-    let journeys = reader.list_journeys().await?;
-    let unaligned = journeys.iter().filter(|j| j.offset_s.is_none()).count();
-    let mut flagged = Vec::new();
-    for journey in journeys.iter().filter(|j| j.findings > 0) {
-        let Some(alignment) = reader.alignment(journey.journey_id).await? else {
-            continue;
-        };
-        let errors = alignment
-            .findings
-            .iter()
-            .filter(|f| f.severity == "error")
-            .count();
-        let warnings = alignment
-            .findings
-            .iter()
-            .filter(|f| f.severity == "warning")
-            .count();
-        if errors + warnings == 0 {
-            continue;
-        }
-        let mut codes: Vec<String> = alignment.findings.iter().map(|f| f.code.clone()).collect();
-        codes.sort();
-        codes.dedup();
-        flagged.push(FlaggedJourney {
-            journey_id: journey.journey_id,
-            corridor: journey.corridor.clone(),
-            pass: journey.pass,
-            volunteer: journey.volunteer.clone(),
-            errors,
-            warnings,
-            codes,
-        });
-    }
+    let review::Dashboard {
+        pending,
+        releases,
+        short,
+        short_codes,
+        journeys,
+        unaligned,
+        flagged,
+    } = review::dashboard(state.curation()).await?;
 
     let body = html! {
         h2 { "Pending contributions" }
@@ -181,7 +125,7 @@ pub(super) async fn dashboard(
         }
         h3 { "Journeys" }
         p {
-            (journeys.len()) " journeys stored"
+            (journeys) " journeys stored"
             @if unaligned > 0 { ", " (unaligned) " not aligned yet" }
             "."
         }
@@ -234,13 +178,7 @@ pub(super) async fn dashboard(
 pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageResult<Response> {
     let maintainer = viewer.is_maintainer();
     let Viewer(viewer) = viewer;
-    let mine: Vec<_> = state
-        .reader()
-        .contributions(None)
-        .await?
-        .into_iter()
-        .filter(|c| c.volunteer.as_deref() == Some(viewer.name.as_str()))
-        .collect();
+    let mine = review::own_contributions(state.curation(), &viewer.name).await?;
     let body = html! {
         p {
             "Contributions recorded under the name " strong { (viewer.name) } "."

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use axum::extract::{Path, State};
+use curator_ops::review::{self, JourneyView};
 use curator_schema::{Role, StoredAlignment, StoredJourney, TokenInfo};
 use curator_validate::journey_plot;
 use maud::html;
@@ -15,23 +16,9 @@ use crate::AppState;
 /// The status of a frame that has a position.
 const PLACED: &str = "ok";
 
-/// The journey `id` if the viewer may see it; another volunteer's reads as unknown.
-async fn visible_journey(
-    state: &AppState,
-    viewer: &TokenInfo,
-    id: &str,
-) -> Result<StoredJourney, PageError> {
-    let unknown = || PageError::not_found(viewer, format!("There is no journey {id}."));
-    let journey_id: i64 = id.parse().map_err(|_| unknown())?;
-    let journey = state
-        .reader()
-        .journey(journey_id)
-        .await?
-        .ok_or_else(unknown)?;
-    if viewer.role != Role::Maintainer && journey.fields.volunteer != viewer.name {
-        return Err(unknown());
-    }
-    Ok(journey)
+/// The answer for a journey the viewer may not see: another volunteer's reads as unknown.
+fn unknown(viewer: &TokenInfo, id: &str) -> PageError {
+    PageError::not_found(viewer, format!("There is no journey {id}."))
 }
 
 fn title_of(journey: &StoredJourney) -> String {
@@ -97,19 +84,13 @@ pub(super) async fn page(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> PageResult {
-    let journey = visible_journey(&state, &viewer, &id).await?;
-    let reader = state.reader();
-    let alignment = reader.alignment(journey.journey_id).await?;
-    let contribution = match reader
-        .list_journeys()
+    let JourneyView {
+        journey,
+        alignment,
+        contribution,
+    } = review::journey_view(state.curation(), &(&viewer).into(), &id)
         .await?
-        .into_iter()
-        .find(|j| j.journey_id == journey.journey_id)
-        .and_then(|j| j.contribution_id)
-    {
-        Some(cid) => reader.contribution(cid).await?,
-        None => None,
-    };
+        .ok_or_else(|| unknown(&viewer, &id))?;
     let maintainer = viewer.role == Role::Maintainer;
     let fields = &journey.fields;
     let samples = &journey.wheel_samples;
@@ -229,8 +210,10 @@ pub(super) async fn plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> PageResult {
-    let journey = visible_journey(&state, &viewer, &id).await?;
-    let Some(alignment) = state.reader().alignment(journey.journey_id).await? else {
+    let (journey, alignment) = review::aligned_journey(state.curation(), &(&viewer).into(), &id)
+        .await?
+        .ok_or_else(|| unknown(&viewer, &id))?;
+    let Some(alignment) = alignment else {
         return Err(PageError::not_found(
             &viewer,
             format!("Journey {id} has not been aligned yet, so it has no plot."),

@@ -6,9 +6,9 @@ use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect};
 use curator_schema::{
-    AssetRecord, AssetRole, Contribution, ContributionKind, ReviewError, ReviewState, StoreError,
-    TokenInfo,
+    AssetRecord, AssetRole, Contribution, ContributionKind, ReviewState, TokenInfo,
 };
+use curator_ops::review::{self, DecisionRequest, ReviewError};
 use maud::{Markup, html};
 use serde::Deserialize;
 
@@ -94,32 +94,26 @@ fn check(form: &DecisionForm) -> Result<(Action, Option<&str>), FormProblem> {
     Ok((action, reason))
 }
 
-fn parse_id(viewer: &TokenInfo, id: &str) -> Result<i64, PageError> {
-    id.parse()
-        .map_err(|_| PageError::not_found(viewer, format!("There is no contribution {id}.")))
+/// The answer for an id that names no contribution.
+fn no_contribution(viewer: &TokenInfo, id: &str) -> PageError {
+    PageError::not_found(viewer, format!("There is no contribution {id}."))
+}
+
+fn review_error(viewer: &TokenInfo, id: &str, error: ReviewError) -> PageError {
+    match error {
+        ReviewError::Store(e) => e.into(),
+        ReviewError::InvalidId(_) | ReviewError::NotFound(_) => no_contribution(viewer, id),
+        ReviewError::InvalidState(_) | ReviewError::ReasonRequired => {
+            PageError::bad_request(Some(viewer), error.to_string())
+        }
+    }
 }
 
 async fn load(state: &AppState, viewer: &TokenInfo, id: &str) -> Result<Contribution, PageError> {
-    let contribution_id = parse_id(viewer, id)?;
-    state
-        .reader()
-        .contribution(contribution_id)
-        .await?
-        .ok_or_else(|| PageError::not_found(viewer, format!("There is no contribution {id}.")))
-}
-
-/// The records that arrived in contribution `id` (none for a journey, whose page lists it).
-async fn files_of(state: &AppState, id: i64) -> Result<Vec<AssetRecord>, StoreError> {
-    let mut files = Vec::new();
-    let mut after = 0;
-    loop {
-        let page = state.reader().list_assets(after, 5000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        files.extend(page.into_iter().filter(|a| a.contribution_id == Some(id)));
-    }
-    files.sort_by(|a, b| a.path.cmp(&b.path));
-    Ok(files)
+    let contribution_id = review::contribution_id(id).map_err(|_| no_contribution(viewer, id))?;
+    review::contribution(state.curation(), &viewer.into(), contribution_id)
+        .await
+        .map_err(|error| review_error(viewer, id, error))
 }
 
 fn role_words(role: AssetRole) -> &'static str {
@@ -212,7 +206,7 @@ async fn render(
     let files = match c.kind {
         ContributionKind::Journey => None,
         ContributionKind::Queries | ContributionKind::ModelViews => {
-            Some(files_of(state, c.contribution_id).await?)
+            Some(review::contribution_files(state.curation(), c.contribution_id).await?)
         }
     };
     Ok(review_page(viewer, c, files.as_deref(), problem, reason))
@@ -405,26 +399,16 @@ pub(super) async fn decide(
             ));
         }
     };
-    match state
-        .store()
-        .decide(c.contribution_id, action.state(), reason, &viewer.name)
+    let request = DecisionRequest {
+        contribution_id: c.contribution_id,
+        to: action.state(),
+        reason: reason.map(str::to_string),
+        by: viewer.name.clone(),
+    };
+    let decided = review::decide(state.curation(), &request)
         .await
-    {
-        Ok(decided) => {
-            tracing::info!(
-                contribution = decided.contribution_id,
-                state = decided.state.as_str(),
-                by = %viewer.name,
-                "contribution decided"
-            );
-            Ok(Redirect::to(&format!("/review/{}", decided.contribution_id)).into_response())
-        }
-        Err(ReviewError::NotFound(_)) => Err(PageError::not_found(
-            &viewer,
-            format!("There is no contribution {id}."),
-        )),
-        Err(ReviewError::Store(e)) => Err(e.into()),
-    }
+        .map_err(|error| review_error(&viewer, &id, error))?;
+    Ok(Redirect::to(&format!("/review/{}", decided.contribution_id)).into_response())
 }
 
 #[cfg(test)]
