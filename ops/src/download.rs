@@ -58,13 +58,15 @@ pub async fn export_tar(
             let blobs = curation.store().blobs().clone();
             let root = root.to_path_buf();
             let building = folder.clone();
-            tokio::task::spawn_blocking(move || build_export_tar(&blobs, &prepared, &root, &building))
-                .await
-                .map_err(|e| DownloadError::Io {
-                    action: "building",
-                    folder: folder.clone(),
-                    source: io::Error::other(e),
-                })??;
+            tokio::task::spawn_blocking(move || {
+                build_export_tar(&blobs, &prepared, &root, &building)
+            })
+            .await
+            .map_err(|e| DownloadError::Io {
+                action: "building",
+                folder: folder.clone(),
+                source: io::Error::other(e),
+            })??;
         }
     }
     let io_error = |action| {
@@ -140,8 +142,7 @@ fn build_export_tar(
         .into_inner()
         .map_err(|e| io_error("writing")(e.into_error()))?;
     file.sync_all().map_err(io_error("syncing"))?;
-    std::fs::rename(&tar_temp, layout::export_tar(root, folder))
-        .map_err(io_error("renaming"))?;
+    std::fs::rename(&tar_temp, layout::export_tar(root, folder)).map_err(io_error("renaming"))?;
     File::open(&cache)
         .and_then(|d| d.sync_all())
         .map_err(io_error("syncing the folder of"))?;

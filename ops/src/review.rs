@@ -124,7 +124,12 @@ pub async fn contribution_answer(
             offset_s: alignment.as_ref().map(|a| a.offset_s),
             offset_source: alignment.as_ref().map(|a| a.offset_source.clone()),
             findings: alignment
-                .map(|a| a.findings.iter().map(wire::AlignmentFinding::from).collect())
+                .map(|a| {
+                    a.findings
+                        .iter()
+                        .map(wire::AlignmentFinding::from)
+                        .collect()
+                })
                 .unwrap_or_default(),
         });
     }
@@ -430,7 +435,7 @@ pub async fn release_answer(
         .map(|b| b.name)
         .collect();
     Ok(wire::ReleaseAnswer {
-        release: (&row).into(),
+        release: row,
         created: manifest.created,
         tool_version: manifest.tool_version,
         contributions: manifest.contributions.len(),

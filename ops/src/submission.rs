@@ -165,9 +165,7 @@ pub fn missing(
     let mut seen = HashSet::new();
     for text in sha256 {
         let sha = parse_sha256(text)?;
-        if !seen.insert(sha)
-            || blobs.contains(&sha)
-            || uploads.complete_file(owner, &sha).is_some()
+        if !seen.insert(sha) || blobs.contains(&sha) || uploads.complete_file(owner, &sha).is_some()
         {
             continue;
         }
@@ -297,10 +295,7 @@ fn locate_all(
 }
 
 /// A journey names its volunteer in `journey.toml`; a volunteer submits only their own.
-fn check_journey_volunteer(
-    located: &[Located],
-    who: &Caller,
-) -> Result<(), SubmissionError> {
+fn check_journey_volunteer(located: &[Located], who: &Caller) -> Result<(), SubmissionError> {
     let Some((_, _, manifest)) = located.iter().find(|(p, _, _)| p == "journey.toml") else {
         return Err(SubmissionError::NoManifest);
     };
@@ -473,7 +468,10 @@ async fn submit_tree(
 ) -> Result<Stored, SubmissionError> {
     let before = store.existing_records(files).await?;
     let (tree, same_declaration) = if kind == ContributionKind::Queries {
-        (TreeKind::Queries, same_declarations(store, root, files).await?)
+        (
+            TreeKind::Queries,
+            same_declarations(store, root, files).await?,
+        )
     } else {
         (TreeKind::Models, HashSet::new())
     };

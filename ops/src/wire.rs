@@ -289,19 +289,6 @@ pub struct SubmissionAnswer {
     pub findings: Vec<Finding>,
 }
 
-/// What a contribution holds, counted.
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ContributionCounts {
-    pub stills: u64,
-    pub videos: u64,
-    pub video_frames: u64,
-    pub views: u64,
-    pub masks: u64,
-    pub products: u64,
-    pub frames: u64,
-}
-
 /// One contribution.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -331,13 +318,12 @@ pub struct Contribution {
     pub pass: Option<u32>,
     #[serde(deserialize_with = "required")]
     pub device: Option<String>,
-    pub counts: ContributionCounts,
+    pub counts: curator_schema::ContributionCounts,
     pub summary: String,
 }
 
 impl From<&curator_schema::Contribution> for Contribution {
     fn from(c: &curator_schema::Contribution) -> Self {
-        let n = &c.counts;
         Self {
             id: c.contribution_id,
             kind: c.kind.as_str().to_string(),
@@ -353,15 +339,7 @@ impl From<&curator_schema::Contribution> for Contribution {
             corridor: c.corridor.clone(),
             pass: c.pass,
             device: c.device.clone(),
-            counts: ContributionCounts {
-                stills: n.stills,
-                videos: n.videos,
-                video_frames: n.video_frames,
-                views: n.views,
-                masks: n.masks,
-                products: n.products,
-                frames: n.frames,
-            },
+            counts: c.counts.clone(),
             summary: c.summary.clone(),
         }
     }
@@ -411,49 +389,17 @@ pub struct Decision {
 }
 
 /// A release as stored.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Release {
-    pub release_id: i64,
-    /// `rsm` or `short`.
-    pub dataset: String,
-    pub version: String,
-    pub name: String,
-    #[serde(deserialize_with = "required")]
-    pub parent: Option<String>,
-    pub manifest_sha256: Sha256,
-    pub records: u64,
-    pub notes: String,
-    pub created_by: String,
-    pub created_unix_ns: i64,
-}
-
-impl From<&curator_schema::ReleaseRow> for Release {
-    fn from(row: &curator_schema::ReleaseRow) -> Self {
-        Self {
-            release_id: row.release_id,
-            dataset: row.dataset.clone(),
-            version: row.version.clone(),
-            name: row.name.clone(),
-            parent: row.parent.clone(),
-            manifest_sha256: row.manifest_sha256,
-            records: row.records,
-            notes: row.notes.clone(),
-            created_by: row.created_by.clone(),
-            created_unix_ns: row.created_unix_ns,
-        }
-    }
-}
+pub type Release = curator_schema::ReleaseRow;
 
 /// `GET /api/v1/releases`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Releases {
     pub releases: Vec<Release>,
 }
 
 /// `GET /api/v1/releases/{name}`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReleaseAnswer {
     pub release: Release,
@@ -481,7 +427,7 @@ pub struct NewRelease {
 }
 
 /// The answer to `POST /api/v1/releases`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CreatedRelease {
     pub release: Release,

@@ -57,7 +57,10 @@ mod tests {
         let root = Path::new("/store");
         let uploads = uploads_dir(root);
         assert_eq!(uploads, Path::new("/store/uploads"));
-        assert_eq!(upload_data(&uploads, "ab"), Path::new("/store/uploads/ab/data"));
+        assert_eq!(
+            upload_data(&uploads, "ab"),
+            Path::new("/store/uploads/ab/data")
+        );
         assert_eq!(
             upload_info(&uploads, "ab"),
             Path::new("/store/uploads/ab/info.json")

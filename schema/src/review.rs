@@ -2,7 +2,7 @@
 //! releases cut from accepted ones. A release row and its list of contributions never change:
 //! triggers in the schema refuse updates and deletes.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sqlx::Row;
 
 use crate::media::MediaMetadata;
@@ -83,8 +83,10 @@ impl ReviewState {
     }
 }
 
-/// What a contribution holds, counted.
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+/// What a contribution holds, counted. Read back by the API's clients, which refuse a field
+/// they do not know.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ContributionCounts {
     pub stills: u64,
     pub videos: u64,
@@ -173,8 +175,9 @@ pub enum ReviewError {
     Store(#[from] StoreError),
 }
 
-/// A release as stored.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// A release as stored, and as the API lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ReleaseRow {
     pub release_id: i64,
     /// `rsm` or `short`.

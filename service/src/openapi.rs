@@ -33,14 +33,287 @@ fn tus_header(name: &str, description: &str, required: bool) -> Value {
 }
 
 /// The document.
-pub fn document() -> Value {
-    let unauthorized = error_response("no token, or a token that is unknown or revoked");
-    let forbidden = error_response("the token's role may not do this");
-    let not_found = error_response("no such resource visible to this caller");
+fn unauthorized() -> Value {
+    error_response("no token, or a token that is unknown or revoked")
+}
+
+fn forbidden() -> Value {
+    error_response("the token's role may not do this")
+}
+
+fn not_found() -> Value {
+    error_response("no such resource visible to this caller")
+}
+
+fn release_name() -> Value {
+    path_param("name", "a release name such as rsm-1.0.0")
+}
+
+/// The bodies the paths refer to.
+fn schemas() -> Value {
+    json!({
+        "Error": {
+            "type": "object", "required": ["error"],
+            "properties": {"error": {"type": "object", "required": ["code", "message"],
+                "properties": {"code": {"type": "string"}, "message": {"type": "string"}}}}
+        },
+        "Sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
+        "Contribution": {
+            "type": "object",
+            "properties": {
+                "id": {"type": "integer"},
+                "kind": {"enum": ["journey", "queries", "model_views"]},
+                "subject": {"type": "string"},
+                "state": {"enum": ["pending", "accepted", "rejected"]},
+                "volunteer": {"type": ["string", "null"]},
+                "consent": {"type": ["string", "null"]},
+                "consent_required": {"type": "boolean"},
+                "reason": {"type": ["string", "null"]},
+                "decided_by": {"type": ["string", "null"]},
+                "summary": {"type": "string"},
+                "counts": {"type": "object"}
+            }
+        },
+        "FileVerdict": {
+            "type": "object", "required": ["path", "sha256", "verdict"],
+            "properties": {
+                "path": {"type": "string"},
+                "sha256": reference("Sha256"),
+                "verdict": {"enum": ["accepted", "duplicate", "rejected", "ignored"]},
+                "reason": {"type": "string"}
+            }
+        },
+        "Submission": {
+            "type": "object", "required": ["kind", "files"],
+            "properties": {
+                "kind": {"enum": ["journey", "queries", "model_views"]},
+                "files": {"type": "array", "items": {
+                    "type": "object", "required": ["path", "sha256"],
+                    "properties": {
+                        "path": {"type": "string", "description": "relative path in the SPEC §4 layout: journey.toml, wheel.csv, video.mp4 for a journey; <volunteer>/<sighted|blindfolded>/prdNNN/<file> and <volunteer>/volunteer.toml for queries; prdNNN/prdNNN_eE_rRR.jpg and masks for model views"},
+                        "sha256": reference("Sha256")
+                    }
+                }}
+            }
+        },
+        "SubmissionResult": {
+            "type": "object",
+            "properties": {
+                "contribution": {"oneOf": [reference("Contribution"), {"type": "null"}]},
+                "contributions": {"type": "array", "items": reference("Contribution")},
+                "files": {"type": "array", "items": reference("FileVerdict")},
+                "accepted": {"type": "integer"},
+                "duplicates": {"type": "integer"},
+                "rejected": {"type": "integer"},
+                "ignored": {"type": "integer"},
+                "findings": {"type": "array", "items": {"type": "object"}}
+            }
+        },
+        "Release": {
+            "type": "object",
+            "properties": {
+                "release_id": {"type": "integer"},
+                "dataset": {"enum": ["rsm", "short"]},
+                "version": {"type": "string"},
+                "name": {"type": "string"},
+                "parent": {"type": ["string", "null"]},
+                "manifest_sha256": reference("Sha256"),
+                "records": {"type": "integer"},
+                "notes": {"type": "string"},
+                "created_by": {"type": "string"},
+                "created_unix_ns": {"type": "integer"}
+            }
+        }
+    })
+}
+
+/// Health, this document, the caller, tokens and missing contents.
+fn account_paths() -> Value {
+    json!({
+        "/healthz": {"get": {"summary": "Liveness", "security": [],
+            "responses": {"200": {"description": "the process answers"}}}},
+        "/readyz": {"get": {"summary": "Readiness: database and uploads folder", "security": [],
+            "responses": {"200": {"description": "ready"}, "503": {"description": "not ready"}}}},
+        "/api/v1/openapi.json": {"get": {"summary": "This document", "security": [],
+            "responses": {"200": {"description": "OpenAPI 3.1"}}}},
+        "/api/v1/me": {"get": {"summary": "Who the token is: its name (a volunteer's pseudonym) and role",
+            "responses": {"200": json_response("the caller", json!({"type": "object",
+                "properties": {"name": {"type": "string"}, "role": {"enum": ["volunteer", "maintainer"]}}})),
+                "401": unauthorized()}}},
+        "/api/v1/tokens": {
+            "get": {"summary": "Tokens' names, roles and states, never a token (maintainers)",
+                "responses": {"200": json_response("the tokens", json!({"type": "object"})),
+                    "401": unauthorized(), "403": forbidden()}},
+            "post": {"summary": "Enrol a volunteer or maintainer (maintainers); the token is in this answer only",
+                "requestBody": json_body(json!({"type": "object", "required": ["name", "role"],
+                    "properties": {"name": {"type": "string", "pattern": "^[A-Za-z0-9._-]{1,64}$"},
+                        "role": {"enum": ["volunteer", "maintainer"]}}})),
+                "responses": {"201": json_response("the new token", json!({"type": "object",
+                    "properties": {"token": {"type": "string"}, "name": {"type": "string"}, "role": {"type": "string"}}})),
+                    "400": error_response("invalid-token-name, invalid-role"),
+                    "401": unauthorized(), "403": forbidden(),
+                    "409": error_response("token-name-taken")}}
+        },
+        "/api/v1/tokens/{name}": {"parameters": [path_param("name", "the token's name")],
+            "delete": {"summary": "Revoke a token at once (maintainers)",
+                "responses": {"200": json_response("the revoked token's record", json!({"type": "object"})),
+                    "401": unauthorized(), "403": forbidden(), "404": not_found()}}},
+        "/api/v1/blobs/missing": {"post": {
+            "summary": "Which contents the server lacks (and unfinished uploads of them to resume)",
+            "requestBody": json_body(json!({"type": "object", "required": ["sha256"],
+                "properties": {"sha256": {"type": "array", "items": reference("Sha256")}}})),
+            "responses": {
+                "200": json_response("contents neither stored nor uploaded by this caller", json!({
+                    "type": "object", "properties": {"missing": {"type": "array", "items": {
+                        "type": "object", "properties": {
+                            "sha256": reference("Sha256"),
+                            "upload": {"type": ["string", "null"], "description": "an unfinished upload of this content by the caller"},
+                            "offset": {"type": ["integer", "null"]}}}}}})),
+                "400": error_response("malformed request (invalid-json, invalid-sha256)"),
+                "401": unauthorized()
+            }}}
+    })
+}
+
+/// The tus endpoints.
+fn upload_paths() -> Value {
     let tus_resumable = tus_header("Tus-Resumable", "always 1.0.0", true);
     let upload_id = path_param("id", "the upload's id, from the Location of its creation");
+    json!({
+        "/api/v1/uploads": {
+            "options": {"summary": "tus capabilities", "security": [],
+                "responses": {"204": {"description": "Tus-Version, Tus-Extension, Tus-Max-Size, Tus-Checksum-Algorithm"}}},
+            "post": {"summary": "tus creation (with optional creation-with-upload body)",
+                "parameters": [tus_resumable.clone(),
+                    tus_header("Upload-Length", "the whole file's size in bytes", true),
+                    tus_header("Upload-Metadata", "filename and sha256 (hex), each base64", false)],
+                "responses": {
+                    "201": {"description": "created; Location is the upload's URL, Upload-Offset its offset"},
+                    "400": error_response("bad headers"),
+                    "401": unauthorized(),
+                    "412": error_response("wrong Tus-Resumable"),
+                    "413": error_response("over the server's max_upload_bytes (upload-too-large)"),
+                    "429": error_response("too many uploads in progress for this token"),
+                    "460": error_response("checksum-mismatch")
+                }}
+        },
+        "/api/v1/uploads/{id}": {
+            "parameters": [upload_id],
+            "head": {"summary": "tus offset", "parameters": [tus_resumable.clone()],
+                "responses": {"200": {"description": "Upload-Offset and Upload-Length"},
+                    "404": {"description": "no such upload of this caller"}}},
+            "patch": {"summary": "tus: append bytes at Upload-Offset; 204 means they are durable",
+                "parameters": [tus_resumable.clone(),
+                    tus_header("Upload-Offset", "the offset the body starts at", true),
+                    tus_header("Upload-Checksum", "sha256 <base64 digest of this body>", false)],
+                "requestBody": {"required": true, "content": {"application/offset+octet-stream": {"schema": {"type": "string", "format": "binary"}}}},
+                "responses": {
+                    "204": {"description": "appended and synced; Upload-Offset is the new offset"},
+                    "404": not_found(),
+                    "409": error_response("offset-mismatch, or the upload is complete"),
+                    "413": error_response("beyond Upload-Length"),
+                    "415": error_response("wrong Content-Type"),
+                    "423": error_response("another PATCH is in progress"),
+                    "429": error_response("too many uploads in progress for this token"),
+                    "460": error_response("checksum-mismatch: this PATCH's bytes, or the whole upload against the declared sha256")
+                }},
+            "delete": {"summary": "tus termination", "parameters": [tus_resumable],
+                "responses": {"204": {"description": "removed"}, "404": not_found()}}
+        }
+    })
+}
+
+/// Contributions and their review.
+fn contribution_paths() -> Value {
     let contribution_id = path_param("id", "the contribution's id");
-    let release_name = path_param("name", "a release name such as rsm-1.0.0");
+    json!({
+        "/api/v1/contributions": {
+            "get": {"summary": "Contributions: all for a maintainer, their own for a volunteer",
+                "parameters": [{"name": "state", "in": "query", "required": false,
+                    "schema": {"enum": ["pending", "accepted", "rejected", "all"]}}],
+                "responses": {"200": json_response("the contributions", json!({"type": "object",
+                    "properties": {"contributions": {"type": "array", "items": reference("Contribution")}}})),
+                    "401": unauthorized()}},
+            "post": {"summary": "Submit a journey, a query batch or a model-view set from uploaded contents",
+                "requestBody": json_body(reference("Submission")),
+                "responses": {
+                    "201": json_response("new records stored; a verdict per file", reference("SubmissionResult")),
+                    "200": json_response("nothing new (all duplicate or rejected); a verdict per file", reference("SubmissionResult")),
+                    "400": error_response("invalid-json, invalid-kind, invalid-path, invalid-sha256, no-files"),
+                    "401": unauthorized(),
+                    "403": forbidden(),
+                    "409": error_response("no-catalogue"),
+                    "422": error_response("blob-missing, upload-incomplete, invalid-manifest")
+                }}
+        },
+        "/api/v1/contributions/{id}": {"parameters": [contribution_id.clone()],
+            "get": {"summary": "One contribution (with its journey's alignment findings)",
+                "responses": {"200": json_response("the contribution", json!({"type": "object"})),
+                    "401": unauthorized(), "404": not_found()}}},
+        "/api/v1/contributions/{id}/accept": {"parameters": [contribution_id.clone()],
+            "post": {"summary": "Accept (maintainers)",
+                "requestBody": {"required": false, "content": {"application/json": {"schema": {
+                    "type": "object", "properties": {"reason": {"type": "string"}}}}}},
+                "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
+                    "401": unauthorized(), "403": forbidden(), "404": not_found()}}},
+        "/api/v1/contributions/{id}/reject": {"parameters": [contribution_id],
+            "post": {"summary": "Reject with a reason (maintainers)",
+                "requestBody": json_body(json!({"type": "object", "required": ["reason"],
+                    "properties": {"reason": {"type": "string"}}})),
+                "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
+                    "401": unauthorized(), "403": forbidden(), "404": not_found(),
+                    "422": error_response("reason-required")}}}
+    })
+}
+
+/// Releases, diffs and export downloads.
+fn release_paths() -> Value {
+    json!({
+        "/api/v1/releases": {
+            "get": {"summary": "Published releases (public)", "security": [],
+                "responses": {"200": json_response("the releases", json!({"type": "object",
+                    "properties": {"releases": {"type": "array", "items": reference("Release")}}}))}},
+            "post": {"summary": "Create a release (maintainers), as `curator release create`",
+                "requestBody": json_body(json!({"type": "object", "required": ["dataset", "version", "notes"],
+                    "properties": {"dataset": {"enum": ["rsm", "short"]}, "version": {"type": "string", "pattern": "^[0-9]+\\.[0-9]+\\.[0-9]+$"},
+                        "notes": {"type": "string"}, "license": {"type": "string"}, "citation": {"type": "string"},
+                        "allow_findings": {"type": "array", "items": {"type": "string"}}}})),
+                "responses": {"201": json_response("the release", json!({"type": "object"})),
+                    "400": error_response("invalid-json, invalid-dataset, invalid-version"),
+                    "401": unauthorized(), "403": forbidden(),
+                    "409": error_response("release-exists"),
+                    "422": error_response("release-refused: blocking findings, nothing to release")}}
+        },
+        "/api/v1/releases/{name}": {"parameters": [release_name()],
+            "get": {"summary": "One release (public)", "security": [],
+                "responses": {"200": json_response("the release", json!({"type": "object"})),
+                    "404": not_found()}}},
+        "/api/v1/releases/{name}/diff/{other}": {"parameters": [release_name(),
+                path_param("other", "the release compared against")],
+            "get": {"summary": "What changed between two releases (public)", "security": [],
+                "responses": {"200": json_response("the diff", json!({"type": "object"})),
+                    "404": not_found(), "422": error_response("not-comparable")}}},
+        "/api/v1/releases/{name}/exports/{benchmark}": {"parameters": [release_name(),
+                path_param("benchmark", "a benchmark name such as rsm-loo")],
+            "get": {"summary": "Download an export as a tar of one folder (public)", "security": [],
+                "responses": {"200": {"description": "the export", "content": {"application/x-tar": {"schema": {"type": "string", "format": "binary"}}}},
+                    "404": not_found(), "422": error_response("benchmark-not-available")}}}
+    })
+}
+
+/// The document.
+pub fn document() -> Value {
+    let mut paths = serde_json::Map::new();
+    for part in [
+        account_paths(),
+        upload_paths(),
+        contribution_paths(),
+        release_paths(),
+    ] {
+        if let Value::Object(part) = part {
+            paths.extend(part);
+        }
+    }
     json!({
         "openapi": "3.1.0",
         "info": {
@@ -50,230 +323,9 @@ pub fn document() -> Value {
         },
         "components": {
             "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}},
-            "schemas": {
-                "Error": {
-                    "type": "object", "required": ["error"],
-                    "properties": {"error": {"type": "object", "required": ["code", "message"],
-                        "properties": {"code": {"type": "string"}, "message": {"type": "string"}}}}
-                },
-                "Sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"},
-                "Contribution": {
-                    "type": "object",
-                    "properties": {
-                        "id": {"type": "integer"},
-                        "kind": {"enum": ["journey", "queries", "model_views"]},
-                        "subject": {"type": "string"},
-                        "state": {"enum": ["pending", "accepted", "rejected"]},
-                        "volunteer": {"type": ["string", "null"]},
-                        "consent": {"type": ["string", "null"]},
-                        "consent_required": {"type": "boolean"},
-                        "reason": {"type": ["string", "null"]},
-                        "decided_by": {"type": ["string", "null"]},
-                        "summary": {"type": "string"},
-                        "counts": {"type": "object"}
-                    }
-                },
-                "FileVerdict": {
-                    "type": "object", "required": ["path", "sha256", "verdict"],
-                    "properties": {
-                        "path": {"type": "string"},
-                        "sha256": reference("Sha256"),
-                        "verdict": {"enum": ["accepted", "duplicate", "rejected", "ignored"]},
-                        "reason": {"type": "string"}
-                    }
-                },
-                "Submission": {
-                    "type": "object", "required": ["kind", "files"],
-                    "properties": {
-                        "kind": {"enum": ["journey", "queries", "model_views"]},
-                        "files": {"type": "array", "items": {
-                            "type": "object", "required": ["path", "sha256"],
-                            "properties": {
-                                "path": {"type": "string", "description": "relative path in the SPEC §4 layout: journey.toml, wheel.csv, video.mp4 for a journey; <volunteer>/<sighted|blindfolded>/prdNNN/<file> and <volunteer>/volunteer.toml for queries; prdNNN/prdNNN_eE_rRR.jpg and masks for model views"},
-                                "sha256": reference("Sha256")
-                            }
-                        }}
-                    }
-                },
-                "SubmissionResult": {
-                    "type": "object",
-                    "properties": {
-                        "contribution": {"oneOf": [reference("Contribution"), {"type": "null"}]},
-                        "contributions": {"type": "array", "items": reference("Contribution")},
-                        "files": {"type": "array", "items": reference("FileVerdict")},
-                        "accepted": {"type": "integer"},
-                        "duplicates": {"type": "integer"},
-                        "rejected": {"type": "integer"},
-                        "ignored": {"type": "integer"},
-                        "findings": {"type": "array", "items": {"type": "object"}}
-                    }
-                },
-                "Release": {
-                    "type": "object",
-                    "properties": {
-                        "release_id": {"type": "integer"},
-                        "dataset": {"enum": ["rsm", "short"]},
-                        "version": {"type": "string"},
-                        "name": {"type": "string"},
-                        "parent": {"type": ["string", "null"]},
-                        "manifest_sha256": reference("Sha256"),
-                        "records": {"type": "integer"},
-                        "notes": {"type": "string"},
-                        "created_by": {"type": "string"},
-                        "created_unix_ns": {"type": "integer"}
-                    }
-                }
-            }
+            "schemas": schemas()
         },
         "security": [{"bearer": []}],
-        "paths": {
-            "/healthz": {"get": {"summary": "Liveness", "security": [],
-                "responses": {"200": {"description": "the process answers"}}}},
-            "/readyz": {"get": {"summary": "Readiness: database and uploads folder", "security": [],
-                "responses": {"200": {"description": "ready"}, "503": {"description": "not ready"}}}},
-            "/api/v1/openapi.json": {"get": {"summary": "This document", "security": [],
-                "responses": {"200": {"description": "OpenAPI 3.1"}}}},
-            "/api/v1/me": {"get": {"summary": "Who the token is: its name (a volunteer's pseudonym) and role",
-                "responses": {"200": json_response("the caller", json!({"type": "object",
-                    "properties": {"name": {"type": "string"}, "role": {"enum": ["volunteer", "maintainer"]}}})),
-                    "401": unauthorized.clone()}}},
-            "/api/v1/tokens": {
-                "get": {"summary": "Tokens' names, roles and states, never a token (maintainers)",
-                    "responses": {"200": json_response("the tokens", json!({"type": "object"})),
-                        "401": unauthorized.clone(), "403": forbidden.clone()}},
-                "post": {"summary": "Enrol a volunteer or maintainer (maintainers); the token is in this answer only",
-                    "requestBody": json_body(json!({"type": "object", "required": ["name", "role"],
-                        "properties": {"name": {"type": "string", "pattern": "^[A-Za-z0-9._-]{1,64}$"},
-                            "role": {"enum": ["volunteer", "maintainer"]}}})),
-                    "responses": {"201": json_response("the new token", json!({"type": "object",
-                        "properties": {"token": {"type": "string"}, "name": {"type": "string"}, "role": {"type": "string"}}})),
-                        "400": error_response("invalid-token-name, invalid-role"),
-                        "401": unauthorized.clone(), "403": forbidden.clone(),
-                        "409": error_response("token-name-taken")}}
-            },
-            "/api/v1/tokens/{name}": {"parameters": [path_param("name", "the token's name")],
-                "delete": {"summary": "Revoke a token at once (maintainers)",
-                    "responses": {"200": json_response("the revoked token's record", json!({"type": "object"})),
-                        "401": unauthorized.clone(), "403": forbidden.clone(), "404": not_found.clone()}}},
-            "/api/v1/blobs/missing": {"post": {
-                "summary": "Which contents the server lacks (and unfinished uploads of them to resume)",
-                "requestBody": json_body(json!({"type": "object", "required": ["sha256"],
-                    "properties": {"sha256": {"type": "array", "items": reference("Sha256")}}})),
-                "responses": {
-                    "200": json_response("contents neither stored nor uploaded by this caller", json!({
-                        "type": "object", "properties": {"missing": {"type": "array", "items": {
-                            "type": "object", "properties": {
-                                "sha256": reference("Sha256"),
-                                "upload": {"type": ["string", "null"], "description": "an unfinished upload of this content by the caller"},
-                                "offset": {"type": ["integer", "null"]}}}}}})),
-                    "400": error_response("malformed request (invalid-json, invalid-sha256)"),
-                    "401": unauthorized.clone()
-                }}},
-            "/api/v1/uploads": {
-                "options": {"summary": "tus capabilities", "security": [],
-                    "responses": {"204": {"description": "Tus-Version, Tus-Extension, Tus-Max-Size, Tus-Checksum-Algorithm"}}},
-                "post": {"summary": "tus creation (with optional creation-with-upload body)",
-                    "parameters": [tus_resumable.clone(),
-                        tus_header("Upload-Length", "the whole file's size in bytes", true),
-                        tus_header("Upload-Metadata", "filename and sha256 (hex), each base64", false)],
-                    "responses": {
-                        "201": {"description": "created; Location is the upload's URL, Upload-Offset its offset"},
-                        "400": error_response("bad headers"),
-                        "401": unauthorized.clone(),
-                        "412": error_response("wrong Tus-Resumable"),
-                        "413": error_response("over the server's max_upload_bytes (upload-too-large)"),
-                        "429": error_response("too many uploads in progress for this token"),
-                        "460": error_response("checksum-mismatch")
-                    }}
-            },
-            "/api/v1/uploads/{id}": {
-                "parameters": [upload_id],
-                "head": {"summary": "tus offset", "parameters": [tus_resumable.clone()],
-                    "responses": {"200": {"description": "Upload-Offset and Upload-Length"},
-                        "404": {"description": "no such upload of this caller"}}},
-                "patch": {"summary": "tus: append bytes at Upload-Offset; 204 means they are durable",
-                    "parameters": [tus_resumable.clone(),
-                        tus_header("Upload-Offset", "the offset the body starts at", true),
-                        tus_header("Upload-Checksum", "sha256 <base64 digest of this body>", false)],
-                    "requestBody": {"required": true, "content": {"application/offset+octet-stream": {"schema": {"type": "string", "format": "binary"}}}},
-                    "responses": {
-                        "204": {"description": "appended and synced; Upload-Offset is the new offset"},
-                        "404": not_found.clone(),
-                        "409": error_response("offset-mismatch, or the upload is complete"),
-                        "413": error_response("beyond Upload-Length"),
-                        "415": error_response("wrong Content-Type"),
-                        "423": error_response("another PATCH is in progress"),
-                        "429": error_response("too many uploads in progress for this token"),
-                        "460": error_response("checksum-mismatch: this PATCH's bytes, or the whole upload against the declared sha256")
-                    }},
-                "delete": {"summary": "tus termination", "parameters": [tus_resumable],
-                    "responses": {"204": {"description": "removed"}, "404": not_found.clone()}}
-            },
-            "/api/v1/contributions": {
-                "get": {"summary": "Contributions: all for a maintainer, their own for a volunteer",
-                    "parameters": [{"name": "state", "in": "query", "required": false,
-                        "schema": {"enum": ["pending", "accepted", "rejected", "all"]}}],
-                    "responses": {"200": json_response("the contributions", json!({"type": "object",
-                        "properties": {"contributions": {"type": "array", "items": reference("Contribution")}}})),
-                        "401": unauthorized.clone()}},
-                "post": {"summary": "Submit a journey, a query batch or a model-view set from uploaded contents",
-                    "requestBody": json_body(reference("Submission")),
-                    "responses": {
-                        "201": json_response("new records stored; a verdict per file", reference("SubmissionResult")),
-                        "200": json_response("nothing new (all duplicate or rejected); a verdict per file", reference("SubmissionResult")),
-                        "400": error_response("invalid-json, invalid-kind, invalid-path, invalid-sha256, no-files"),
-                        "401": unauthorized.clone(),
-                        "403": forbidden.clone(),
-                        "409": error_response("no-catalogue"),
-                        "422": error_response("blob-missing, upload-incomplete, invalid-manifest")
-                    }}
-            },
-            "/api/v1/contributions/{id}": {"parameters": [contribution_id.clone()],
-                "get": {"summary": "One contribution (with its journey's alignment findings)",
-                    "responses": {"200": json_response("the contribution", json!({"type": "object"})),
-                        "401": unauthorized.clone(), "404": not_found.clone()}}},
-            "/api/v1/contributions/{id}/accept": {"parameters": [contribution_id.clone()],
-                "post": {"summary": "Accept (maintainers)",
-                    "requestBody": {"required": false, "content": {"application/json": {"schema": {
-                        "type": "object", "properties": {"reason": {"type": "string"}}}}}},
-                    "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
-                        "401": unauthorized.clone(), "403": forbidden.clone(), "404": not_found.clone()}}},
-            "/api/v1/contributions/{id}/reject": {"parameters": [contribution_id],
-                "post": {"summary": "Reject with a reason (maintainers)",
-                    "requestBody": json_body(json!({"type": "object", "required": ["reason"],
-                        "properties": {"reason": {"type": "string"}}})),
-                    "responses": {"200": json_response("the decided contribution", json!({"type": "object"})),
-                        "401": unauthorized.clone(), "403": forbidden.clone(), "404": not_found.clone(),
-                        "422": error_response("reason-required")}}},
-            "/api/v1/releases": {
-                "get": {"summary": "Published releases (public)", "security": [],
-                    "responses": {"200": json_response("the releases", json!({"type": "object",
-                        "properties": {"releases": {"type": "array", "items": reference("Release")}}}))}},
-                "post": {"summary": "Create a release (maintainers), as `curator release create`",
-                    "requestBody": json_body(json!({"type": "object", "required": ["dataset", "version", "notes"],
-                        "properties": {"dataset": {"enum": ["rsm", "short"]}, "version": {"type": "string", "pattern": "^[0-9]+\\.[0-9]+\\.[0-9]+$"},
-                            "notes": {"type": "string"}, "license": {"type": "string"}, "citation": {"type": "string"},
-                            "allow_findings": {"type": "array", "items": {"type": "string"}}}})),
-                    "responses": {"201": json_response("the release", json!({"type": "object"})),
-                        "400": error_response("invalid-json, invalid-dataset, invalid-version"),
-                        "401": unauthorized.clone(), "403": forbidden.clone(),
-                        "409": error_response("release-exists"),
-                        "422": error_response("release-refused: blocking findings, nothing to release")}}
-            },
-            "/api/v1/releases/{name}": {"parameters": [release_name.clone()],
-                "get": {"summary": "One release (public)", "security": [],
-                    "responses": {"200": json_response("the release", json!({"type": "object"})),
-                        "404": not_found.clone()}}},
-            "/api/v1/releases/{name}/diff/{other}": {"parameters": [release_name.clone(),
-                    path_param("other", "the release compared against")],
-                "get": {"summary": "What changed between two releases (public)", "security": [],
-                    "responses": {"200": json_response("the diff", json!({"type": "object"})),
-                        "404": not_found.clone(), "422": error_response("not-comparable")}}},
-            "/api/v1/releases/{name}/exports/{benchmark}": {"parameters": [release_name,
-                    path_param("benchmark", "a benchmark name such as rsm-loo")],
-                "get": {"summary": "Download an export as a tar of one folder (public)", "security": [],
-                    "responses": {"200": {"description": "the export", "content": {"application/x-tar": {"schema": {"type": "string", "format": "binary"}}}},
-                        "404": not_found, "422": error_response("benchmark-not-available")}}}
-        }
+        "paths": paths
     })
 }

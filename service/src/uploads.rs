@@ -176,7 +176,10 @@ async fn options(State(state): State<AppState>) -> Response {
         &[
             ("tus-version", TUS_VERSION.to_string()),
             ("tus-extension", TUS_EXTENSIONS.to_string()),
-            ("tus-max-size", state.uploads().max_upload_bytes().to_string()),
+            (
+                "tus-max-size",
+                state.uploads().max_upload_bytes().to_string(),
+            ),
             ("tus-checksum-algorithm", TUS_CHECKSUM.to_string()),
         ],
     )
@@ -280,9 +283,15 @@ async fn create_inner(
     if with_body {
         let entry = uploads.entry(caller.name(), &id).map_err(refused)?;
         let _busy = entry.hold().await;
-        offset = store::append(uploads, &entry, 0, parse_checksum(headers), body.into_data_stream())
-            .await
-            .map_err(refused)?;
+        offset = store::append(
+            uploads,
+            &entry,
+            0,
+            parse_checksum(headers),
+            body.into_data_stream(),
+        )
+        .await
+        .map_err(refused)?;
         drop(slot);
     } else if length == 0 {
         uploads.finish(&id).map_err(refused)?;
@@ -372,9 +381,15 @@ async fn patch_inner(
     let entry = uploads.entry(caller.name(), id).map_err(refused)?;
     let _slot = uploads.take_slot(caller.name()).map_err(refused)?;
     let _busy = entry.try_hold().map_err(refused)?;
-    store::append(uploads, &entry, claimed, parse_checksum(headers), body.into_data_stream())
-        .await
-        .map_err(refused)
+    store::append(
+        uploads,
+        &entry,
+        claimed,
+        parse_checksum(headers),
+        body.into_data_stream(),
+    )
+    .await
+    .map_err(refused)
 }
 
 /// `Upload-Checksum: sha256 <base64 digest>`; a header that cannot be read is reported by the

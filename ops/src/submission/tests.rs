@@ -8,7 +8,10 @@ fn paths_stay_inside_the_folder_submitted() {
     assert_eq!(check_path("a\\b"), Err(PathError::Backslash));
     assert_eq!(check_path("a//b"), Err(PathError::EmptyComponent));
     assert_eq!(check_path("a/../b"), Err(PathError::Dots("..".into())));
-    assert_eq!(check_path("a/.DS_Store"), Err(PathError::Hidden(".DS_Store".into())));
+    assert_eq!(
+        check_path("a/.DS_Store"),
+        Err(PathError::Hidden(".DS_Store".into()))
+    );
     assert_eq!(check_path("a\nb"), Err(PathError::Control));
     assert_eq!(check_path(&"a".repeat(256)), Err(PathError::LongComponent));
     assert_eq!(check_path(&"a/".repeat(600)), Err(PathError::TooLong));
@@ -17,7 +20,10 @@ fn paths_stay_inside_the_folder_submitted() {
 #[test]
 fn kinds_and_their_older_spellings() {
     assert_eq!(kind_of("journey").unwrap(), ContributionKind::Journey);
-    assert_eq!(kind_of("model-views").unwrap(), ContributionKind::ModelViews);
+    assert_eq!(
+        kind_of("model-views").unwrap(),
+        ContributionKind::ModelViews
+    );
     assert_eq!(kind_of("models").unwrap(), ContributionKind::ModelViews);
     assert_eq!(
         kind_of("photos").unwrap_err().to_string(),
@@ -32,7 +38,10 @@ fn long_lists_are_cut_and_server_folders_scrubbed() {
     assert!(list(&paths).ends_with("\"9.jpg\" and 2 more"));
     let root = Path::new("/srv/store/tmp/submission-x");
     assert_eq!(
-        scrub("/srv/store/tmp/submission-x/v01/a.jpg is broken in /srv/store/tmp/submission-x", root),
+        scrub(
+            "/srv/store/tmp/submission-x/v01/a.jpg is broken in /srv/store/tmp/submission-x",
+            root
+        ),
         "v01/a.jpg is broken in ."
     );
 }
@@ -50,7 +59,12 @@ fn the_volunteer_of_a_journey_manifest() {
     ));
 }
 
-fn request(name: &str, maintainer: bool, kind: &str, files: &[(&str, Sha256)]) -> SubmissionRequest {
+fn request(
+    name: &str,
+    maintainer: bool,
+    kind: &str,
+    files: &[(&str, Sha256)],
+) -> SubmissionRequest {
     SubmissionRequest {
         submitter: Caller {
             name: name.into(),
@@ -76,7 +90,9 @@ async fn curation(root: &Path) -> Curation {
         max_concurrent: 4,
         expiry: std::time::Duration::ZERO,
     };
-    Curation::open(root, limits, Default::default()).await.unwrap()
+    Curation::open(root, limits, Default::default())
+        .await
+        .unwrap()
 }
 
 /// Uploads `bytes` as `owner` the way the tus handlers do: create, then one append.
@@ -106,20 +122,41 @@ async fn who_may_submit_what_and_what_must_be_uploaded_first() {
     let sha = Sha256::of_bytes(&photo);
 
     let asked = missing(&curation, "v01", &[sha.to_hex(), sha.to_hex()]).unwrap();
-    assert_eq!(asked, vec![MissingContent { sha256: sha, resumable: None }]);
+    assert_eq!(
+        asked,
+        vec![MissingContent {
+            sha256: sha,
+            resumable: None
+        }]
+    );
     assert!(matches!(
         missing(&curation, "v01", &["beef".into()]),
         Err(SubmissionError::InvalidSha256(_))
     ));
 
-    let refused = submit(&curation, request("v01", false, "model_views", &[("H1/a.jpg", sha)])).await;
+    let refused = submit(
+        &curation,
+        request("v01", false, "model_views", &[("H1/a.jpg", sha)]),
+    )
+    .await;
     assert!(matches!(refused, Err(SubmissionError::StudioWork)));
-    let refused = submit(&curation, request("v01", false, "queries", &[("v02/a.jpg", sha)])).await;
-    assert!(matches!(refused, Err(SubmissionError::OthersQueries { .. })));
+    let refused = submit(
+        &curation,
+        request("v01", false, "queries", &[("v02/a.jpg", sha)]),
+    )
+    .await;
+    assert!(matches!(
+        refused,
+        Err(SubmissionError::OthersQueries { .. })
+    ));
     let twice = [("v01/a.jpg", sha), ("v01/a.jpg", sha)];
     let refused = submit(&curation, request("v01", false, "queries", &twice)).await;
     assert!(matches!(refused, Err(SubmissionError::NamedTwice(_))));
-    let refused = submit(&curation, request("v01", false, "queries", &[("v01/a.jpg", sha)])).await;
+    let refused = submit(
+        &curation,
+        request("v01", false, "queries", &[("v01/a.jpg", sha)]),
+    )
+    .await;
     assert_eq!(
         refused.unwrap_err().to_string(),
         "the server has no content with the SHA-256 given for \"v01/a.jpg\": upload it first"
@@ -127,12 +164,23 @@ async fn who_may_submit_what_and_what_must_be_uploaded_first() {
 
     // Uploaded by v01, the content is no longer missing for v01, but still for v02.
     upload(&curation, "v01", photo).await;
-    assert!(missing(&curation, "v01", &[sha.to_hex()]).unwrap().is_empty());
+    assert!(
+        missing(&curation, "v01", &[sha.to_hex()])
+            .unwrap()
+            .is_empty()
+    );
     assert_eq!(missing(&curation, "v02", &[sha.to_hex()]).unwrap().len(), 1);
 
     // Model views need the product catalogue, which this store does not have yet.
-    let views = submit(&curation, request("m", true, "model_views", &[("H0001/a.jpg", sha)])).await;
-    assert!(matches!(views, Err(SubmissionError::BlobMissing(_))), "{views:?}");
+    let views = submit(
+        &curation,
+        request("m", true, "model_views", &[("H0001/a.jpg", sha)]),
+    )
+    .await;
+    assert!(
+        matches!(views, Err(SubmissionError::BlobMissing(_))),
+        "{views:?}"
+    );
 }
 
 #[tokio::test]
@@ -142,10 +190,15 @@ async fn a_journey_is_stored_and_aligned_on_arrival() {
     let folder = dir.path().join("journey");
     let spec = curator_testdata::journey::JourneySpec::default();
     curator_testdata::journey::write_journey_folder(&folder, &spec).unwrap();
-    let volunteer = journey_volunteer(&std::fs::read(folder.join("journey.toml")).unwrap()).unwrap();
+    let volunteer =
+        journey_volunteer(&std::fs::read(folder.join("journey.toml")).unwrap()).unwrap();
     let mut files = Vec::new();
     for entry in walk(&folder) {
-        let relative = entry.strip_prefix(&folder).unwrap().to_string_lossy().replace('\\', "/");
+        let relative = entry
+            .strip_prefix(&folder)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
         let sha = upload(&curation, &volunteer, std::fs::read(&entry).unwrap()).await;
         files.push((relative, sha));
     }
@@ -153,11 +206,21 @@ async fn a_journey_is_stored_and_aligned_on_arrival() {
 
     // Uploads are their owner's: another volunteer cannot submit them, nor another's journey.
     let other = submit(&curation, request("v99", false, "journey", &named)).await;
-    assert!(matches!(other, Err(SubmissionError::BlobMissing(_))), "{other:?}");
+    assert!(
+        matches!(other, Err(SubmissionError::BlobMissing(_))),
+        "{other:?}"
+    );
     let manifest = std::fs::read(folder.join("journey.toml")).unwrap();
     let sha = upload(&curation, "v99", manifest).await;
-    let other = submit(&curation, request("v99", false, "journey", &[("journey.toml", sha)])).await;
-    assert!(matches!(other, Err(SubmissionError::OthersJourney { .. })), "{other:?}");
+    let other = submit(
+        &curation,
+        request("v99", false, "journey", &[("journey.toml", sha)]),
+    )
+    .await;
+    assert!(
+        matches!(other, Err(SubmissionError::OthersJourney { .. })),
+        "{other:?}"
+    );
 
     let outcome = submit(&curation, request(&volunteer, false, "journey", &named))
         .await
@@ -165,13 +228,27 @@ async fn a_journey_is_stored_and_aligned_on_arrival() {
     assert_eq!(outcome.count(Verdict::Accepted), files.len());
     assert_eq!(outcome.contributions.len(), 1);
     let journey_id: i64 = outcome.contributions[0].subject.parse().unwrap();
-    assert!(curation.store().alignment(journey_id).await.unwrap().is_some());
-    assert!(outcome
-        .findings
-        .iter()
-        .all(|f| matches!(f, wire::Finding::Alignment(_))));
+    assert!(
+        curation
+            .store()
+            .alignment(journey_id)
+            .await
+            .unwrap()
+            .is_some()
+    );
+    assert!(
+        outcome
+            .findings
+            .iter()
+            .all(|f| matches!(f, wire::Finding::Alignment(_)))
+    );
     // The uploads are used up.
-    assert!(curation.uploads().complete_file(&volunteer, &files[0].1).is_none());
+    assert!(
+        curation
+            .uploads()
+            .complete_file(&volunteer, &files[0].1)
+            .is_none()
+    );
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

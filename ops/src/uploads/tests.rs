@@ -84,7 +84,9 @@ async fn an_upload_in_two_appends_is_complete_and_found_by_content() {
     assert!(uploads.incomplete_named("v01", &sha));
     // A wrong offset and a wrong checksum leave the bytes as they were.
     let wrong = append(&uploads, &entry, 0, Ok(None), chunks(&[tail])).await;
-    assert!(matches!(wrong, Err(UploadError::OffsetMismatch { claimed: 0, start }) if start == offset));
+    assert!(
+        matches!(wrong, Err(UploadError::OffsetMismatch { claimed: 0, start }) if start == offset)
+    );
     let bad = Ok(Some([0u8; 32]));
     let wrong = append(&uploads, &entry, offset, bad, chunks(&[tail])).await;
     assert!(matches!(wrong, Err(UploadError::ChunkMismatch { .. })));
@@ -139,7 +141,9 @@ async fn content_other_than_declared_removes_the_upload() {
 async fn appends_past_the_length_or_cut_short_keep_what_can_be_vouched_for() {
     let root = tempfile::tempdir().unwrap();
     let uploads = Arc::new(Uploads::open(root.path(), LIMITS).unwrap());
-    let id = create(&uploads, new_upload(b"abcdef", false)).await.unwrap();
+    let id = create(&uploads, new_upload(b"abcdef", false))
+        .await
+        .unwrap();
     let entry = uploads.entry("v01", &id).unwrap();
     let past = append(&uploads, &entry, 0, Ok(None), chunks(&[b"abcdefgh"])).await;
     assert!(matches!(past, Err(UploadError::BeyondLength { length: 6 })));
@@ -156,5 +160,8 @@ async fn appends_past_the_length_or_cut_short_keep_what_can_be_vouched_for() {
         chunks(&[b"def"]),
     )
     .await;
-    assert!(matches!(refused, Err(UploadError::Checksum(ChecksumError::Format))));
+    assert!(matches!(
+        refused,
+        Err(UploadError::Checksum(ChecksumError::Format))
+    ));
 }

@@ -37,9 +37,7 @@ pub(super) async fn list_releases(
     _caller: MaybeCaller,
 ) -> ApiResult<Json<Value>> {
     let releases = state.reader().releases().await?;
-    render(&wire::Releases {
-        releases: releases.iter().map(wire::Release::from).collect(),
-    })
+    render(&wire::Releases { releases })
 }
 
 /// `GET /api/v1/releases/{name}`.
@@ -91,7 +89,7 @@ pub(super) async fn create_release(
         })?;
     tracing::info!(release = %created.row.name, by = %maintainer.0.name, "release created");
     let answer = wire::CreatedRelease {
-        release: (&created.row).into(),
+        release: created.row,
         unused_allowances: created.unused_allowances,
     };
     Ok((StatusCode::CREATED, render(&answer)?).into_response())

@@ -3,9 +3,12 @@
 
 use axum::extract::State;
 use axum::response::{IntoResponse, Redirect, Response};
-use curator_ops::review;
-use curator_schema::{ContributionKind, Role};
-use maud::html;
+use std::collections::BTreeMap;
+
+use curator_ops::review::{self, FlaggedJourney, ShortSnapshot};
+use curator_schema::{Contribution, ContributionKind, ReleaseRow, Role};
+use curator_validate::short::Severity;
+use maud::{Markup, html};
 
 use super::layout::{self, Nav, consent_words, kind_words};
 use super::{MaybeViewer, PageResult, Viewer, format_time};
@@ -34,6 +37,20 @@ pub(super) async fn dashboard(
     } = review::dashboard(state.curation()).await?;
 
     let body = html! {
+        (pending_section(&pending))
+        (releases_section(&releases))
+        (findings_section(&short, &short_codes, journeys, unaligned, &flagged))
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Dashboard,
+        "Dashboard",
+        body,
+    )))
+}
+
+fn pending_section(pending: &[Contribution]) -> Markup {
+    html! {
         h2 { "Pending contributions" }
         @if pending.is_empty() {
             p { "Nothing waits for review." }
@@ -50,7 +67,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for c in &pending {
+                    @for c in pending {
                         tr {
                             th scope="row" {
                                 a href={ "/review/" (c.contribution_id) } {
@@ -67,6 +84,11 @@ pub(super) async fn dashboard(
             }
         }
 
+    }
+}
+
+fn releases_section(releases: &[ReleaseRow]) -> Markup {
+    html! {
         h2 { "Latest releases" }
         @if releases.is_empty() {
             p { "No release has been cut yet." }
@@ -82,7 +104,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for r in &releases {
+                    @for r in releases {
                         tr {
                             th scope="row" { (r.name) }
                             td.num { (r.records) }
@@ -94,6 +116,17 @@ pub(super) async fn dashboard(
             }
         }
 
+    }
+}
+
+fn findings_section(
+    short: &ShortSnapshot,
+    short_codes: &BTreeMap<&'static str, (Severity, usize)>,
+    journeys: usize,
+    unaligned: usize,
+    flagged: &[FlaggedJourney],
+) -> Markup {
+    html! {
         h2 { "Findings" }
         h3 { "SHORT checks" }
         p {
@@ -113,7 +146,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for (name, (severity, count)) in &short_codes {
+                    @for (name, (severity, count)) in short_codes {
                         tr {
                             th scope="row" { code { (name) } }
                             td class=(severity.as_str()) { (severity.as_str()) }
@@ -144,7 +177,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for j in &flagged {
+                    @for j in flagged {
                         tr {
                             th scope="row" {
                                 a href={ "/journeys/" (j.journey_id) } {
@@ -165,13 +198,7 @@ pub(super) async fn dashboard(
                 }
             }
         }
-    };
-    Ok(layout::ok(layout::page(
-        Some(&viewer),
-        Nav::Dashboard,
-        "Dashboard",
-        body,
-    )))
+    }
 }
 
 /// `GET /me`: the caller's own contributions, those recorded under their name.

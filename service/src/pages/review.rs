@@ -5,10 +5,10 @@ use axum::Form;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect};
+use curator_ops::review::{self, DecisionRequest, ReviewError};
 use curator_schema::{
     AssetRecord, AssetRole, Contribution, ContributionKind, ReviewState, TokenInfo,
 };
-use curator_ops::review::{self, DecisionRequest, ReviewError};
 use maud::{Markup, html};
 use serde::Deserialize;
 
