@@ -242,6 +242,11 @@ async fn a_journey_is_stored_and_aligned_on_arrival() {
             .iter()
             .all(|f| matches!(f, wire::Finding::Alignment(_)))
     );
+    // The answer reads back on the client's side as it was sent.
+    let sent = serde_json::to_value(outcome.answer()).unwrap();
+    let read: wire::SubmissionAnswer = serde_json::from_value(sent).unwrap();
+    assert_eq!(read, outcome.answer());
+    assert_eq!(read.contribution.unwrap().state, "pending");
     // The uploads are used up.
     assert!(
         curation
