@@ -108,7 +108,9 @@ pub struct Entry {
 
 /// Held while an append to an upload is in progress.
 #[derive(Debug)]
-pub struct Busy(#[allow(dead_code)] tokio::sync::OwnedMutexGuard<()>);
+pub struct Busy {
+    _guard: tokio::sync::OwnedMutexGuard<()>,
+}
 
 impl Entry {
     pub fn id(&self) -> &str {
@@ -127,14 +129,16 @@ impl Entry {
 
     /// Waits for the append in progress, if any, and holds the upload.
     pub async fn hold(&self) -> Busy {
-        Busy(Arc::clone(&self.busy).lock_owned().await)
+        Busy {
+            _guard: Arc::clone(&self.busy).lock_owned().await,
+        }
     }
 
     /// Holds the upload, or says that an append is in progress.
     pub fn try_hold(&self) -> Result<Busy, UploadError> {
         Arc::clone(&self.busy)
             .try_lock_owned()
-            .map(Busy)
+            .map(|guard| Busy { _guard: guard })
             .map_err(|_| UploadError::Busy {
                 id: self.info.id.clone(),
             })

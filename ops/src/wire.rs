@@ -5,7 +5,8 @@
 //! Everything a client reads refuses unknown fields, and a field the service always sends is
 //! required even when it may be `null` ([`required`]): a missing or renamed field is an error
 //! on the client. Only the fields the service leaves out when empty (`reason` of a verdict,
-//! `journey` of a contribution) may be absent.
+//! `journey` of a contribution) may be absent. Request bodies, which the service reads, keep
+//! the defaults the API documents (an empty decision, no allowed findings).
 
 use curator_schema::Sha256;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -159,7 +160,7 @@ pub struct FileVerdict {
     pub sha256: Sha256,
     pub verdict: Verdict,
     /// Why, for every verdict but `accepted`; left out when there is none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
 }
 
@@ -363,7 +364,7 @@ pub struct Contributions {
 pub struct ContributionAnswer {
     pub contribution: Contribution,
     /// For a journey: its alignment, if any.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub journey: Option<JourneyAlignment>,
 }
 

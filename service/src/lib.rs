@@ -4,6 +4,11 @@
 //!
 //! The service is the store's writer while it runs (it holds `curator.lock`); it reads through
 //! a second, read-only pool so that pages and listings never wait behind an ingest.
+//!
+//! It is an adapter: its handlers parse a request, call a use case of `curator-ops` (submit,
+//! the upload store, export downloads, the review read models) and render the outcome as JSON
+//! ([`curator_ops::wire`]) or HTML. It must not run SQL, open blob or upload paths, lay out
+//! store files or make a domain decision (who may submit what, what a submission stores).
 
 pub mod api;
 pub mod auth;
