@@ -8,9 +8,15 @@
 //! journey is aligned, what an export holds) is made here or below, never in an adapter.
 
 pub mod baseline;
+pub mod curation;
+pub mod download;
 pub mod evaluate;
 pub mod export;
 pub mod journey;
 pub mod records;
 pub mod release;
+pub mod review;
 mod scores;
+pub mod submission;
+pub mod uploads;
+pub mod wire;

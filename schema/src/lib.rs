@@ -7,6 +7,7 @@ mod analysis;
 mod blobs;
 pub mod durable;
 mod journeys;
+pub mod layout;
 mod media;
 pub mod random;
 mod records;

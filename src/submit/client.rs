@@ -10,11 +10,12 @@ use base64::engine::general_purpose::STANDARD as BASE64;
 use curator_schema::Sha256;
 use reqwest::header::{HeaderMap, RETRY_AFTER};
 use reqwest::{Method, RequestBuilder, Response, StatusCode, Url};
-use serde::Deserialize;
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::walk::LocalFile;
-use super::wire::{MissingAnswer, MissingBlob};
+use curator_ops::wire::{
+    ErrorBody, Me, MissingAnswer, MissingBlob, MissingRequest, SubmissionBody, SubmittedFile,
+};
 
 const TUS_VERSION: &str = "1.0.0";
 /// Pauses before the retries of a request whose connection failed; then the run gives up.
@@ -159,7 +160,9 @@ impl Client {
     }
 
     pub(super) async fn missing(&self, hashes: &[Sha256]) -> Result<Vec<MissingBlob>> {
-        let body = json!({ "sha256": hashes });
+        let body = serde_json::to_value(MissingRequest {
+            sha256: hashes.iter().map(Sha256::to_hex).collect(),
+        })?;
         let answer: MissingAnswer = self
             .call_json(
                 Method::POST,
@@ -252,11 +255,10 @@ impl Client {
 
     /// The token's name and role (`GET /api/v1/me`).
     pub(super) async fn whoami(&self) -> Result<(String, String)> {
-        let me: Value = self
+        let me: Me = self
             .call_json(Method::GET, "api/v1/me", None, "checking the token")
             .await?;
-        let field = |key: &str| me[key].as_str().unwrap_or_default().to_string();
-        Ok((field("name"), field("role")))
+        Ok((me.name, me.role))
     }
 
     /// Creates the contribution from every file's path and hash; returns the server's answer.
@@ -265,11 +267,16 @@ impl Client {
         kind: &str,
         files: &[LocalFile],
     ) -> Result<Value> {
-        let listed: Vec<Value> = files
-            .iter()
-            .map(|f| json!({"path": f.relative, "sha256": f.sha256}))
-            .collect();
-        let body = json!({"kind": kind, "files": listed});
+        let body = serde_json::to_value(SubmissionBody {
+            kind: kind.to_owned(),
+            files: files
+                .iter()
+                .map(|f| SubmittedFile {
+                    path: f.relative.clone(),
+                    sha256: f.sha256.to_hex(),
+                })
+                .collect(),
+        })?;
         self.call_json(
             Method::POST,
             "api/v1/contributions",
@@ -309,18 +316,9 @@ fn retry_after(headers: &HeaderMap) -> Option<Duration> {
 
 /// An error answer as `server: <message> (<code>, HTTP <status>)`.
 pub(super) async fn api_error(response: Response) -> anyhow::Error {
-    #[derive(Deserialize)]
-    struct Body {
-        error: Detail,
-    }
-    #[derive(Deserialize)]
-    struct Detail {
-        code: String,
-        message: String,
-    }
     let status = response.status();
     let text = response.text().await.unwrap_or_default();
-    match serde_json::from_str::<Body>(&text) {
+    match serde_json::from_str::<ErrorBody>(&text) {
         Ok(body) => anyhow!(
             "server: {} ({}, HTTP {})",
             body.error.message,

@@ -19,7 +19,6 @@ mod client;
 mod report;
 mod upload;
 mod walk;
-mod wire;
 
 use client::Client;
 

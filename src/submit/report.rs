@@ -9,8 +9,8 @@ use anyhow::{Context, Result, bail};
 use serde_json::Value;
 
 use super::upload::UploadReport;
-use super::wire::{ContributionAnswer, FileVerdict};
 use crate::output::exit_for;
+use curator_ops::wire::{FileVerdict, SubmissionAnswer, Verdict};
 
 pub(super) fn print_answer(
     mut answer: Value,
@@ -19,9 +19,10 @@ pub(super) fn print_answer(
     total_bytes: u64,
     json: bool,
 ) -> Result<ExitCode> {
-    let parsed: ContributionAnswer = serde_json::from_value(answer.clone())
+    let parsed: SubmissionAnswer = serde_json::from_value(answer.clone())
         .context("reading the server's answer to the contribution")?;
-    let rejected = parsed.rejected > 0 || parsed.files.iter().any(|f| f.verdict == "rejected");
+    let rejected =
+        parsed.rejected > 0 || parsed.files.iter().any(|f| f.verdict == Verdict::Rejected);
     if json {
         let Some(object) = answer.as_object_mut() else {
             bail!("the server's answer to the contribution is not a JSON object");
@@ -31,7 +32,11 @@ pub(super) fn print_answer(
         return Ok(exit_for(!rejected));
     }
     let mut out = String::new();
-    for file in parsed.files.iter().filter(|f| f.verdict == "rejected") {
+    for file in parsed
+        .files
+        .iter()
+        .filter(|f| f.verdict == Verdict::Rejected)
+    {
         let _ = writeln!(
             out,
             "rejected {}: {}",
@@ -42,7 +47,7 @@ pub(super) fn print_answer(
     let ignored: Vec<&FileVerdict> = parsed
         .files
         .iter()
-        .filter(|f| f.verdict == "ignored")
+        .filter(|f| f.verdict == Verdict::Ignored)
         .collect();
     for file in &ignored {
         let _ = writeln!(
@@ -80,15 +85,13 @@ pub(super) fn print_answer(
         None => out.push_str("no contribution: nothing new to store\n"),
     }
     for finding in &parsed.findings {
-        let about = finding
-            .path
-            .as_deref()
-            .map(|p| format!(" {p}"))
-            .unwrap_or_default();
+        let about = finding.path().map(|p| format!(" {p}")).unwrap_or_default();
         let _ = writeln!(
             out,
             "finding {} {}{about}: {}",
-            finding.severity, finding.code, finding.message
+            finding.severity(),
+            finding.code(),
+            finding.message()
         );
     }
     write_stdout(&out)?;

@@ -1,31 +1,18 @@
 //! The maintainers' dashboard (what waits for review, the latest releases, what the checks
 //! found) and every caller's own contributions.
 
-use std::collections::BTreeMap;
-
 use axum::extract::State;
 use axum::response::{IntoResponse, Redirect, Response};
-use curator_schema::{ContributionKind, ReviewState, Role};
+use std::collections::BTreeMap;
+
+use curator_ops::review::{self, FlaggedJourney, ShortSnapshot};
+use curator_schema::{Contribution, ContributionKind, ReleaseRow, Role};
 use curator_validate::short::Severity;
-use maud::html;
+use maud::{Markup, html};
 
 use super::layout::{self, Nav, consent_words, kind_words};
 use super::{MaybeViewer, PageResult, Viewer, format_time};
 use crate::AppState;
-
-/// Releases the dashboard lists, newest first.
-const LATEST_RELEASES: usize = 10;
-
-/// A journey whose alignment found something.
-struct FlaggedJourney {
-    journey_id: i64,
-    corridor: String,
-    pass: u32,
-    volunteer: String,
-    errors: usize,
-    warnings: usize,
-    codes: Vec<String>,
-}
 
 /// `GET /`: the dashboard for maintainers; volunteers go to their contributions, and a browser
 /// without a session to the sign-in form.
@@ -39,57 +26,31 @@ pub(super) async fn dashboard(
     if viewer.role != Role::Maintainer {
         return Ok(Redirect::to("/me").into_response());
     }
-    let reader = state.reader();
-    let pending = reader.contributions(Some(ReviewState::Pending)).await?;
-    let mut releases = reader.releases().await?;
-    releases.sort_by_key(|r| std::cmp::Reverse(r.created_unix_ns));
-    releases.truncate(LATEST_RELEASES);
-
-    let short = state.short_snapshot().await?;
-    // code → (severity, count)
-    let mut short_codes: BTreeMap<&str, (Severity, usize)> = BTreeMap::new();
-    for finding in &short.report.findings {
-        short_codes
-            .entry(finding.code)
-            .or_insert((finding.severity, 0))
-            .1 += 1;
-    }
-
-    let journeys = reader.list_journeys().await?;
-    let unaligned = journeys.iter().filter(|j| j.offset_s.is_none()).count();
-    let mut flagged = Vec::new();
-    for journey in journeys.iter().filter(|j| j.findings > 0) {
-        let Some(alignment) = reader.alignment(journey.journey_id).await? else {
-            continue;
-        };
-        let errors = alignment
-            .findings
-            .iter()
-            .filter(|f| f.severity == "error")
-            .count();
-        let warnings = alignment
-            .findings
-            .iter()
-            .filter(|f| f.severity == "warning")
-            .count();
-        if errors + warnings == 0 {
-            continue;
-        }
-        let mut codes: Vec<String> = alignment.findings.iter().map(|f| f.code.clone()).collect();
-        codes.sort();
-        codes.dedup();
-        flagged.push(FlaggedJourney {
-            journey_id: journey.journey_id,
-            corridor: journey.corridor.clone(),
-            pass: journey.pass,
-            volunteer: journey.volunteer.clone(),
-            errors,
-            warnings,
-            codes,
-        });
-    }
+    let review::Dashboard {
+        pending,
+        releases,
+        short,
+        short_codes,
+        journeys,
+        unaligned,
+        flagged,
+    } = review::dashboard(state.curation()).await?;
 
     let body = html! {
+        (pending_section(&pending))
+        (releases_section(&releases))
+        (findings_section(&short, &short_codes, journeys, unaligned, &flagged))
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Dashboard,
+        "Dashboard",
+        body,
+    )))
+}
+
+fn pending_section(pending: &[Contribution]) -> Markup {
+    html! {
         h2 { "Pending contributions" }
         @if pending.is_empty() {
             p { "Nothing waits for review." }
@@ -106,7 +67,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for c in &pending {
+                    @for c in pending {
                         tr {
                             th scope="row" {
                                 a href={ "/review/" (c.contribution_id) } {
@@ -123,6 +84,11 @@ pub(super) async fn dashboard(
             }
         }
 
+    }
+}
+
+fn releases_section(releases: &[ReleaseRow]) -> Markup {
+    html! {
         h2 { "Latest releases" }
         @if releases.is_empty() {
             p { "No release has been cut yet." }
@@ -138,7 +104,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for r in &releases {
+                    @for r in releases {
                         tr {
                             th scope="row" { (r.name) }
                             td.num { (r.records) }
@@ -150,6 +116,17 @@ pub(super) async fn dashboard(
             }
         }
 
+    }
+}
+
+fn findings_section(
+    short: &ShortSnapshot,
+    short_codes: &BTreeMap<&'static str, (Severity, usize)>,
+    journeys: usize,
+    unaligned: usize,
+    flagged: &[FlaggedJourney],
+) -> Markup {
+    html! {
         h2 { "Findings" }
         h3 { "SHORT checks" }
         p {
@@ -169,7 +146,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for (name, (severity, count)) in &short_codes {
+                    @for (name, (severity, count)) in short_codes {
                         tr {
                             th scope="row" { code { (name) } }
                             td class=(severity.as_str()) { (severity.as_str()) }
@@ -181,7 +158,7 @@ pub(super) async fn dashboard(
         }
         h3 { "Journeys" }
         p {
-            (journeys.len()) " journeys stored"
+            (journeys) " journeys stored"
             @if unaligned > 0 { ", " (unaligned) " not aligned yet" }
             "."
         }
@@ -200,7 +177,7 @@ pub(super) async fn dashboard(
                     }
                 }
                 tbody {
-                    @for j in &flagged {
+                    @for j in flagged {
                         tr {
                             th scope="row" {
                                 a href={ "/journeys/" (j.journey_id) } {
@@ -221,26 +198,14 @@ pub(super) async fn dashboard(
                 }
             }
         }
-    };
-    Ok(layout::ok(layout::page(
-        Some(&viewer),
-        Nav::Dashboard,
-        "Dashboard",
-        body,
-    )))
+    }
 }
 
 /// `GET /me`: the caller's own contributions, those recorded under their name.
 pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageResult<Response> {
     let maintainer = viewer.is_maintainer();
     let Viewer(viewer) = viewer;
-    let mine: Vec<_> = state
-        .reader()
-        .contributions(None)
-        .await?
-        .into_iter()
-        .filter(|c| c.volunteer.as_deref() == Some(viewer.name.as_str()))
-        .collect();
+    let mine = review::own_contributions(state.curation(), &viewer.name).await?;
     let body = html! {
         p {
             "Contributions recorded under the name " strong { (viewer.name) } "."

@@ -1,0 +1,154 @@
+//! Export downloads: the export of a release as one benchmark, as an uncompressed tar of one
+//! folder (`<release>-<benchmark>/`), built once into the store's `exports-cache/` and kept for
+//! the next download: a release never changes, so neither does its export.
+//!
+//! The export itself is `curator_export`'s, with the baseline scores stored with the release.
+
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::Path;
+
+use curator_export::prepare::{PrepareError, find_release};
+use curator_schema::{BenchmarkId, layout};
+
+use crate::curation::Curation;
+use crate::export::{ExportError, ExportRequest, export};
+
+/// Why an export could not be downloaded.
+#[derive(Debug, thiserror::Error)]
+pub enum DownloadError {
+    /// No such release, or the benchmark does not apply to the release.
+    #[error(transparent)]
+    Prepare(#[from] PrepareError),
+    #[error("writing the export {folder}: {source}")]
+    Export { folder: String, source: ExportError },
+    #[error("{action} the export tar {folder}: {source}")]
+    Io {
+        action: &'static str,
+        folder: String,
+        source: io::Error,
+    },
+}
+
+/// An export tar ready to be sent.
+#[derive(Debug)]
+pub struct ExportTar {
+    /// The folder inside the tar, and the tar's name without `.tar`.
+    pub folder: String,
+    pub file: File,
+    pub length: u64,
+}
+
+/// The tar of release `name` exported as `benchmark`, built on the first download.
+pub async fn export_tar(
+    curation: &Curation,
+    name: &str,
+    benchmark: BenchmarkId,
+) -> Result<ExportTar, DownloadError> {
+    let (row, _) = find_release(curation.reader(), name).await?;
+    let folder = format!("{}-{}", row.name, benchmark);
+    let root = curation.store().root();
+    let tar_path = layout::export_tar(root, &folder);
+    if !tar_path.is_file() {
+        // Exports read only the release's manifest and blobs, which never change: no need to
+        // wait for ingests, only for another download building the same file.
+        let _guard = curation.export_guard().await;
+        if !tar_path.is_file() {
+            build_export_tar(curation, name, benchmark, &folder).await?;
+        }
+    }
+    let io_error = |action| {
+        let folder = folder.clone();
+        move |source| DownloadError::Io {
+            action,
+            folder,
+            source,
+        }
+    };
+    let file = File::open(&tar_path).map_err(io_error("opening"))?;
+    let length = file.metadata().map_err(io_error("measuring"))?.len();
+    Ok(ExportTar {
+        folder,
+        file,
+        length,
+    })
+}
+
+/// Makes the export (with the baseline scores stored with the release, computing none) in a
+/// scratch folder of the cache, tars it, syncs the tar and renames it into place, so that a
+/// tar under its name is always whole.
+async fn build_export_tar(
+    curation: &Curation,
+    name: &str,
+    benchmark: BenchmarkId,
+    folder: &str,
+) -> Result<(), DownloadError> {
+    let io_error = |action| {
+        move |source| DownloadError::Io {
+            action,
+            folder: folder.to_string(),
+            source,
+        }
+    };
+    let root = curation.store().root().to_path_buf();
+    let cache = layout::exports_cache_dir(&root);
+    std::fs::create_dir_all(&cache).map_err(io_error("creating the folder of"))?;
+    let scratch = tempfile::Builder::new()
+        .prefix(".export-")
+        .tempdir_in(&cache)
+        .map_err(io_error("creating the scratch folder of"))?;
+    let out = scratch.path().join(folder);
+    let request = ExportRequest {
+        release: name,
+        benchmark,
+        out: &out,
+        seed: 0,
+        link: true,
+        with_baselines: false,
+        jobs: 2,
+    };
+    export(curation.reader(), &request)
+        .await
+        .map_err(|source| match source {
+            ExportError::Prepare(error) => DownloadError::Prepare(error),
+            source => DownloadError::Export {
+                folder: folder.to_string(),
+                source,
+            },
+        })?;
+    let folder = folder.to_string();
+    tokio::task::spawn_blocking(move || tar_into_place(&scratch, &out, &root, &folder))
+        .await
+        .map_err(|e| io_error("building")(io::Error::other(e)))?
+}
+
+/// Tars the finished export folder `out` and renames the tar into the cache.
+fn tar_into_place(
+    scratch: &tempfile::TempDir,
+    out: &Path,
+    root: &Path,
+    folder: &str,
+) -> Result<(), DownloadError> {
+    let io_error = |action| {
+        move |source| DownloadError::Io {
+            action,
+            folder: folder.to_string(),
+            source,
+        }
+    };
+    let tar_temp = scratch.path().join("export.tar");
+    let file = File::create(&tar_temp).map_err(io_error("creating"))?;
+    let mut builder = tar::Builder::new(BufWriter::new(file));
+    builder.follow_symlinks(false);
+    builder.mode(tar::HeaderMode::Deterministic);
+    builder
+        .append_dir_all(folder, out)
+        .map_err(io_error("writing"))?;
+    let writer = builder.into_inner().map_err(io_error("writing"))?;
+    let file = writer
+        .into_inner()
+        .map_err(|e| io_error("writing")(e.into_error()))?;
+    file.sync_all().map_err(io_error("syncing"))?;
+    curator_schema::durable::rename_into_place(&tar_temp, &layout::export_tar(root, folder))
+        .map_err(io_error("renaming"))
+}
