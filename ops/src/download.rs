@@ -21,7 +21,10 @@ pub enum DownloadError {
     #[error(transparent)]
     Prepare(#[from] PrepareError),
     #[error("writing the export {folder}: {source}")]
-    Export { folder: String, source: ExportError },
+    Export {
+        folder: String,
+        source: Box<ExportError>,
+    },
     #[error("{action} the export tar {folder}: {source}")]
     Io {
         action: &'static str,
@@ -113,7 +116,7 @@ async fn build_export_tar(
             ExportError::Prepare(error) => DownloadError::Prepare(error),
             source => DownloadError::Export {
                 folder: folder.to_string(),
-                source,
+                source: Box::new(source),
             },
         })?;
     let folder = folder.to_string();
