@@ -29,8 +29,9 @@ fn default_sample() -> PathBuf {
 
 pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Result<ExitCode> {
     let root = sample.map_or_else(default_sample, Path::to_path_buf);
-    let sample = root.join("short");
-    let rsm = root.join("rsm");
+    // The sample holds one folder per dataset, named as the dataset is.
+    let sample = root.join(Dataset::Short.as_str());
+    let rsm = root.join(Dataset::Rsm.as_str());
     if !sample.join("products.csv").is_file() || !rsm.join("corridors.csv").is_file() {
         bail!(
             "no sample at {}: expected short/ (products.csv, models/, queries/) and rsm/ (corridors.csv, journey folders) there (pass --sample DIR)",

@@ -1,6 +1,7 @@
 //! The OpenAPI 3.1 document of the API, served at `/api/v1/openapi.json`. Written by hand next
 //! to the handlers it describes; a test checks that every route of the router is in it.
 
+use curator_schema::Dataset;
 use serde_json::{Value, json};
 
 fn error_response(description: &str) -> Value {
@@ -113,7 +114,7 @@ fn schemas() -> Value {
             "type": "object",
             "properties": {
                 "release_id": {"type": "integer"},
-                "dataset": {"enum": ["rsm", "short"]},
+                "dataset": {"enum": datasets()},
                 "version": {"type": "string"},
                 "name": {"type": "string"},
                 "parent": {"type": ["string", "null"]},
@@ -275,7 +276,7 @@ fn release_paths() -> Value {
                     "properties": {"releases": {"type": "array", "items": reference("Release")}}}))}},
             "post": {"summary": "Create a release (maintainers), as `curator release create`",
                 "requestBody": json_body(json!({"type": "object", "required": ["dataset", "version", "notes"],
-                    "properties": {"dataset": {"enum": ["rsm", "short"]}, "version": {"type": "string", "pattern": "^[0-9]+\\.[0-9]+\\.[0-9]+$"},
+                    "properties": {"dataset": {"enum": datasets()}, "version": {"type": "string", "pattern": "^[0-9]+\\.[0-9]+\\.[0-9]+$"},
                         "notes": {"type": "string"}, "license": {"type": "string"}, "citation": {"type": "string"},
                         "allow_findings": {"type": "array", "items": {"type": "string"}}}})),
                 "responses": {"201": json_response("the release", json!({"type": "object"})),
@@ -328,4 +329,9 @@ pub fn document() -> Value {
         "security": [{"bearer": []}],
         "paths": paths
     })
+}
+
+/// The dataset names, as the API spells them.
+fn datasets() -> Vec<&'static str> {
+    Dataset::ALL.iter().map(|d| d.as_str()).collect()
 }
