@@ -27,38 +27,93 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
         .iter()
         .map(|(p, _)| p.t_wheel_unix_s)
         .collect();
-    let all_times = wheel
-        .iter()
-        .map(|(t, _)| *t)
-        .chain(frame_times.iter().copied());
-    let (mut t0, mut t1) = all_times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
-        (lo.min(t), hi.max(t))
-    });
-    if !t0.is_finite() || !t1.is_finite() {
-        t0 = 0.0;
-        t1 = 1.0;
-    }
-    if t1 - t0 < 1e-6 {
-        t1 = t0 + 1.0;
-    }
-    let d_max = wheel
-        .iter()
-        .map(|(_, d)| *d)
-        .chain(alignment.frames.iter().filter_map(|(p, _)| p.position_m))
-        .fold(1.0_f64, f64::max);
-    let d_min = wheel.iter().map(|(_, d)| *d).fold(0.0_f64, f64::min);
     let speeds = speed_series(wheel, 0.5);
-    let v_max = speeds
-        .iter()
-        .map(|(_, v)| v.abs())
-        .fold(SPEED_LIMIT * 1.2, f64::max);
-
-    let plot_width = WIDTH - LEFT - RIGHT;
-    let x = |t: f64| LEFT + (t - t0) / (t1 - t0) * plot_width;
-    let y_distance = |d: f64| TOP + DISTANCE_PANEL - (d - d_min) / (d_max - d_min) * DISTANCE_PANEL;
-    let y_speed = |v: f64| SPEED_TOP + SPEED_PANEL / 2.0 - v / v_max * (SPEED_PANEL / 2.0);
+    let scale = Scale::new(wheel, alignment, &frame_times, &speeds);
 
     let mut svg = String::new();
+    heading(&mut svg, title, alignment);
+    // Flagged spans first, so that the curves draw over them.
+    flagged_spans(&mut svg, &scale, alignment, &frame_times);
+    panels(&mut svg);
+    distance_grid(&mut svg, &scale);
+    speed_axis(&mut svg, &scale);
+    time_axis(&mut svg, &scale);
+    curves(&mut svg, &scale, wheel, alignment, &speeds);
+    legend(&mut svg);
+    svg.push_str("</svg>\n");
+    svg
+}
+
+/// The ranges the plot spans and the mapping from data to picture coordinates.
+struct Scale {
+    /// First and last wheel-clock time, Unix seconds.
+    t0: f64,
+    t1: f64,
+    /// Smallest and largest distance, metres.
+    d_min: f64,
+    d_max: f64,
+    /// Largest speed either way, m/s.
+    v_max: f64,
+}
+
+/// Width of the two panels.
+const PLOT_WIDTH: f64 = WIDTH - LEFT - RIGHT;
+
+impl Scale {
+    fn new(
+        wheel: &[(f64, f64)],
+        alignment: &StoredAlignment,
+        frame_times: &[f64],
+        speeds: &[(f64, f64)],
+    ) -> Self {
+        let all_times = wheel
+            .iter()
+            .map(|(t, _)| *t)
+            .chain(frame_times.iter().copied());
+        let (mut t0, mut t1) = all_times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+            (lo.min(t), hi.max(t))
+        });
+        if !t0.is_finite() || !t1.is_finite() {
+            t0 = 0.0;
+            t1 = 1.0;
+        }
+        if t1 - t0 < 1e-6 {
+            t1 = t0 + 1.0;
+        }
+        let d_max = wheel
+            .iter()
+            .map(|(_, d)| *d)
+            .chain(alignment.frames.iter().filter_map(|(p, _)| p.position_m))
+            .fold(1.0_f64, f64::max);
+        let d_min = wheel.iter().map(|(_, d)| *d).fold(0.0_f64, f64::min);
+        let v_max = speeds
+            .iter()
+            .map(|(_, v)| v.abs())
+            .fold(SPEED_LIMIT * 1.2, f64::max);
+        Self {
+            t0,
+            t1,
+            d_min,
+            d_max,
+            v_max,
+        }
+    }
+
+    fn x(&self, t: f64) -> f64 {
+        LEFT + (t - self.t0) / (self.t1 - self.t0) * PLOT_WIDTH
+    }
+
+    fn y_distance(&self, d: f64) -> f64 {
+        TOP + DISTANCE_PANEL - (d - self.d_min) / (self.d_max - self.d_min) * DISTANCE_PANEL
+    }
+
+    fn y_speed(&self, v: f64) -> f64 {
+        SPEED_TOP + SPEED_PANEL / 2.0 - v / self.v_max * (SPEED_PANEL / 2.0)
+    }
+}
+
+/// The document's opening, its title and the headline with the alignment's figures.
+fn heading(svg: &mut String, title: &str, alignment: &StoredAlignment) {
     let _ = writeln!(
         svg,
         r##"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"##
@@ -77,8 +132,15 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
         alignment.drift_ppm,
         alignment.scale
     );
+}
 
-    // Flagged spans first, so that the curves draw over them.
+/// A shaded span over both panels for each finding that names its frames.
+fn flagged_spans(
+    svg: &mut String,
+    scale: &Scale,
+    alignment: &StoredAlignment,
+    frame_times: &[f64],
+) {
     for finding in &alignment.findings {
         let (Some(first), Some(last)) = (finding.first_frame, finding.last_frame) else {
             continue;
@@ -94,22 +156,24 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
         let _ = writeln!(
             svg,
             r##"<rect x="{:.1}" y="{TOP}" width="{:.1}" height="{:.1}" fill="{colour}" opacity="0.7"><title>{}: {}</title></rect>"##,
-            x(*start),
-            (x(*end) - x(*start)).max(2.0),
+            scale.x(*start),
+            (scale.x(*end) - scale.x(*start)).max(2.0),
             SPEED_TOP + SPEED_PANEL - TOP,
             escape(&finding.code),
             escape(&finding.message)
         );
     }
+}
 
-    // Axes and grid.
+/// The frames of the two panels and their names.
+fn panels(svg: &mut String) {
     for (top, height, label) in [
         (TOP, DISTANCE_PANEL, "distance (m)"),
         (SPEED_TOP, SPEED_PANEL, "speed (m/s)"),
     ] {
         let _ = writeln!(
             svg,
-            r##"<rect x="{LEFT}" y="{top}" width="{plot_width}" height="{height}" fill="none" stroke="#444"/>"##
+            r##"<rect x="{LEFT}" y="{top}" width="{PLOT_WIDTH}" height="{height}" fill="none" stroke="#444"/>"##
         );
         let _ = writeln!(
             svg,
@@ -118,7 +182,11 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
             top + height / 2.0
         );
     }
-    // Distance grid at a round step: 1, 2 or 5 times a power of ten, at most six lines.
+}
+
+/// Distance grid at a round step: 1, 2 or 5 times a power of ten, at most six lines.
+fn distance_grid(svg: &mut String, scale: &Scale) {
+    let (d_min, d_max) = (scale.d_min, scale.d_max);
     let span = d_max - d_min;
     let step_m = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0]
         .into_iter()
@@ -134,15 +202,20 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
         let _ = writeln!(
             svg,
             r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{label}</text>"##,
-            LEFT + plot_width,
-            y_distance(d),
-            y_distance(d),
+            LEFT + PLOT_WIDTH,
+            scale.y_distance(d),
+            scale.y_distance(d),
             LEFT - 6.0,
-            y_distance(d) + 4.0
+            scale.y_distance(d) + 4.0
         );
         d += step_m;
     }
-    // Speed labels: zero, the limit, and the panel's ends unless they would crowd the limit.
+}
+
+/// Speed labels: zero, the limit, and the panel's ends unless they would crowd the limit; and
+/// the limit's line.
+fn speed_axis(svg: &mut String, scale: &Scale) {
+    let v_max = scale.v_max;
     let mut speed_labels = vec![-v_max, 0.0, SPEED_LIMIT];
     if v_max - SPEED_LIMIT > 0.8 {
         speed_labels.push(v_max);
@@ -152,24 +225,29 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
             svg,
             r##"<text x="{:.1}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
             LEFT - 6.0,
-            y_speed(v) + 4.0
+            scale.y_speed(v) + 4.0
         );
     }
     let _ = writeln!(
         svg,
         r##"<line x1="{LEFT}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#c00" stroke-dasharray="4 3"><title>2.5 m/s</title></line>"##,
-        LEFT + plot_width,
-        y_speed(SPEED_LIMIT),
-        y_speed(SPEED_LIMIT)
+        LEFT + PLOT_WIDTH,
+        scale.y_speed(SPEED_LIMIT),
+        scale.y_speed(SPEED_LIMIT)
     );
-    let seconds = t1 - t0;
+}
+
+/// Time ticks under the speed panel, in seconds from the first time, and the axis's name.
+fn time_axis(svg: &mut String, scale: &Scale) {
+    let t0 = scale.t0;
+    let seconds = scale.t1 - t0;
     let step = [1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 60.0, 120.0, 300.0]
         .into_iter()
         .find(|s| seconds / s <= 12.0)
         .unwrap_or(600.0);
     let mut tick = 0.0;
     while tick <= seconds + 1e-9 {
-        let tx = x(t0 + tick);
+        let tx = scale.x(t0 + tick);
         let _ = writeln!(
             svg,
             r##"<line x1="{tx:.1}" x2="{tx:.1}" y1="{:.1}" y2="{:.1}" stroke="#444"/><text x="{tx:.1}" y="{:.1}" text-anchor="middle">{tick:.0}</text>"##,
@@ -182,14 +260,22 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
     let _ = writeln!(
         svg,
         r##"<text x="{:.1}" y="{:.1}" text-anchor="middle">seconds on the wheel clock from {t0:.3} (Unix)</text>"##,
-        LEFT + plot_width / 2.0,
+        LEFT + PLOT_WIDTH / 2.0,
         HEIGHT - 10.0
     );
+}
 
-    // The wheel log.
+/// The wheel log, the frames on it and the speed.
+fn curves(
+    svg: &mut String,
+    scale: &Scale,
+    wheel: &[(f64, f64)],
+    alignment: &StoredAlignment,
+    speeds: &[(f64, f64)],
+) {
     let mut points = String::new();
     for (t, d) in wheel {
-        let _ = write!(points, "{:.1},{:.1} ", x(*t), y_distance(*d));
+        let _ = write!(points, "{:.1},{:.1} ", scale.x(*t), scale.y_distance(*d));
     }
     let _ = writeln!(
         svg,
@@ -202,15 +288,15 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
                 let _ = writeln!(
                     svg,
                     r##"<circle cx="{:.1}" cy="{:.1}" r="1.2" fill="#2a9d3a"/>"##,
-                    x(position.t_wheel_unix_s),
-                    y_distance(d)
+                    scale.x(position.t_wheel_unix_s),
+                    scale.y_distance(d)
                 );
             }
             _ => {
                 let _ = writeln!(
                     svg,
                     r##"<line x1="{0:.1}" x2="{0:.1}" y1="{1:.1}" y2="{2:.1}" stroke="#d62828"><title>frame {3}: {4}</title></line>"##,
-                    x(position.t_wheel_unix_s),
+                    scale.x(position.t_wheel_unix_s),
                     TOP + DISTANCE_PANEL - 10.0,
                     TOP + DISTANCE_PANEL,
                     position.index,
@@ -219,23 +305,23 @@ pub fn render_svg(title: &str, wheel: &[(f64, f64)], alignment: &StoredAlignment
             }
         }
     }
-    // Speed.
     let mut points = String::new();
-    for (t, v) in &speeds {
-        let _ = write!(points, "{:.1},{:.1} ", x(*t), y_speed(*v));
+    for (t, v) in speeds {
+        let _ = write!(points, "{:.1},{:.1} ", scale.x(*t), scale.y_speed(*v));
     }
     let _ = writeln!(
         svg,
         r##"<polyline points="{points}" fill="none" stroke="#7a3db8" stroke-width="1.2"><title>speed</title></polyline>"##
     );
-    // Legend.
+}
+
+/// The legend between the two panels.
+fn legend(svg: &mut String) {
     let legend_y = TOP + DISTANCE_PANEL + 30.0;
     let _ = writeln!(
         svg,
         r##"<g transform="translate({LEFT} {legend_y})"><line x1="0" x2="20" y1="0" y2="0" stroke="#1f5fbf" stroke-width="2"/><text x="26" y="4">wheel distance</text><circle cx="150" cy="0" r="3" fill="#2a9d3a"/><text x="158" y="4">frame with a position</text><line x1="320" x2="320" y1="-6" y2="6" stroke="#d62828" stroke-width="2"/><text x="328" y="4">frame without (before/after the log, in a gap)</text><rect x="640" y="-6" width="14" height="12" fill="#f7e2a6"/><text x="660" y="4">flagged span</text></g>"##
     );
-    svg.push_str("</svg>\n");
-    svg
 }
 
 /// Speed from the distance samples, each sample against the one `window_s` earlier, which keeps
