@@ -10,8 +10,6 @@
 
 mod cdf;
 mod pr;
-#[cfg(test)]
-mod tests;
 
 use std::fmt::Write as _;
 
@@ -170,3 +168,6 @@ fn coord(value: f64) -> String {
 fn coord0(value: f64) -> String {
     curator_schema::svg::coord(value, 0)
 }
+
+#[cfg(test)]
+mod tests;

@@ -8,8 +8,6 @@
 mod cells;
 mod duplicates;
 mod queries;
-#[cfg(test)]
-pub(crate) mod tests;
 mod views;
 
 use std::collections::{BTreeMap, HashMap};
@@ -158,3 +156,6 @@ pub fn check_short(
         config: config.clone(),
     }
 }
+
+#[cfg(test)]
+pub(crate) mod tests;
