@@ -5,7 +5,6 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use curator_export::Dataset;
 use curator_export::benchmarks;
 use curator_export::manifest::Manifest;
 use curator_export::write::ExportSummary;
@@ -181,8 +180,7 @@ pub async fn release(store_path: &Path, command: ReleaseCommand, jobs: usize) ->
 }
 
 async fn create(store_path: &Path, args: CreateArgs, jobs: usize) -> Result<ExitCode> {
-    let dataset = Dataset::parse(&args.dataset)
-        .with_context(|| format!("--dataset {:?}: expected rsm or short", args.dataset))?;
+    let dataset = args.dataset;
 
     let request = ReleaseRequest {
         dataset,

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use curator_schema::BenchmarkId;
+use curator_schema::{BenchmarkId, Dataset};
 
 #[derive(Debug, Subcommand)]
 pub enum ReviewCommand {
@@ -69,9 +69,9 @@ pub enum ReleaseCommand {
 
 #[derive(Debug, Args)]
 pub struct CreateArgs {
-    /// rsm or short.
+    /// The dataset to release: rsm or short.
     #[arg(long)]
-    pub dataset: String,
+    pub dataset: Dataset,
     /// X.Y.Z.
     #[arg(long)]
     pub version: String,

@@ -5,9 +5,9 @@ use axum::extract::rejection::JsonRejection;
 use axum::extract::{Path as UrlPath, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
-use curator_export::Dataset;
 use curator_export::prepare::PrepareError;
 use curator_ops::{review, wire};
+use curator_schema::{Dataset, ParseDatasetError};
 use serde_json::Value;
 
 use super::{json_body, render};
@@ -55,13 +55,11 @@ pub(super) async fn create_release(
     body: Result<Json<wire::NewRelease>, JsonRejection>,
 ) -> ApiResult<Response> {
     let body = json_body(body)?;
-    let dataset = Dataset::parse(&body.dataset).ok_or_else(|| {
-        ApiError::bad_request(
-            "invalid-dataset",
-            format!("dataset {:?}: expected rsm or short", body.dataset),
-        )
-    })?;
-    let request = curator_export::release::ReleaseRequest {
+    let dataset: Dataset = body
+        .dataset
+        .parse()
+        .map_err(|e: ParseDatasetError| ApiError::bad_request("invalid-dataset", e.to_string()))?;
+    let request = curator_ops::release::ReleaseRequest {
         dataset,
         version: body.version,
         notes: body.notes,
@@ -73,10 +71,10 @@ pub(super) async fn create_release(
         jobs: 2,
     };
     let _guard = state.curation().ingest_guard().await;
-    let created = curator_export::release::create_release(state.store(), &request)
+    let created = curator_ops::release::create(state.store(), &request)
         .await
         .map_err(|error| {
-            use curator_export::release::ReleaseError as E;
+            use curator_ops::release::ReleaseError as E;
             match &error {
                 E::BadVersion(_) => ApiError::bad_request("invalid-version", error.to_string()),
                 E::Exists(_) => ApiError::conflict("release-exists", error.to_string()),
