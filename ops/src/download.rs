@@ -60,16 +60,11 @@ pub async fn export_tar(
             build_export_tar(curation, name, benchmark, &folder).await?;
         }
     }
-    let io_error = |action| {
-        let folder = folder.clone();
-        move |source| DownloadError::Io {
-            action,
-            folder,
-            source,
-        }
-    };
-    let file = File::open(&tar_path).map_err(io_error("opening"))?;
-    let length = file.metadata().map_err(io_error("measuring"))?.len();
+    let file = File::open(&tar_path).map_err(io_error("opening", &folder))?;
+    let length = file
+        .metadata()
+        .map_err(io_error("measuring", &folder))?
+        .len();
     Ok(ExportTar {
         folder,
         file,
@@ -86,13 +81,7 @@ async fn build_export_tar(
     benchmark: BenchmarkId,
     folder: &str,
 ) -> Result<(), DownloadError> {
-    let io_error = |action| {
-        move |source| DownloadError::Io {
-            action,
-            folder: folder.to_string(),
-            source,
-        }
-    };
+    let io_error = |action| io_error(action, folder);
     let root = curation.store().root().to_path_buf();
     let cache = layout::exports_cache_dir(&root);
     std::fs::create_dir_all(&cache).map_err(io_error("creating the folder of"))?;
@@ -125,6 +114,16 @@ async fn build_export_tar(
         .map_err(|e| io_error("building")(io::Error::other(e)))?
 }
 
+/// What a failed file operation on the export tar of `folder` becomes.
+fn io_error(action: &'static str, folder: &str) -> impl FnOnce(io::Error) -> DownloadError {
+    let folder = folder.to_string();
+    move |source| DownloadError::Io {
+        action,
+        folder,
+        source,
+    }
+}
+
 /// Tars the finished export folder `out` and renames the tar into the cache.
 fn tar_into_place(
     scratch: &tempfile::TempDir,
@@ -132,13 +131,7 @@ fn tar_into_place(
     root: &Path,
     folder: &str,
 ) -> Result<(), DownloadError> {
-    let io_error = |action| {
-        move |source| DownloadError::Io {
-            action,
-            folder: folder.to_string(),
-            source,
-        }
-    };
+    let io_error = |action| io_error(action, folder);
     let tar_temp = scratch.path().join("export.tar");
     let file = File::create(&tar_temp).map_err(io_error("creating"))?;
     let mut builder = tar::Builder::new(BufWriter::new(file));
