@@ -140,19 +140,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
         return Err(invalid(dir, "not a folder"));
     }
     let manifest_path = dir.join("journey.toml");
-    let manifest_text = read_regular(&manifest_path)
-        .and_then(|bytes| {
-            String::from_utf8(bytes)
-                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
-        })
-        .map_err(|e| invalid(&manifest_path, format!("cannot read: {e}")))?;
-    let manifest: JourneyManifest = toml::from_str(&manifest_text).map_err(|e| {
-        invalid(
-            &manifest_path,
-            crate::layout::toml_error(&manifest_text, &e),
-        )
-    })?;
-    check_manifest(&manifest_path, &manifest)?;
+    let (manifest_text, manifest) = read_manifest(&manifest_path)?;
 
     let wheel_path = dir.join("wheel.csv");
     let wheel_bytes =
@@ -165,95 +153,14 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
         .filter(|p| p.is_file())
         .collect();
     let frames_dir = dir.join("frames");
-    let frames_csv = dir.join("frames.csv");
     let mut key = Hasher::new();
     key.update(Sha256::of_bytes(manifest_text.as_bytes()).as_bytes());
     key.update(Sha256::of_bytes(&wheel_bytes).as_bytes());
 
     let mut start_notes = Vec::new();
-    let (source, frames_pts_s, video_start_unix_s, start_rule, start_uncertainty_s) = match (
-        &videos[..],
-        frames_dir.is_dir(),
-    ) {
-        ([video], false) => {
-            let info = video::read_video_path(video).map_err(|source| JourneyError::Video {
-                path: video.clone(),
-                source,
-            })?;
-            if info.frames_pts_s.is_empty() {
-                return Err(invalid(video, "the video track has no frames"));
-            }
-            let (sha, _) = Sha256::of_reader(open_regular(video)?)?;
-            key.update(sha.as_bytes());
-            let (start, rule, uncertainty) = match (
-                manifest.start_unix_s,
-                info.creation_time_unix_s,
-                manifest.creation_time_marks,
-            ) {
-                (Some(start), _, _) => (start, "start_unix_s".to_string(), 0.0),
-                (None, Some(created), marks) => {
-                    let marks = marks.unwrap_or_else(|| {
-                            start_notes.push(
-                                "journey.toml does not say whether creation_time marks the start or the end of the recording: start assumed"
-                                    .to_string(),
-                            );
-                            CreationTimeMarks::Start
-                        });
-                    // creation_time has whole seconds: the true moment lies up to a second
-                    // after it.
-                    match marks {
-                        CreationTimeMarks::Start => {
-                            (created as f64, "creation-time-is-start".to_string(), 1.0)
-                        }
-                        CreationTimeMarks::End => (
-                            created as f64 - info.duration_s,
-                            "creation-time-is-end".to_string(),
-                            1.0,
-                        ),
-                    }
-                }
-                (None, None, _) => {
-                    return Err(invalid(
-                        video,
-                        "the video has no creation_time and journey.toml has no start_unix_s: the video's start on the phone clock is unknown",
-                    ));
-                }
-            };
-            let pts = info.frames_pts_s.clone();
-            (
-                FrameSource::Video {
-                    path: video.clone(),
-                    info: Box::new(info),
-                },
-                pts,
-                start,
-                rule,
-                uncertainty,
-            )
-        }
-        ([], true) => {
-            let start = manifest.start_unix_s.ok_or_else(|| {
-                invalid(
-                    &manifest_path,
-                    "start_unix_s is required when the journey has frames/ instead of a video",
-                )
-            })?;
-            let csv_bytes = read_regular(&frames_csv)
-                .map_err(|e| invalid(&frames_csv, format!("cannot read: {e}")))?;
-            let pts = parse_frames_csv(&frames_csv, &csv_bytes)?;
-            key.update(Sha256::of_bytes(&csv_bytes).as_bytes());
-            for (_, path) in frame_files(&frames_dir, pts.len())? {
-                let (sha, _) = Sha256::of_reader(open_regular(&path)?)?;
-                key.update(sha.as_bytes());
-            }
-            (
-                FrameSource::Folder { csv: frames_csv },
-                pts,
-                start,
-                "start_unix_s".to_string(),
-                0.0,
-            )
-        }
+    let started = match (&videos[..], frames_dir.is_dir()) {
+        ([video], false) => video_source(video, &manifest, &mut key, &mut start_notes)?,
+        ([], true) => folder_source(dir, &manifest_path, &manifest, &mut key)?,
         ([], false) => {
             return Err(invalid(
                 dir,
@@ -267,13 +174,157 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
             ));
         }
     };
+    let sync = sync_events(&manifest_path, &manifest, &started.frames_pts_s)?;
 
+    Ok(JourneyFolder {
+        dir: dir.to_path_buf(),
+        manifest,
+        manifest_path,
+        wheel_path,
+        wheel,
+        source: started.source,
+        frames_pts_s: started.frames_pts_s,
+        video_start_unix_s: started.start_unix_s,
+        start_rule: started.start_rule,
+        start_uncertainty_s: started.start_uncertainty_s,
+        start_notes,
+        sync,
+        content_key: key.finish().0,
+    })
+}
+
+/// Reads, parses and checks `journey.toml`; returns its text (for the content key) and its
+/// contents.
+fn read_manifest(manifest_path: &Path) -> Result<(String, JourneyManifest), JourneyError> {
+    let manifest_text = read_regular(manifest_path)
+        .and_then(|bytes| {
+            String::from_utf8(bytes)
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+        })
+        .map_err(|e| invalid(manifest_path, format!("cannot read: {e}")))?;
+    let manifest: JourneyManifest = toml::from_str(&manifest_text)
+        .map_err(|e| invalid(manifest_path, crate::layout::toml_error(&manifest_text, &e)))?;
+    check_manifest(manifest_path, &manifest)?;
+    Ok((manifest_text, manifest))
+}
+
+/// A journey's frames and the moment its first frame was taken on the phone clock.
+struct StartedSource {
+    source: FrameSource,
+    frames_pts_s: Vec<f64>,
+    start_unix_s: f64,
+    start_rule: String,
+    start_uncertainty_s: f64,
+}
+
+/// The frames of a journey recorded as one video file, with its start taken from journey.toml
+/// or the container's creation time. Adds the video's digest to `key`.
+fn video_source(
+    video: &Path,
+    manifest: &JourneyManifest,
+    key: &mut Hasher,
+    start_notes: &mut Vec<String>,
+) -> Result<StartedSource, JourneyError> {
+    let info = video::read_video_path(video).map_err(|source| JourneyError::Video {
+        path: video.to_path_buf(),
+        source,
+    })?;
+    if info.frames_pts_s.is_empty() {
+        return Err(invalid(video, "the video track has no frames"));
+    }
+    let (sha, _) = Sha256::of_reader(open_regular(video)?)?;
+    key.update(sha.as_bytes());
+    let (start, rule, uncertainty) = match (
+        manifest.start_unix_s,
+        info.creation_time_unix_s,
+        manifest.creation_time_marks,
+    ) {
+        (Some(start), _, _) => (start, "start_unix_s".to_string(), 0.0),
+        (None, Some(created), marks) => {
+            let marks = marks.unwrap_or_else(|| {
+                start_notes.push(
+                    "journey.toml does not say whether creation_time marks the start or the end of the recording: start assumed"
+                        .to_string(),
+                );
+                CreationTimeMarks::Start
+            });
+            // creation_time has whole seconds: the true moment lies up to a second after it.
+            match marks {
+                CreationTimeMarks::Start => {
+                    (created as f64, "creation-time-is-start".to_string(), 1.0)
+                }
+                CreationTimeMarks::End => (
+                    created as f64 - info.duration_s,
+                    "creation-time-is-end".to_string(),
+                    1.0,
+                ),
+            }
+        }
+        (None, None, _) => {
+            return Err(invalid(
+                video,
+                "the video has no creation_time and journey.toml has no start_unix_s: the video's start on the phone clock is unknown",
+            ));
+        }
+    };
+    let pts = info.frames_pts_s.clone();
+    Ok(StartedSource {
+        source: FrameSource::Video {
+            path: video.to_path_buf(),
+            info: Box::new(info),
+        },
+        frames_pts_s: pts,
+        start_unix_s: start,
+        start_rule: rule,
+        start_uncertainty_s: uncertainty,
+    })
+}
+
+/// The frames of a journey given as `frames/` with `frames.csv`, which needs `start_unix_s`
+/// in journey.toml. Adds the digests of frames.csv and every frame file to `key`.
+fn folder_source(
+    dir: &Path,
+    manifest_path: &Path,
+    manifest: &JourneyManifest,
+    key: &mut Hasher,
+) -> Result<StartedSource, JourneyError> {
+    let frames_dir = dir.join("frames");
+    let frames_csv = dir.join("frames.csv");
+    let start = manifest.start_unix_s.ok_or_else(|| {
+        invalid(
+            manifest_path,
+            "start_unix_s is required when the journey has frames/ instead of a video",
+        )
+    })?;
+    let csv_bytes =
+        read_regular(&frames_csv).map_err(|e| invalid(&frames_csv, format!("cannot read: {e}")))?;
+    let pts = parse_frames_csv(&frames_csv, &csv_bytes)?;
+    key.update(Sha256::of_bytes(&csv_bytes).as_bytes());
+    for (_, path) in frame_files(&frames_dir, pts.len())? {
+        let (sha, _) = Sha256::of_reader(open_regular(&path)?)?;
+        key.update(sha.as_bytes());
+    }
+    Ok(StartedSource {
+        source: FrameSource::Folder { csv: frames_csv },
+        frames_pts_s: pts,
+        start_unix_s: start,
+        start_rule: "start_unix_s".to_string(),
+        start_uncertainty_s: 0.0,
+    })
+}
+
+/// The manifest's sync events, each with its frame resolved to a presentation time.
+fn sync_events(
+    manifest_path: &Path,
+    manifest: &JourneyManifest,
+    frames_pts_s: &[f64],
+) -> Result<Vec<SyncEvent>, JourneyError> {
     let mut sync = Vec::with_capacity(manifest.sync.len());
     for (i, entry) in manifest.sync.iter().enumerate() {
         let pts_s = match (entry.frame, entry.pts_s) {
             (Some(frame), None) => *frames_pts_s.get(frame).ok_or_else(|| {
                 invalid(
-                    &manifest_path,
+                    manifest_path,
                     format!(
                         "sync event {}: frame {frame} does not exist (the journey has {} frames)",
                         i + 1,
@@ -284,7 +335,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
             (None, Some(pts)) => pts,
             _ => {
                 return Err(invalid(
-                    &manifest_path,
+                    manifest_path,
                     format!(
                         "sync event {}: give exactly one of frame and pts_s, with wheel_unix_s",
                         i + 1
@@ -297,22 +348,7 @@ pub fn read_journey_folder(dir: &Path) -> Result<JourneyFolder, JourneyError> {
             wheel_unix_s: entry.wheel_unix_s,
         });
     }
-
-    Ok(JourneyFolder {
-        dir: dir.to_path_buf(),
-        manifest,
-        manifest_path,
-        wheel_path,
-        wheel,
-        source,
-        frames_pts_s,
-        video_start_unix_s,
-        start_rule,
-        start_uncertainty_s,
-        start_notes,
-        sync,
-        content_key: key.finish().0,
-    })
+    Ok(sync)
 }
 
 fn check_manifest(path: &Path, manifest: &JourneyManifest) -> Result<(), JourneyError> {

@@ -129,33 +129,19 @@ const MAX_DISTANCE_M: f64 = 1e6;
 
 /// Parses the bytes of `wheel.csv`; `path` is only used in error messages.
 pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogError> {
-    let fail = |line: u64, message: String| WheelLogError {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
+    let mut parser = WheelParser::new(path);
     if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
-        return Err(fail(
+        return Err(parser.fail(
             1,
             "the file starts with a UTF-8 byte-order mark; save it as UTF-8 without one".into(),
         ));
     }
 
-    let mut metadata: Vec<(String, String)> = Vec::new();
-    let mut metadata_lines: Vec<u64> = Vec::new();
-    let mut header: Option<Header> = None;
-    let mut samples: Vec<WheelSample> = Vec::new();
-    // The previous row's time, as written and as nanoseconds, for the order check.
-    let mut previous: Option<(u64, String, i64)> = None;
-    let mut first_blank: Option<u64> = None;
-    let mut metres_per_tick: Option<f64> = None;
-    let mut mode: Option<WheelMode> = None;
-
     if let Some(at) = bytes.iter().position(|&byte| byte == b'\r')
         && bytes.get(at + 1) != Some(&b'\n')
     {
         let line = 1 + bytes[..at].iter().filter(|&&byte| byte == b'\n').count() as u64;
-        return Err(fail(
+        return Err(parser.fail(
             line,
             "a line ends in a carriage return alone (old Mac line ends); save the log with \
              \\n or \\r\\n line ends"
@@ -163,6 +149,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
         ));
     }
 
+    let mut first_blank: Option<u64> = None;
     let mut raw_lines = bytes.split(|&byte| byte == b'\n').peekable();
     let mut number = 0u64;
     while let Some(raw) = raw_lines.next() {
@@ -173,7 +160,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
         }
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
         let line = std::str::from_utf8(raw).map_err(|error| {
-            fail(
+            parser.fail(
                 number,
                 format!(
                     "invalid UTF-8 at byte {} of the line",
@@ -183,7 +170,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
         })?;
 
         if let Some(at) = line.find('\0') {
-            return Err(fail(
+            return Err(parser.fail(
                 number,
                 format!(
                     "a NUL byte at byte {} of the line: the file is binary or damaged",
@@ -196,88 +183,139 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
             continue;
         }
         if let Some(blank) = first_blank {
-            return Err(fail(
+            return Err(parser.fail(
                 blank,
                 "blank line inside the log; blank lines are allowed only at the end".into(),
             ));
         }
 
         if let Some(rest) = line.strip_prefix('#') {
-            if header.is_some() {
-                return Err(fail(
-                    number,
-                    "`#` line after the header; metadata lines must all come before it".into(),
-                ));
-            }
-            let (key, value) = parse_metadata(rest).map_err(|message| fail(number, message))?;
-            if let Some(at) = metadata.iter().position(|(found, _)| *found == key) {
-                return Err(fail(
-                    number,
-                    format!(
-                        "metadata key `{key}` repeated (first on line {})",
-                        metadata_lines[at]
-                    ),
-                ));
-            }
-            match key.as_str() {
-                "metres_per_tick" => {
-                    let parsed = parse_decimal(&value)
-                        .filter(|scale| *scale > 0.0)
-                        .ok_or_else(|| {
-                            fail(
-                                number,
-                                format!(
-                                    "metres_per_tick `{value}` is not a positive decimal number"
-                                ),
-                            )
-                        })?;
-                    if parsed > MAX_METRES_PER_TICK {
-                        return Err(fail(
+            parser.metadata_line(number, rest)?;
+        } else if let Some(columns) = parser.header {
+            parser.row(number, line, columns)?;
+        } else {
+            parser.header_line(number, line)?;
+        }
+    }
+    parser.finish()
+}
+
+/// What [`parse_wheel_log`] has read so far, one line at a time.
+struct WheelParser<'a> {
+    /// The log's path, for error messages only.
+    path: &'a Path,
+    metadata: Vec<(String, String)>,
+    /// The line of each entry of `metadata`, to name the first of a repeated key.
+    metadata_lines: Vec<u64>,
+    header: Option<Header>,
+    samples: Vec<WheelSample>,
+    /// The previous row's time, as written and as nanoseconds, for the order check.
+    previous: Option<(u64, String, i64)>,
+    metres_per_tick: Option<f64>,
+    mode: Option<WheelMode>,
+}
+
+impl<'a> WheelParser<'a> {
+    fn new(path: &'a Path) -> Self {
+        WheelParser {
+            path,
+            metadata: Vec::new(),
+            metadata_lines: Vec::new(),
+            header: None,
+            samples: Vec::new(),
+            previous: None,
+            metres_per_tick: None,
+            mode: None,
+        }
+    }
+
+    /// The error for `line` of this log.
+    fn fail(&self, line: u64, message: String) -> WheelLogError {
+        WheelLogError {
+            path: self.path.to_path_buf(),
+            line,
+            message,
+        }
+    }
+
+    /// Reads a `#` line; `rest` is the text after the `#`.
+    fn metadata_line(&mut self, number: u64, rest: &str) -> Result<(), WheelLogError> {
+        if self.header.is_some() {
+            return Err(self.fail(
+                number,
+                "`#` line after the header; metadata lines must all come before it".into(),
+            ));
+        }
+        let (key, value) = parse_metadata(rest).map_err(|message| self.fail(number, message))?;
+        if let Some(at) = self.metadata.iter().position(|(found, _)| *found == key) {
+            return Err(self.fail(
+                number,
+                format!(
+                    "metadata key `{key}` repeated (first on line {})",
+                    self.metadata_lines[at]
+                ),
+            ));
+        }
+        match key.as_str() {
+            "metres_per_tick" => {
+                let parsed = parse_decimal(&value)
+                    .filter(|scale| *scale > 0.0)
+                    .ok_or_else(|| {
+                        self.fail(
                             number,
-                            format!(
-                                "metres_per_tick `{value}` is more than {MAX_METRES_PER_TICK} m: \
-                                 no surveyor wheel moves that far in one tick"
-                            ),
+                            format!("metres_per_tick `{value}` is not a positive decimal number"),
+                        )
+                    })?;
+                if parsed > MAX_METRES_PER_TICK {
+                    return Err(self.fail(
+                        number,
+                        format!(
+                            "metres_per_tick `{value}` is more than {MAX_METRES_PER_TICK} m: \
+                             no surveyor wheel moves that far in one tick"
+                        ),
+                    ));
+                }
+                self.metres_per_tick = Some(parsed);
+            }
+            "mode" => {
+                self.mode = Some(match value.as_str() {
+                    "per-sample" => WheelMode::PerSample,
+                    "per-tick" => WheelMode::PerTick,
+                    other => {
+                        return Err(self.fail(
+                            number,
+                            format!("mode `{other}` is not `per-sample` or `per-tick`"),
                         ));
                     }
-                    metres_per_tick = Some(parsed);
-                }
-                "mode" => {
-                    mode = Some(match value.as_str() {
-                        "per-sample" => WheelMode::PerSample,
-                        "per-tick" => WheelMode::PerTick,
-                        other => {
-                            return Err(fail(
-                                number,
-                                format!("mode `{other}` is not `per-sample` or `per-tick`"),
-                            ));
-                        }
-                    })
-                }
-                _ => {}
+                })
             }
-            metadata.push((key, value));
-            metadata_lines.push(number);
-            continue;
+            _ => {}
         }
+        self.metadata.push((key, value));
+        self.metadata_lines.push(number);
+        Ok(())
+    }
 
-        let Some(columns) = header else {
-            let parsed = parse_header(line).map_err(|message| fail(number, message))?;
-            if parsed.data == DataColumn::Ticks && metres_per_tick.is_none() {
-                return Err(fail(
-                    number,
-                    "the data column is `ticks` but no `# metres_per_tick: <metres>` line \
-                     before the header gives the scale"
-                        .into(),
-                ));
-            }
-            header = Some(parsed);
-            continue;
-        };
+    /// Reads the header, the first line that is not a `#` line.
+    fn header_line(&mut self, number: u64, line: &str) -> Result<(), WheelLogError> {
+        let parsed = parse_header(line).map_err(|message| self.fail(number, message))?;
+        if parsed.data == DataColumn::Ticks && self.metres_per_tick.is_none() {
+            return Err(self.fail(
+                number,
+                "the data column is `ticks` but no `# metres_per_tick: <metres>` line \
+                 before the header gives the scale"
+                    .into(),
+            ));
+        }
+        self.header = Some(parsed);
+        Ok(())
+    }
 
+    /// Reads one row after the header.
+    fn row(&mut self, number: u64, line: &str, columns: Header) -> Result<(), WheelLogError> {
         let fields: Vec<&str> = line.split(',').collect();
         if fields.len() != 2 {
-            return Err(fail(
+            return Err(self.fail(
                 number,
                 format!(
                     "expected 2 fields ({}), found {}",
@@ -300,7 +338,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                 TimeColumn::TUnixNs => "an integer number of nanoseconds",
                 TimeColumn::TUnixS => "a decimal number of seconds with at most 9 decimals",
             };
-            fail(
+            self.fail(
                 number,
                 format!("{} `{time_text}` is not {expected}", columns.time_name()),
             )
@@ -308,15 +346,15 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
         let (ticks, distance_m) = match columns.data {
             DataColumn::Ticks => {
                 let ticks = parse_integer(data_text).ok_or_else(|| {
-                    fail(number, format!("ticks `{data_text}` is not an integer"))
+                    self.fail(number, format!("ticks `{data_text}` is not an integer"))
                 })?;
                 // The header check guarantees the scale is known here.
-                let scale = metres_per_tick.unwrap_or(1.0);
+                let scale = self.metres_per_tick.unwrap_or(1.0);
                 (Some(ticks), ticks as f64 * scale)
             }
             DataColumn::DistanceM => {
                 let distance = parse_decimal(data_text).ok_or_else(|| {
-                    fail(
+                    self.fail(
                         number,
                         format!("distance_m `{data_text}` is not a decimal number"),
                     )
@@ -325,7 +363,7 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
             }
         };
         if distance_m.is_nan() || distance_m.abs() > MAX_DISTANCE_M {
-            return Err(fail(
+            return Err(self.fail(
                 number,
                 format!(
                     "{} `{data_text}` is a distance of more than {MAX_DISTANCE_M} m; a journey \
@@ -334,42 +372,46 @@ pub fn parse_wheel_log(path: &Path, bytes: &[u8]) -> Result<WheelLog, WheelLogEr
                 ),
             ));
         }
-        if let Some((previous_line, previous_text, previous_ns)) = &previous
+        if let Some((previous_line, previous_text, previous_ns)) = &self.previous
             && t_unix_ns < *previous_ns
         {
-            return Err(fail(
+            return Err(self.fail(
                 number,
                 format!(
                     "time goes back from {previous_text} (line {previous_line}) to {time_text}"
                 ),
             ));
         }
-        previous = Some((number, time_text.to_owned(), t_unix_ns));
-        samples.push(WheelSample {
+        self.previous = Some((number, time_text.to_owned(), t_unix_ns));
+        self.samples.push(WheelSample {
             line: number,
             t_unix_ns,
             ticks,
             distance_m,
         });
+        Ok(())
     }
 
-    let Some(columns) = header else {
-        return Err(fail(0, "empty log: no header line".into()));
-    };
-    if samples.is_empty() {
-        return Err(fail(0, "empty log: a header but no rows".into()));
+    /// The checks on the log as a whole, once every line is read.
+    fn finish(self) -> Result<WheelLog, WheelLogError> {
+        let Some(columns) = self.header else {
+            return Err(self.fail(0, "empty log: no header line".into()));
+        };
+        if self.samples.is_empty() {
+            return Err(self.fail(0, "empty log: a header but no rows".into()));
+        }
+        let mode_inferred = self.mode.is_none();
+        let mode = self.mode.unwrap_or_else(|| infer_mode(&self.samples));
+        Ok(WheelLog {
+            metadata: self.metadata,
+            metres_per_tick: self.metres_per_tick,
+            samples: self.samples,
+            time_column: columns.time,
+            data_column: columns.data,
+            mode,
+            mode_inferred,
+        })
     }
-    let mode_inferred = mode.is_none();
-    let mode = mode.unwrap_or_else(|| infer_mode(&samples));
-    Ok(WheelLog {
-        metadata,
-        metres_per_tick,
-        samples,
-        time_column: columns.time,
-        data_column: columns.data,
-        mode,
-        mode_inferred,
-    })
 }
 
 /// Rows needed before a log without `# mode:` can be taken for a per-tick log.

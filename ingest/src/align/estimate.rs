@@ -152,7 +152,53 @@ pub(crate) fn estimate_offset(
     start_unix_s: f64,
     window_s: f64,
 ) -> Result<Estimate, AlignError> {
-    // Energy rate at the middle of each frame interval.
+    let (mid_s, smoothed) = energy_rate(pts_s, energy)?;
+
+    // Frame time on the log for offset τ: (start − origin + mid − τ) − first, so the frames can
+    // fall anywhere in [base + first mid − window, base + last mid + window].
+    let origin_s = track.origin_ns as f64 * 1e-9;
+    let base_s = (start_unix_s - origin_s) - track.first_s();
+    let reach_s = window_s + SMOOTH_HALF_S + 1.0 / GRID_HZ;
+    let grid = SpeedGrid::new(
+        track,
+        base_s + mid_s[0] - reach_s,
+        base_s + mid_s[mid_s.len() - 1] + reach_s,
+    )?;
+    if grid.valid.is_empty() {
+        return Err(no_overlap(window_s));
+    }
+    let speed_std = grid.std();
+    if speed_std < MIN_SPEED_STD {
+        return Err(AlignError::Estimation(format!(
+            "the wheel's speed barely changes (standard deviation {speed_std:.3} m/s): a journey \
+             at constant speed has no signature to match the video's motion against; give \
+             clock_offset_s or sync events"
+        )));
+    }
+
+    let matcher = Matcher {
+        min_valid: (smoothed.len() / 2).max(50),
+        mid_s,
+        smoothed,
+        grid,
+        base_s,
+    };
+    let peak = coarse_search(&matcher, window_s)?;
+    let (offset_s, peak_r) = fine_peak(&matcher, peak.coarse[peak.best].0, peak.best_r);
+
+    let sigma_s = lobe_half_width(&peak.coarse, peak.best, peak_r - LOBE_DROP).max(MIN_SIGMA_S);
+    let confidence = ((peak_r - peak.second_r) / (1.0 - peak.second_r)).clamp(0.0, 1.0);
+    Ok(Estimate {
+        offset_s,
+        confidence,
+        sigma_s,
+        best_r: peak_r,
+    })
+}
+
+/// Step 1 and the energy half of step 2: the smoothed energy rate at the middle of each frame
+/// interval, with those middles; refused when too few intervals have energy or it never changes.
+fn energy_rate(pts_s: &[f64], energy: &[f64]) -> Result<(Vec<f64>, Vec<f64>), AlignError> {
     let mut mid_s = Vec::with_capacity(pts_s.len());
     let mut rate = Vec::with_capacity(pts_s.len());
     for i in 1..pts_s.len() {
@@ -183,34 +229,30 @@ pub(crate) fn estimate_offset(
                 .into(),
         ));
     }
+    Ok((mid_s, smoothed))
+}
 
-    // Frame time on the log for offset τ: (start − origin + mid − τ) − first, so the frames can
-    // fall anywhere in [base + first mid − window, base + last mid + window].
-    let origin_s = track.origin_ns as f64 * 1e-9;
-    let base_s = (start_unix_s - origin_s) - track.first_s();
-    let reach_s = window_s + SMOOTH_HALF_S + 1.0 / GRID_HZ;
-    let grid = SpeedGrid::new(
-        track,
-        base_s + mid_s[0] - reach_s,
-        base_s + mid_s[mid_s.len() - 1] + reach_s,
-    )?;
-    if grid.valid.is_empty() {
-        return Err(no_overlap(window_s));
-    }
-    let speed_std = grid.std();
-    if speed_std < MIN_SPEED_STD {
-        return Err(AlignError::Estimation(format!(
-            "the wheel's speed barely changes (standard deviation {speed_std:.3} m/s): a journey \
-             at constant speed has no signature to match the video's motion against; give \
-             clock_offset_s or sync events"
-        )));
-    }
+/// The two smoothed signals, ready to be correlated at any candidate offset.
+struct Matcher {
+    /// Middle of each frame interval, seconds on the video's clock.
+    mid_s: Vec<f64>,
+    /// The smoothed energy rate at each of `mid_s`.
+    smoothed: Vec<f64>,
+    grid: SpeedGrid,
+    /// Log time of video time 0 at offset 0, seconds after the log's first sample.
+    base_s: f64,
+    /// Frames that must fall inside the log for a correlation to count.
+    min_valid: usize,
+}
 
-    let min_valid = (smoothed.len() / 2).max(50);
-    let correlation = |offset_s: f64| -> Option<f64> {
+impl Matcher {
+    /// Pearson's r of energy and speed at `offset_s`, or `None` when too few frames overlap the
+    /// log or either signal is flat over the overlap.
+    fn correlation(&self, offset_s: f64) -> Option<f64> {
+        let grid = &self.grid;
         let (mut n, mut se, mut ss, mut see, mut sss, mut ses) = (0usize, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for (mid, e) in mid_s.iter().zip(&smoothed) {
-            let Some(s) = grid.at((base_s + mid - offset_s - grid.start_s) * GRID_HZ) else {
+        for (mid, e) in self.mid_s.iter().zip(&self.smoothed) {
+            let Some(s) = grid.at((self.base_s + mid - offset_s - grid.start_s) * GRID_HZ) else {
                 continue;
             };
             n += 1;
@@ -220,7 +262,7 @@ pub(crate) fn estimate_offset(
             sss += s * s;
             ses += e * s;
         }
-        if n < min_valid {
+        if n < self.min_valid {
             return None;
         }
         let n = n as f64;
@@ -231,13 +273,28 @@ pub(crate) fn estimate_offset(
             return None;
         }
         Some(cov / (var_e * var_s).sqrt())
-    };
+    }
+}
 
+/// The coarse curve's peak and its strongest rival.
+struct CoarsePeak {
+    /// Each coarse offset with its correlation, if any.
+    coarse: Vec<(f64, Option<f64>)>,
+    /// Index of the peak in `coarse`.
+    best: usize,
+    best_r: f64,
+    /// The highest correlation outside the main lobe.
+    second_r: f64,
+}
+
+/// Step 3's coarse grid and step 4's rival: the best coarse offset, refused when its match is
+/// weak or a rival outside its lobe matches nearly as well.
+fn coarse_search(matcher: &Matcher, window_s: f64) -> Result<CoarsePeak, AlignError> {
     let steps = (window_s / COARSE_STEP_S).ceil() as i64;
     let coarse: Vec<(f64, Option<f64>)> = (-steps..=steps)
         .map(|k| {
             let offset_s = k as f64 * COARSE_STEP_S;
-            (offset_s, correlation(offset_s))
+            (offset_s, matcher.correlation(offset_s))
         })
         .collect();
     let Some(best) = (0..coarse.len())
@@ -288,14 +345,22 @@ pub(crate) fn estimate_offset(
             coarse[best].0
         )));
     }
+    Ok(CoarsePeak {
+        coarse,
+        best,
+        best_r,
+        second_r,
+    })
+}
 
-    // Fine grid around the coarse peak, then a parabola through the best three points.
-    let centre = coarse[best].0;
+/// The rest of step 3: a fine grid around the coarse peak at `centre`, then a parabola through
+/// the best three points. Returns the offset and the correlation at it.
+fn fine_peak(matcher: &Matcher, centre: f64, best_r: f64) -> (f64, f64) {
     let fine_steps = (COARSE_STEP_S / FINE_STEP_S).ceil() as i64;
     let fine: Vec<(f64, f64)> = (-fine_steps..=fine_steps)
         .filter_map(|k| {
             let offset_s = centre + k as f64 * FINE_STEP_S;
-            correlation(offset_s).map(|r| (offset_s, r))
+            matcher.correlation(offset_s).map(|r| (offset_s, r))
         })
         .collect();
     let fine_best = (0..fine.len())
@@ -321,15 +386,7 @@ pub(crate) fn estimate_offset(
             }
         }
     }
-
-    let sigma_s = lobe_half_width(&coarse, best, peak_r - LOBE_DROP).max(MIN_SIGMA_S);
-    let confidence = ((peak_r - second_r) / (1.0 - second_r)).clamp(0.0, 1.0);
-    Ok(Estimate {
-        offset_s,
-        confidence,
-        sigma_s,
-        best_r: peak_r,
-    })
+    (offset_s, peak_r)
 }
 
 fn no_overlap(window_s: f64) -> AlignError {
