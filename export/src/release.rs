@@ -153,8 +153,56 @@ pub async fn create_release(
         .max_by_key(|(v, _)| *v)
         .map(|(_, r)| r.clone());
 
-    let kinds = kinds_of(dataset);
     let all = store.contributions(None).await?;
+    let (included, left_out) = select_contributions(&all, dataset)?;
+    let ids: HashSet<i64> = included.iter().map(|c| c.contribution_id).collect();
+
+    let mut findings = Vec::new();
+    let mut manifest = new_manifest(request, &name, parent.as_ref(), &included, left_out);
+    match dataset {
+        Dataset::Rsm => {
+            manifest.rsm = Some(gather_rsm(store, &ids, &mut findings).await?);
+            manifest.validation.settings = serde_json::json!({ "checks": "journey alignment" });
+        }
+        Dataset::Short => {
+            let (release, privacy) = gather_short(
+                store,
+                &ids,
+                &request.short_config,
+                request.jobs,
+                &mut findings,
+            )
+            .await?;
+            manifest.short = Some(release);
+            manifest.privacy = privacy;
+            manifest.validation.settings =
+                serde_json::to_value(&request.short_config).unwrap_or(serde_json::Value::Null);
+        }
+    }
+    let unused_allowances = judge_findings(&mut manifest, findings, &name)?;
+    let row = store_release(
+        store,
+        &mut manifest,
+        request,
+        semver,
+        parent.as_ref(),
+        &name,
+    )
+    .await?;
+    Ok(CreatedRelease {
+        row,
+        manifest,
+        unused_allowances,
+    })
+}
+
+/// The dataset's accepted contributions with consent, and the accepted ones left out for want
+/// of it; refused when there is nothing to release.
+fn select_contributions(
+    all: &[Contribution],
+    dataset: Dataset,
+) -> Result<(Vec<&Contribution>, Vec<LeftOut>), ReleaseError> {
+    let kinds = kinds_of(dataset);
     let mine: Vec<&Contribution> = all.iter().filter(|c| kinds.contains(&c.kind)).collect();
     let included: Vec<&Contribution> = mine
         .iter()
@@ -181,15 +229,24 @@ pub async fn create_release(
             unconsented: left_out.len(),
         });
     }
-    let ids: HashSet<i64> = included.iter().map(|c| c.contribution_id).collect();
+    Ok((included, left_out))
+}
 
-    let mut findings = Vec::new();
-    let mut manifest = Manifest {
+/// The manifest before the records are gathered and validated: no records, no findings, and
+/// no creation time yet.
+fn new_manifest(
+    request: &ReleaseRequest,
+    name: &str,
+    parent: Option<&ReleaseRow>,
+    included: &[&Contribution],
+    left_out: Vec<LeftOut>,
+) -> Manifest {
+    Manifest {
         format: MANIFEST_FORMAT.into(),
-        dataset,
+        dataset: request.dataset,
         version: request.version.clone(),
-        name: name.clone(),
-        parent: parent.as_ref().map(|p| ParentRef {
+        name: name.to_string(),
+        parent: parent.map(|p| ParentRef {
             name: p.name.clone(),
             manifest_sha256: p.manifest_sha256,
         }),
@@ -226,29 +283,16 @@ pub async fn create_release(
         rsm: None,
         short: None,
         privacy: Vec::new(),
-    };
-    match dataset {
-        Dataset::Rsm => {
-            manifest.rsm = Some(gather_rsm(store, &ids, &mut findings).await?);
-            manifest.validation.settings = serde_json::json!({ "checks": "journey alignment" });
-        }
-        Dataset::Short => {
-            let (release, privacy) = gather_short(
-                store,
-                &ids,
-                &request.short_config,
-                request.jobs,
-                &mut findings,
-            )
-            .await?;
-            manifest.short = Some(release);
-            manifest.privacy = privacy;
-            manifest.validation.settings =
-                serde_json::to_value(&request.short_config).unwrap_or(serde_json::Value::Null);
-        }
     }
+}
 
-    // Findings, counted; the blocking ones refuse the release unless allowed.
+/// Findings, counted into the manifest; the blocking ones refuse the release unless allowed.
+/// Returns the allowed codes that matched no finding.
+fn judge_findings(
+    manifest: &mut Manifest,
+    mut findings: Vec<ReleasedFinding>,
+    name: &str,
+) -> Result<Vec<String>, ReleaseError> {
     findings.sort_by(|a: &ReleasedFinding, b| {
         (&a.code, &a.subject, &a.message).cmp(&(&b.code, &b.subject, &b.message))
     });
@@ -288,7 +332,7 @@ pub async fn create_release(
             .collect::<Vec<_>>()
             .join(", ");
         return Err(ReleaseError::Blocked {
-            name,
+            name: name.to_string(),
             total: blocking.len(),
             summary,
             findings: blocking,
@@ -301,7 +345,19 @@ pub async fn create_release(
         .map(|code| (*code).to_string())
         .collect();
     manifest.validation.findings = findings;
+    Ok(unused_allowances)
+}
 
+/// Stamps the manifest with its creation time, stores it as a blob and records the release;
+/// returns the release's row as read back.
+async fn store_release(
+    store: &Store,
+    manifest: &mut Manifest,
+    request: &ReleaseRequest,
+    semver: (u64, u64, u64),
+    parent: Option<&ReleaseRow>,
+    name: &str,
+) -> Result<ReleaseRow, ReleaseError> {
     let created_unix_ns = now_unix_ns();
     manifest.created = unix_ns_to_rfc3339(created_unix_ns);
     let bytes = manifest.to_bytes();
@@ -326,10 +382,10 @@ pub async fn create_release(
     let records = manifest.record_count();
     store
         .insert_release(&NewRelease {
-            dataset: dataset.as_str(),
+            dataset: request.dataset.as_str(),
             version: &request.version,
             semver,
-            parent_release_id: parent.as_ref().map(|p| p.release_id),
+            parent_release_id: parent.map(|p| p.release_id),
             manifest_sha256,
             manifest_bytes: bytes.len() as u64,
             records,
@@ -347,11 +403,7 @@ pub async fn create_release(
         .ok_or_else(|| {
             ReleaseError::Conflict(format!("{name} was written but cannot be read back"))
         })?;
-    Ok(CreatedRelease {
-        row,
-        manifest,
-        unused_allowances,
-    })
+    Ok(row)
 }
 
 async fn gather_rsm(
