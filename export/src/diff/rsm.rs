@@ -227,59 +227,11 @@ pub(super) fn diff_rsm(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
                 }
             }
             (Some(ja), Some(jb)) => {
-                let fields = journey_fields(ja, jb);
-                journeys.compared(&fields, || id.to_owned());
-                // A journey that changed corridor counts against both.
-                let mut touched: Vec<&str> = vec![&ja.corridor, &jb.corridor];
-                touched.dedup();
-                let mut change = CorridorChange::default();
-                if fields.contains(&"device") {
-                    change.devices_changed += 1;
-                }
-                let mut tally = MoveTally::default();
-                let frames_a = frames_by_index(ja, &a.name, notes);
-                let frames_b = frames_by_index(jb, &b.name, notes);
-                for (_, fa, fb) in pair_up(&frames_a, &frames_b) {
-                    match (fa, fb) {
-                        (None, Some(fb)) => {
-                            frames.added(|| jb.frame_record_id(fb));
-                            change.frames_added += 1;
-                        }
-                        (Some(fa), None) => {
-                            frames.removed(|| ja.frame_record_id(fa));
-                            change.frames_removed += 1;
-                        }
-                        (Some(fa), Some(fb)) => {
-                            let fields = frame_fields(fa, fb);
-                            if !fields.is_empty() {
-                                change.frames_changed += 1;
-                            }
-                            frames.compared(&fields, || jb.frame_record_id(fb));
-                            match (fa.position_m, fb.position_m) {
-                                (Some(pa), Some(pb)) => {
-                                    let moved = (pb - pa).abs();
-                                    if moved > POSITION_TOLERANCE_M {
-                                        tally.moved.push((fb.index, moved));
-                                        change.frames_moved += 1;
-                                    }
-                                }
-                                (None, Some(_)) => tally.gained += 1,
-                                (Some(_), None) => tally.lost += 1,
-                                (None, None) => {}
-                            }
-                        }
-                        (None, None) => unreachable!("pair_up yields keys of either side"),
-                    }
-                }
-                for corridor in touched {
-                    let entry = corridors.entry(corridor.to_owned()).or_default();
-                    entry.devices_changed += change.devices_changed;
-                    entry.frames_added += change.frames_added;
-                    entry.frames_removed += change.frames_removed;
-                    entry.frames_changed += change.frames_changed;
-                    entry.frames_moved += change.frames_moved;
-                }
-                if let Some(moves_of_journey) = journey_moves(id, ja, jb, &tally) {
+                journeys.compared(&journey_fields(ja, jb), || id.to_owned());
+                let names = (a.name.as_str(), b.name.as_str());
+                if let Some(moves_of_journey) =
+                    diff_journey(id, ja, jb, names, notes, &mut frames, &mut corridors)
+                {
                     moves.push(moves_of_journey);
                 }
             }
@@ -287,32 +239,7 @@ pub(super) fn diff_rsm(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
         }
     }
 
-    // Surveyed lengths.
-    let lengths_of = |manifest: &Manifest| -> BTreeMap<String, f64> {
-        manifest.rsm.as_ref().map_or_else(BTreeMap::new, |rsm| {
-            rsm.corridors
-                .iter()
-                .map(|c| (c.corridor.clone(), c.length_m))
-                .collect()
-        })
-    };
-    let (lengths_a, lengths_b) = (lengths_of(a), lengths_of(b));
-    let mut corridor_lengths = Vec::new();
-    let names: BTreeSet<&String> = lengths_a.keys().chain(lengths_b.keys()).collect();
-    for corridor in names {
-        let (from, to) = (
-            lengths_a.get(corridor).copied(),
-            lengths_b.get(corridor).copied(),
-        );
-        if option_differs(from, to, POSITION_TOLERANCE_M) {
-            corridors.entry(corridor.clone()).or_default().length = Some((from, to));
-            corridor_lengths.push(CorridorLengthChange {
-                corridor: corridor.clone(),
-                from_m: from,
-                to_m: to,
-            });
-        }
-    }
+    let corridor_lengths = surveyed_length_changes(a, b, &mut corridors);
 
     moves.sort_by(|x: &JourneyMoves, y: &JourneyMoves| {
         y.max_change_m
@@ -338,6 +265,105 @@ pub(super) fn diff_rsm(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
     };
     diff.counts = count_rows(&rsm_counts(journeys_of(a)), &rsm_counts(journeys_of(b)));
     diff.benchmarks = rsm_benchmarks(a, b, &corridors);
+}
+
+/// A journey in both releases compared, frame by frame; `names` are the two releases' names.
+/// Counts the changes against the journey's corridors (both, when it changed corridor) and
+/// returns its moved positions, if any.
+fn diff_journey(
+    id: &str,
+    ja: &ReleasedJourney,
+    jb: &ReleasedJourney,
+    names: (&str, &str),
+    notes: &mut Vec<String>,
+    frames: &mut Tally,
+    corridors: &mut BTreeMap<String, CorridorChange>,
+) -> Option<JourneyMoves> {
+    // A journey that changed corridor counts against both.
+    let mut touched: Vec<&str> = vec![&ja.corridor, &jb.corridor];
+    touched.dedup();
+    let mut change = CorridorChange::default();
+    if journey_fields(ja, jb).contains(&"device") {
+        change.devices_changed += 1;
+    }
+    let mut tally = MoveTally::default();
+    let frames_a = frames_by_index(ja, names.0, notes);
+    let frames_b = frames_by_index(jb, names.1, notes);
+    for (_, fa, fb) in pair_up(&frames_a, &frames_b) {
+        match (fa, fb) {
+            (None, Some(fb)) => {
+                frames.added(|| jb.frame_record_id(fb));
+                change.frames_added += 1;
+            }
+            (Some(fa), None) => {
+                frames.removed(|| ja.frame_record_id(fa));
+                change.frames_removed += 1;
+            }
+            (Some(fa), Some(fb)) => {
+                let fields = frame_fields(fa, fb);
+                if !fields.is_empty() {
+                    change.frames_changed += 1;
+                }
+                frames.compared(&fields, || jb.frame_record_id(fb));
+                match (fa.position_m, fb.position_m) {
+                    (Some(pa), Some(pb)) => {
+                        let moved = (pb - pa).abs();
+                        if moved > POSITION_TOLERANCE_M {
+                            tally.moved.push((fb.index, moved));
+                            change.frames_moved += 1;
+                        }
+                    }
+                    (None, Some(_)) => tally.gained += 1,
+                    (Some(_), None) => tally.lost += 1,
+                    (None, None) => {}
+                }
+            }
+            (None, None) => unreachable!("pair_up yields keys of either side"),
+        }
+    }
+    for corridor in touched {
+        let entry = corridors.entry(corridor.to_owned()).or_default();
+        entry.devices_changed += change.devices_changed;
+        entry.frames_added += change.frames_added;
+        entry.frames_removed += change.frames_removed;
+        entry.frames_changed += change.frames_changed;
+        entry.frames_moved += change.frames_moved;
+    }
+    journey_moves(id, ja, jb, &tally)
+}
+
+/// The surveyed corridor lengths that differ between the releases, also marked in `corridors`.
+fn surveyed_length_changes(
+    a: &Manifest,
+    b: &Manifest,
+    corridors: &mut BTreeMap<String, CorridorChange>,
+) -> Vec<CorridorLengthChange> {
+    let lengths_of = |manifest: &Manifest| -> BTreeMap<String, f64> {
+        manifest.rsm.as_ref().map_or_else(BTreeMap::new, |rsm| {
+            rsm.corridors
+                .iter()
+                .map(|c| (c.corridor.clone(), c.length_m))
+                .collect()
+        })
+    };
+    let (lengths_a, lengths_b) = (lengths_of(a), lengths_of(b));
+    let mut corridor_lengths = Vec::new();
+    let names: BTreeSet<&String> = lengths_a.keys().chain(lengths_b.keys()).collect();
+    for corridor in names {
+        let (from, to) = (
+            lengths_a.get(corridor).copied(),
+            lengths_b.get(corridor).copied(),
+        );
+        if option_differs(from, to, POSITION_TOLERANCE_M) {
+            corridors.entry(corridor.clone()).or_default().length = Some((from, to));
+            corridor_lengths.push(CorridorLengthChange {
+                corridor: corridor.clone(),
+                from_m: from,
+                to_m: to,
+            });
+        }
+    }
+    corridor_lengths
 }
 
 pub(super) fn journey_moves(

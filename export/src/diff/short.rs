@@ -148,17 +148,51 @@ pub(super) fn diff_short(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
                 .push(format!("{} holds no SHORT section", manifest.name));
         }
     }
-    fn products_of(m: &Manifest) -> &[ReleasedProduct] {
-        m.short.as_ref().map_or(&[], |s| s.products.as_slice())
-    }
-    fn views_of(m: &Manifest) -> &[ReleasedView] {
-        m.short.as_ref().map_or(&[], |s| s.views.as_slice())
-    }
-    fn queries_of(m: &Manifest) -> &[ReleasedQuery] {
-        m.short.as_ref().map_or(&[], |s| s.queries.as_slice())
-    }
     let notes = &mut diff.notes;
+    let mut labels = Vec::new();
+    let mut impact = ShortImpact::default();
+    // Each step names its duplicate records in `notes`, so the steps keep this order.
+    let (products, short30_a, short30_b) = diff_products(a, b, notes, &mut labels, &mut impact);
+    let short30 = (&short30_a, &short30_b);
+    let views = diff_views(a, b, short30, notes, &mut labels, &mut impact);
+    let (queries, video_frames) = diff_queries(a, b, short30, notes, &mut labels, &mut impact);
+    labels.sort();
 
+    diff.records
+        .insert("products".to_owned(), products.finish());
+    diff.records.insert("views".to_owned(), views.finish());
+    diff.records.insert("queries".to_owned(), queries.finish());
+    diff.records
+        .insert("video_frames".to_owned(), video_frames.finish());
+    diff.ground_truth.label_changes = labels;
+    diff.counts = count_rows(
+        &short_counts(products_of(a), views_of(a), queries_of(a)),
+        &short_counts(products_of(b), views_of(b), queries_of(b)),
+    );
+    diff.benchmarks = short_benchmarks(a, b, &impact);
+}
+
+fn products_of(m: &Manifest) -> &[ReleasedProduct] {
+    m.short.as_ref().map_or(&[], |s| s.products.as_slice())
+}
+
+fn views_of(m: &Manifest) -> &[ReleasedView] {
+    m.short.as_ref().map_or(&[], |s| s.views.as_slice())
+}
+
+fn queries_of(m: &Manifest) -> &[ReleasedQuery] {
+    m.short.as_ref().map_or(&[], |s| s.queries.as_slice())
+}
+
+/// The products of both releases compared, with their relabellings; returns the tally and the
+/// SHORT-30 products of each release.
+fn diff_products(
+    a: &Manifest,
+    b: &Manifest,
+    notes: &mut Vec<String>,
+    labels: &mut Vec<LabelChange>,
+    impact: &mut ShortImpact,
+) -> (Tally, BTreeSet<String>, BTreeSet<String>) {
     let products_a = by_id(
         products_of(a),
         |p| p.product_id.as_str(),
@@ -181,9 +215,6 @@ pub(super) fn diff_short(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
             .collect()
     };
     let (short30_a, short30_b) = (short30(&products_a), short30(&products_b));
-
-    let mut labels = Vec::new();
-    let mut impact = ShortImpact::default();
 
     let mut products = Tally::new(LIST_CAP);
     for (id, pa, pb) in pair_up(&products_a, &products_b) {
@@ -216,7 +247,20 @@ pub(super) fn diff_short(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
         all_a.difference(&all_b).cloned().collect(),
         all_b.difference(&all_a).cloned().collect(),
     );
+    (products, short30_a, short30_b)
+}
 
+/// The model views of both releases compared, with their relabellings and what they touch of
+/// the benchmarks; `short30` holds the SHORT-30 products of each release.
+fn diff_views(
+    a: &Manifest,
+    b: &Manifest,
+    short30: (&BTreeSet<String>, &BTreeSet<String>),
+    notes: &mut Vec<String>,
+    labels: &mut Vec<LabelChange>,
+    impact: &mut ShortImpact,
+) -> Tally {
+    let (short30_a, short30_b) = short30;
     let views_a = by_id(
         views_of(a),
         |v| v.record_id.as_str(),
@@ -285,7 +329,20 @@ pub(super) fn diff_short(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
             add_touched(&mut impact.views_short30, touched);
         }
     }
+    views
+}
 
+/// The queries and their video frames of both releases compared, with their relabellings and
+/// what they touch of the benchmarks; `short30` holds the SHORT-30 products of each release.
+fn diff_queries(
+    a: &Manifest,
+    b: &Manifest,
+    short30: (&BTreeSet<String>, &BTreeSet<String>),
+    notes: &mut Vec<String>,
+    labels: &mut Vec<LabelChange>,
+    impact: &mut ShortImpact,
+) -> (Tally, Tally) {
+    let (short30_a, short30_b) = short30;
     let queries_a = by_id(
         queries_of(a),
         |q| q.record_id.as_str(),
@@ -375,20 +432,7 @@ pub(super) fn diff_short(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
             add_touched(impact.queries_short30.entry(group).or_default(), touched);
         }
     }
-    labels.sort();
-
-    diff.records
-        .insert("products".to_owned(), products.finish());
-    diff.records.insert("views".to_owned(), views.finish());
-    diff.records.insert("queries".to_owned(), queries.finish());
-    diff.records
-        .insert("video_frames".to_owned(), video_frames.finish());
-    diff.ground_truth.label_changes = labels;
-    diff.counts = count_rows(
-        &short_counts(products_of(a), views_of(a), queries_of(a)),
-        &short_counts(products_of(b), views_of(b), queries_of(b)),
-    );
-    diff.benchmarks = short_benchmarks(a, b, &impact);
+    (queries, video_frames)
 }
 
 pub(super) fn add_touched(total: &mut Touched, more: Touched) {
