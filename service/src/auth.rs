@@ -37,30 +37,66 @@ impl Caller {
 
 /// The token presented with a request: the bearer header first, then the session cookie.
 pub fn presented_token(parts: &Parts) -> Option<String> {
+    presented(parts).map(|(token, _)| token)
+}
+
+/// How a token came: in the `Authorization` header, or in the pages' cookie.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channel {
+    Bearer,
+    Cookie,
+}
+
+fn presented(parts: &Parts) -> Option<(String, Channel)> {
     if let Some(value) = parts.headers.get(header::AUTHORIZATION) {
         let text = value.to_str().ok()?;
         let (scheme, token) = text.split_once(' ')?;
         return scheme
             .eq_ignore_ascii_case("bearer")
-            .then(|| token.trim().to_string());
+            .then(|| (token.trim().to_string(), Channel::Bearer));
     }
+    let mut found: Option<String> = None;
     for value in parts.headers.get_all(header::COOKIE) {
         let Ok(text) = value.to_str() else { continue };
         for pair in text.split(';') {
             if let Some((name, token)) = pair.trim().split_once('=')
                 && name == SESSION_COOKIE
             {
-                return Some(token.to_string());
+                // Two different session cookies (one planted by a sibling site, say) leave
+                // no way to tell which session is meant: neither counts.
+                if found.as_deref().is_some_and(|first| first != token) {
+                    return None;
+                }
+                found = Some(token.to_string());
             }
         }
     }
-    None
+    found.map(|token| (token, Channel::Cookie))
+}
+
+/// Whether a request changes state (anything but a read).
+fn changes_state(parts: &Parts) -> bool {
+    !matches!(
+        parts.method,
+        axum::http::Method::GET | axum::http::Method::HEAD | axum::http::Method::OPTIONS
+    )
 }
 
 async fn lookup(parts: &Parts, state: &AppState) -> Result<Option<TokenInfo>, ApiError> {
-    let Some(token) = presented_token(parts) else {
+    let Some((token, channel)) = presented(parts) else {
         return Ok(None);
     };
+    // The pages' cookie goes with every request the browser makes to this host, whoever asks
+    // for it; the pages' own forms check where a request comes from, the API does not, so the
+    // API changes state only for a token sent on purpose in the header.
+    if channel == Channel::Cookie && parts.uri.path().starts_with("/api/") && changes_state(parts) {
+        return Err(ApiError::new(
+            StatusCode::FORBIDDEN,
+            "bearer-token-required",
+            "the API changes state only with `Authorization: Bearer <token>`; the pages' sign-in \
+             cookie is not accepted for it",
+        ));
+    }
     match state.reader().authenticate(&token).await? {
         Some(info) => Ok(Some(info)),
         None => Err(ApiError::new(

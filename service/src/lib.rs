@@ -154,6 +154,31 @@ pub fn app(state: AppState) -> Router {
         )
         .layer(PropagateRequestIdLayer::new(header.clone()))
         .layer(SetRequestIdLayer::new(header, counter))
+        .layer(axum::middleware::map_request(drop_unsafe_request_id))
+}
+
+/// The longest request id a client may bring.
+const MAX_REQUEST_ID: usize = 64;
+
+/// Whether a client's request id may be kept: letters, digits and `-_.:`, at most 64 of them.
+fn safe_request_id(id: &[u8]) -> bool {
+    !id.is_empty()
+        && id.len() <= MAX_REQUEST_ID
+        && id
+            .iter()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'-' | b'_' | b'.' | b':'))
+}
+
+/// A client's `X-Request-Id` goes into every log line of its request, so one that could forge
+/// a line (a line break, quotes) or bloat the log is dropped, and the service's own id is used.
+async fn drop_unsafe_request_id(mut request: axum::extract::Request) -> axum::extract::Request {
+    let headers = request.headers_mut();
+    let ids = headers.get_all(REQUEST_ID_HEADER);
+    let keep = ids.iter().count() == 1 && ids.iter().all(|v| safe_request_id(v.as_bytes()));
+    if !keep {
+        headers.remove(REQUEST_ID_HEADER);
+    }
+    request
 }
 
 /// The timeout layer answers a bare 408; give it the API's error body.

@@ -695,3 +695,66 @@ fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
         .unwrap();
     expect_error(response, 404, "token-not-found", &store);
 }
+
+#[test]
+fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_safe() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let maintainer = token(&store, "maintainer", "boss");
+    let server = Server::start(&store, &[]);
+    let http = client();
+    let cookie = format!("curator_session={maintainer}");
+
+    // A page on another port of the same host can make the browser send the cookie: the API
+    // does not change state for it.
+    let response = http
+        .post(format!("{}/api/v1/contributions/1/reject", server.url))
+        .header("Cookie", &cookie)
+        .header("Origin", "http://evil.example")
+        .header("Content-Type", "text/plain")
+        .body(r#"{"reason": "spam"}"#)
+        .send()
+        .unwrap();
+    expect_error(response, 403, "bearer-token-required", &store);
+    let response = http
+        .post(format!("{}/api/v1/tokens", server.url))
+        .header("Cookie", &cookie)
+        .json(&json!({"name": "v42", "role": "volunteer"}))
+        .send()
+        .unwrap();
+    expect_error(response, 403, "bearer-token-required", &store);
+    // Reading with the cookie still works, as the pages' links do.
+    let me = http
+        .get(format!("{}/api/v1/me", server.url))
+        .header("Cookie", &cookie)
+        .send()
+        .unwrap();
+    assert_eq!(me.status(), StatusCode::OK);
+    // Two different session cookies name no one.
+    let response = http
+        .get(format!("{}/api/v1/me", server.url))
+        .header("Cookie", format!("{cookie}; curator_session=cur_planted"))
+        .send()
+        .unwrap();
+    expect_error(response, 401, "unauthenticated", &store);
+
+    // A client's request id is echoed only when it is short and plain.
+    let echoed = |id: &str| {
+        let response = http
+            .get(format!("{}/healthz", server.url))
+            .header("X-Request-Id", id)
+            .send()
+            .unwrap();
+        header(&response, "x-request-id")
+    };
+    assert_eq!(echoed("trace-42:a.b_c"), "trace-42:a.b_c");
+    for unsafe_id in [
+        "contribution decided id=1 by=boss".to_string(),
+        "\"quoted\"".to_string(),
+        "x".repeat(5000),
+    ] {
+        let got = echoed(&unsafe_id);
+        assert_ne!(got, unsafe_id);
+        assert!(!got.is_empty() && got.len() <= 64, "{got}");
+    }
+}
