@@ -31,6 +31,8 @@ pub enum ReviewError {
     NotFound(i64),
     #[error("a rejection needs a reason, which the volunteer will read")]
     ReasonRequired,
+    #[error("the reason is {0} characters; keep it under {MAX_REASON_CHARS}")]
+    ReasonTooLong(usize),
     #[error(transparent)]
     Store(#[from] StoreError),
 }
@@ -150,6 +152,9 @@ pub struct DecisionRequest {
     pub by: String,
 }
 
+/// Longest reason kept with a decision, in characters (the review form holds as much).
+pub const MAX_REASON_CHARS: usize = 2000;
+
 /// Records a decision, a rejection only with a reason (the volunteer reads it).
 pub async fn decide(
     curation: &Curation,
@@ -162,6 +167,11 @@ pub async fn decide(
         .filter(|r| !r.is_empty());
     if request.to == ReviewState::Rejected && reason.is_none() {
         return Err(ReviewError::ReasonRequired);
+    }
+    if let Some(length) = reason.map(|r| r.chars().count())
+        && length > MAX_REASON_CHARS
+    {
+        return Err(ReviewError::ReasonTooLong(length));
     }
     let _guard = curation.ingest_guard().await;
     let decided = curation

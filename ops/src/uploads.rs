@@ -34,6 +34,16 @@ pub enum UploadError {
     TooMany { limit: usize },
     #[error("the file is {length} bytes, more than the limit of {limit} bytes")]
     TooLarge { length: u64, limit: u64 },
+    #[error(
+        "the owner already has {uploads} uploads of {bytes} bytes waiting to be submitted; the \
+         limits are {max_uploads} uploads and {max_bytes} bytes"
+    )]
+    Quota {
+        uploads: usize,
+        bytes: u64,
+        max_uploads: usize,
+        max_bytes: u64,
+    },
     #[error("another append to upload {id} is still in progress")]
     Busy { id: String },
     #[error("upload {id} is already complete")]
@@ -81,6 +91,10 @@ pub struct UploadLimits {
     pub max_concurrent: usize,
     /// Unfinished uploads untouched for this long are removed; zero keeps them.
     pub expiry: Duration,
+    /// Uploads one owner may hold at once, finished or not, until a submission uses them up.
+    pub max_pending_uploads: usize,
+    /// Their declared lengths added up, bytes: what one owner may make the server keep.
+    pub max_pending_bytes: u64,
 }
 
 /// What is known of one upload, as `info.json` holds it.
@@ -160,6 +174,8 @@ pub struct NewUpload {
 struct Table {
     by_id: HashMap<String, Entry>,
     by_content: HashMap<(String, Sha256), Vec<String>>,
+    /// Per owner: how many uploads it holds and their declared lengths added up.
+    held: HashMap<String, (usize, u64)>,
 }
 
 impl Table {
@@ -173,6 +189,9 @@ impl Table {
     }
 
     fn insert(&mut self, entry: Entry) {
+        let held = self.held.entry(entry.info.owner.clone()).or_default();
+        held.0 += 1;
+        held.1 = held.1.saturating_add(entry.info.length);
         for key in Self::keys_of(&entry) {
             self.by_content
                 .entry(key)
@@ -186,6 +205,13 @@ impl Table {
         let Some(entry) = self.by_id.remove(id) else {
             return;
         };
+        if let Some(held) = self.held.get_mut(&entry.info.owner) {
+            held.0 = held.0.saturating_sub(1);
+            held.1 = held.1.saturating_sub(entry.info.length);
+            if held.0 == 0 {
+                self.held.remove(&entry.info.owner);
+            }
+        }
         for key in Self::keys_of(&entry) {
             if let Some(ids) = self.by_content.get_mut(&key) {
                 ids.retain(|other| other != id);
@@ -376,6 +402,22 @@ impl Uploads {
         Ok(())
     }
 
+    /// Refuses an upload that would take `owner` past its pending uploads or bytes.
+    pub fn check_quota(&self, owner: &str, length: u64) -> Result<(), UploadError> {
+        let (uploads, bytes) = self.entries().held.get(owner).copied().unwrap_or_default();
+        if uploads >= self.limits.max_pending_uploads
+            || bytes.saturating_add(length) > self.limits.max_pending_bytes
+        {
+            return Err(UploadError::Quota {
+                uploads,
+                bytes,
+                max_uploads: self.limits.max_pending_uploads,
+                max_bytes: self.limits.max_pending_bytes,
+            });
+        }
+        Ok(())
+    }
+
     fn entries(&self) -> std::sync::MutexGuard<'_, Table> {
         self.entries.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -510,6 +552,7 @@ impl Uploads {
     /// a crash before its first append is simply created again, and the first append makes the
     /// folder durable. Blocking: call it off the async threads.
     pub fn create(&self, new: NewUpload) -> Result<String, UploadError> {
+        self.check_quota(&new.owner, new.length)?;
         let id = new_id().map_err(Self::io_error("naming", "(new)"))?;
         let info = Info {
             id: id.clone(),

@@ -24,6 +24,10 @@ pub struct ServiceConfig {
     pub max_json_bytes: usize,
     /// Unfinished uploads untouched for this long are removed, hours.
     pub upload_expiry_hours: u64,
+    /// Uploads one token may hold at once, finished or not, until a submission uses them up.
+    pub max_pending_uploads: usize,
+    /// The declared lengths of those uploads added up, bytes.
+    pub max_pending_bytes: u64,
     /// Log lines as JSON objects instead of text.
     pub log_json: bool,
     /// Accepted pixel sizes of a SHORT model view, `[width, height]`, for the coverage page
@@ -40,6 +44,9 @@ impl Default for ServiceConfig {
             request_timeout_s: 600,
             max_json_bytes: 16 * 1024 * 1024,
             upload_expiry_hours: 72,
+            // A contribution of a few thousand photos, or a handful of long journey videos.
+            max_pending_uploads: 5_000,
+            max_pending_bytes: 32 * 1024 * 1024 * 1024,
             log_json: false,
             view_sizes: Vec::new(),
         }
@@ -83,6 +90,8 @@ pub const ENV_VARS: &[&str] = &[
     "CURATOR_REQUEST_TIMEOUT_S",
     "CURATOR_MAX_JSON_BYTES",
     "CURATOR_UPLOAD_EXPIRY_HOURS",
+    "CURATOR_MAX_PENDING_UPLOADS",
+    "CURATOR_MAX_PENDING_BYTES",
     "CURATOR_LOG_JSON",
 ];
 
@@ -139,6 +148,12 @@ impl ServiceConfig {
                 }
                 "CURATOR_UPLOAD_EXPIRY_HOURS" => {
                     self.upload_expiry_hours = parse(name, value, "hours")?;
+                }
+                "CURATOR_MAX_PENDING_UPLOADS" => {
+                    self.max_pending_uploads = parse(name, value, "a whole number")?;
+                }
+                "CURATOR_MAX_PENDING_BYTES" => {
+                    self.max_pending_bytes = parse(name, value, "a number of bytes")?;
                 }
                 "CURATOR_LOG_JSON" => self.log_json = parse(name, value, "true or false")?,
                 _ => {}

@@ -64,6 +64,8 @@ impl AppState {
             max_upload_bytes: config.max_upload_bytes,
             max_concurrent: config.max_concurrent_uploads,
             expiry: Duration::from_secs(config.upload_expiry_hours.saturating_mul(3600)),
+            max_pending_uploads: config.max_pending_uploads,
+            max_pending_bytes: config.max_pending_bytes,
         };
         let curation = Curation::open(root, limits, config.short_config()).await?;
         Ok(Self {

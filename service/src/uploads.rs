@@ -49,6 +49,14 @@ fn upload_error(error: UploadError, busy: &'static str) -> ApiError {
                 "this token already has {limit} uploads in progress, the server's limit (max_concurrent_uploads); wait for one to finish"
             ),
         ),
+        E::Quota { .. } => ApiError::new(
+            StatusCode::TOO_MANY_REQUESTS,
+            "upload-quota",
+            format!(
+                "{error}; submit the finished uploads as a contribution, or remove unfinished \
+                 ones, first (max_pending_uploads, max_pending_bytes)"
+            ),
+        ),
         E::TooLarge { length, limit } => ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
             "upload-too-large",
@@ -185,10 +193,19 @@ async fn options(State(state): State<AppState>) -> Response {
     )
 }
 
+/// The longest `Upload-Metadata` taken, bytes: a file name and a hash need a few hundred.
+const MAX_METADATA_BYTES: usize = 4096;
+
 /// `Upload-Metadata`: comma-separated `key base64value` pairs.
 fn parse_metadata(text: &str) -> Result<HashMap<String, String>, ApiError> {
     let bad =
         |why: String| ApiError::bad_request("invalid-metadata", format!("Upload-Metadata: {why}"));
+    if text.len() > MAX_METADATA_BYTES {
+        return Err(bad(format!(
+            "{} bytes; at most {MAX_METADATA_BYTES} are taken (a file name and its SHA-256)",
+            text.len()
+        )));
+    }
     let mut out = HashMap::new();
     for pair in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (key, value) = pair.split_once(' ').unwrap_or((pair, ""));

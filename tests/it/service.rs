@@ -758,3 +758,69 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
         assert!(!got.is_empty() && got.len() <= 64, "{got}");
     }
 }
+
+#[test]
+fn pending_uploads_metadata_and_reasons_have_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let volunteer = token(&store, "volunteer", "v01");
+    let maintainer = token(&store, "maintainer", "boss");
+    let settings = dir.path().join("serve.toml");
+    std::fs::write(
+        &settings,
+        "max_pending_uploads = 3\nmax_pending_bytes = 1000\n",
+    )
+    .unwrap();
+    let server = Server::start(&store, &["--config", settings.to_str().unwrap()]);
+    let http = client();
+    let sha = hex(b"x");
+
+    // Declaring more than the token may make the server keep is refused at creation.
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &volunteer,
+    )
+    .header("Upload-Length", "4000000000")
+    .send()
+    .unwrap();
+    let message = expect_error(response, 429, "upload-quota", &store);
+    assert!(message.contains("max_pending_bytes"), "{message}");
+    for _ in 0..3 {
+        create_upload(&http, &server, &volunteer, 100, &sha);
+    }
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &volunteer,
+    )
+    .header("Upload-Length", "100")
+    .send()
+    .unwrap();
+    let message = expect_error(response, 429, "upload-quota", &store);
+    assert!(message.contains("3 uploads"), "{message}");
+    // Another token's quota is its own.
+    create_upload(&http, &server, &maintainer, 100, &sha);
+
+    // Metadata is a file name and a hash, not a place to store things.
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &maintainer,
+    )
+    .header("Upload-Length", "10")
+    .header(
+        "Upload-Metadata",
+        format!("filename {}", b64(&"a".repeat(5000))),
+    )
+    .send()
+    .unwrap();
+    expect_error(response, 400, "invalid-metadata", &store);
+
+    // A rejection reason is as long as the review form takes.
+    let response = post_json(
+        &http,
+        format!("{}/api/v1/contributions/1/reject", server.url),
+        &maintainer,
+        &json!({"reason": "x".repeat(2001)}),
+    );
+    let message = expect_error(response, 422, "reason-too-long", &store);
+    assert!(message.contains("2001 characters"), "{message}");
+}

@@ -89,6 +89,8 @@ async fn curation(root: &Path) -> Curation {
         max_upload_bytes: 1 << 30,
         max_concurrent: 4,
         expiry: std::time::Duration::ZERO,
+        max_pending_uploads: 10_000,
+        max_pending_bytes: 1 << 40,
     };
     Curation::open(root, limits, Default::default())
         .await

@@ -43,6 +43,8 @@ const LIMITS: UploadLimits = UploadLimits {
     max_upload_bytes: 1 << 20,
     max_concurrent: 1,
     expiry: Duration::from_secs(3600),
+    max_pending_uploads: 100,
+    max_pending_bytes: 1 << 24,
 };
 
 fn chunks(parts: &[&[u8]]) -> impl Stream<Item = Result<Vec<u8>, String>> + use<> {

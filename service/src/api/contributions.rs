@@ -54,6 +54,7 @@ fn review_error(error: ReviewError) -> ApiError {
             "reason-required",
             format!("{message}: send {{\"reason\": \"...\"}}"),
         ),
+        E::ReasonTooLong(_) => ApiError::unprocessable("reason-too-long", message),
         E::Store(error) => ApiError::internal(error),
     }
 }

@@ -16,8 +16,7 @@ use super::layout::{self, Nav, consent_words, kind_words};
 use super::{MaintainerViewer, PageError, PageResult, SameOrigin, format_time};
 use crate::AppState;
 
-/// Longest reason kept with a decision, in characters.
-const MAX_REASON_CHARS: usize = 2000;
+use curator_ops::review::MAX_REASON_CHARS;
 
 /// Files the review page lists; the rest are counted.
 const MAX_FILES_LISTED: usize = 500;
@@ -103,9 +102,9 @@ fn review_error(viewer: &TokenInfo, id: &str, error: ReviewError) -> PageError {
     match error {
         ReviewError::Store(e) => e.into(),
         ReviewError::InvalidId(_) | ReviewError::NotFound(_) => no_contribution(viewer, id),
-        ReviewError::InvalidState(_) | ReviewError::ReasonRequired => {
-            PageError::bad_request(Some(viewer), error.to_string())
-        }
+        ReviewError::InvalidState(_)
+        | ReviewError::ReasonRequired
+        | ReviewError::ReasonTooLong(_) => PageError::bad_request(Some(viewer), error.to_string()),
     }
 }
 
