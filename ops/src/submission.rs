@@ -19,8 +19,10 @@ use crate::journey::{AlignRequest, JourneyError, align_stored};
 use crate::uploads::Resumable;
 use crate::wire::{self, FileVerdict, Verdict};
 
-/// Most files one contribution may name (and one question about missing contents may ask).
-pub const MAX_FILES: usize = 100_000;
+/// Most files one contribution may name (and one question about missing contents may ask):
+/// a volunteer's session of photos is hundreds; one submission is ingested while the next
+/// waits, so it must not hold the queue for minutes.
+pub const MAX_FILES: usize = 10_000;
 
 /// Why a submission (or a question about missing contents) was refused.
 #[derive(Debug, thiserror::Error)]
