@@ -299,17 +299,26 @@ async fn create_inner(
     let mut offset = 0;
     if with_body {
         let entry = uploads.entry(caller.name(), &id).map_err(refused)?;
-        let _busy = entry.hold().await;
-        offset = store::append(
+        let busy = entry.hold().await;
+        let appended = store::append(
             uploads,
             &entry,
             0,
             parse_checksum(headers),
             body.into_data_stream(),
         )
-        .await
-        .map_err(refused)?;
+        .await;
+        drop(busy);
         drop(slot);
+        offset = match appended {
+            Ok(offset) => offset,
+            Err(error) => {
+                // The refusal carries no Location, so the client could never resume or
+                // remove this upload: it goes now instead of waiting for its expiry.
+                uploads.remove(&id);
+                return Err(refused(error));
+            }
+        };
     } else if length == 0 {
         uploads.finish(&id).map_err(refused)?;
     }

@@ -800,6 +800,29 @@ fn pending_uploads_metadata_and_reasons_have_limits() {
     // Another token's quota is its own.
     create_upload(&http, &server, &maintainer, 100, &sha);
 
+    // A creation with bytes that fail their checksum is refused without a Location to
+    // resume or remove it from, so it leaves no upload behind.
+    let uploads_before = std::fs::read_dir(store.join("uploads")).unwrap().count();
+    let response = tus(
+        http.post(format!("{}/api/v1/uploads", server.url)),
+        &maintainer,
+    )
+    .header("Upload-Length", "5")
+    .header("Content-Type", "application/offset+octet-stream")
+    .header(
+        "Upload-Checksum",
+        format!("sha256 {}", BASE64.encode(sha2::Sha256::digest(b"other"))),
+    )
+    .body("bytes")
+    .send()
+    .unwrap();
+    assert_eq!(response.status().as_u16(), 460);
+    assert!(response.headers().get("location").is_none());
+    assert_eq!(
+        std::fs::read_dir(store.join("uploads")).unwrap().count(),
+        uploads_before
+    );
+
     // Metadata is a file name and a hash, not a place to store things.
     let response = tus(
         http.post(format!("{}/api/v1/uploads", server.url)),
