@@ -95,6 +95,8 @@ pub enum PathError {
     Hidden(String),
     #[error("a component is longer than 255 bytes")]
     LongComponent,
+    #[error("the path is also the folder of {0:?}; a file and a folder cannot share a name")]
+    AlsoAFolder(String),
 }
 
 /// A contribution as a client names it.
@@ -245,6 +247,22 @@ fn checked_files(
             return Err(SubmissionError::NamedTwice(file.path.clone()));
         }
         files.push((file.path.clone(), parse_sha256(&file.sha256)?));
+    }
+    // A path that is also the folder of another (`a/b` and `a/b/c`) cannot be laid out.
+    for path in &paths {
+        let mut folder = String::new();
+        for component in path.split('/') {
+            if !folder.is_empty() && paths.contains(folder.as_str()) {
+                return Err(SubmissionError::InvalidPath {
+                    path: folder.clone(),
+                    problem: PathError::AlsoAFolder((*path).to_owned()),
+                });
+            }
+            if !folder.is_empty() {
+                folder.push('/');
+            }
+            folder.push_str(component);
+        }
     }
     if kind == ContributionKind::Queries
         && !who.maintainer

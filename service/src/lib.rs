@@ -129,8 +129,16 @@ pub fn app(state: AppState) -> Router {
     Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
-        .merge(api::router().layer(DefaultBodyLimit::max(json_limit)))
-        .merge(uploads::router().layer(DefaultBodyLimit::disable()))
+        .merge(
+            api::router()
+                .layer(DefaultBodyLimit::max(json_limit))
+                .layer(axum::middleware::map_response(errors_as_json)),
+        )
+        .merge(
+            uploads::router()
+                .layer(DefaultBodyLimit::disable())
+                .layer(axum::middleware::map_response(errors_as_json)),
+        )
         .merge(pages::router().layer(DefaultBodyLimit::max(json_limit)))
         .fallback(not_found)
         .with_state(state)
@@ -198,6 +206,57 @@ async fn timeout_as_json(response: axum::response::Response) -> axum::response::
         .into_response();
     }
     response
+}
+
+/// The API answers every error as `{"error": {"code", "message"}}`; the framework's own
+/// refusals (a wrong method, a path parameter that is not UTF-8, a body over the limit, a
+/// query given twice) come as plain text or empty, and are rewritten here by their status.
+async fn errors_as_json(response: axum::response::Response) -> axum::response::Response {
+    let status = response.status();
+    let is_json = response
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with("application/json"));
+    if !(status.is_client_error() || status.is_server_error()) || is_json {
+        return response;
+    }
+    let (code, message) = match status {
+        StatusCode::METHOD_NOT_ALLOWED => (
+            "method-not-allowed",
+            "this address does not take that method (see /api/v1/openapi.json)",
+        ),
+        StatusCode::PAYLOAD_TOO_LARGE => (
+            "body-too-large",
+            "the request body is larger than the server takes (max_json_bytes)",
+        ),
+        StatusCode::UNSUPPORTED_MEDIA_TYPE => (
+            "unsupported-media-type",
+            "send the body as Content-Type: application/json",
+        ),
+        StatusCode::REQUEST_TIMEOUT => (
+            "request-timeout",
+            "the request took longer than the server allows (request_timeout_s); an upload resumes from its offset",
+        ),
+        StatusCode::PRECONDITION_FAILED => (
+            "tus-version",
+            "this server speaks tus 1.0.0: send Tus-Resumable: 1.0.0",
+        ),
+        StatusCode::NOT_FOUND => ("not-found", "no such address"),
+        status if status.is_server_error() => ("internal", "the server failed; the log says why"),
+        _ => (
+            "bad-request",
+            "the request's address, query or body could not be read",
+        ),
+    };
+    let mut json = ApiError::new(status, code, message).into_response();
+    // Headers the handler set for the client (tus version, Allow) stay.
+    for (name, value) in response.headers() {
+        if name != axum::http::header::CONTENT_TYPE && name != axum::http::header::CONTENT_LENGTH {
+            json.headers_mut().insert(name.clone(), value.clone());
+        }
+    }
+    json
 }
 
 /// Unknown addresses: an HTML page for a browser, the JSON error for everyone else.

@@ -738,6 +738,52 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
         .unwrap();
     expect_error(response, 401, "unauthenticated", &store);
 
+    // The framework's own refusals answer the API's JSON error too.
+    let response = http
+        .delete(format!("{}/api/v1/me", server.url))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap();
+    expect_error(response, 405, "method-not-allowed", &store);
+    let response = http
+        .get(format!(
+            "{}/api/v1/contributions?state=pending&state=accepted",
+            server.url
+        ))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap();
+    assert_eq!(response.status().as_u16(), 400);
+    assert!(
+        header(&response, "content-type").starts_with("application/json"),
+        "a repeated ?state= is a JSON error"
+    );
+    // A file and a folder of the same name cannot both be laid out.
+    let sha = hex(b"x");
+    let response = post_json(
+        &http,
+        format!("{}/api/v1/contributions", server.url),
+        &maintainer,
+        &json!({"kind": "queries", "files": [
+            {"path": "v01/sighted/prd001/a.jpg", "sha256": sha},
+            {"path": "v01/sighted/prd001/a.jpg/b.jpg", "sha256": sha},
+        ]}),
+    );
+    let message = expect_error(response, 400, "invalid-path", &store);
+    assert!(message.contains("also the folder of"), "{message}");
+    // A sign-in whose return address is not ASCII goes to the default page, not a 500.
+    let response = reqwest::blocking::Client::builder()
+        .redirect(reqwest::redirect::Policy::none())
+        .build()
+        .unwrap()
+        .post(format!("{}/login", server.url))
+        .header("Origin", &server.url)
+        .header("Content-Type", "application/x-www-form-urlencoded")
+        .body(format!("token={maintainer}&next=%2Freview%2F%C3%BC"))
+        .send()
+        .unwrap();
+    assert!(response.status().is_redirection(), "{}", response.status());
+
     // A client's request id is echoed only when it is short and plain.
     let echoed = |id: &str| {
         let response = http
@@ -768,7 +814,7 @@ fn pending_uploads_metadata_and_reasons_have_limits() {
     let settings = dir.path().join("serve.toml");
     std::fs::write(
         &settings,
-        "max_pending_uploads = 3\nmax_pending_bytes = 1000\n",
+        "max_pending_uploads = 3\nmax_pending_bytes = 1000\nmax_json_bytes = 4096\n",
     )
     .unwrap();
     let server = Server::start(&store, &["--config", settings.to_str().unwrap()]);
@@ -846,4 +892,12 @@ fn pending_uploads_metadata_and_reasons_have_limits() {
     );
     let message = expect_error(response, 422, "reason-too-long", &store);
     assert!(message.contains("2001 characters"), "{message}");
+    // A body over max_json_bytes is refused with the API's JSON error, not plain text.
+    let response = post_json(
+        &http,
+        format!("{}/api/v1/contributions/1/reject", server.url),
+        &maintainer,
+        &json!({"reason": "x".repeat(5000)}),
+    );
+    expect_error(response, 413, "body-too-large", &store);
 }

@@ -35,6 +35,8 @@ fn safe_next(next: Option<&str>) -> Option<&str> {
         && !next.starts_with("//")
         && !next.starts_with("/\\")
         && next.len() <= 512
+        // A Location header is ASCII: a path with other characters comes percent-encoded.
+        && next.is_ascii()
         && !next.chars().any(|c| c.is_control());
     local.then_some(next)
 }
