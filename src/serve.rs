@@ -16,7 +16,8 @@ pub struct ServeArgs {
     #[arg(long)]
     addr: Option<SocketAddr>,
     /// A TOML file of settings (addr, max_upload_bytes, max_concurrent_uploads,
-    /// request_timeout_s, max_json_bytes, upload_expiry_hours, log_json, view_sizes); the
+    /// request_timeout_s, max_json_bytes, header_read_timeout_s, max_connections,
+    /// upload_expiry_hours, max_pending_uploads, max_pending_bytes, log_json, view_sizes); the
     /// CURATOR_* environment variables override it.
     #[arg(long, env = "CURATOR_CONFIG")]
     config: Option<PathBuf>,
@@ -29,6 +30,12 @@ pub struct ServeArgs {
     /// Longest a request may take, seconds.
     #[arg(long)]
     request_timeout_s: Option<u64>,
+    /// Longest a connection may take to send a request's headers or stay idle, seconds.
+    #[arg(long)]
+    header_read_timeout_s: Option<u64>,
+    /// Connections served at once; further ones are closed and logged.
+    #[arg(long)]
+    max_connections: Option<usize>,
     /// Log lines as JSON objects.
     #[arg(long)]
     log_json: bool,
@@ -49,6 +56,12 @@ impl ServeArgs {
         }
         if let Some(n) = self.request_timeout_s {
             config.request_timeout_s = n;
+        }
+        if let Some(n) = self.header_read_timeout_s {
+            config.header_read_timeout_s = n;
+        }
+        if let Some(n) = self.max_connections {
+            config.max_connections = n;
         }
         config.log_json |= self.log_json;
         Ok(config)
@@ -106,6 +119,8 @@ pub async fn run(store_path: &Path, config: ServiceConfig) -> Result<ExitCode> {
         max_upload_bytes = config.max_upload_bytes,
         max_concurrent_uploads = config.max_concurrent_uploads,
         request_timeout_s = config.request_timeout_s,
+        header_read_timeout_s = config.header_read_timeout_s,
+        max_connections = config.max_connections,
         upload_expiry_hours = config.upload_expiry_hours,
         "serving"
     );

@@ -22,6 +22,12 @@ pub struct ServiceConfig {
     pub request_timeout_s: u64,
     /// Largest JSON request body, bytes.
     pub max_json_bytes: usize,
+    /// Longest a connection may take to send a request's headers, or stay idle between two
+    /// requests, seconds: a silent or slow socket is closed after it.
+    pub header_read_timeout_s: u64,
+    /// Connections served at once; past it a new connection is closed at once (and logged),
+    /// so idle sockets cannot use up the process's open files.
+    pub max_connections: usize,
     /// Unfinished uploads untouched for this long are removed, hours.
     pub upload_expiry_hours: u64,
     /// Uploads one token may hold at once, finished or not, until a submission uses them up.
@@ -43,6 +49,9 @@ impl Default for ServiceConfig {
             max_concurrent_uploads: 4,
             request_timeout_s: 600,
             max_json_bytes: 16 * 1024 * 1024,
+            header_read_timeout_s: 30,
+            // Well under the usual limit of 1,024 open files, which uploads and the store share.
+            max_connections: 512,
             upload_expiry_hours: 72,
             // A contribution of a few thousand photos, or a handful of long journey videos.
             max_pending_uploads: 5_000,
@@ -89,6 +98,8 @@ pub const ENV_VARS: &[&str] = &[
     "CURATOR_MAX_CONCURRENT_UPLOADS",
     "CURATOR_REQUEST_TIMEOUT_S",
     "CURATOR_MAX_JSON_BYTES",
+    "CURATOR_HEADER_READ_TIMEOUT_S",
+    "CURATOR_MAX_CONNECTIONS",
     "CURATOR_UPLOAD_EXPIRY_HOURS",
     "CURATOR_MAX_PENDING_UPLOADS",
     "CURATOR_MAX_PENDING_BYTES",
@@ -145,6 +156,12 @@ impl ServiceConfig {
                 }
                 "CURATOR_MAX_JSON_BYTES" => {
                     self.max_json_bytes = parse(name, value, "a number of bytes")?;
+                }
+                "CURATOR_HEADER_READ_TIMEOUT_S" => {
+                    self.header_read_timeout_s = parse(name, value, "seconds")?;
+                }
+                "CURATOR_MAX_CONNECTIONS" => {
+                    self.max_connections = parse(name, value, "a whole number")?;
                 }
                 "CURATOR_UPLOAD_EXPIRY_HOURS" => {
                     self.upload_expiry_hours = parse(name, value, "hours")?;

@@ -307,7 +307,90 @@ pub async fn serve(
             tokio::time::sleep(Duration::from_secs(3600)).await;
         }
     });
-    axum::serve(listener, app(state))
-        .with_graceful_shutdown(shutdown)
+    let limits = ConnectionLimits {
+        header_read_timeout: Duration::from_secs(state.config().header_read_timeout_s.max(1)),
+        max_connections: state.config().max_connections.max(1),
+    };
+    serve_connections(listener, app(state), limits, shutdown).await
+}
+
+/// What one connection may take of the server.
+#[derive(Debug, Clone, Copy)]
+struct ConnectionLimits {
+    header_read_timeout: Duration,
+    max_connections: usize,
+}
+
+/// How long connections still open at shutdown get to finish.
+const SHUTDOWN_GRACE: Duration = Duration::from_secs(10);
+
+/// The accept loop: each connection served by hyper with a timeout on reading request
+/// headers (which also ends a connection idle between requests), at most `max_connections`
+/// at once, and a graceful shutdown that lets requests in flight finish.
+async fn serve_connections(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    limits: ConnectionLimits,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    use hyper_util::rt::{TokioExecutor, TokioIo, TokioTimer};
+    use hyper_util::server::conn::auto::Builder;
+    use hyper_util::service::TowerToHyperService;
+
+    let mut builder = Builder::new(TokioExecutor::new());
+    builder
+        .http1()
+        .timer(TokioTimer::new())
+        .header_read_timeout(limits.header_read_timeout);
+    builder.http2().timer(TokioTimer::new());
+    let open = Arc::new(tokio::sync::Semaphore::new(limits.max_connections));
+    let graceful = hyper_util::server::graceful::GracefulShutdown::new();
+    let mut last_refusal_logged: Option<std::time::Instant> = None;
+    tokio::pin!(shutdown);
+    loop {
+        let accepted = tokio::select! {
+            () = &mut shutdown => break,
+            accepted = listener.accept() => accepted,
+        };
+        let (stream, peer) = match accepted {
+            Ok(accepted) => accepted,
+            Err(error) => {
+                // Out of file descriptors, mostly: wait for connections to close.
+                tracing::warn!(%error, "cannot accept a connection");
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                continue;
+            }
+        };
+        let Ok(permit) = Arc::clone(&open).try_acquire_owned() else {
+            let now = std::time::Instant::now();
+            if last_refusal_logged.is_none_or(|at| now.duration_since(at) > Duration::from_secs(10))
+            {
+                tracing::warn!(
+                    %peer,
+                    max_connections = limits.max_connections,
+                    "connection limit reached: closing new connections until some end"
+                );
+                last_refusal_logged = Some(now);
+            }
+            drop(stream);
+            continue;
+        };
+        let service = TowerToHyperService::new(app.clone());
+        let connection = builder.serve_connection_with_upgrades(TokioIo::new(stream), service);
+        let connection = graceful.watch(connection.into_owned());
+        tokio::spawn(async move {
+            if let Err(error) = connection.await {
+                tracing::debug!(%peer, %error, "connection ended with an error");
+            }
+            drop(permit);
+        });
+    }
+    drop(listener);
+    if tokio::time::timeout(SHUTDOWN_GRACE, graceful.shutdown())
         .await
+        .is_err()
+    {
+        tracing::warn!("connections still open after the shutdown grace period were dropped");
+    }
+    Ok(())
 }

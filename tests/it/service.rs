@@ -901,3 +901,75 @@ fn pending_uploads_metadata_and_reasons_have_limits() {
     );
     expect_error(response, 413, "body-too-large", &store);
 }
+
+#[test]
+fn silent_sockets_are_closed_and_connections_are_capped() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let server = Server::start(
+        &store,
+        &["--header-read-timeout-s", "1", "--max-connections", "8"],
+    );
+    let address = server.url.trim_start_matches("http://").to_string();
+    // Eight sockets that never send a byte fill the server's connections.
+    let mut silent: Vec<std::net::TcpStream> = (0..8)
+        .map(|_| std::net::TcpStream::connect(&address).unwrap())
+        .collect();
+    // The server closes each of them once the header read timeout passes: a read sees the end.
+    // The bound only keeps a broken server from hanging the test.
+    for socket in &mut silent {
+        socket
+            .set_read_timeout(Some(Duration::from_secs(60)))
+            .unwrap();
+        let mut buffer = [0u8; 64];
+        let read = socket
+            .read(&mut buffer)
+            .expect("the server closes the socket");
+        assert_eq!(read, 0, "the server sent bytes to a silent socket");
+    }
+    // With them gone, the service answers again.
+    let response = client()
+        .get(format!("{}/healthz", server.url))
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    drop(server);
+
+    // Past the cap a new connection is closed at once, while those it holds stay open.
+    let server = Server::start(
+        &store,
+        &["--header-read-timeout-s", "300", "--max-connections", "2"],
+    );
+    let address = server.url.trim_start_matches("http://").to_string();
+    let held: Vec<std::net::TcpStream> = (0..2)
+        .map(|_| std::net::TcpStream::connect(&address).unwrap())
+        .collect();
+    // The server counts a connection once it accepted it; a request on each makes sure.
+    for mut socket in &held {
+        std::io::Write::write_all(&mut socket, b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+            .unwrap();
+        socket
+            .set_read_timeout(Some(Duration::from_secs(60)))
+            .unwrap();
+        let mut buffer = [0u8; 512];
+        let read = socket.read(&mut buffer).unwrap();
+        assert!(buffer[..read].starts_with(b"HTTP/1.1 200"), "{read} bytes");
+    }
+    let mut extra = std::net::TcpStream::connect(&address).unwrap();
+    extra
+        .set_read_timeout(Some(Duration::from_secs(60)))
+        .unwrap();
+    let mut buffer = [0u8; 64];
+    // Closed by the server without an answer (a reset also counts as closed).
+    assert!(matches!(extra.read(&mut buffer), Ok(0) | Err(_)));
+    for socket in &held {
+        socket.set_nonblocking(true).unwrap();
+        let mut socket = socket;
+        let still_open = matches!(
+            socket.read(&mut buffer),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock
+        );
+        assert!(still_open, "a held connection was closed");
+    }
+}
