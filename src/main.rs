@@ -12,6 +12,7 @@ use crate::flags::validate::ValidateCommand;
 use crate::flags::{Cli, Command};
 use crate::output::open;
 
+mod check;
 mod demo;
 mod evaluate;
 mod flags;
@@ -93,6 +94,12 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
         Command::Evaluate(args) => tokio::task::block_in_place(|| evaluate::run_evaluate(&args)),
         Command::Baseline(args) => evaluate::run_baseline_command(store_path, &args, jobs).await,
         Command::Verify { dir, json } => release::verify(&dir, json),
+        Command::Check {
+            blobs,
+            repair,
+            from,
+            json,
+        } => check::run(store_path, blobs, repair, from.as_deref(), json, jobs).await,
         Command::Token(command) => token::token(store_path, command).await,
         Command::Submit(command) => submit::run(command, jobs).await,
         Command::Demo { sample } => demo::run(store_path, sample.as_deref(), jobs).await,

@@ -8,6 +8,7 @@
 //! journey is aligned, what an export holds) is made here or below, never in an adapter.
 
 pub mod baseline;
+pub mod check;
 pub mod curation;
 pub mod download;
 pub mod evaluate;

@@ -70,7 +70,6 @@ impl BlobStore {
         format!("blobs/sha256/{}/{}", &hex[..2], &hex[2..])
     }
 
-    /// Whether a blob with this hash is stored.
     /// Whether any blob is stored (one shard folder with one file is enough to say yes).
     pub fn holds_any_blob(&self) -> bool {
         let Ok(shards) = fs::read_dir(&self.blobs) else {
@@ -82,6 +81,68 @@ impl BlobStore {
         })
     }
 
+    /// Every file under the blob folder, with the hash its place names (`None` for a file
+    /// whose place is not `<2 hex>/<62 hex>`), in path order.
+    pub fn stored_files(&self) -> io::Result<Vec<(PathBuf, Option<Sha256>)>> {
+        let mut files = Vec::new();
+        let shards = match fs::read_dir(&self.blobs) {
+            Ok(shards) => shards,
+            Err(error) if error.kind() == io::ErrorKind::NotFound => return Ok(files),
+            Err(error) => return Err(error),
+        };
+        for shard in shards {
+            let shard = shard?;
+            let shard_name = shard.file_name().to_string_lossy().into_owned();
+            if !shard.file_type()?.is_dir() {
+                files.push((shard.path(), None));
+                continue;
+            }
+            for file in fs::read_dir(shard.path())? {
+                let file = file?;
+                let name = file.file_name().to_string_lossy().into_owned();
+                let sha = format!("{shard_name}{name}")
+                    .parse::<Sha256>()
+                    .ok()
+                    .filter(|sha| {
+                        shard_name.len() == 2 && sha.to_hex() == format!("{shard_name}{name}")
+                    });
+                files.push((file.path(), sha));
+            }
+        }
+        files.sort();
+        Ok(files)
+    }
+
+    /// What the staging folder holds: left by unfinished runs when no writer is running.
+    pub fn staging_entries(&self) -> io::Result<Vec<PathBuf>> {
+        match fs::read_dir(&self.tmp) {
+            Ok(entries) => {
+                let mut paths: Vec<PathBuf> = entries
+                    .map(|e| e.map(|e| e.path()))
+                    .collect::<io::Result<_>>()?;
+                paths.sort();
+                Ok(paths)
+            }
+            Err(error) if error.kind() == io::ErrorKind::NotFound => Ok(Vec::new()),
+            Err(error) => Err(error),
+        }
+    }
+
+    /// Puts a staged copy in place of a stored blob that is damaged or missing: the staged
+    /// bytes are synced, renamed over the old file, and the name synced.
+    pub fn replace(&self, staged: Staged) -> io::Result<()> {
+        sync_filesystem(&self.tmp, std::iter::once(staged.temp.as_ref()))?;
+        let destination = self.path_for(&staged.sha256);
+        let parent = destination.parent().expect("blob paths have a parent");
+        fs::create_dir_all(parent)?;
+        staged
+            .temp
+            .persist(&destination)
+            .map_err(|error| error.error)?;
+        sync_filesystem(&self.blobs, std::iter::once(parent))
+    }
+
+    /// Whether a blob with this hash is stored.
     pub fn contains(&self, sha256: &Sha256) -> bool {
         self.path_for(sha256).is_file()
     }

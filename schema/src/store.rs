@@ -15,6 +15,7 @@ use sqlx::sqlite::{
 };
 
 use crate::blobs::BlobStore;
+use crate::sha256::Sha256;
 
 /// The migrations of `migrations/`, compiled in.
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../migrations");
@@ -315,6 +316,65 @@ impl Store {
         StoreError::Database {
             path: self.root.join(DATABASE_FILE),
             source,
+        }
+    }
+
+    /// What SQLite's own checks find wrong with the database: `PRAGMA integrity_check` (pages,
+    /// indexes) and `PRAGMA foreign_key_check` (rows pointing at rows that are gone). Empty
+    /// when the database is sound.
+    pub async fn database_problems(&self) -> Result<Vec<String>, StoreError> {
+        let error = |e| self.database_error(e);
+        let integrity: Vec<(String,)> = sqlx::query_as("PRAGMA integrity_check")
+            .fetch_all(self.pool())
+            .await
+            .map_err(error)?;
+        let mut problems: Vec<String> = integrity
+            .into_iter()
+            .map(|(line,)| line)
+            .filter(|line| line != "ok")
+            .collect();
+        let foreign: Vec<(String, Option<i64>, String, i64)> =
+            sqlx::query_as("PRAGMA foreign_key_check")
+                .fetch_all(self.pool())
+                .await
+                .map_err(error)?;
+        for (table, row, parent, _) in foreign {
+            problems.push(format!(
+                "table {table} row {} points at a missing row of {parent}",
+                row.map_or_else(|| "?".to_owned(), |r| r.to_string())
+            ));
+        }
+        Ok(problems)
+    }
+
+    /// Every blob the database knows, with its recorded size, in hash order.
+    pub async fn blob_rows(&self) -> Result<Vec<(Sha256, u64)>, StoreError> {
+        let rows: Vec<(String, i64)> =
+            sqlx::query_as("SELECT sha256, bytes FROM blobs ORDER BY sha256")
+                .fetch_all(self.pool())
+                .await
+                .map_err(|e| self.database_error(e))?;
+        rows.into_iter()
+            .map(|(sha, bytes)| {
+                let sha = sha
+                    .parse()
+                    .map_err(|_| self.inconsistent(format!("a blob row has the hash {sha:?}")))?;
+                Ok((sha, u64::try_from(bytes).unwrap_or(0)))
+            })
+            .collect()
+    }
+
+    /// Whether a writer (a command or `curator serve`) holds the store at `root` right now.
+    pub fn writer_running(root: &Path) -> bool {
+        let Ok(file) = File::options().write(true).open(root.join(LOCK_FILE)) else {
+            return false;
+        };
+        match file.try_lock() {
+            Ok(()) => {
+                let _ = file.unlock();
+                false
+            }
+            Err(_) => true,
         }
     }
 

@@ -109,6 +109,24 @@ pub enum Command {
     /// Run the curation service (HTTP API, tus uploads and review pages) over the store. The
     /// service is the store's writer while it runs: stop it before writing with other commands.
     Serve(crate::serve::ServeArgs),
+    /// Check the store: the database's own integrity, every recorded blob present (with
+    /// --blobs, hashed again), files no record names, and what unfinished runs left behind.
+    /// Exits 3 when it finds something. With --repair, puts missing or damaged blobs back
+    /// from --from (matched by content) and removes orphans and leftovers.
+    Check {
+        /// Hash every stored blob again (parallel, on --jobs threads).
+        #[arg(long)]
+        blobs: bool,
+        /// Repair what can be repaired (needs the writer lock: stop `curator serve` first).
+        #[arg(long)]
+        repair: bool,
+        /// A folder of original files to take missing or damaged blobs from.
+        #[arg(long, requires = "repair")]
+        from: Option<PathBuf>,
+        /// Print the report as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Re-check an export folder against its SHA256SUMS.
     Verify {
         dir: PathBuf,

@@ -1,5 +1,6 @@
 //! End-to-end tests of the `curator` binary, one test binary with a module per capability.
 
+mod check;
 mod demo;
 mod evaluate;
 mod ingest;
