@@ -257,15 +257,16 @@ async fn create(store_path: &Path, args: CreateArgs, jobs: usize) -> Result<Exit
         }
         Err(ReleaseError::Unpublishable { all, .. }) => {
             eprintln!(
-                "error: {} file(s) cannot be published, as their private metadata cannot be \
-                 removed:",
+                "error: {} file(s) cannot be published (unreadable, damaged, or with private \
+                 metadata that cannot be removed):",
                 all.len()
             );
             for failure in &all {
                 eprintln!("  {failure}");
             }
             eprintln!(
-                "reject their contributions (`curator review reject ID --reason …`) or replace the files"
+                "repair the store (`curator check --blobs --repair --from DIR`), or reject their \
+                 contributions (`curator review reject ID --reason …`) or replace the files"
             );
             Ok(ExitCode::from(EXIT_REJECTED))
         }

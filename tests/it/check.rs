@@ -23,6 +23,11 @@ fn check_finds_damage_and_repair_from_the_originals_fixes_it() {
     ] {
         fs::copy(fixtures().join(fixture), folder.join(name)).unwrap();
     }
+    fs::write(
+        queries.join("v01/volunteer.toml"),
+        "consent = \"short-consent-2014-v1\"\n",
+    )
+    .unwrap();
     run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 0);
     let clean = run_expecting(curator(&store).args(["check", "--blobs"]), 0);
     assert!(
@@ -52,8 +57,35 @@ fn check_finds_damage_and_repair_from_the_originals_fixes_it() {
     let orphan = store.join("blobs/sha256/ab").join("c".repeat(62));
     fs::create_dir_all(orphan.parent().unwrap()).unwrap();
     fs::write(&orphan, b"no record names me").unwrap();
-    fs::write(store.join("tmp/left-by-a-killed-run"), b"half").unwrap();
 
+    // A release would freeze the damaged blob: it is refused, naming it.
+    run_expecting(
+        curator(&store).args([
+            "review", "accept", "1", "--reason", "checked", "--by", "mia",
+        ]),
+        0,
+    );
+    let refused = run_expecting(
+        curator(&store).args([
+            "release",
+            "create",
+            "--dataset",
+            "short",
+            "--version",
+            "1.0.0",
+            "--notes",
+            "x",
+        ]),
+        3,
+    );
+    let message = stderr(&refused);
+    assert!(
+        message.contains(&format!("the stored blob {flipped} is damaged")),
+        "{message}"
+    );
+
+    // Writers clear tmp/ when they open the store, so the leftover comes after the release.
+    fs::write(store.join("tmp/left-by-a-killed-run"), b"half").unwrap();
     let found = run_expecting(curator(&store).args(["check", "--blobs", "--json"]), 3);
     let report: Value = serde_json::from_str(stdout(&found).trim()).unwrap();
     assert_eq!(report["damaged"], serde_json::json!([flipped]), "{report}");

@@ -352,6 +352,16 @@ fn strip_record(
             });
         }
     };
+    // The bytes are read for the scan anyway: a release must not freeze a blob that no
+    // longer is what its name says.
+    let found = Sha256::of_bytes(&bytes);
+    if found != sha256 {
+        return Err(PrivacyScanError::Damaged {
+            record: record.to_owned(),
+            expected: sha256,
+            found,
+        });
+    }
     let (_, report) =
         privacy::strip(media_type, &bytes).map_err(|source| PrivacyScanError::Strip {
             record: record.to_owned(),

@@ -82,8 +82,9 @@ pub enum ReleaseError {
         findings: Vec<ReleasedFinding>,
     },
     #[error(
-        "{count} file(s) cannot be published, as their private metadata cannot be removed; \
-         the first: {first}; reject their contributions or replace the files"
+        "{count} file(s) cannot be published (unreadable, damaged, or with private metadata \
+         that cannot be removed); the first: {first}; repair the store, or reject their \
+         contributions or replace the files"
     )]
     Unpublishable {
         count: usize,
@@ -94,7 +95,8 @@ pub enum ReleaseError {
     Store(#[from] StoreError),
 }
 
-/// Why one file of a release cannot be published: its private metadata cannot be removed.
+/// Why one file of a release cannot be published: it cannot be read, its bytes are not what
+/// its name says, or its private metadata cannot be removed.
 #[derive(Debug, thiserror::Error)]
 pub enum PrivacyScanError {
     #[error("{record} (blob {}): cannot be read: {source}", path.display())]
@@ -108,6 +110,15 @@ pub enum PrivacyScanError {
         record: String,
         sha256: Sha256,
         source: privacy::PrivacyError,
+    },
+    #[error(
+        "{record}: the stored blob {expected} is damaged (its bytes hash to {found}); \
+         `curator check --blobs --repair --from DIR` puts it back from the original"
+    )]
+    Damaged {
+        record: String,
+        expected: Sha256,
+        found: Sha256,
     },
 }
 
