@@ -389,7 +389,28 @@ impl WorkerContext {
         }
         let placement = self.with_device(place, &read.metadata);
         // Content the store already has is not copied again: that is what makes a re-run cheap.
+        // Its stored copy is hashed once more, though: a copy damaged on disk is replaced from
+        // this file instead of being trusted for ever.
         let staged = if self.blobs.contains(&read.sha256) {
+            if !self.blobs.verify(&read.sha256).unwrap_or(false) {
+                match self.stage(path, read.content.as_deref()) {
+                    Ok(staged) if staged.sha256 == read.sha256 => {
+                        if let Err(error) = self.blobs.replace(staged) {
+                            return reject(format!(
+                                "the store's copy of this file is damaged and cannot be \
+                                 replaced: {error}"
+                            ));
+                        }
+                        tracing::warn!(
+                            blob = %read.sha256,
+                            path = %relative,
+                            "the stored copy was damaged; replaced from this file"
+                        );
+                    }
+                    Ok(_) => return reject("the file changed while it was being read".into()),
+                    Err(error) => return reject(format!("cannot copy into the store: {error}")),
+                }
+            }
             None
         } else {
             match self.stage(path, read.content.as_deref()) {

@@ -119,4 +119,12 @@ fn check_finds_damage_and_repair_from_the_originals_fixes_it() {
     assert!(!orphan.exists());
     run_expecting(curator(&store).args(["check", "--blobs"]), 0);
     assert!(verified_blobs(&store).contains(&flipped));
+
+    // Ingesting the original again replaces a damaged stored copy instead of calling the file
+    // a duplicate of it.
+    let mut bytes = fs::read(&flipped_path).unwrap();
+    bytes[300] ^= 0x01;
+    fs::write(&flipped_path, bytes).unwrap();
+    run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 0);
+    run_expecting(curator(&store).args(["check", "--blobs"]), 0);
 }
