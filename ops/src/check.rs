@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use curator_ingest::Progress;
 use curator_ingest::inspect::open_regular;
+pub use curator_ingest::{NoProgress, Progress};
 use curator_schema::{Access, BlobStore, Sha256, Store, StoreError};
 use serde::Serialize;
 
@@ -141,7 +141,9 @@ pub async fn check(
     if request.blobs {
         let present: Vec<Sha256> = named.intersection(&on_disk).copied().collect();
         report.hashed = present.len();
-        report.damaged = damaged_blobs(&blobs, &present, request.jobs, progress);
+        // Hashing is blocking work on threads of its own; the runtime's thread steps aside.
+        report.damaged =
+            tokio::task::block_in_place(|| damaged_blobs(&blobs, &present, request.jobs, progress));
     }
     if request.repair {
         repair(request, &mut report, &files).await?;

@@ -34,6 +34,9 @@ pub struct ServiceConfig {
     pub max_pending_uploads: usize,
     /// The declared lengths of those uploads added up, bytes.
     pub max_pending_bytes: u64,
+    /// Every this many seconds every stored blob is hashed again, and the result shown by
+    /// `/readyz` and the log; 0 turns the check off.
+    pub blob_check_interval_s: u64,
     /// Log lines as JSON objects instead of text.
     pub log_json: bool,
     /// Accepted pixel sizes of a SHORT model view, `[width, height]`, for the coverage page
@@ -56,6 +59,7 @@ impl Default for ServiceConfig {
             // A contribution of a few thousand photos, or a handful of long journey videos.
             max_pending_uploads: 5_000,
             max_pending_bytes: 32 * 1024 * 1024 * 1024,
+            blob_check_interval_s: 24 * 3600,
             log_json: false,
             view_sizes: Vec::new(),
         }
@@ -103,6 +107,7 @@ pub const ENV_VARS: &[&str] = &[
     "CURATOR_UPLOAD_EXPIRY_HOURS",
     "CURATOR_MAX_PENDING_UPLOADS",
     "CURATOR_MAX_PENDING_BYTES",
+    "CURATOR_BLOB_CHECK_INTERVAL_S",
     "CURATOR_LOG_JSON",
 ];
 
@@ -171,6 +176,9 @@ impl ServiceConfig {
                 }
                 "CURATOR_MAX_PENDING_BYTES" => {
                     self.max_pending_bytes = parse(name, value, "a number of bytes")?;
+                }
+                "CURATOR_BLOB_CHECK_INTERVAL_S" => {
+                    self.blob_check_interval_s = parse(name, value, "seconds")?;
                 }
                 "CURATOR_LOG_JSON" => self.log_json = parse(name, value, "true or false")?,
                 _ => {}

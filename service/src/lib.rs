@@ -55,6 +55,17 @@ pub struct AppState {
 struct Inner {
     curation: Curation,
     config: ServiceConfig,
+    /// The last scheduled check of the stored blobs.
+    blob_check: std::sync::Mutex<Option<BlobCheck>>,
+}
+
+/// What the last scheduled blob check found, as `/readyz` shows it.
+#[derive(Debug, Clone, serde::Serialize)]
+struct BlobCheck {
+    finished_unix_s: u64,
+    hashed: usize,
+    missing: usize,
+    damaged: usize,
 }
 
 impl AppState {
@@ -69,7 +80,11 @@ impl AppState {
         };
         let curation = Curation::open(root, limits, config.short_config()).await?;
         Ok(Self {
-            inner: Arc::new(Inner { curation, config }),
+            inner: Arc::new(Inner {
+                curation,
+                config,
+                blob_check: std::sync::Mutex::new(None),
+            }),
         })
     }
 
@@ -281,16 +296,66 @@ async fn healthz() -> &'static str {
 async fn readyz(State(state): State<AppState>) -> axum::response::Response {
     let database = state.reader().schema_version().await.is_ok();
     let uploads = state.uploads().writable();
-    let status = if database && uploads {
+    let blobs = state
+        .inner
+        .blob_check
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clone();
+    let blobs_sound = blobs.as_ref().is_none_or(|b| b.missing + b.damaged == 0);
+    let status = if database && uploads && blobs_sound {
         StatusCode::OK
     } else {
         StatusCode::SERVICE_UNAVAILABLE
     };
     (
         status,
-        axum::Json(serde_json::json!({"database": database, "uploads": uploads})),
+        axum::Json(serde_json::json!({"database": database, "uploads": uploads, "blobs": blobs})),
     )
         .into_response()
+}
+
+/// Hashes every stored blob again every `interval`, keeps the result for `/readyz` and logs
+/// what it found: a flipped byte on disk shows up here, not at the next export.
+async fn check_blobs_every(state: AppState, interval: Duration) {
+    loop {
+        tokio::time::sleep(interval).await;
+        let root = state.store().root().to_path_buf();
+        let request = curator_ops::check::CheckRequest {
+            store: &root,
+            blobs: true,
+            repair: false,
+            from: None,
+            jobs: 1,
+        };
+        match curator_ops::check::check(&request, &curator_ops::check::NoProgress).await {
+            Ok(report) => {
+                let result = BlobCheck {
+                    finished_unix_s: std::time::SystemTime::now()
+                        .duration_since(std::time::UNIX_EPOCH)
+                        .map_or(0, |d| d.as_secs()),
+                    hashed: report.hashed,
+                    missing: report.missing.len(),
+                    damaged: report.damaged.len(),
+                };
+                if result.missing + result.damaged > 0 {
+                    tracing::error!(
+                        missing = ?report.missing,
+                        damaged = ?report.damaged,
+                        "stored blobs are missing or damaged: run `curator check --blobs --repair --from DIR`"
+                    );
+                } else {
+                    tracing::info!(hashed = result.hashed, "stored blobs checked: all sound");
+                }
+                *state
+                    .inner
+                    .blob_check
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner()) = Some(result);
+            }
+            Err(error) => tracing::warn!(%error, "the scheduled blob check could not run"),
+        }
+    }
 }
 
 /// Serves `app(state)` on `listener` until `shutdown` completes, then finishes the requests in
@@ -307,6 +372,13 @@ pub async fn serve(
             tokio::time::sleep(Duration::from_secs(3600)).await;
         }
     });
+    let interval = state.config().blob_check_interval_s;
+    if interval > 0 {
+        tokio::spawn(check_blobs_every(
+            state.clone(),
+            Duration::from_secs(interval),
+        ));
+    }
     let limits = ConnectionLimits {
         header_read_timeout: Duration::from_secs(state.config().header_read_timeout_s.max(1)),
         max_connections: state.config().max_connections.max(1),

@@ -128,3 +128,49 @@ fn check_finds_damage_and_repair_from_the_originals_fixes_it() {
     run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 0);
     run_expecting(curator(&store).args(["check", "--blobs"]), 0);
 }
+
+#[test]
+fn the_service_checks_its_blobs_on_a_schedule_and_says_so_in_readyz() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let folder = dir.path().join("queries/v01/sighted/prd001");
+    fs::create_dir_all(&folder).unwrap();
+    fs::copy(
+        fixtures().join("image-rs-jpeg-decoder/benches/tower.jpg"),
+        folder.join("tower.jpg"),
+    )
+    .unwrap();
+    run_expecting(
+        curator(&store)
+            .args(["ingest", "queries"])
+            .arg(dir.path().join("queries")),
+        0,
+    );
+    let listing = run_expecting(curator(&store).args(["list", "assets", "--json"]), 0);
+    let record = &json_lines(&stdout(&listing))[0];
+    let blob = store.join(record["blob_path"].as_str().unwrap());
+    let mut bytes = fs::read(&blob).unwrap();
+    bytes[500] ^= 0x01;
+    fs::write(&blob, bytes).unwrap();
+
+    let settings = dir.path().join("serve.toml");
+    fs::write(&settings, "blob_check_interval_s = 1\n").unwrap();
+    let server = crate::server::Server::start(&store, &["--config", settings.to_str().unwrap()]);
+    let http = crate::server::client();
+    // The bound only keeps a broken check from hanging the test.
+    let mut seen = None;
+    for _ in 0..600 {
+        let response = http.get(format!("{}/readyz", server.url)).send().unwrap();
+        let status = response.status().as_u16();
+        let body: Value = response.json().unwrap();
+        if !body["blobs"].is_null() {
+            seen = Some((status, body));
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let (status, body) = seen.expect("the scheduled check ran");
+    assert_eq!(status, 503, "{body}");
+    assert_eq!(body["blobs"]["damaged"], 1, "{body}");
+    assert_eq!(body["blobs"]["hashed"], 1, "{body}");
+}
