@@ -118,6 +118,9 @@ pub struct Entry {
     complete: Option<Sha256>,
     /// Held by the append in progress.
     busy: Arc<tokio::sync::Mutex<()>>,
+    /// The bytes on disk that an append has synced (or that were there at start): what a
+    /// client may resume from, even while another append is still writing past it.
+    synced: Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// Held while an append to an upload is in progress.
@@ -129,6 +132,12 @@ pub struct Busy {
 impl Entry {
     pub fn id(&self) -> &str {
         &self.info.id
+    }
+
+    /// The bytes received and synced so far: while an append is in progress, the bytes it has
+    /// written but not yet synced are not counted.
+    pub fn synced_offset(&self) -> u64 {
+        self.synced.load(std::sync::atomic::Ordering::Acquire)
     }
 
     /// The length declared at creation, bytes.
@@ -372,10 +381,12 @@ impl Uploads {
                 .and_then(|text| text.trim().parse().ok());
             // Bytes written by an append that was never acknowledged are kept: the client asks
             // for the offset before it goes on, and the whole content is hashed at the end.
+            let on_disk = fs::metadata(layout::upload_data(dir, &name)).map_or(0, |m| m.len());
             entries.insert(Entry {
                 info,
                 complete,
                 busy: Arc::default(),
+                synced: Arc::new(std::sync::atomic::AtomicU64::new(on_disk)),
             });
         }
         Ok(entries)
@@ -471,17 +482,16 @@ impl Uploads {
 
     /// `owner`'s unfinished upload declared as `sha256`, to resume.
     pub fn resumable(&self, owner: &str, sha256: &Sha256) -> Option<Resumable> {
-        let candidates: Vec<String> = self
-            .entries()
+        // The one furthest along, if several, by its synced bytes (what a client may resume
+        // from).
+        self.entries()
             .with_content(owner, sha256)
             .into_iter()
             .filter(|e| e.complete.is_none() && e.info.declared.as_ref() == Some(sha256))
-            .map(|e| e.info.id.clone())
-            .collect();
-        // The one furthest along, if several.
-        candidates
-            .into_iter()
-            .filter_map(|id| self.offset(&id).ok().map(|offset| Resumable { id, offset }))
+            .map(|e| Resumable {
+                id: e.info.id.clone(),
+                offset: e.synced_offset(),
+            })
             .max_by_key(|r| r.offset)
     }
 
@@ -575,6 +585,7 @@ impl Uploads {
             info,
             complete: None,
             busy: Arc::default(),
+            synced: Arc::default(),
         });
         Ok(id)
     }
@@ -640,7 +651,18 @@ where
     }
     let checksum = checksum.map_err(UploadError::Checksum)?;
     let path = layout::upload_data(&uploads.dir, id);
-    let start = uploads.offset(id)?;
+    let start = entry.synced_offset();
+    if uploads.offset(id)? > start {
+        // An append dropped half-way (its request timed out or was cancelled) wrote bytes it
+        // never synced nor acknowledged: they go, so the file and the offset agree again.
+        let file = fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(Uploads::io_error("opening", id))?;
+        file.set_len(start)
+            .and_then(|()| file.sync_data())
+            .map_err(Uploads::io_error("cutting back", id))?;
+    }
     if claimed != start {
         return Err(UploadError::OffsetMismatch { claimed, start });
     }
@@ -705,6 +727,10 @@ where
     .map_err(io::Error::other)
     .and_then(|synced| synced)
     .map_err(Uploads::io_error("syncing", id))?;
+    let durable = if keep { start + written } else { start };
+    entry
+        .synced
+        .store(durable, std::sync::atomic::Ordering::Release);
     if let Some(error) = failure {
         return Err(error);
     }

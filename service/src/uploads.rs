@@ -346,10 +346,9 @@ async fn head(
         Ok(entry) => entry,
         Err(error) => return tus_response(upload_error(error, PATCH_BUSY).status, &[]),
     };
-    let offset = match uploads.offset(&id) {
-        Ok(offset) => offset,
-        Err(error) => return tus_error(upload_error(error, PATCH_BUSY)),
-    };
+    // The synced offset, not the file's length: an append still in progress may have written
+    // bytes it has not synced, and a client resuming from them could lose them to a crash.
+    let offset = entry.synced_offset();
     let mut extra = vec![
         ("upload-offset", offset.to_string()),
         ("upload-length", entry.length().to_string()),

@@ -12,6 +12,7 @@ fn entry(id: &str, owner: &str, declared: Option<Sha256>) -> Entry {
         },
         complete: None,
         busy: Arc::default(),
+        synced: Arc::default(),
     }
 }
 
@@ -166,4 +167,43 @@ async fn appends_past_the_length_or_cut_short_keep_what_can_be_vouched_for() {
         refused,
         Err(UploadError::Checksum(ChecksumError::Format))
     ));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_offset_a_client_is_told_counts_only_synced_bytes() {
+    let root = tempfile::tempdir().unwrap();
+    let uploads = Arc::new(Uploads::open(root.path(), LIMITS).unwrap());
+    let bytes = b"0123456789".to_vec();
+    let id = create(&uploads, new_upload(&bytes, false)).await.unwrap();
+    let entry = uploads.entry("v01", &id).unwrap();
+    // A body whose second half waits: the first half is written but not yet synced.
+    let (release, released) = tokio::sync::oneshot::channel::<()>();
+    let first = bytes[..5].to_vec();
+    let second = bytes[5..].to_vec();
+    let body = futures_util::stream::once(async move { Ok::<_, String>(first) }).chain(
+        futures_util::stream::once(async move {
+            let _ = released.await;
+            Ok::<_, String>(second)
+        }),
+    );
+    let appending = {
+        let uploads = Arc::clone(&uploads);
+        let entry = entry.clone();
+        tokio::spawn(async move { append(&uploads, &entry, 0, Ok(None), body).await })
+    };
+    // The bound only keeps a broken append from hanging the test.
+    for _ in 0..600 {
+        if uploads.offset(&id).unwrap() == 5 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert_eq!(uploads.offset(&id).unwrap(), 5, "the first half is on disk");
+    assert_eq!(entry.synced_offset(), 0, "but not yet vouched for");
+    release.send(()).unwrap();
+    assert_eq!(appending.await.unwrap().unwrap(), 10);
+    assert_eq!(entry.synced_offset(), 10);
+    // After a restart the bytes on disk are the offset.
+    let reopened = Uploads::open(root.path(), LIMITS).unwrap();
+    assert_eq!(reopened.entry("v01", &id).unwrap().synced_offset(), 10);
 }
