@@ -78,6 +78,45 @@ pub(super) fn push_capped(
     }
 }
 
+/// The names of the listed fields that differ between records `a` and `b`, in the order
+/// listed. `field` compares with `!=`; `field ~ tolerance` compares a number, or an optional
+/// number, within the tolerance.
+macro_rules! differing {
+    ($a:ident, $b:ident; $($field:ident $(~ $tolerance:expr)?),+ $(,)?) => {{
+        let mut fields: Vec<&'static str> = Vec::new();
+        $(
+            if differing!(@differs $a.$field, $b.$field $(, $tolerance)?) {
+                fields.push(stringify!($field));
+            }
+        )+
+        fields
+    }};
+    (@differs $x:expr, $y:expr) => {
+        $x != $y
+    };
+    (@differs $x:expr, $y:expr, $tolerance:expr) => {
+        $crate::diff::matcher::Near::differs_from(&$x, &$y, $tolerance)
+    };
+}
+pub(super) use differing;
+
+/// Numbers compared within a tolerance by [`differing!`].
+pub(super) trait Near {
+    fn differs_from(&self, other: &Self, tolerance: f64) -> bool;
+}
+
+impl Near for f64 {
+    fn differs_from(&self, other: &Self, tolerance: f64) -> bool {
+        differs(*self, *other, tolerance)
+    }
+}
+
+impl Near for Option<f64> {
+    fn differs_from(&self, other: &Self, tolerance: f64) -> bool {
+        option_differs(*self, *other, tolerance)
+    }
+}
+
 pub(super) fn differs(a: f64, b: f64, tolerance: f64) -> bool {
     (a - b).abs() > tolerance
 }

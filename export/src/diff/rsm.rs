@@ -95,61 +95,29 @@ pub(super) struct MoveTally {
 }
 
 pub(super) fn journey_fields(a: &ReleasedJourney, b: &ReleasedJourney) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.corridor != b.corridor {
-        fields.push("corridor");
-    }
-    if a.pass != b.pass {
-        fields.push("pass");
-    }
-    if a.device != b.device {
-        fields.push("device");
-    }
-    if a.volunteer != b.volunteer {
-        fields.push("volunteer");
-    }
-    if a.manifest_sha256 != b.manifest_sha256 {
-        fields.push("manifest_sha256");
-    }
-    if a.video_sha256 != b.video_sha256 {
-        fields.push("video_sha256");
-    }
-    if a.wheel_sha256 != b.wheel_sha256 {
-        fields.push("wheel_sha256");
-    }
-    if differs(a.offset_s, b.offset_s, PARAMETER_TOLERANCE) {
-        fields.push("offset_s");
-    }
-    if a.offset_source != b.offset_source {
-        fields.push("offset_source");
-    }
-    if differs(a.drift_ppm, b.drift_ppm, PARAMETER_TOLERANCE) {
-        fields.push("drift_ppm");
-    }
-    if differs(a.scale, b.scale, PARAMETER_TOLERANCE) {
-        fields.push("scale");
-    }
-    fields
+    differing!(a, b;
+        corridor,
+        pass,
+        device,
+        volunteer,
+        manifest_sha256,
+        video_sha256,
+        wheel_sha256,
+        offset_s ~ PARAMETER_TOLERANCE,
+        offset_source,
+        drift_ppm ~ PARAMETER_TOLERANCE,
+        scale ~ PARAMETER_TOLERANCE,
+    )
 }
 
 pub(super) fn frame_fields(a: &ReleasedFrame, b: &ReleasedFrame) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.sha256 != b.sha256 {
-        fields.push("sha256");
-    }
-    if differs(a.pts_s, b.pts_s, PTS_TOLERANCE_S) {
-        fields.push("pts_s");
-    }
-    if option_differs(a.position_m, b.position_m, POSITION_TOLERANCE_M) {
-        fields.push("position_m");
-    }
-    if option_differs(a.uncertainty_m, b.uncertainty_m, POSITION_TOLERANCE_M) {
-        fields.push("uncertainty_m");
-    }
-    if a.status != b.status {
-        fields.push("status");
-    }
-    fields
+    differing!(a, b;
+        sha256,
+        pts_s ~ PTS_TOLERANCE_S,
+        position_m ~ POSITION_TOLERANCE_M,
+        uncertainty_m ~ POSITION_TOLERANCE_M,
+        status,
+    )
 }
 
 pub(super) fn frames_by_index<'m>(

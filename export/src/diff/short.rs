@@ -58,53 +58,15 @@ pub(super) fn cell_name(elevation_cm: u16, rotation_deg: u16) -> String {
 }
 
 pub(super) fn product_fields(a: &ReleasedProduct, b: &ReleasedProduct) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.name != b.name {
-        fields.push("name");
-    }
-    if a.first_release != b.first_release {
-        fields.push("first_release");
-    }
-    fields
+    differing!(a, b; name, first_release)
 }
 
 pub(super) fn view_fields(a: &ReleasedView, b: &ReleasedView) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.sha256 != b.sha256 {
-        fields.push("sha256");
-    }
-    if a.mask_sha256 != b.mask_sha256 {
-        fields.push("mask_sha256");
-    }
-    if a.product_id != b.product_id {
-        fields.push("product_id");
-    }
-    if a.elevation_cm != b.elevation_cm {
-        fields.push("elevation_cm");
-    }
-    if a.rotation_deg != b.rotation_deg {
-        fields.push("rotation_deg");
-    }
-    fields
+    differing!(a, b; sha256, mask_sha256, product_id, elevation_cm, rotation_deg)
 }
 
 pub(super) fn query_fields(a: &ReleasedQuery, b: &ReleasedQuery) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.sha256 != b.sha256 {
-        fields.push("sha256");
-    }
-    if a.product_id != b.product_id {
-        fields.push("product_id");
-    }
-    if a.group != b.group {
-        fields.push("group");
-    }
-    if a.condition != b.condition {
-        fields.push("condition");
-    }
-    if a.volunteer != b.volunteer {
-        fields.push("volunteer");
-    }
+    let mut fields = differing!(a, b; sha256, product_id, group, condition, volunteer);
     if a.device_make != b.device_make || a.device_model != b.device_model {
         fields.push("device");
     }
@@ -123,14 +85,7 @@ pub(super) fn video_frame_fields(
     a: &ReleasedVideoFrame,
     b: &ReleasedVideoFrame,
 ) -> Vec<&'static str> {
-    let mut fields = Vec::new();
-    if a.sha256 != b.sha256 {
-        fields.push("sha256");
-    }
-    if differs(a.pts_s, b.pts_s, PTS_TOLERANCE_S) {
-        fields.push("pts_s");
-    }
-    fields
+    differing!(a, b; sha256, pts_s ~ PTS_TOLERANCE_S)
 }
 
 pub(super) fn video_frames_by_index(query: &ReleasedQuery) -> BTreeMap<usize, &ReleasedVideoFrame> {
