@@ -135,6 +135,19 @@ pub(super) fn micrometres(metres: f64) -> f64 {
 
 /// Records by id, the first of each id kept; a repeated id is noted, since a manifest should
 /// never hold one.
+/// [`by_id`] of the records `of` picks from each of the two releases.
+pub(super) fn by_id_in_both<'m, T>(
+    (a, b): (&'m Manifest, &'m Manifest),
+    of: fn(&'m Manifest) -> &'m [T],
+    id: fn(&T) -> &str,
+    kind: &str,
+    notes: &mut Vec<String>,
+) -> (BTreeMap<&'m str, &'m T>, BTreeMap<&'m str, &'m T>) {
+    let in_a = by_id(of(a), id, &a.name, kind, notes);
+    let in_b = by_id(of(b), id, &b.name, kind, notes);
+    (in_a, in_b)
+}
+
 pub(super) fn by_id<'m, T>(
     items: &'m [T],
     id: fn(&T) -> &str,

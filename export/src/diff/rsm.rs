@@ -154,17 +154,10 @@ pub(super) fn diff_rsm(a: &Manifest, b: &Manifest, diff: &mut ReleaseDiff) {
         }
     }
     let notes = &mut diff.notes;
-    let journeys_a = by_id(
-        journeys_of(a),
+    let (journeys_a, journeys_b) = by_id_in_both(
+        (a, b),
+        journeys_of,
         |j| j.record_id.as_str(),
-        &a.name,
-        "journey",
-        notes,
-    );
-    let journeys_b = by_id(
-        journeys_of(b),
-        |j| j.record_id.as_str(),
-        &b.name,
         "journey",
         notes,
     );

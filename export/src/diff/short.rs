@@ -148,17 +148,10 @@ fn diff_products(
     labels: &mut Vec<LabelChange>,
     impact: &mut ShortImpact,
 ) -> (Tally, BTreeSet<String>, BTreeSet<String>) {
-    let products_a = by_id(
-        products_of(a),
+    let (products_a, products_b) = by_id_in_both(
+        (a, b),
+        products_of,
         |p| p.product_id.as_str(),
-        &a.name,
-        "product",
-        notes,
-    );
-    let products_b = by_id(
-        products_of(b),
-        |p| p.product_id.as_str(),
-        &b.name,
         "product",
         notes,
     );
@@ -216,20 +209,8 @@ fn diff_views(
     impact: &mut ShortImpact,
 ) -> Tally {
     let (short30_a, short30_b) = short30;
-    let views_a = by_id(
-        views_of(a),
-        |v| v.record_id.as_str(),
-        &a.name,
-        "view",
-        notes,
-    );
-    let views_b = by_id(
-        views_of(b),
-        |v| v.record_id.as_str(),
-        &b.name,
-        "view",
-        notes,
-    );
+    let (views_a, views_b) =
+        by_id_in_both((a, b), views_of, |v| v.record_id.as_str(), "view", notes);
     let mut views = Tally::new(LIST_CAP);
     for (id, va, vb) in pair_up(&views_a, &views_b) {
         let in_short30 = va.is_some_and(|v| short30_a.contains(&v.product_id))
@@ -298,20 +279,8 @@ fn diff_queries(
     impact: &mut ShortImpact,
 ) -> (Tally, Tally) {
     let (short30_a, short30_b) = short30;
-    let queries_a = by_id(
-        queries_of(a),
-        |q| q.record_id.as_str(),
-        &a.name,
-        "query",
-        notes,
-    );
-    let queries_b = by_id(
-        queries_of(b),
-        |q| q.record_id.as_str(),
-        &b.name,
-        "query",
-        notes,
-    );
+    let (queries_a, queries_b) =
+        by_id_in_both((a, b), queries_of, |q| q.record_id.as_str(), "query", notes);
     let mut queries = Tally::new(LIST_CAP);
     let mut video_frames = Tally::new(LIST_CAP);
     for (id, qa, qb) in pair_up(&queries_a, &queries_b) {
