@@ -385,22 +385,27 @@ impl Store {
         })
         .collect::<Result<Vec<_>, sqlx::Error>>()
         .map_err(error)?;
-        let wheel_samples = sqlx::query(
+        // A wheel log can hold a million rows: they are read one by one into the compact
+        // samples, never held all at once as database rows.
+        let mut wheel_samples = Vec::new();
+        let mut rows = sqlx::query(
             "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
              WHERE journey_id = ? ORDER BY line",
         )
         .bind(journey_id)
-        .fetch_all(self.pool())
-        .await
-        .map_err(error)?
-        .into_iter()
-        .map(|row| StoredWheelSample {
-            line: u64::try_from(row.get::<i64, _>(0)).unwrap_or(0),
-            t_unix_ns: row.get(1),
-            ticks: row.get(2),
-            distance_m: row.get(3),
-        })
-        .collect();
+        .fetch(self.pool());
+        while let Some(row) = futures_util::TryStreamExt::try_next(&mut rows)
+            .await
+            .map_err(error)?
+        {
+            wheel_samples.push(StoredWheelSample {
+                line: u64::try_from(row.get::<i64, _>(0)).unwrap_or(0),
+                t_unix_ns: row.get(1),
+                ticks: row.get(2),
+                distance_m: row.get(3),
+            });
+        }
+        drop(rows);
         let wheel_metadata: Vec<(String, String)> = sqlx::query_as(
             "SELECT key, value FROM wheel_metadata WHERE journey_id = ? ORDER BY position",
         )
