@@ -554,20 +554,6 @@ mod tests {
     /// A real PNG whose header is rewritten to claim `width`×`height` (CRC fixed), so the
     /// claim is read from the header without a picture of that size being made.
     fn png_claiming(width: u32, height: u32) -> Vec<u8> {
-        fn crc32(bytes: &[u8]) -> u32 {
-            let mut crc = !0u32;
-            for &byte in bytes {
-                crc ^= u32::from(byte);
-                for _ in 0..8 {
-                    crc = if crc & 1 == 1 {
-                        (crc >> 1) ^ 0xEDB8_8320
-                    } else {
-                        crc >> 1
-                    };
-                }
-            }
-            !crc
-        }
         let mut bytes = png(&GrayImage::from_pixel(8, 8, Luma([255])));
         // Signature (8), IHDR length (4), "IHDR" (4), width, height, 5 more bytes, CRC.
         bytes[16..20].copy_from_slice(&width.to_be_bytes());
@@ -626,14 +612,9 @@ mod tests {
 
     #[test]
     fn absurd_dimensions_are_refused_without_allocating() {
-        // A PNG header claiming 60000 × 60000 pixels.
-        let mut bytes = png(&GrayImage::new(1, 1));
-        bytes[16..20].copy_from_slice(&60_000u32.to_be_bytes());
-        bytes[20..24].copy_from_slice(&60_000u32.to_be_bytes());
-        // Fix the IHDR checksum so that the limit, not the checksum, is what refuses it.
-        let crc = crc32(&bytes[12..29]);
-        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
-        let a = picture(&bytes);
+        // A PNG header claiming 60000 × 60000 pixels, its checksum fixed so that the limit,
+        // not the checksum, is what refuses it.
+        let a = picture(&png_claiming(60_000, 60_000));
         assert!(!a.decoded);
         let reason = a.error.unwrap();
         assert!(reason.contains("limits"), "{reason}");
