@@ -7,7 +7,7 @@ use curator_schema::svg::{escape, fixed};
 
 use super::{
     AXIS, GRID, HEIGHT, Ids, LEFT, MUTED, PAD, TOP, WIDTH, clip_path, coord, fixed_or, frame,
-    heading, metres, open_svg, plural, tick_step, y_axis_name,
+    heading, metres, open_svg, plural, tick_step, x_axis_name, y_axis_name,
 };
 use crate::types::{RsmBands, RsmScores};
 
@@ -213,11 +213,11 @@ impl<'a> Cdf<'a> {
             );
             k += 1;
         }
-        let _ = writeln!(
+        x_axis_name(
             svg,
-            r##"<text x="{}" y="{}" text-anchor="middle">absolute error |ε| (m)</text>"##,
-            coord(LEFT + CDF_WIDTH / 2.0),
-            coord(BOTTOM + 42.0)
+            "absolute error |ε| (m)",
+            LEFT + CDF_WIDTH / 2.0,
+            BOTTOM,
         );
         y_axis_name(svg, "P(|ε| ≤ x)", TOP + CDF_HEIGHT / 2.0);
     }

@@ -116,6 +116,17 @@ fn frame(svg: &mut String, x: f64, y: f64, width: f64, height: f64) {
     );
 }
 
+/// The name under an x axis whose line is at `bottom`, centred on `middle`.
+fn x_axis_name(svg: &mut String, name: &str, middle: f64, bottom: f64) {
+    let _ = writeln!(
+        svg,
+        r##"<text x="{}" y="{}" text-anchor="middle">{}</text>"##,
+        coord(middle),
+        coord(bottom + 42.0),
+        escape(name),
+    );
+}
+
 fn y_axis_name(svg: &mut String, name: &str, middle: f64) {
     let _ = writeln!(
         svg,

@@ -7,7 +7,7 @@ use curator_schema::svg::{escape, fixed};
 
 use super::{
     AXIS, GRID, HEIGHT, Ids, LEFT, MUTED, PAD, TOP, clip_path, coord, fixed_or, frame, heading,
-    open_svg, plural, y_axis_name,
+    open_svg, plural, x_axis_name, y_axis_name,
 };
 use crate::types::{ApRule, PrCurve, ShortScores};
 
@@ -176,12 +176,7 @@ fn pr_axes(svg: &mut String, no_curves: bool) {
             label = fixed(value, 1),
         );
     }
-    let _ = writeln!(
-        svg,
-        r##"<text x="{}" y="{}" text-anchor="middle">recall</text>"##,
-        coord(LEFT + PR_WIDTH / 2.0),
-        coord(BOTTOM + 42.0)
-    );
+    x_axis_name(svg, "recall", LEFT + PR_WIDTH / 2.0, BOTTOM);
     y_axis_name(svg, "precision (interpolated)", TOP + PR_HEIGHT / 2.0);
     if no_curves {
         let _ = writeln!(

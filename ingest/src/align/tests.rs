@@ -396,9 +396,9 @@ fn a_gap_in_the_log_leaves_frames_without_position() {
     }
 }
 
-#[test]
-fn a_per_tick_log_standing_still_is_not_a_gap() {
-    let case = case(
+/// A per-tick log (declared) of a walk that stops twice and rests before it starts.
+fn per_tick_with_stops() -> Case {
+    case(
         JourneySpec {
             log: WheelLogForm::TicksPerTick {
                 metres_per_tick: 0.1,
@@ -408,7 +408,12 @@ fn a_per_tick_log_standing_still_is_not_a_gap() {
             ..JourneySpec::default()
         },
         false,
-    );
+    )
+}
+
+#[test]
+fn a_per_tick_log_standing_still_is_not_a_gap() {
+    let case = per_tick_with_stops();
     // The stops leave intervals of seconds between ticks.
     let longest = case
         .wheel
@@ -755,43 +760,29 @@ fn estimation_looks_only_at_the_stretch_of_log_the_video_can_overlap() {
 
 #[test]
 fn a_per_tick_log_without_its_mode_line_is_read_as_per_tick_and_says_so() {
-    let declared = case(
-        JourneySpec {
-            log: WheelLogForm::TicksPerTick {
-                metres_per_tick: 0.1,
-            },
-            stops: 2,
-            rest_before_s: 3.0,
-            ..JourneySpec::default()
-        },
-        false,
-    );
+    let declared = per_tick_with_stops();
     let csv = declared.journey.wheel_csv.replace("# mode: per-tick\n", "");
     assert_ne!(csv, declared.journey.wheel_csv);
     let wheel = parse_wheel_log(Path::new("wheel.csv"), csv.as_bytes()).unwrap();
     assert_eq!(wheel.mode, crate::wheel::WheelMode::PerTick);
     assert!(wheel.mode_inferred);
-    let case = Case {
+    let inferred = Case {
         journey: declared.journey.clone(),
         wheel,
         energy: None,
     };
-    let pts = &case.journey.frames_pts_s;
-    let alignment = align(&input(&case, pts, &[]), &exact(&case)).unwrap();
+    let pts = &inferred.journey.frames_pts_s;
+    let alignment = align(&input(&inferred, pts, &[]), &exact(&inferred)).unwrap();
     assert!(alignment.frames.iter().all(|f| f.status == FrameStatus::Ok));
     assert_eq!(codes(&alignment), ["wheel-mode-inferred"]);
     assert_eq!(alignment.findings[0].severity, Severity::Info);
 
     // A log sampled at a fixed rate repeats its count while the wheel stands still: it stays
     // per-sample, and nothing is said about it.
-    let periodic = case_of_default();
+    let periodic = case(JourneySpec::default(), false);
     assert_eq!(periodic.wheel.mode, crate::wheel::WheelMode::PerSample);
     assert!(periodic.wheel.mode_inferred);
     let pts = &periodic.journey.frames_pts_s;
     let alignment = align(&input(&periodic, pts, &[]), &exact(&periodic)).unwrap();
     assert!(codes(&alignment).is_empty(), "{:?}", alignment.findings);
-}
-
-fn case_of_default() -> Case {
-    case(JourneySpec::default(), false)
 }
