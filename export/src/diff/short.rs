@@ -12,6 +12,28 @@ pub(super) struct Touched {
 }
 
 impl Touched {
+    /// One record only in the newer release.
+    const ADDED: Touched = Touched {
+        added: 1,
+        removed: 0,
+        changed: 0,
+    };
+    /// One record only in the older release.
+    const REMOVED: Touched = Touched {
+        added: 0,
+        removed: 1,
+        changed: 0,
+    };
+
+    /// One record in both, changed when any field differs.
+    fn compared(fields: &[&str]) -> Touched {
+        Touched {
+            added: 0,
+            removed: 0,
+            changed: u64::from(!fields.is_empty()),
+        }
+    }
+
     fn any(self) -> bool {
         self.added + self.removed + self.changed > 0
     }
@@ -218,17 +240,11 @@ fn diff_views(
         let touched = match (va, vb) {
             (None, Some(_)) => {
                 views.added(|| id.to_owned());
-                Touched {
-                    added: 1,
-                    ..Touched::default()
-                }
+                Touched::ADDED
             }
             (Some(_), None) => {
                 views.removed(|| id.to_owned());
-                Touched {
-                    removed: 1,
-                    ..Touched::default()
-                }
+                Touched::REMOVED
             }
             (Some(va), Some(vb)) => {
                 let fields = view_fields(va, vb);
@@ -253,10 +269,7 @@ fn diff_views(
                         to: cell_b,
                     });
                 }
-                Touched {
-                    changed: u64::from(!fields.is_empty()),
-                    ..Touched::default()
-                }
+                Touched::compared(&fields)
             }
             (None, None) => unreachable!("pair_up yields keys of either side"),
         };
@@ -290,20 +303,14 @@ fn diff_queries(
                 for frame in &qb.frames {
                     video_frames.added(|| qb.frame_record_id(frame));
                 }
-                Touched {
-                    added: 1,
-                    ..Touched::default()
-                }
+                Touched::ADDED
             }
             (Some(qa), None) => {
                 queries.removed(|| id.to_owned());
                 for frame in &qa.frames {
                     video_frames.removed(|| qa.frame_record_id(frame));
                 }
-                Touched {
-                    removed: 1,
-                    ..Touched::default()
-                }
+                Touched::REMOVED
             }
             (Some(qa), Some(qb)) => {
                 let fields = query_fields(qa, qb);
@@ -331,10 +338,7 @@ fn diff_queries(
                         (None, None) => unreachable!("pair_up yields keys of either side"),
                     }
                 }
-                Touched {
-                    changed: u64::from(!fields.is_empty()),
-                    ..Touched::default()
-                }
+                Touched::compared(&fields)
             }
             (None, None) => unreachable!("pair_up yields keys of either side"),
         };
