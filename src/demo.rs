@@ -34,8 +34,10 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
     let rsm = root.join(Dataset::Rsm.as_str());
     if !sample.join("products.csv").is_file() || !rsm.join("corridors.csv").is_file() {
         bail!(
-            "no sample at {}: expected short/ (products.csv, models/, queries/) and rsm/ (corridors.csv, journey folders) there (pass --sample DIR)",
-            root.display()
+            "no sample at {}: expected {}/ (products.csv, models/, queries/) and {}/ (corridors.csv, journey folders) there (pass --sample DIR)",
+            root.display(),
+            Dataset::Short,
+            Dataset::Rsm
         );
     }
     println!("curator demo: SHORT sample from {}", sample.display());
@@ -56,8 +58,9 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
     let step = 6 + journeys;
     release_and_export(&store, store_path, step, jobs).await?;
     println!(
-        "next: `curator --store {0} review list`, `curator --store {0} release show short-1.0.0`, `curator benchmarks`, `curator --store {0} journey show 1`",
-        store_path.display()
+        "next: `curator --store {0} review list`, `curator --store {0} release show {1}-1.0.0`, `curator benchmarks`, `curator --store {0} journey show 1`",
+        store_path.display(),
+        Dataset::Short
     );
     store.close().await;
     Ok(ExitCode::SUCCESS)

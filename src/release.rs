@@ -13,7 +13,7 @@ use curator_ops::release::{
     DecisionError, DecisionRequest, ReleaseError, ReleaseRequest, facts, find_release,
     query_images_by_group,
 };
-use curator_schema::{Access, ReleaseRow, ReviewState};
+use curator_schema::{Access, Dataset, ReleaseRow, ReviewState};
 
 use crate::flags::release::{CreateArgs, ExportArgs, ReleaseCommand, ReviewCommand};
 use crate::output::{EXIT_REJECTED, exit_for, open};
@@ -133,8 +133,10 @@ pub async fn release(store_path: &Path, command: ReleaseCommand, jobs: usize) ->
                     println!("{}", serde_json::to_string(r)?);
                 }
             } else if releases.is_empty() {
+                let datasets: Vec<&str> = Dataset::ALL.iter().map(|d| d.as_str()).collect();
                 println!(
-                    "no releases yet: `curator release create --dataset rsm|short --version X.Y.Z --notes …`"
+                    "no releases yet: `curator release create --dataset {} --version X.Y.Z --notes …`",
+                    datasets.join("|")
                 );
             } else {
                 for r in &releases {

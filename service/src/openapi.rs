@@ -1,7 +1,7 @@
 //! The OpenAPI 3.1 document of the API, served at `/api/v1/openapi.json`. Written by hand next
 //! to the handlers it describes; a test checks that every route of the router is in it.
 
-use curator_schema::Dataset;
+use curator_schema::{BenchmarkId, Dataset};
 use serde_json::{Value, json};
 
 fn error_response(description: &str) -> Value {
@@ -47,7 +47,10 @@ fn not_found() -> Value {
 }
 
 fn release_name() -> Value {
-    path_param("name", "a release name such as rsm-1.0.0")
+    path_param(
+        "name",
+        &format!("a release name such as {}-1.0.0", Dataset::Rsm),
+    )
 }
 
 /// The bodies the paths refer to.
@@ -295,7 +298,7 @@ fn release_paths() -> Value {
                 "responses": {"200": json_response("the diff", json!({"type": "object"})),
                     "404": not_found(), "422": error_response("not-comparable")}}},
         "/api/v1/releases/{name}/exports/{benchmark}": {"parameters": [release_name(),
-                path_param("benchmark", "a benchmark name such as rsm-loo")],
+                path_param("benchmark", &format!("a benchmark name such as {}", BenchmarkId::RsmLoo))],
             "get": {"summary": "Download an export as a tar of one folder (public)", "security": [],
                 "responses": {"200": {"description": "the export", "content": {"application/x-tar": {"schema": {"type": "string", "format": "binary"}}}},
                     "404": not_found(), "422": error_response("benchmark-not-available")}}}
