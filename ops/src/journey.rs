@@ -294,11 +294,7 @@ pub async fn show(store: &Store, id: i64, with_plot: bool) -> Result<JourneyRepo
         .await?
         .ok_or(JourneyError::NoJourney(id))?;
     let alignment = store.alignment(id).await?;
-    let distances: Vec<f64> = journey.wheel_samples.iter().map(|s| s.distance_m).collect();
-    let measured_length_m = match (distances.first(), distances.last()) {
-        (Some(first), Some(last)) => Some(last - first),
-        _ => None,
-    };
+    let measured_length_m = journey.wheel.span().map(|(_, metres)| metres);
     let duration_s = match (journey.frames.first(), journey.frames.last()) {
         (Some(first), Some(last)) => last.pts_s - first.pts_s,
         _ => 0.0,
@@ -323,7 +319,7 @@ pub async fn show(store: &Store, id: i64, with_plot: bool) -> Result<JourneyRepo
         consent: journey.fields.consent,
         frames: journey.frames.len(),
         duration_s,
-        wheel_samples: journey.wheel_samples.len(),
+        wheel_samples: journey.wheel.samples,
         measured_length_m,
         start_rule: journey.fields.start_rule,
         alignment,

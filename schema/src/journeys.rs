@@ -48,6 +48,27 @@ pub struct StoredWheelSample {
     pub distance_m: f64,
 }
 
+/// How much of a wheel log is stored for a journey: its sample count and its first and last
+/// samples. A log can hold a million rows, and a journey read for a page, a release or an
+/// alignment needs only these; [`Store::wheel_samples`] streams the rows themselves.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct WheelExtent {
+    pub samples: usize,
+    pub first: Option<StoredWheelSample>,
+    pub last: Option<StoredWheelSample>,
+}
+
+impl WheelExtent {
+    /// Seconds and metres from the first sample to the last.
+    pub fn span(&self) -> Option<(f64, f64)> {
+        let (a, b) = self.first.zip(self.last)?;
+        Some((
+            (b.t_unix_ns - a.t_unix_ns) as f64 / 1e9,
+            b.distance_m - a.distance_m,
+        ))
+    }
+}
+
 /// A journey's fields from `journey.toml` and what ingest derived.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JourneyFields {
@@ -102,7 +123,7 @@ pub struct StoredJourney {
     pub video_sha256: Option<Sha256>,
     pub wheel_sha256: Sha256,
     pub wheel_metadata: Vec<(String, String)>,
-    pub wheel_samples: Vec<StoredWheelSample>,
+    pub wheel: WheelExtent,
     pub frames: Vec<StoredFrame>,
 }
 
@@ -385,27 +406,7 @@ impl Store {
         })
         .collect::<Result<Vec<_>, sqlx::Error>>()
         .map_err(error)?;
-        // A wheel log can hold a million rows: they are read one by one into the compact
-        // samples, never held all at once as database rows.
-        let mut wheel_samples = Vec::new();
-        let mut rows = sqlx::query(
-            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
-             WHERE journey_id = ? ORDER BY line",
-        )
-        .bind(journey_id)
-        .fetch(self.pool());
-        while let Some(row) = futures_util::TryStreamExt::try_next(&mut rows)
-            .await
-            .map_err(error)?
-        {
-            wheel_samples.push(StoredWheelSample {
-                line: u64::try_from(row.get::<i64, _>(0)).unwrap_or(0),
-                t_unix_ns: row.get(1),
-                ticks: row.get(2),
-                distance_m: row.get(3),
-            });
-        }
-        drop(rows);
+        let wheel = self.wheel_extent(journey_id).await?;
         let wheel_metadata: Vec<(String, String)> = sqlx::query_as(
             "SELECT key, value FROM wheel_metadata WHERE journey_id = ? ORDER BY position",
         )
@@ -420,9 +421,68 @@ impl Store {
             video_sha256,
             wheel_sha256,
             wheel_metadata,
-            wheel_samples,
+            wheel,
             frames,
         }))
+    }
+
+    /// The count and the first and last of a journey's stored wheel samples, read through the
+    /// primary key without visiting the rows between.
+    async fn wheel_extent(&self, journey_id: i64) -> Result<WheelExtent, StoreError> {
+        let error = |e| self.database_error(e);
+        let samples: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM wheel_samples WHERE journey_id = ?")
+                .bind(journey_id)
+                .fetch_one(self.pool())
+                .await
+                .map_err(error)?;
+        let end = |sql: &'static str| {
+            sqlx::query(sql)
+                .bind(journey_id)
+                .fetch_optional(self.pool())
+        };
+        let first = end(
+            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
+                         WHERE journey_id = ? ORDER BY line ASC LIMIT 1",
+        )
+        .await
+        .map_err(error)?
+        .map(|row| wheel_sample(&row));
+        let last = end(
+            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
+                        WHERE journey_id = ? ORDER BY line DESC LIMIT 1",
+        )
+        .await
+        .map_err(error)?
+        .map(|row| wheel_sample(&row));
+        Ok(WheelExtent {
+            samples: usize::try_from(samples).unwrap_or(0),
+            first,
+            last,
+        })
+    }
+
+    /// Every stored wheel sample of a journey in line order, handed to `each` one at a time as
+    /// they are read: a million-row log is never held as database rows.
+    pub async fn wheel_samples(
+        &self,
+        journey_id: i64,
+        mut each: impl FnMut(StoredWheelSample),
+    ) -> Result<(), StoreError> {
+        let error = |e| self.database_error(e);
+        let mut rows = sqlx::query(
+            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
+             WHERE journey_id = ? ORDER BY line",
+        )
+        .bind(journey_id)
+        .fetch(self.pool());
+        while let Some(row) = futures_util::TryStreamExt::try_next(&mut rows)
+            .await
+            .map_err(error)?
+        {
+            each(wheel_sample(&row));
+        }
+        Ok(())
     }
 
     /// Every journey, in id order, with its alignment state.
@@ -705,5 +765,14 @@ impl Store {
             .into_iter()
             .map(|(id, n)| (id, usize::try_from(n).unwrap_or(0)))
             .collect())
+    }
+}
+
+fn wheel_sample(row: &sqlx::sqlite::SqliteRow) -> StoredWheelSample {
+    StoredWheelSample {
+        line: u64::try_from(row.get::<i64, _>(0)).unwrap_or(0),
+        t_unix_ns: row.get(1),
+        ticks: row.get(2),
+        distance_m: row.get(3),
     }
 }

@@ -23,7 +23,7 @@ pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
 pub use journeys::{
     BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,
-    StoredFrame, StoredJourney, StoredPosition, StoredWheelSample,
+    StoredFrame, StoredJourney, StoredPosition, StoredWheelSample, WheelExtent,
 };
 pub use media::MediaMetadata;
 pub use records::{

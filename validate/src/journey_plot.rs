@@ -273,10 +273,11 @@ fn curves(
     alignment: &StoredAlignment,
     speeds: &[(f64, f64)],
 ) {
-    let mut points = String::new();
-    for (t, d) in wheel {
-        let _ = write!(points, "{:.1},{:.1} ", scale.x(*t), scale.y_distance(*d));
-    }
+    let points = polyline(
+        wheel
+            .iter()
+            .map(|(t, d)| (scale.x(*t), scale.y_distance(*d))),
+    );
     let _ = writeln!(
         svg,
         r##"<polyline points="{points}" fill="none" stroke="#1f5fbf" stroke-width="1.5"><title>wheel log</title></polyline>"##
@@ -305,10 +306,7 @@ fn curves(
             }
         }
     }
-    let mut points = String::new();
-    for (t, v) in speeds {
-        let _ = write!(points, "{:.1},{:.1} ", scale.x(*t), scale.y_speed(*v));
-    }
+    let points = polyline(speeds.iter().map(|(t, v)| (scale.x(*t), scale.y_speed(*v))));
     let _ = writeln!(
         svg,
         r##"<polyline points="{points}" fill="none" stroke="#7a3db8" stroke-width="1.2"><title>speed</title></polyline>"##
@@ -326,6 +324,24 @@ fn legend(svg: &mut String) {
 
 /// Speed from the distance samples, each sample against the one `window_s` earlier, which keeps
 /// per-tick logs (a step of one tick at a time) from looking like spikes.
+/// A polyline's `points`, to a tenth of a pixel, leaving out a point that lands where the one
+/// before it did: a long wheel log (a million rows, hours standing still) has far more samples
+/// than the picture has pixels, and repeating a point draws nothing.
+fn polyline(points: impl Iterator<Item = (f64, f64)>) -> String {
+    let mut text = String::new();
+    let mut last = String::new();
+    let mut point = String::new();
+    for (x, y) in points {
+        point.clear();
+        let _ = write!(point, "{x:.1},{y:.1} ");
+        if point != last {
+            text.push_str(&point);
+            std::mem::swap(&mut point, &mut last);
+        }
+    }
+    text
+}
+
 fn speed_series(wheel: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
     let mut speeds = Vec::new();
     let mut start = 0;
@@ -403,5 +419,39 @@ mod tests {
             5
         );
         assert!(svg.contains("too-fast"));
+    }
+
+    #[test]
+    fn a_million_samples_draw_no_more_points_than_the_picture_has_room_for() {
+        // Five hours at 50 Hz, standing still but for one walk of 60 m in the middle.
+        let wheel: Vec<(f64, f64)> = (0..1_000_000)
+            .map(|i| {
+                let t = f64::from(i) * 0.02;
+                let d = ((t - 9_000.0) * 1.2).clamp(0.0, 60.0);
+                (t, d)
+            })
+            .collect();
+        let alignment = StoredAlignment {
+            offset_s: 0.0,
+            offset_source: "given".into(),
+            drift_ppm: 0.0,
+            confidence: 1.0,
+            scale: 1.0,
+            residuals_s: vec![],
+            frames: vec![],
+            findings: vec![],
+        };
+        let svg = render_svg("long log", &wheel, &alignment);
+        let wheel_points = svg
+            .lines()
+            .find(|l| l.contains("<title>wheel log</title>"))
+            .unwrap()
+            .matches(',')
+            .count();
+        assert!(
+            wheel_points < 20_000,
+            "{wheel_points} points for a curve {PLOT_WIDTH} px wide"
+        );
+        assert!(svg.len() < 1_000_000, "{} bytes", svg.len());
     }
 }

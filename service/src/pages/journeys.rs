@@ -49,12 +49,18 @@ fn plot_alt(journey: &StoredJourney, alignment: &StoredAlignment) -> String {
     )
 }
 
-fn wheel_points(journey: &StoredJourney) -> Vec<(f64, f64)> {
-    journey
-        .wheel_samples
-        .iter()
-        .map(|s| (s.t_unix_ns as f64 / 1e9, s.distance_m))
-        .collect()
+/// The stored wheel samples as the plot's `(t_unix_s, distance_m)` points, streamed from the
+/// store.
+async fn wheel_points(state: &AppState, journey_id: i64) -> Result<Vec<(f64, f64)>, PageError> {
+    let mut points = Vec::new();
+    state
+        .curation()
+        .reader()
+        .wheel_samples(journey_id, |s| {
+            points.push((s.t_unix_ns as f64 / 1e9, s.distance_m));
+        })
+        .await?;
+    Ok(points)
 }
 
 /// A frame status in words.
@@ -93,13 +99,7 @@ pub(super) async fn page(
         .ok_or_else(|| unknown(&viewer, &id))?;
     let maintainer = viewer.role == Role::Maintainer;
     let fields = &journey.fields;
-    let samples = &journey.wheel_samples;
-    let wheel_span = samples.first().zip(samples.last()).map(|(a, b)| {
-        (
-            (b.t_unix_ns - a.t_unix_ns) as f64 / 1e9,
-            b.distance_m - a.distance_m,
-        )
-    });
+    let wheel_span = journey.wheel.span();
     let mut by_status: BTreeMap<&str, usize> = BTreeMap::new();
     for (_, status) in alignment.iter().flat_map(|a| &a.frames) {
         *by_status.entry(status.as_str()).or_default() += 1;
@@ -114,7 +114,7 @@ pub(super) async fn page(
             dt { "Consent" } dd { (fields.consent.as_deref().unwrap_or("none recorded")) }
             dt { "Frames" } dd { (journey.frames.len()) }
             dt { "Wheel samples" } dd {
-                (samples.len())
+                (journey.wheel.samples)
                 @if let Some((seconds, metres)) = wheel_span {
                     " over " (format!("{seconds:.1}")) " s, " (format!("{metres:.2}")) " m"
                 }
@@ -219,7 +219,7 @@ pub(super) async fn plot(
             format!("Journey {id} has not been aligned yet, so it has no plot."),
         ));
     };
-    let wheel = wheel_points(&journey);
+    let wheel = wheel_points(&state, journey.journey_id).await?;
     let title = title_of(&journey);
     let svg =
         tokio::task::spawn_blocking(move || journey_plot::render_svg(&title, &wheel, &alignment))
