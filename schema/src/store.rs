@@ -83,6 +83,13 @@ pub enum StoreError {
          folder away to start anew"
     )]
     BlobsWithoutDatabase { path: PathBuf },
+    #[error(
+        "{path}-wal is missing, but {path}-shm records {frames} committed page(s) in it not yet \
+         copied into the database: opening would silently drop the last writes; put the -wal \
+         file back (from where it went, or a backup), or to accept the loss delete {path}-shm \
+         too and run `curator check`"
+    )]
+    LostWal { path: PathBuf, frames: u32 },
 }
 
 /// How often, and how far apart, a busy writer lock is asked again before it is reported.
@@ -97,6 +104,42 @@ fn refuse_empty_database(path: &Path) -> Result<(), StoreError> {
         Ok(meta) if meta.is_file() && meta.len() == 0 => Err(StoreError::EmptyDatabase {
             path: path.to_path_buf(),
         }),
+        _ => Ok(()),
+    }
+}
+
+/// SQLite keeps committed writes in `curator.db-wal` until a checkpoint copies them into the
+/// database, and removes both the `-wal` and the `-shm` index when the last connection closes
+/// cleanly. After a kill both stay; if the `-wal` is then deleted (by hand, or a copy that
+/// left it out), SQLite opens the database without those writes and says nothing. The index
+/// tells: its header's `mxFrame` (offset 16) counts the frames in the log, and the checkpoint
+/// record's `nBackfill` (offset 96) those already copied back; more of the first means
+/// committed writes are missing. Both are in the machine's byte order (SQLite's `wal.c`).
+fn refuse_lost_wal(database: &Path) -> Result<(), StoreError> {
+    let with_suffix = |suffix: &str| {
+        let mut name = database.as_os_str().to_owned();
+        name.push(suffix);
+        PathBuf::from(name)
+    };
+    if with_suffix("-wal").exists() {
+        return Ok(());
+    }
+    let Ok(index) = fs::read(with_suffix("-shm")) else {
+        return Ok(());
+    };
+    let word = |offset: usize| {
+        index
+            .get(offset..offset + 4)
+            .map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let initialised = index.get(12).is_some_and(|&b| b == 1);
+    match (word(16), word(96)) {
+        (Some(frames), Some(backfilled)) if initialised && frames > backfilled => {
+            Err(StoreError::LostWal {
+                path: database.to_path_buf(),
+                frames: frames - backfilled,
+            })
+        }
         _ => Ok(()),
     }
 }
@@ -127,6 +170,7 @@ impl Store {
             });
         }
         refuse_empty_database(&database)?;
+        refuse_lost_wal(&database)?;
         let store = Self::connect(root, Access::Write, true).await?;
         Ok((store, created))
     }
@@ -139,6 +183,7 @@ impl Store {
             });
         }
         refuse_empty_database(&root.join(DATABASE_FILE))?;
+        refuse_lost_wal(&root.join(DATABASE_FILE))?;
         Self::connect(root, access, false).await
     }
 
@@ -488,6 +533,75 @@ mod tests {
             let writer = Store::open(dir.path(), Access::Write).await.unwrap();
             assert!(!dir.path().join("tmp/stage-leftover").exists());
             writer.close().await;
+        });
+    }
+
+    /// The files of a store as a kill would leave them: copied while its writer is open.
+    fn snapshot_of_open_store(root: &Path, into: &Path, with_wal: bool) {
+        std::fs::create_dir_all(into).unwrap();
+        for entry in std::fs::read_dir(root).unwrap() {
+            let entry = entry.unwrap();
+            let name = entry.file_name().into_string().unwrap();
+            if entry.file_type().unwrap().is_file() && (with_wal || !name.ends_with("-wal")) {
+                std::fs::copy(entry.path(), into.join(&name)).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn a_deleted_wal_with_committed_writes_in_it_is_named_not_dropped() {
+        runtime().block_on(async {
+            let dir = tempfile::tempdir().unwrap();
+            let root = dir.path().join("store");
+            let (store, _) = Store::init(&root).await.unwrap();
+            // Closing checkpoints the schema into the database file.
+            store.close().await;
+            let store = Store::open(&root, Access::Write).await.unwrap();
+            // Small writes stay in the log until the next automatic checkpoint.
+            store
+                .upsert_corridors(&[("C1".to_owned(), 52.0), ("C2".to_owned(), 38.5)])
+                .await
+                .unwrap();
+            assert!(root.join("curator.db-wal").exists());
+            let killed = dir.path().join("killed");
+            snapshot_of_open_store(&root, &killed, true);
+            let lost = dir.path().join("lost");
+            snapshot_of_open_store(&root, &lost, false);
+            store.close().await;
+
+            // With its log a killed store opens with every committed write.
+            let reopened = Store::open(&killed, Access::Read).await.unwrap();
+            assert_eq!(reopened.corridors().await.unwrap().len(), 2);
+            reopened.close().await;
+
+            for access in [Access::Read, Access::Write] {
+                let error = Store::open(&lost, access).await.unwrap_err();
+                assert!(matches!(error, StoreError::LostWal { .. }), "{error}");
+                let text = error.to_string();
+                assert!(text.contains("curator.db-wal is missing"), "{text}");
+                assert!(text.contains("delete"), "{text}");
+            }
+            assert!(matches!(
+                Store::init(&lost).await.unwrap_err(),
+                StoreError::LostWal { .. }
+            ));
+            // Deleting the index as well is the explicit way to accept the loss.
+            std::fs::remove_file(lost.join("curator.db-shm")).unwrap();
+            let accepted = Store::open(&lost, Access::Read).await.unwrap();
+            assert!(
+                accepted.corridors().await.unwrap().is_empty(),
+                "the writes are gone"
+            );
+            accepted.close().await;
+
+            // A cleanly closed store leaves neither file, and opens as always.
+            assert!(!root.join("curator.db-wal").exists());
+            assert!(!root.join("curator.db-shm").exists());
+            Store::open(&root, Access::Write)
+                .await
+                .unwrap()
+                .close()
+                .await;
         });
     }
 }
