@@ -14,8 +14,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use curator_schema::{
-    BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Staged, Store,
-    StoreError, Volunteer,
+    BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Sha256,
+    Staged, Store, StoreError, Volunteer,
 };
 use serde::Serialize;
 
@@ -110,8 +110,23 @@ pub enum IngestError {
         store: PathBuf,
         source: std::io::Error,
     },
+    #[error(
+        "the disk holding the store {store} is full (while copying {path}): the files of the \
+         unfinished batch were not kept; free some space and run the ingest again (files \
+         already stored are not copied twice)"
+    )]
+    OutOfSpace { store: PathBuf, path: String },
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+/// Whether an error writing into the store means its disk (or the user's quota) is full: that
+/// is a failure of the store, not of the file being copied, and stops the batch.
+pub(crate) fn out_of_space(error: &std::io::Error) -> bool {
+    matches!(
+        error.kind(),
+        std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded
+    )
 }
 
 /// What `ingest products` changed.
@@ -154,6 +169,8 @@ enum Outcome {
     },
     Rejected(Rejection),
     Ignored(String),
+    /// The store's disk is full: the batch stops.
+    OutOfSpace(String),
 }
 
 /// Ingests the tree at `root`.
@@ -408,6 +425,9 @@ impl WorkerContext {
                         );
                     }
                     Ok(_) => return reject("the file changed while it was being read".into()),
+                    Err(error) if out_of_space(&error) => {
+                        return Some(Outcome::OutOfSpace(relative));
+                    }
                     Err(error) => return reject(format!("cannot copy into the store: {error}")),
                 }
             }
@@ -416,6 +436,7 @@ impl WorkerContext {
             match self.stage(path, read.content.as_deref()) {
                 Ok(staged) if staged.sha256 == read.sha256 => Some(staged),
                 Ok(_) => return reject("the file changed while it was being read".into()),
+                Err(error) if out_of_space(&error) => return Some(Outcome::OutOfSpace(relative)),
                 Err(error) => return reject(format!("cannot copy into the store: {error}")),
             }
         };
@@ -568,6 +589,12 @@ async fn write_outcomes(
                 progress.advance(1, 0);
                 summary.ignored.push(path);
             }
+            Outcome::OutOfSpace(path) => {
+                return Err(IngestError::OutOfSpace {
+                    store: store.root().to_path_buf(),
+                    path,
+                });
+            }
         }
     }
     batch.flush(store, summary).await
@@ -601,27 +628,50 @@ impl Batch {
             }
             assets.push(asset);
         }
-        let sizes: Vec<u64> = staged.iter().map(|s| s.bytes).collect();
+        let sizes: Vec<(Sha256, u64)> = staged.iter().map(|s| (s.sha256, s.bytes)).collect();
         let blobs = store.blobs().clone();
+        let blob_error = |source: std::io::Error| {
+            if out_of_space(&source) {
+                IngestError::OutOfSpace {
+                    store: store.root().to_path_buf(),
+                    path: format!("a batch of {} files", sizes.len()),
+                }
+            } else {
+                IngestError::Blobs {
+                    store: store.root().to_path_buf(),
+                    source,
+                }
+            }
+        };
         // Publishing syncs the filesystem: keep it off the async workers.
         let fresh = tokio::task::spawn_blocking(move || blobs.publish(staged))
             .await
-            .map_err(|error| IngestError::Blobs {
-                store: store.root().to_path_buf(),
-                source: std::io::Error::other(error),
-            })?
-            .map_err(|source| IngestError::Blobs {
-                store: store.root().to_path_buf(),
-                source,
-            })?;
-        for (is_new, bytes) in fresh.iter().zip(sizes) {
+            .map_err(|error| blob_error(std::io::Error::other(error)))?
+            .map_err(blob_error)?;
+        let mut published = Vec::new();
+        for (is_new, (sha256, bytes)) in fresh.iter().zip(&sizes) {
             if *is_new {
                 summary.blobs_written += 1;
                 summary.bytes_written += bytes;
+                published.push(*sha256);
             }
         }
         // Rows commit only now that every blob they name is durable under its name.
-        let added = store.insert_assets(&assets).await?;
+        let added = match store.insert_assets(&assets).await {
+            Ok(added) => added,
+            Err(error) => {
+                // The rows did not commit (a full disk fills the database too): the blobs
+                // published for them alone would be orphans, so they go again.
+                if let Err(removal) = store.blobs().withdraw(&published) {
+                    tracing::warn!(
+                        blobs = published.len(),
+                        "removing the blobs of a batch that did not commit: {removal}; \
+                         `curator check --repair` removes what is left"
+                    );
+                }
+                return Err(error.into());
+            }
+        };
         summary.added += added;
         summary.duplicates += assets.len() - added;
         Ok(())

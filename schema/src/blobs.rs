@@ -142,6 +142,20 @@ impl BlobStore {
         sync_filesystem(&self.blobs, std::iter::once(parent))
     }
 
+    /// Removes blobs that were published for rows which then failed to commit (the database
+    /// full, say), so that no blob is left that nothing names. Only call this while holding
+    /// the store's writer lock, for blobs this writer published itself.
+    pub fn withdraw(&self, published: &[Sha256]) -> io::Result<()> {
+        for sha256 in published {
+            match fs::remove_file(self.path_for(sha256)) {
+                Ok(()) => {}
+                Err(error) if error.kind() == io::ErrorKind::NotFound => {}
+                Err(error) => return Err(error),
+            }
+        }
+        Ok(())
+    }
+
     /// Whether a blob with this hash is stored.
     pub fn contains(&self, sha256: &Sha256) -> bool {
         self.path_for(sha256).is_file()

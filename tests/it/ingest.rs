@@ -432,3 +432,80 @@ fn a_named_pipe_or_a_name_with_a_line_break_is_named_and_skipped() {
     let text = format!("{}{}", stdout(&output), stderr(&output));
     assert!(text.contains("not a regular file"), "{text}");
 }
+
+/// Whether this machine lets a test mount a small tmpfs in a mount namespace of its own (root,
+/// or unprivileged user namespaces); where it does not, the full-disk test has nothing to run on.
+fn private_tmpfs_available(dir: &Path) -> bool {
+    let point = dir.join("probe");
+    fs::create_dir_all(&point).unwrap();
+    std::process::Command::new("unshare")
+        .args(["--mount", "--map-root-user", "sh", "-c"])
+        .arg(format!(
+            "mount -t tmpfs -o size=64k tmpfs '{}'",
+            point.display()
+        ))
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn a_full_disk_stops_the_ingest_with_exit_1_and_leaves_no_blob_unnamed() {
+    let dir = tempfile::tempdir().unwrap();
+    if !private_tmpfs_available(dir.path()) {
+        eprintln!("skipped: this machine does not let a test mount a private tmpfs");
+        return;
+    }
+    let store = store_with_products(dir.path(), &[1, 2, 3, 4]);
+    let models = dir.path().join("models");
+    curator_testdata::write_model_tree(&models, &[1, 2, 3, 4], 640, 480).unwrap();
+    let tree_bytes: u64 = files_under(&models)
+        .iter()
+        .map(|p| fs::metadata(p).unwrap().len())
+        .sum();
+    // Room for the database and about a third of the pictures.
+    let size_kib =
+        (fs::metadata(store.join("curator.db")).unwrap().len() + tree_bytes / 3) / 1024 + 512;
+    let small = dir.path().join("small");
+    let out = dir.path().join("out");
+    fs::create_dir_all(&small).unwrap();
+    fs::create_dir_all(&out).unwrap();
+    let bin = env!("CARGO_BIN_EXE_curator");
+    let script = format!(
+        "set -u
+         mount -t tmpfs -o size={size_kib}k tmpfs '{small}'
+         cp -a '{store}' '{small}/store'
+         RUST_LOG=warn '{bin}' --store '{small}/store' ingest models --json '{models}' \
+             >'{out}/ingest.json' 2>'{out}/ingest.err'
+         echo $? >'{out}/ingest.code'
+         '{bin}' --store '{small}/store' check --json >'{out}/check.json' 2>'{out}/check.err'
+         echo $? >'{out}/check.code'
+         '{bin}' --store '{small}/store' list assets --json | wc -l >'{out}/rows'",
+        small = small.display(),
+        store = store.display(),
+        models = models.display(),
+        out = out.display(),
+    );
+    let status = std::process::Command::new("unshare")
+        .args(["--mount", "--map-root-user", "sh", "-c"])
+        .arg(&script)
+        .env_remove("CURATOR_STORE")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let read = |name: &str| fs::read_to_string(out.join(name)).unwrap();
+    let stderr = read("ingest.err");
+    assert_eq!(
+        read("ingest.code").trim(),
+        "1",
+        "a full disk is not a bad file: {stderr}"
+    );
+    assert!(stderr.contains("is full"), "{stderr}");
+    assert!(stderr.contains("free some space"), "{stderr}");
+    // What did commit is whole, and nothing is stored that no row names.
+    assert_eq!(read("check.code").trim(), "0", "{}", read("check.json"));
+    let check: Value = serde_json::from_str(&read("check.json")).unwrap();
+    assert_eq!(check["orphans"], Value::Array(vec![]), "{check}");
+    assert_eq!(check["staging"], Value::Array(vec![]), "{check}");
+    let rows: usize = read("rows").trim().parse().unwrap();
+    assert!(rows < 4 * 72, "only part of the tree fitted: {rows} rows");
+}
