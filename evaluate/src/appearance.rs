@@ -290,15 +290,17 @@ fn chi2_term(a: f32, b: f32) -> f32 {
 ///
 /// # Panics
 /// When the descriptors are not all of one length.
-pub fn best_matches(
-    queries: &[Vec<f32>],
-    database: &[Vec<f32>],
-    jobs: usize,
-) -> Vec<Option<usize>> {
+pub fn best_matches<Q, D>(queries: &[Q], database: &[D], jobs: usize) -> Vec<Option<usize>>
+where
+    Q: AsRef<[f32]> + Sync,
+    D: AsRef<[f32]> + Sync,
+{
     let Some(first) = database.first() else {
         return vec![None; queries.len()];
     };
-    check_lengths(first.len(), queries.iter().chain(database));
+    let length = first.as_ref().len();
+    check_lengths(length, queries.iter().map(AsRef::as_ref));
+    check_lengths(length, database.iter().map(AsRef::as_ref));
     in_parallel(queries.len(), jobs, |range| {
         let block = &queries[range];
         // (distance, index) of the best so far; a NaN distance never wins, and index 0 stands
@@ -306,7 +308,7 @@ pub fn best_matches(
         let mut best = vec![(f32::INFINITY, 0usize); block.len()];
         for (index, item) in database.iter().enumerate() {
             for (query, slot) in block.iter().zip(&mut best) {
-                let distance = chi2_same_length(query, item);
+                let distance = chi2_same_length(query.as_ref(), item.as_ref());
                 if distance < slot.0 {
                     *slot = (distance, index);
                 }
@@ -340,7 +342,10 @@ pub fn product_scores(
     if let Some((_, first)) = train.first() {
         check_lengths(
             first.len(),
-            queries.iter().chain(train.iter().map(|(_, d)| d)),
+            queries
+                .iter()
+                .chain(train.iter().map(|(_, d)| d))
+                .map(Vec::as_slice),
         );
     }
     in_parallel(queries.len(), jobs, |range| {
@@ -363,7 +368,7 @@ pub fn product_scores(
     })
 }
 
-fn check_lengths<'a>(length: usize, descriptors: impl Iterator<Item = &'a Vec<f32>>) {
+fn check_lengths<'a>(length: usize, descriptors: impl Iterator<Item = &'a [f32]>) {
     for descriptor in descriptors {
         assert_eq!(descriptor.len(), length, "descriptors of different lengths");
     }

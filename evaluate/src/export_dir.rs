@@ -1,9 +1,10 @@
 //! Reads an export folder as `curator export` writes it: `benchmark.json` says which benchmark
 //! and release it is, and lists each fold's split tables; the tables hold the ground truth.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use curator_schema::Dataset;
 
@@ -31,16 +32,17 @@ pub struct Row {
 }
 
 /// One fold: the rows scored (queries or test) and the rows a method may match against
-/// (database or train).
+/// (database or train). A record is in many folds (a leave-one-out benchmark puts each frame
+/// in every fold but one), so folds share one [`Row`] per record rather than a copy each.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fold {
     pub name: String,
     /// `query` (RSM) or `test` (SHORT).
     pub query_role: String,
-    pub queries: Vec<Row>,
+    pub queries: Vec<Arc<Row>>,
     /// `database` (RSM) or `train` (SHORT).
     pub reference_role: String,
-    pub references: Vec<Row>,
+    pub references: Vec<Arc<Row>>,
 }
 
 /// An export folder, read.
@@ -87,7 +89,10 @@ struct CorridorLength {
 /// The format of `benchmark.json` this curator reads.
 pub const EXPORT_FORMAT: &str = "curator-export/1";
 
-fn read_table(dir: &Path, relative: &str) -> Result<Vec<Row>, EvaluateError> {
+/// The rows read so far, by record id: a row equal to one already read is shared.
+type Rows = HashMap<String, Arc<Row>>;
+
+fn read_table(dir: &Path, relative: &str, seen: &mut Rows) -> Result<Vec<Arc<Row>>, EvaluateError> {
     let path = dir.join(relative);
     let bad = |line: u64, message: String| EvaluateError::File {
         path: path.clone(),
@@ -137,7 +142,7 @@ fn read_table(dir: &Path, relative: &str) -> Result<Vec<Row>, EvaluateError> {
                     bad(line, format!("position_m: expected metres, found {text:?}"))
                 })?),
             };
-        rows.push(Row {
+        let row = Row {
             record_id: field(Some(record_id))
                 .ok_or_else(|| bad(line, "record_id is empty".into()))?,
             file: field(Some(file)).unwrap_or_default(),
@@ -148,7 +153,16 @@ fn read_table(dir: &Path, relative: &str) -> Result<Vec<Row>, EvaluateError> {
             kind: field(optional[4]),
             mask_file: field(optional[5]),
             video: field(optional[6]),
-        });
+        };
+        let shared = match seen.get(&row.record_id) {
+            Some(earlier) if **earlier == row => Arc::clone(earlier),
+            _ => {
+                let row = Arc::new(row);
+                seen.insert(row.record_id.clone(), Arc::clone(&row));
+                row
+            }
+        };
+        rows.push(shared);
     }
     Ok(rows)
 }
@@ -185,10 +199,11 @@ pub fn load_export(dir: &Path) -> Result<ExportSet, EvaluateError> {
         Dataset::Short => ("test", "train"),
     };
     let mut folds = Vec::with_capacity(file.folds.len());
+    let mut seen = Rows::new();
     for fold in &file.folds {
-        let table = |role: &str| -> Result<Vec<Row>, EvaluateError> {
+        let mut table = |role: &str| -> Result<Vec<Arc<Row>>, EvaluateError> {
             match fold.splits.get(role) {
-                Some(relative) => read_table(dir, relative),
+                Some(relative) => read_table(dir, relative, &mut seen),
                 None => Ok(Vec::new()),
             }
         };

@@ -2,6 +2,7 @@
 //! pooled; and the reference baselines, which make predictions from the export's own files.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use curator_schema::Dataset;
@@ -417,16 +418,14 @@ pub fn run_baseline(
             )?;
             let mut out = Vec::new();
             for fold in &set.folds {
-                let queries: Vec<Vec<f32>> = fold
-                    .queries
-                    .iter()
-                    .map(|r| descriptors[r.file.as_str()].clone())
-                    .collect();
-                let database: Vec<Vec<f32>> = fold
-                    .references
-                    .iter()
-                    .map(|r| descriptors[r.file.as_str()].clone())
-                    .collect();
+                // Each file is described once; a fold only points at its descriptors.
+                let of = |rows: &[Arc<Row>]| -> Vec<&[f32]> {
+                    rows.iter()
+                        .map(|r| descriptors[r.file.as_str()].as_slice())
+                        .collect()
+                };
+                let queries = of(&fold.queries);
+                let database = of(&fold.references);
                 let matches = appearance::best_matches(&queries, &database, jobs);
                 for (row, pick) in fold.queries.iter().zip(matches) {
                     if let Some(i) = pick {

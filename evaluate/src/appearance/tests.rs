@@ -137,8 +137,11 @@ fn best_matches_finds_the_nearest_ties_to_the_lowest_and_ignores_jobs() {
     assert_eq!(best_matches(&queries, &database, 2), one);
     assert_eq!(best_matches(&queries, &database, 3), one);
     assert_eq!(best_matches(&queries, &database, 0), one);
-    assert_eq!(best_matches(&queries, &[], 2), vec![None; 71]);
-    assert!(best_matches(&[], &database, 2).is_empty());
+    assert_eq!(
+        best_matches(&queries, &[] as &[Vec<f32>], 2),
+        vec![None; 71]
+    );
+    assert!(best_matches(&[] as &[Vec<f32>], &database, 2).is_empty());
 }
 
 #[test]
