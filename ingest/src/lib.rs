@@ -18,5 +18,5 @@ pub mod wheel;
 pub use inspect::{InspectOptions, InspectReport, VideoReport, inspect_file, inspect_files};
 pub use pipeline::{
     CatalogueSummary, IngestError, IngestOptions, IngestSummary, NoProgress, Progress, Rejection,
-    TreeKind, ingest_products, ingest_tree,
+    TreeKind, ingest_products, ingest_tree, out_of_space,
 };

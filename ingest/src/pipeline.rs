@@ -122,7 +122,7 @@ pub enum IngestError {
 
 /// Whether an error writing into the store means its disk (or the user's quota) is full: that
 /// is a failure of the store, not of the file being copied, and stops the batch.
-pub(crate) fn out_of_space(error: &std::io::Error) -> bool {
+pub fn out_of_space(error: &std::io::Error) -> bool {
     matches!(
         error.kind(),
         std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded

@@ -252,6 +252,14 @@ pub async fn ingest_folders(
                 summary.journeys.push(outcome);
             }
             Err(journey::JourneyError::Store(error)) => return Err(error),
+            // A full disk is the store's failure, not the folder's: the batch stops.
+            Err(journey::JourneyError::Io(source)) if curator_ingest::out_of_space(&source) => {
+                return Err(StoreError::Io {
+                    action: "the disk is full (free some space and run the ingest again) writing into",
+                    path: store.root().to_path_buf(),
+                    source,
+                });
+            }
             Err(error) => {
                 summary
                     .order
