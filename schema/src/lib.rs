@@ -12,6 +12,7 @@ mod media;
 pub mod random;
 mod records;
 mod review;
+mod sessions;
 mod sha256;
 mod short;
 mod store;
@@ -33,6 +34,7 @@ pub use review::{
     BaselineResult, Contribution, ContributionCounts, ContributionKind, NewRelease, ReleaseRow,
     ReviewError, ReviewState,
 };
+pub use sessions::{Session, SessionLifetime, SessionRow};
 pub use sha256::{Hasher, ParseSha256Error, Sha256};
 pub use short::{
     AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ParseQueryGroupError,

@@ -72,6 +72,14 @@ pub fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
+/// 32 bytes of the system's randomness as 64 lower-case hex digits: the secret part of a token
+/// and a session id.
+pub(crate) fn random_hex() -> Result<String, TokenError> {
+    let mut secret = [0u8; 32];
+    getrandom::fill(&mut secret).map_err(|e| TokenError::Random(e.to_string()))?;
+    Ok(secret.iter().map(|b| format!("{b:02x}")).collect())
+}
+
 fn valid_name(name: &str) -> bool {
     (1..=64).contains(&name.len())
         && name
@@ -79,7 +87,7 @@ fn valid_name(name: &str) -> bool {
             .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'-' | b'_' | b'.'))
 }
 
-fn info(row: &sqlx::sqlite::SqliteRow) -> Option<TokenInfo> {
+pub(crate) fn info(row: &sqlx::sqlite::SqliteRow) -> Option<TokenInfo> {
     Some(TokenInfo {
         token_id: row.get("token_id"),
         name: row.get("name"),
@@ -99,15 +107,7 @@ impl Store {
         if !valid_name(name) {
             return Err(TokenError::BadName(name.into()));
         }
-        let mut secret = [0u8; 32];
-        getrandom::fill(&mut secret).map_err(|e| TokenError::Random(e.to_string()))?;
-        let token = format!(
-            "{TOKEN_PREFIX}{}",
-            secret
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect::<String>()
-        );
+        let token = format!("{TOKEN_PREFIX}{}", random_hex()?);
         let hash = Sha256::of_bytes(token.as_bytes()).to_hex();
         let result = sqlx::query(
             "INSERT INTO tokens (name, role, token_sha256, created_unix_ns) VALUES (?, ?, ?, ?)",
@@ -146,19 +146,33 @@ impl Store {
         Ok(rows.iter().filter_map(info).collect())
     }
 
-    /// Revokes a token by name; a revoked token never authenticates again.
+    /// Revokes a token by name, and every sign-in session opened with it; a revoked token
+    /// never authenticates again.
     pub async fn revoke_token(&self, name: &str) -> Result<TokenInfo, TokenError> {
+        let error = |e| self.database_error(e);
+        let now = now_unix_ns();
+        let mut transaction = self.pool().begin().await.map_err(error)?;
         let updated = sqlx::query(
             "UPDATE tokens SET revoked_unix_ns = COALESCE(revoked_unix_ns, ?) WHERE name = ?",
         )
-        .bind(now_unix_ns())
+        .bind(now)
         .bind(name)
-        .execute(self.pool())
+        .execute(&mut *transaction)
         .await
-        .map_err(|e| self.database_error(e))?;
+        .map_err(error)?;
         if updated.rows_affected() == 0 {
             return Err(TokenError::NotFound(name.into()));
         }
+        sqlx::query(
+            "UPDATE sessions SET revoked_unix_ns = COALESCE(revoked_unix_ns, ?)
+             WHERE token_id = (SELECT token_id FROM tokens WHERE name = ?)",
+        )
+        .bind(now)
+        .bind(name)
+        .execute(&mut *transaction)
+        .await
+        .map_err(error)?;
+        transaction.commit().await.map_err(error)?;
         self.tokens()
             .await?
             .into_iter()
