@@ -24,6 +24,9 @@ use crate::wire::{self, FileVerdict, Verdict};
 /// waits, so it must not hold the queue for minutes.
 pub const MAX_FILES: usize = 10_000;
 
+mod quota;
+pub use quota::{QuotaExceeded, SubmissionQuota};
+
 /// Why a submission (or a question about missing contents) was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum SubmissionError {
