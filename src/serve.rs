@@ -17,8 +17,9 @@ pub struct ServeArgs {
     addr: Option<SocketAddr>,
     /// A TOML file of settings (addr, max_upload_bytes, max_concurrent_uploads,
     /// request_timeout_s, max_json_bytes, header_read_timeout_s, max_connections,
-    /// upload_expiry_hours, max_pending_uploads, max_pending_bytes, log_json, view_sizes); the
-    /// CURATOR_* environment variables override it.
+    /// upload_expiry_hours, max_pending_uploads, max_pending_bytes, blob_check_interval_s,
+    /// session_idle_hours, session_max_days, max_submissions_per_hour, log_json, view_sizes);
+    /// the CURATOR_* environment variables override it.
     #[arg(long, env = "CURATOR_CONFIG")]
     config: Option<PathBuf>,
     /// Largest upload accepted, bytes.
@@ -36,6 +37,15 @@ pub struct ServeArgs {
     /// Connections served at once; further ones are closed and logged.
     #[arg(long)]
     max_connections: Option<usize>,
+    /// A sign-in session of the pages ends after this many idle hours.
+    #[arg(long)]
+    session_idle_hours: Option<u64>,
+    /// A sign-in session ends this many days after it opened.
+    #[arg(long)]
+    session_max_days: Option<u64>,
+    /// Contributions one token may submit in an hour (0: no limit).
+    #[arg(long)]
+    max_submissions_per_hour: Option<usize>,
     /// Log lines as JSON objects.
     #[arg(long)]
     log_json: bool,
@@ -62,6 +72,15 @@ impl ServeArgs {
         }
         if let Some(n) = self.max_connections {
             config.max_connections = n;
+        }
+        if let Some(n) = self.session_idle_hours {
+            config.session_idle_hours = n;
+        }
+        if let Some(n) = self.session_max_days {
+            config.session_max_days = n;
+        }
+        if let Some(n) = self.max_submissions_per_hour {
+            config.max_submissions_per_hour = n;
         }
         config.log_json |= self.log_json;
         Ok(config)

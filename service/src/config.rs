@@ -37,6 +37,13 @@ pub struct ServiceConfig {
     /// Every this many seconds every stored blob is hashed again, and the result shown by
     /// `/readyz` and the log; 0 turns the check off.
     pub blob_check_interval_s: u64,
+    /// A sign-in session of the pages ends after this many hours without a request.
+    pub session_idle_hours: u64,
+    /// A sign-in session ends this many days after it was opened, however much it is used.
+    pub session_max_days: u64,
+    /// Contributions one token may submit in an hour (a sliding hour); each runs an ingest
+    /// and the checks while other submissions wait. 0 means no limit.
+    pub max_submissions_per_hour: usize,
     /// Log lines as JSON objects instead of text.
     pub log_json: bool,
     /// Accepted pixel sizes of a SHORT model view, `[width, height]`, for the coverage page
@@ -60,6 +67,12 @@ impl Default for ServiceConfig {
             max_pending_uploads: 5_000,
             max_pending_bytes: 32 * 1024 * 1024 * 1024,
             blob_check_interval_s: 24 * 3600,
+            // A working day, and a month before signing in with the token again.
+            session_idle_hours: 12,
+            session_max_days: 30,
+            // Two a minute on average: far more than a person sends, few enough that one
+            // token cannot keep the ingest queue busy.
+            max_submissions_per_hour: 120,
             log_json: false,
             view_sizes: Vec::new(),
         }
@@ -67,6 +80,15 @@ impl Default for ServiceConfig {
 }
 
 impl ServiceConfig {
+    /// How long the pages' sign-in sessions last under this configuration.
+    pub fn session_lifetime(&self) -> curator_schema::SessionLifetime {
+        let hour = 3600u64;
+        curator_schema::SessionLifetime::new(
+            std::time::Duration::from_secs(self.session_idle_hours.saturating_mul(hour)),
+            std::time::Duration::from_secs(self.session_max_days.saturating_mul(24 * hour)),
+        )
+    }
+
     /// The SHORT checks' settings under this configuration.
     pub fn short_config(&self) -> curator_validate::short::ShortConfig {
         let mut config = curator_validate::short::ShortConfig::default();
@@ -108,6 +130,9 @@ pub const ENV_VARS: &[&str] = &[
     "CURATOR_MAX_PENDING_UPLOADS",
     "CURATOR_MAX_PENDING_BYTES",
     "CURATOR_BLOB_CHECK_INTERVAL_S",
+    "CURATOR_SESSION_IDLE_HOURS",
+    "CURATOR_SESSION_MAX_DAYS",
+    "CURATOR_MAX_SUBMISSIONS_PER_HOUR",
     "CURATOR_LOG_JSON",
 ];
 
@@ -180,6 +205,15 @@ impl ServiceConfig {
                 "CURATOR_BLOB_CHECK_INTERVAL_S" => {
                     self.blob_check_interval_s = parse(name, value, "seconds")?;
                 }
+                "CURATOR_SESSION_IDLE_HOURS" => {
+                    self.session_idle_hours = parse(name, value, "hours")?;
+                }
+                "CURATOR_SESSION_MAX_DAYS" => {
+                    self.session_max_days = parse(name, value, "days")?;
+                }
+                "CURATOR_MAX_SUBMISSIONS_PER_HOUR" => {
+                    self.max_submissions_per_hour = parse(name, value, "a whole number")?;
+                }
                 "CURATOR_LOG_JSON" => self.log_json = parse(name, value, "true or false")?,
                 _ => {}
             }
@@ -208,6 +242,37 @@ mod tests {
         assert_eq!(config.max_upload_bytes, 1000);
         assert_eq!(config.max_concurrent_uploads, 7);
         assert_eq!(config.request_timeout_s, 600);
+    }
+
+    #[test]
+    fn session_and_submission_limits_come_from_the_file_and_the_environment() {
+        let defaults = ServiceConfig::default();
+        assert_eq!(
+            (defaults.session_idle_hours, defaults.session_max_days),
+            (12, 30)
+        );
+        assert_eq!(defaults.max_submissions_per_hour, 120);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("serve.toml");
+        std::fs::write(
+            &path,
+            "session_idle_hours = 2\nsession_max_days = 7\nmax_submissions_per_hour = 5\n",
+        )
+        .unwrap();
+        let config = ServiceConfig::load(Some(&path), |name| {
+            (name == "CURATOR_SESSION_MAX_DAYS").then(|| "3".to_string())
+        })
+        .unwrap();
+        assert_eq!(config.session_idle_hours, 2);
+        assert_eq!(config.session_max_days, 3);
+        assert_eq!(config.max_submissions_per_hour, 5);
+        assert_eq!(
+            config.session_lifetime(),
+            curator_schema::SessionLifetime::new(
+                std::time::Duration::from_secs(2 * 3600),
+                std::time::Duration::from_secs(3 * 24 * 3600),
+            )
+        );
     }
 
     #[test]

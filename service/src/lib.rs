@@ -55,6 +55,9 @@ pub struct AppState {
 struct Inner {
     curation: Curation,
     config: ServiceConfig,
+    clock: Clock,
+    /// Submissions per token in the last hour (`max_submissions_per_hour`).
+    submissions: curator_ops::submission::SubmissionQuota,
     /// The last scheduled check of the stored blobs.
     blob_check: std::sync::Mutex<Option<BlobCheck>>,
 }
@@ -68,9 +71,49 @@ struct BlobCheck {
     damaged: usize,
 }
 
+/// The wall clock the service reads for sign-in sessions, in nanoseconds since 1970. The
+/// system's clock, except in tests that need time to pass without waiting for it.
+#[derive(Clone)]
+pub struct Clock(Arc<dyn Fn() -> i64 + Send + Sync>);
+
+impl Clock {
+    /// The system's clock.
+    pub fn system() -> Self {
+        Self(Arc::new(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+        }))
+    }
+
+    /// A clock that reads `now`.
+    pub fn from_fn(now: impl Fn() -> i64 + Send + Sync + 'static) -> Self {
+        Self(Arc::new(now))
+    }
+
+    pub fn now_unix_ns(&self) -> i64 {
+        (self.0)()
+    }
+}
+
+impl std::fmt::Debug for Clock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Clock").field(&self.now_unix_ns()).finish()
+    }
+}
+
 impl AppState {
     /// Opens the store at `root` for writing (holding its lock) and for reading.
     pub async fn open(root: &Path, config: ServiceConfig) -> Result<Self, StoreError> {
+        Self::open_with_clock(root, config, Clock::system()).await
+    }
+
+    /// [`AppState::open`] with another clock than the system's.
+    pub async fn open_with_clock(
+        root: &Path,
+        config: ServiceConfig,
+        clock: Clock,
+    ) -> Result<Self, StoreError> {
         let limits = UploadLimits {
             max_upload_bytes: config.max_upload_bytes,
             max_concurrent: config.max_concurrent_uploads,
@@ -79,10 +122,14 @@ impl AppState {
             max_pending_bytes: config.max_pending_bytes,
         };
         let curation = Curation::open(root, limits, config.short_config()).await?;
+        let submissions =
+            curator_ops::submission::SubmissionQuota::new(config.max_submissions_per_hour);
         Ok(Self {
             inner: Arc::new(Inner {
                 curation,
                 config,
+                clock,
+                submissions,
                 blob_check: std::sync::Mutex::new(None),
             }),
         })
@@ -105,6 +152,16 @@ impl AppState {
 
     pub fn config(&self) -> &ServiceConfig {
         &self.inner.config
+    }
+
+    /// Now, by the service's clock, in nanoseconds since 1970.
+    pub fn now_unix_ns(&self) -> i64 {
+        self.inner.clock.now_unix_ns()
+    }
+
+    /// The submissions-per-hour quota of every token.
+    pub fn submission_quota(&self) -> &curator_ops::submission::SubmissionQuota {
+        &self.inner.submissions
     }
 
     pub fn uploads(&self) -> &Arc<Uploads> {

@@ -247,7 +247,8 @@ fn contribution_paths() -> Value {
                     "401": unauthorized(),
                     "403": forbidden(),
                     "409": error_response("no-catalogue"),
-                    "422": error_response("blob-missing, upload-incomplete, invalid-manifest")
+                    "422": error_response("blob-missing, upload-incomplete, invalid-manifest"),
+                    "429": error_response("submission-quota: over max_submissions_per_hour for this token; Retry-After says when to send again")
                 }}
         },
         "/api/v1/contributions/{id}": {"parameters": [contribution_id.clone()],

@@ -128,12 +128,7 @@ impl Service {
         )
         .await
         .unwrap();
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let base = format!("http://{}", listener.local_addr().unwrap());
-        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-        let server = tokio::spawn(curator_service::serve(listener, state, async move {
-            let _ = rx.await;
-        }));
+        let (base, tx, server) = serve_on_loopback(state).await;
         Self {
             _dir: dir,
             root,
@@ -166,6 +161,23 @@ impl Service {
     }
 }
 
+/// Serves `state` on a free loopback port: its address, the shutdown trigger and the task.
+async fn serve_on_loopback(
+    state: AppState,
+) -> (
+    String,
+    tokio::sync::oneshot::Sender<()>,
+    tokio::task::JoinHandle<std::io::Result<()>>,
+) {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(curator_service::serve(listener, state, async move {
+        let _ = rx.await;
+    }));
+    (base, tx, server)
+}
+
 fn client() -> reqwest::Client {
     reqwest::Client::builder()
         .redirect(reqwest::redirect::Policy::none())
@@ -174,8 +186,32 @@ fn client() -> reqwest::Client {
         .unwrap()
 }
 
-fn session(token: &str) -> String {
-    format!("curator_session={token}")
+fn session(id: &str) -> String {
+    format!("curator_session={id}")
+}
+
+/// The value a `Set-Cookie` header gives `curator_session`.
+fn session_set(response: &reqwest::Response) -> String {
+    let set = response.headers()[SET_COOKIE].to_str().unwrap();
+    set.strip_prefix("curator_session=")
+        .and_then(|rest| rest.split(';').next())
+        .unwrap_or_else(|| panic!("not the session cookie: {set}"))
+        .to_owned()
+}
+
+/// Signs in at `/login` with `token`, as the form does, and returns the session id the
+/// service put in the cookie.
+async fn sign_in(client: &reqwest::Client, base: &str, token: &str) -> String {
+    let response = post(
+        client,
+        &format!("{base}/login"),
+        None,
+        Some(base),
+        &[("token", token)],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    session_set(&response)
 }
 
 /// `application/x-www-form-urlencoded`.
@@ -200,10 +236,11 @@ fn form_body(fields: &[(&str, &str)]) -> String {
         .join("&")
 }
 
-async fn get(client: &reqwest::Client, url: &str, token: Option<&str>) -> reqwest::Response {
+/// GET `url`, with the session cookie `session` when given.
+async fn get(client: &reqwest::Client, url: &str, session_id: Option<&str>) -> reqwest::Response {
     let mut request = client.get(url);
-    if let Some(token) = token {
-        request = request.header(COOKIE, session(token));
+    if let Some(id) = session_id {
+        request = request.header(COOKIE, session(id));
     }
     request.send().await.unwrap()
 }
@@ -211,7 +248,7 @@ async fn get(client: &reqwest::Client, url: &str, token: Option<&str>) -> reqwes
 async fn post(
     client: &reqwest::Client,
     url: &str,
-    token: Option<&str>,
+    session_id: Option<&str>,
     origin: Option<&str>,
     fields: &[(&str, &str)],
 ) -> reqwest::Response {
@@ -219,8 +256,8 @@ async fn post(
         .post(url)
         .header(CONTENT_TYPE, "application/x-www-form-urlencoded")
         .body(form_body(fields));
-    if let Some(token) = token {
-        request = request.header(COOKIE, session(token));
+    if let Some(id) = session_id {
+        request = request.header(COOKIE, session(id));
     }
     if let Some(origin) = origin {
         request = request.header(ORIGIN, origin);
@@ -310,8 +347,8 @@ fn check_accessible(html: &str, what: &str) {
     }
 }
 
-async fn page_text(client: &reqwest::Client, url: &str, token: &str) -> String {
-    let response = get(client, url, Some(token)).await;
+async fn page_text(client: &reqwest::Client, url: &str, session_id: &str) -> String {
+    let response = get(client, url, Some(session_id)).await;
     assert_eq!(response.status(), StatusCode::OK, "{url}");
     let content_type = response.headers()[CONTENT_TYPE]
         .to_str()
@@ -331,11 +368,7 @@ async fn access_rules_and_the_review_flow_over_http() {
     let service = Service::start().await;
     let client = client();
     let origin = service.base.clone();
-    let (m, v, s) = (
-        service.maintainer.as_str(),
-        service.volunteer.as_str(),
-        service.stranger.as_str(),
-    );
+    let (mt, vt) = (service.maintainer.as_str(), service.volunteer.as_str());
     let journey_page = format!("/journeys/{}", service.journey_id);
     let plot = format!("{journey_page}/plot.svg");
 
@@ -374,22 +407,27 @@ async fn access_rules_and_the_review_flow_over_http() {
         &service.url("/login"),
         None,
         Some(&origin),
-        &[("token", m)],
+        &[("token", mt)],
     )
     .await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
     assert_eq!(location(&response), "/");
-    let cookie = response.headers()[SET_COOKIE].to_str().unwrap();
+    // The cookie holds a session's random id, never the token.
+    let id = session_set(&response);
+    assert!(
+        id.len() == 64 && id.bytes().all(|b| b.is_ascii_hexdigit()) && !id.contains(mt),
+        "{id}"
+    );
     assert_eq!(
-        cookie,
-        format!("curator_session={m}; HttpOnly; SameSite=Strict; Path=/")
+        response.headers()[SET_COOKIE].to_str().unwrap(),
+        format!("curator_session={id}; HttpOnly; SameSite=Lax; Path=/; Max-Age=2592000")
     );
     let response = post(
         &client,
         &service.url("/login"),
         None,
         Some(&origin),
-        &[("token", v)],
+        &[("token", vt)],
     )
     .await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
@@ -401,7 +439,7 @@ async fn access_rules_and_the_review_flow_over_http() {
             &service.url("/login"),
             None,
             Some(&origin),
-            &[("token", m), ("next", next)],
+            &[("token", mt), ("next", next)],
         )
         .await;
         assert_eq!(response.status(), StatusCode::SEE_OTHER);
@@ -412,26 +450,18 @@ async fn access_rules_and_the_review_flow_over_http() {
         &service.url("/login"),
         None,
         Some("http://evil.example"),
-        &[("token", m)],
+        &[("token", mt)],
     )
     .await;
     assert_eq!(response.status(), StatusCode::FORBIDDEN);
     assert!(response.headers().get(SET_COOKIE).is_none());
-    let response = post(
-        &client,
-        &service.url("/logout"),
-        Some(m),
-        Some(&origin),
-        &[],
-    )
-    .await;
-    assert_eq!(response.status(), StatusCode::SEE_OTHER);
-    assert!(
-        response.headers()[SET_COOKIE]
-            .to_str()
-            .unwrap()
-            .starts_with("curator_session=; ")
-    );
+    // The pages from here on, each role with its own session.
+    let sessions = [
+        sign_in(&client, &origin, mt).await,
+        sign_in(&client, &origin, vt).await,
+        sign_in(&client, &origin, &service.stranger).await,
+    ];
+    let [m, v, s] = sessions.each_ref().map(String::as_str);
 
     // A volunteer: their own contributions and journey, nothing else.
     let response = get(&client, &service.url("/"), Some(v)).await;
@@ -680,6 +710,240 @@ async fn access_rules_and_the_review_flow_over_http() {
 
     drop(client);
     service.stop().await;
+}
+
+/// Who `/api/v1/me` says the session `id` is, or the error code it answers.
+async fn who_is(client: &reqwest::Client, base: &str, id: &str) -> Result<String, String> {
+    let response = get(client, &format!("{base}/api/v1/me"), Some(id)).await;
+    let status = response.status();
+    let body: Value = response.json().await.unwrap();
+    if status == StatusCode::OK {
+        Ok(body["name"].as_str().unwrap().to_owned())
+    } else {
+        assert_eq!(status, StatusCode::UNAUTHORIZED, "{body}");
+        Err(body["error"]["code"].as_str().unwrap().to_owned())
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sessions_end_at_sign_out_at_revocation_and_when_idle_or_old() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicI64, Ordering};
+    const MINUTE: i64 = 60_000_000_000;
+    const HOUR: i64 = 60 * MINUTE;
+
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let (store, _) = Store::init(&root).await.unwrap();
+    let (mia, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+    let (v07, _) = store.create_token("v07", Role::Volunteer).await.unwrap();
+    store.close().await;
+    // The service's clock, moved by the test: no waiting for sessions to expire.
+    let now = Arc::new(AtomicI64::new(1_800_000_000_000_000_000));
+    let clock = {
+        let now = Arc::clone(&now);
+        curator_service::Clock::from_fn(move || now.load(Ordering::SeqCst))
+    };
+    let advance = |by: i64| now.fetch_add(by, Ordering::SeqCst);
+    let config = ServiceConfig {
+        session_idle_hours: 12,
+        session_max_days: 2,
+        ..Default::default()
+    };
+    let state = AppState::open_with_clock(&root, config, clock)
+        .await
+        .unwrap();
+    let (base, shutdown, server) = serve_on_loopback(state).await;
+    let client = client();
+
+    // Signing in: the cookie is a random id, and the store keeps only its hash.
+    let response = post(
+        &client,
+        &format!("{base}/login"),
+        None,
+        Some(&base),
+        &[("token", &mia)],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert!(
+        response.headers()[SET_COOKIE]
+            .to_str()
+            .unwrap()
+            .contains("; SameSite=Lax; Path=/; Max-Age=172800"),
+        "{:?}",
+        response.headers()[SET_COOKIE]
+    );
+    let first = session_set(&response);
+    assert_ne!(first, mia);
+    assert_eq!(who_is(&client, &base, &first).await, Ok("mia".to_owned()));
+    {
+        let reader = Store::open(&root, Access::Read).await.unwrap();
+        let rows = reader.sessions().await.unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(
+            rows[0].session_sha256,
+            curator_schema::Sha256::of_bytes(first.as_bytes())
+        );
+        reader.close().await;
+        for file in ["curator.db", "curator.db-wal"] {
+            let bytes = std::fs::read(root.join(file)).unwrap_or_default();
+            for secret in [first.as_bytes(), mia.as_bytes()] {
+                assert!(
+                    !bytes.windows(secret.len()).any(|w| w == secret),
+                    "{file} holds a secret"
+                );
+            }
+        }
+    }
+    // The raw token is no cookie, and two different session cookies name no one.
+    assert_eq!(
+        who_is(&client, &base, &mia).await,
+        Err("invalid-session".to_owned())
+    );
+    let twice = format!("{first}; curator_session={}", "0".repeat(64));
+    assert_eq!(
+        who_is(&client, &base, &twice).await,
+        Err("unauthenticated".to_owned())
+    );
+
+    // Signed in, a link that asked for a sign-in goes straight to its page; another site's
+    // address is never followed.
+    let response = get(&client, &format!("{base}/login?next=/me"), Some(&first)).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/me");
+    let response = get(
+        &client,
+        &format!("{base}/login?next=//evil.example/"),
+        Some(&first),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("You are signed in as mia"), "{html}");
+    let response = get(&client, &format!("{base}/login?next=/me"), None).await;
+    assert_eq!(response.status(), StatusCode::OK);
+
+    // Signing out ends the session in the store: the old cookie, replayed, signs no one in.
+    let response = post(
+        &client,
+        &format!("{base}/logout"),
+        Some(&first),
+        Some(&base),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/login");
+    assert!(
+        response.headers()[SET_COOKIE]
+            .to_str()
+            .unwrap()
+            .starts_with("curator_session=; HttpOnly; SameSite=Lax; Path=/; Max-Age=0")
+    );
+    assert_eq!(
+        who_is(&client, &base, &first).await,
+        Err("invalid-session".to_owned())
+    );
+    let response = get(&client, &format!("{base}/"), Some(&first)).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/login");
+    let response = get(&client, &format!("{base}/me"), Some(&first)).await;
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    // Signing out from another site is refused and ends nothing.
+    let second = sign_in(&client, &base, &mia).await;
+    let response = post(
+        &client,
+        &format!("{base}/logout"),
+        Some(&second),
+        Some("http://evil.example"),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+    assert_eq!(who_is(&client, &base, &second).await, Ok("mia".to_owned()));
+    // Signing in again in the same browser replaces its session.
+    let response = post(
+        &client,
+        &format!("{base}/login"),
+        Some(&second),
+        Some(&base),
+        &[("token", &mia)],
+    )
+    .await;
+    let third = session_set(&response);
+    assert_ne!(third, second);
+    assert!(who_is(&client, &base, &second).await.is_err());
+
+    // Idle: used every 11 hours it lives on, its last use written at most once a minute...
+    let seen = |id: &str| {
+        let root = root.clone();
+        let hash = curator_schema::Sha256::of_bytes(id.as_bytes());
+        async move {
+            let reader = Store::open(&root, Access::Read).await.unwrap();
+            let rows = reader.sessions().await.unwrap();
+            reader.close().await;
+            rows.into_iter()
+                .find(|r| r.session_sha256 == hash)
+                .unwrap()
+                .last_seen_unix_ns
+        }
+    };
+    let opened = seen(&third).await;
+    advance(30 * 1_000_000_000);
+    assert!(who_is(&client, &base, &third).await.is_ok());
+    assert_eq!(seen(&third).await, opened, "not written within the minute");
+    advance(11 * HOUR);
+    assert!(who_is(&client, &base, &third).await.is_ok());
+    let touched = seen(&third).await;
+    assert!(touched > opened);
+    advance(11 * HOUR);
+    assert!(who_is(&client, &base, &third).await.is_ok());
+    // ...but 12 hours unused end it.
+    advance(12 * HOUR);
+    assert_eq!(
+        who_is(&client, &base, &third).await,
+        Err("invalid-session".to_owned())
+    );
+
+    // Old: however often it is used, a session ends two days (session_max_days) after it
+    // opened.
+    let old = sign_in(&client, &base, &mia).await;
+    for _ in 0..4 {
+        advance(11 * HOUR);
+        assert!(who_is(&client, &base, &old).await.is_ok());
+    }
+    advance(5 * HOUR);
+    assert_eq!(
+        who_is(&client, &base, &old).await,
+        Err("invalid-session".to_owned())
+    );
+
+    // Revoking a token ends its sessions at once.
+    let volunteer = sign_in(&client, &base, &v07).await;
+    assert_eq!(
+        who_is(&client, &base, &volunteer).await,
+        Ok("v07".to_owned())
+    );
+    let page = get(&client, &format!("{base}/me"), Some(&volunteer)).await;
+    assert_eq!(page.status(), StatusCode::OK);
+    let response = client
+        .delete(format!("{base}/api/v1/tokens/v07"))
+        .bearer_auth(&mia)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    assert_eq!(
+        who_is(&client, &base, &volunteer).await,
+        Err("invalid-session".to_owned())
+    );
+    let page = get(&client, &format!("{base}/me"), Some(&volunteer)).await;
+    assert_eq!(page.status(), StatusCode::UNAUTHORIZED);
+
+    drop(client);
+    let _ = shutdown.send(());
+    server.await.unwrap().unwrap();
 }
 
 // --- WebDriver ---------------------------------------------------------------------------

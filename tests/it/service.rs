@@ -612,6 +612,35 @@ fn limits_on_concurrent_uploads_and_request_time_answer_4xx() {
     assert_eq!(header(&response, "upload-offset"), photo.len().to_string());
 }
 
+/// POSTs the sign-in form `body` (URL-encoded) to `/login` from the service's own origin, and
+/// returns the answer without following its redirect.
+fn post_login(server: &Server, body: String) -> Response {
+    reqwest::blocking::Client::builder()
+        .redirect(reqwest::redirect::Policy::none())
+        .build()
+        .unwrap()
+        .post(format!("{}/login", server.url))
+        .header("Origin", &server.url)
+        .header("Content-Type", "application/x-www-form-urlencoded")
+        .body(body)
+        .send()
+        .unwrap()
+}
+
+/// Signs in at `/login` with `token` and returns the session cookie (`curator_session=…`)
+/// the service set.
+fn sign_in(server: &Server, token: &str) -> String {
+    let response = post_login(server, format!("token={token}"));
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let set = header(&response, "set-cookie");
+    let cookie = set.split(';').next().unwrap().to_string();
+    assert!(
+        cookie.starts_with("curator_session=") && !cookie.contains(token),
+        "{set}"
+    );
+    cookie
+}
+
 #[test]
 fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
     let dir = tempfile::tempdir().unwrap();
@@ -675,7 +704,15 @@ fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
         let response = post_json(&http, &tokens, &maintainer, &body);
         expect_error(response, status, code, &store);
     }
-    // Revoked, it stops working at once.
+    // Revoked, it stops working at once, and so do the sign-in sessions opened with it.
+    let cookie = sign_in(&server, &new);
+    let me = |http: &Client| {
+        http.get(format!("{}/api/v1/me", server.url))
+            .header("Cookie", &cookie)
+            .send()
+            .unwrap()
+    };
+    assert_eq!(me(&http).status(), StatusCode::OK);
     let response = http
         .delete(format!("{tokens}/v42"))
         .bearer_auth(&maintainer)
@@ -688,6 +725,7 @@ fn maintainers_enrol_and_revoke_tokens_while_the_service_runs() {
         .send()
         .unwrap();
     expect_error(response, 401, "invalid-token", &store);
+    expect_error(me(&http), 401, "invalid-session", &store);
     let response = http
         .delete(format!("{tokens}/nobody"))
         .bearer_auth(&maintainer)
@@ -703,7 +741,7 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
     let maintainer = token(&store, "maintainer", "boss");
     let server = Server::start(&store, &[]);
     let http = client();
-    let cookie = format!("curator_session={maintainer}");
+    let cookie = sign_in(&server, &maintainer);
 
     // A page on another port of the same host can make the browser send the cookie: the API
     // does not change state for it.
@@ -737,6 +775,13 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
         .send()
         .unwrap();
     expect_error(response, 401, "unauthenticated", &store);
+    // The token itself in the cookie is no session.
+    let response = http
+        .get(format!("{}/api/v1/me", server.url))
+        .header("Cookie", format!("curator_session={maintainer}"))
+        .send()
+        .unwrap();
+    expect_error(response, 401, "invalid-session", &store);
 
     // The framework's own refusals answer the API's JSON error too.
     let response = http
@@ -772,16 +817,10 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
     let message = expect_error(response, 400, "invalid-path", &store);
     assert!(message.contains("also the folder of"), "{message}");
     // A sign-in whose return address is not ASCII goes to the default page, not a 500.
-    let response = reqwest::blocking::Client::builder()
-        .redirect(reqwest::redirect::Policy::none())
-        .build()
-        .unwrap()
-        .post(format!("{}/login", server.url))
-        .header("Origin", &server.url)
-        .header("Content-Type", "application/x-www-form-urlencoded")
-        .body(format!("token={maintainer}&next=%2Freview%2F%C3%BC"))
-        .send()
-        .unwrap();
+    let response = post_login(
+        &server,
+        format!("token={maintainer}&next=%2Freview%2F%C3%BC"),
+    );
     assert!(response.status().is_redirection(), "{}", response.status());
 
     // A client's request id is echoed only when it is short and plain.
@@ -900,6 +939,74 @@ fn pending_uploads_metadata_and_reasons_have_limits() {
         &json!({"reason": "x".repeat(5000)}),
     );
     expect_error(response, 413, "body-too-large", &store);
+}
+
+#[test]
+fn submissions_per_hour_are_limited_per_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let volunteer = token(&store, "volunteer", "v01");
+    let other = token(&store, "volunteer", "v02");
+    let settings = dir.path().join("serve.toml");
+    std::fs::write(&settings, "max_submissions_per_hour = 2\n").unwrap();
+    let server = Server::start(&store, &["--config", settings.to_str().unwrap()]);
+    let http = client();
+    let contributions = format!("{}/api/v1/contributions", server.url);
+
+    // One submission that stores a still, one refused for a content never uploaded: both
+    // ran, both count.
+    let photo = curator_testdata::jpeg_with_exif(64, 48, 3, 70, None);
+    let sha = hex(&photo);
+    let url = create_upload(&http, &server, &volunteer, photo.len(), &sha);
+    let response = patch(&http, &url, &volunteer, 0, &photo, None);
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    let declaration =
+        "consent = \"short-consent-2014-v1\"\nphone_make = \"LG\"\nphone_model = \"Nexus 4\"\n";
+    let declaration_sha = hex(declaration.as_bytes());
+    let url = create_upload(
+        &http,
+        &server,
+        &volunteer,
+        declaration.len(),
+        &declaration_sha,
+    );
+    let response = patch(&http, &url, &volunteer, 0, declaration.as_bytes(), None);
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    let response = post_json(
+        &http,
+        &contributions,
+        &volunteer,
+        &json!({"kind": "queries", "files": [
+            {"path": "v01/volunteer.toml", "sha256": declaration_sha},
+            {"path": "v01/sighted/prd001/IMG_0001.jpg", "sha256": sha},
+        ]}),
+    );
+    assert_eq!(response.status(), StatusCode::CREATED);
+    let missing = json!({"kind": "queries", "files": [
+        {"path": "v01/sighted/prd001/IMG_0002.jpg", "sha256": hex(b"never uploaded")},
+    ]});
+    let response = post_json(&http, &contributions, &volunteer, &missing);
+    expect_error(response, 422, "blob-missing", &store);
+
+    // The third within the hour is refused before any work, with when to come back.
+    let response = post_json(&http, &contributions, &volunteer, &missing);
+    let retry_after: u64 = header(&response, "retry-after").parse().unwrap();
+    assert!(
+        (1..=3600).contains(&retry_after),
+        "Retry-After {retry_after}"
+    );
+    let message = expect_error(response, 429, "submission-quota", &store);
+    assert!(
+        message.contains("at most 2 submissions an hour")
+            && message.contains("max_submissions_per_hour"),
+        "{message}"
+    );
+    // Another token's hour is its own.
+    let theirs = json!({"kind": "queries", "files": [
+        {"path": "v02/sighted/prd001/IMG_0002.jpg", "sha256": hex(b"never uploaded")},
+    ]});
+    let response = post_json(&http, &contributions, &other, &theirs);
+    expect_error(response, 422, "blob-missing", &store);
 }
 
 #[test]

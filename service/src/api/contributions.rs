@@ -43,6 +43,21 @@ pub(super) fn submission_error(error: SubmissionError) -> ApiError {
     }
 }
 
+/// 429 `submission-quota`, with the seconds until a submission is taken again.
+fn quota_exceeded(refused: &submission::QuotaExceeded) -> Response {
+    let mut response = ApiError::new(
+        StatusCode::TOO_MANY_REQUESTS,
+        "submission-quota",
+        format!("{refused} (max_submissions_per_hour)"),
+    )
+    .into_response();
+    response.headers_mut().insert(
+        axum::http::header::RETRY_AFTER,
+        axum::http::HeaderValue::from(refused.retry_after.as_secs()),
+    );
+    response
+}
+
 fn review_error(error: ReviewError) -> ApiError {
     use ReviewError as E;
     let message = error.to_string();
@@ -66,9 +81,16 @@ pub(super) async fn submit(
     caller: Caller,
     body: Result<Json<wire::SubmissionBody>, JsonRejection>,
 ) -> ApiResult<Response> {
+    let body = json_body(body)?;
+    if let Err(refused) = state
+        .submission_quota()
+        .admit(caller.name(), std::time::Instant::now())
+    {
+        return Ok(quota_exceeded(&refused));
+    }
     let request = SubmissionRequest {
         submitter: who(&caller),
-        body: json_body(body)?,
+        body,
     };
     let outcome = submission::submit(state.curation(), request)
         .await

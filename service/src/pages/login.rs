@@ -1,4 +1,5 @@
-//! Signing in with an access token (kept in the session cookie) and signing out.
+//! Signing in with an access token, which opens a server-side session whose id (never the
+//! token) the browser keeps in its cookie, and signing out, which ends that session.
 
 use axum::Form;
 use axum::extract::{Query, State};
@@ -11,7 +12,7 @@ use serde::Deserialize;
 use super::layout::{self, Nav};
 use super::{MaybeViewer, PageResult, SameOrigin};
 use crate::AppState;
-use crate::auth::SESSION_COOKIE;
+use crate::auth::{self, SESSION_COOKIE};
 
 /// Where to go after signing in, as the sign-in link carries it.
 #[derive(Debug, Default, Deserialize)]
@@ -48,7 +49,8 @@ fn login_page(error: Option<&str>, next: Option<&str>, signed_in: Option<&str>) 
         }
         p {
             "Paste the access token a maintainer gave you (it starts with "
-            code { "cur_" } "). It is kept in a cookie of this browser until you sign out."
+            code { "cur_" } "). This browser then stays signed in until you sign out, or \
+             until it has not been used for a while."
         }
         @if let Some(error) = error {
             p.alert id="token-error" role="alert" { (error) }
@@ -77,17 +79,32 @@ fn secure_attribute(headers: &HeaderMap) -> &'static str {
     if https { "; Secure" } else { "" }
 }
 
-/// `GET /login`: the sign-in form.
+/// The session cookie's `Set-Cookie` value. SameSite=Lax, so that a link to a review sent by
+/// mail or chat opens signed in; another site's form POST does not carry it, and the pages'
+/// forms check their origin besides.
+fn session_cookie(value: &str, max_age_s: u64, headers: &HeaderMap) -> String {
+    format!(
+        "{SESSION_COOKIE}={value}; HttpOnly; SameSite=Lax; Path=/; Max-Age={max_age_s}{}",
+        secure_attribute(headers)
+    )
+}
+
+/// `GET /login`: the sign-in form, or, for a browser signed in already that was sent here to
+/// come back to a page, that page.
 pub(super) async fn form(MaybeViewer(viewer): MaybeViewer, Query(next): Query<Next>) -> Response {
+    let next = safe_next(next.next.as_deref());
+    if let (Some(_), Some(next)) = (&viewer, next) {
+        return Redirect::to(next).into_response();
+    }
     layout::ok(login_page(
         None,
-        safe_next(next.next.as_deref()),
+        next,
         viewer.as_ref().map(|v| v.name.as_str()),
     ))
 }
 
-/// `POST /login`: checks the token, keeps it in the session cookie and goes on to the
-/// caller's start page (or back to the page that sent them here).
+/// `POST /login`: checks the token, opens a session for it (ending the one this browser had)
+/// and goes on to the caller's start page (or back to the page that sent them here).
 pub(super) async fn submit(
     _origin: SameOrigin,
     State(state): State<AppState>,
@@ -96,44 +113,57 @@ pub(super) async fn submit(
 ) -> PageResult {
     let token = form.token.trim();
     let next = safe_next(form.next.as_deref());
+    let refused = |message| {
+        layout::respond(
+            StatusCode::UNAUTHORIZED,
+            login_page(Some(message), next, None),
+        )
+    };
     let Some(info) = state.reader().authenticate(token).await? else {
         let message = if token.is_empty() {
             "Enter your access token."
         } else {
             "This token is not known or has been revoked. Check that you pasted all of it."
         };
-        return Ok(layout::respond(
-            StatusCode::UNAUTHORIZED,
-            login_page(Some(message), next, None),
-        ));
+        return Ok(refused(message));
+    };
+    auth::end_session(&state, &headers).await?;
+    let Some(session) = auth::open_session(&state, &info)
+        .await
+        .map_err(super::PageError::internal)?
+    else {
+        return Ok(refused("This token has just been revoked."));
     };
     let to = next.unwrap_or(match info.role {
         Role::Maintainer => "/",
         Role::Volunteer => "/me",
     });
-    // `authenticate` accepts only `cur_` and hex digits, which a cookie may hold as they are.
-    let cookie = format!(
-        "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/{}",
-        secure_attribute(&headers)
-    );
-    let cookie = HeaderValue::from_str(&cookie).map_err(super::PageError::internal)?;
+    let max_age_s = state.config().session_max_days.saturating_mul(24 * 3600);
+    // A session id is 64 hex digits, which a cookie may hold as they are.
+    let cookie = HeaderValue::from_str(&session_cookie(&session, max_age_s, &headers))
+        .map_err(super::PageError::internal)?;
     let mut response = Redirect::to(to).into_response();
     response.headers_mut().insert(header::SET_COOKIE, cookie);
     Ok(response)
 }
 
-/// `POST /logout`: forgets the session cookie.
-pub(super) async fn logout(_origin: SameOrigin, headers: HeaderMap) -> Response {
+/// `POST /logout`: ends the session in the store, so its id no longer signs anyone in, and
+/// clears the cookie.
+pub(super) async fn logout(
+    _origin: SameOrigin,
+    State(state): State<AppState>,
+    headers: HeaderMap,
+) -> PageResult {
+    auth::end_session(&state, &headers).await?;
     let mut response = Redirect::to("/login").into_response();
     let cleared = format!(
-        "{SESSION_COOKIE}=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0; \
-         Expires=Thu, 01 Jan 1970 00:00:00 GMT{}",
-        secure_attribute(&headers)
+        "{}; Expires=Thu, 01 Jan 1970 00:00:00 GMT",
+        session_cookie("", 0, &headers)
     );
     if let Ok(cleared) = HeaderValue::from_str(&cleared) {
         response.headers_mut().insert(header::SET_COOKIE, cleared);
     }
-    response
+    Ok(response)
 }
 
 #[cfg(test)]

@@ -3,9 +3,10 @@
 //! own contributions. They need no JavaScript: every action is a form, and every picture has a
 //! text alternative that states what it shows.
 //!
-//! A browser signs in once with its token, which is then kept in an HttpOnly, SameSite=Strict
-//! cookie ([`crate::auth::SESSION_COOKIE`]); a bearer header is honoured too. Every form POST is
-//! refused when its `Origin` names another site than the one it was sent to.
+//! A browser signs in once with its token, which opens a server-side session whose random id
+//! is kept in an HttpOnly, SameSite=Lax cookie ([`crate::auth::SESSION_COOKIE`]); a bearer
+//! header is honoured too. Lax lets a link from mail or chat open a page signed in; every form
+//! POST is refused when its `Origin` names another site than the one it was sent to.
 
 mod coverage;
 mod dashboard;
@@ -24,7 +25,6 @@ use curator_schema::{Role, StoreError, TokenInfo};
 use maud::html;
 
 use crate::AppState;
-use crate::auth::presented_token;
 
 /// The pages' routes.
 pub fn router() -> Router<AppState> {
@@ -174,10 +174,7 @@ impl FromRequestParts<AppState> for MaybeViewer {
     type Rejection = PageError;
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> PageResult<Self> {
-        let Some(token) = presented_token(parts) else {
-            return Ok(Self(None));
-        };
-        Ok(Self(state.reader().authenticate(&token).await?))
+        Ok(Self(crate::auth::identify(&parts.headers, state).await?))
     }
 }
 
@@ -215,7 +212,8 @@ impl FromRequestParts<AppState> for MaintainerViewer {
 }
 
 /// A form POST sent from the service's own pages: when the browser names the page's origin,
-/// it must be this host. With the SameSite=Strict session cookie this keeps other sites from
+/// it must be this host. With the SameSite=Lax session cookie (which browsers do not send with
+/// another site's POST) this keeps other sites, other ports and sibling subdomains from
 /// submitting forms in a signed-in maintainer's name.
 #[derive(Debug, Clone, Copy)]
 struct SameOrigin;
