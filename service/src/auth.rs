@@ -85,8 +85,13 @@ fn changes_state(parts: &Parts) -> bool {
     )
 }
 
+/// The longest a request waits for its session's last-seen time to be written.
+const TOUCH_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
+
 /// The token a live session acts for. A session's last-seen time is written (through the
-/// writing store) at most once a minute, not on every request.
+/// writing store) at most once a minute, not on every request. The write runs on its own
+/// task: while an ingest holds the writing store the page does not wait for it (past a short
+/// while), and a write that fails only means the next request tries again.
 async fn session_caller(state: &AppState, id: &str) -> Result<Option<TokenInfo>, StoreError> {
     let now = state.now_unix_ns();
     let lifetime = state.config().session_lifetime();
@@ -94,7 +99,14 @@ async fn session_caller(state: &AppState, id: &str) -> Result<Option<TokenInfo>,
         return Ok(None);
     };
     if session.needs_touch(now) {
-        state.store().touch_session(session.session_id, now).await?;
+        let writer = state.clone();
+        let session_id = session.session_id;
+        let touch = tokio::spawn(async move {
+            if let Err(error) = writer.store().touch_session(session_id, now).await {
+                tracing::warn!(%error, "could not record a session's last use");
+            }
+        });
+        let _ = tokio::time::timeout(TOUCH_WAIT, touch).await;
     }
     Ok(Some(session.token))
 }

@@ -889,16 +889,30 @@ async fn sessions_end_at_sign_out_at_revocation_and_when_idle_or_old() {
                 .last_seen_unix_ns
         }
     };
+    // The write runs beside the request: wait for it (not for a set time).
+    let written = |id: &str, at: i64| {
+        let id = id.to_owned();
+        let seen = &seen;
+        async move {
+            let give_up = Instant::now() + Duration::from_secs(60);
+            while seen(&id).await != at {
+                assert!(
+                    Instant::now() < give_up,
+                    "the session's last use was not written"
+                );
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+        }
+    };
     let opened = seen(&third).await;
     advance(30 * 1_000_000_000);
     assert!(who_is(&client, &base, &third).await.is_ok());
     assert_eq!(seen(&third).await, opened, "not written within the minute");
-    advance(11 * HOUR);
-    assert!(who_is(&client, &base, &third).await.is_ok());
-    let touched = seen(&third).await;
-    assert!(touched > opened);
-    advance(11 * HOUR);
-    assert!(who_is(&client, &base, &third).await.is_ok());
+    for _ in 0..2 {
+        let at = advance(11 * HOUR) + 11 * HOUR;
+        assert!(who_is(&client, &base, &third).await.is_ok());
+        written(&third, at).await;
+    }
     // ...but 12 hours unused end it.
     advance(12 * HOUR);
     assert_eq!(
@@ -910,8 +924,9 @@ async fn sessions_end_at_sign_out_at_revocation_and_when_idle_or_old() {
     // opened.
     let old = sign_in(&client, &base, &mia).await;
     for _ in 0..4 {
-        advance(11 * HOUR);
+        let at = advance(11 * HOUR) + 11 * HOUR;
         assert!(who_is(&client, &base, &old).await.is_ok());
+        written(&old, at).await;
     }
     advance(5 * HOUR);
     assert_eq!(
