@@ -9,6 +9,7 @@ mod journey;
 mod release;
 mod server;
 mod service;
+mod soak;
 mod stats;
 mod submit;
 mod support;

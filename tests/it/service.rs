@@ -15,18 +15,18 @@ use sha2::Digest;
 use super::server::{Server, client, token};
 use super::support::{curator, run_expecting, stdout, store_with_products};
 
-fn hex(bytes: &[u8]) -> String {
+pub(super) fn hex(bytes: &[u8]) -> String {
     sha2::Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
 }
 
-fn b64(text: &str) -> String {
+pub(super) fn b64(text: &str) -> String {
     BASE64.encode(text)
 }
 
-fn tus(builder: RequestBuilder, token: &str) -> RequestBuilder {
+pub(super) fn tus(builder: RequestBuilder, token: &str) -> RequestBuilder {
     builder.bearer_auth(token).header("Tus-Resumable", "1.0.0")
 }
 
