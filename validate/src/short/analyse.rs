@@ -16,16 +16,18 @@ use serde::Serialize;
 
 use curator_schema::{AnalysisKind, BlobAnalysis, MaskStats, Sha256, Store, StoreError};
 
+use super::mask_rows;
+
 /// The version of what [`analyse`] computes, stored with each analysis.
 pub const ANALYSIS_VERSION: u32 = 2;
 
 /// Largest width or height decoded. SHORT's largest pictures are 4928 × 3264; the default
 /// `Limits` of the image crate cap memory but not dimensions, so a header claiming an absurd
 /// size would otherwise be trusted up to the allocation cap.
-const MAX_SIDE: u32 = 20_000;
+pub(super) const MAX_SIDE: u32 = 20_000;
 
 /// Largest allocation a decoder may make (the image crate's own default, stated explicitly).
-const MAX_ALLOC: u64 = 512 * 1024 * 1024;
+pub(super) const MAX_ALLOC: u64 = 512 * 1024 * 1024;
 
 /// Largest mask decoded, in pixels. A mask is the size of its view, and SHORT's largest views
 /// are 4928 × 3264 (16 megapixels); a mask header claiming far more is refused from its
@@ -129,6 +131,21 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
         {
             return Err(PixelError::MaskTooLarge { width, height });
         }
+        // A PNG mask is read row by row, never held whole; the full decode below is for
+        // other formats and for the PNGs the row reader leaves to it.
+        if reader.format() == Some(image::ImageFormat::Png)
+            && let Some((width, height, stats)) = mask_rows::streamed_png_mask(bytes)
+            && width > 0
+            && height > 0
+        {
+            return Ok(Pixels {
+                width,
+                height,
+                dhash: None,
+                thumbnail: None,
+                mask: Some(stats),
+            });
+        }
     }
     let image = reader
         .decode()
@@ -158,7 +175,6 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
             height,
             dhash: None,
             thumbnail: None,
-            // An 8-bit grey PNG is moved, not copied.
             mask: Some(mask_stats(&image.into_luma8())),
         },
     })
@@ -296,41 +312,77 @@ fn dhash(grey: &image::GrayImage) -> u64 {
 
 /// Grey levels, object pixels, bounding box and touched edges of a mask (object = not 0).
 fn mask_stats(grey: &image::GrayImage) -> MaskStats {
-    let (width, height) = grey.dimensions();
-    let mut seen = [false; 256];
-    let mut object_pixels = 0u64;
-    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
-    for (x, y, pixel) in grey.enumerate_pixels() {
-        let level = pixel.0[0];
-        seen[usize::from(level)] = true;
-        if level != 0 {
-            object_pixels += 1;
-            x0 = x0.min(x);
-            y0 = y0.min(y);
-            x1 = x1.max(x);
-            y1 = y1.max(y);
+    let mut tally = MaskTally::new(grey.width());
+    let width = usize::try_from(grey.width()).unwrap_or(usize::MAX).max(1);
+    for (y, row) in (0u32..).zip(grey.as_raw().chunks_exact(width)) {
+        tally.add_row(y, row);
+    }
+    tally.finish(grey.height())
+}
+
+/// The running statistics of a mask fed one row of grey levels at a time, so that a mask read
+/// row by row never needs to be held whole.
+pub(super) struct MaskTally {
+    width: u32,
+    seen: [bool; 256],
+    object_pixels: u64,
+    /// Bounding box of the object so far: left, top, right, bottom (inclusive).
+    bbox: Option<(u32, u32, u32, u32)>,
+}
+
+impl MaskTally {
+    pub(super) fn new(width: u32) -> Self {
+        Self {
+            width,
+            seen: [false; 256],
+            object_pixels: 0,
+            bbox: None,
         }
     }
-    let levels = (0..=255u8).filter(|&l| seen[usize::from(l)]).collect();
-    let bbox = (object_pixels > 0).then_some((x0, y0, x1, y1));
-    let mut edges = String::new();
-    if let Some((x0, y0, x1, y1)) = bbox {
-        for (letter, touches) in [
-            ('t', y0 == 0),
-            ('b', y1 == height - 1),
-            ('l', x0 == 0),
-            ('r', x1 == width - 1),
-        ] {
-            if touches {
-                edges.push(letter);
+
+    /// Adds row `y` (`width` grey levels).
+    pub(super) fn add_row(&mut self, y: u32, row: &[u8]) {
+        let mut first = None;
+        let mut last = 0;
+        for (x, &level) in row.iter().enumerate() {
+            self.seen[usize::from(level)] = true;
+            if level != 0 {
+                self.object_pixels += 1;
+                first.get_or_insert(x);
+                last = x;
             }
         }
+        if let Some(first) = first {
+            let (x0, x1) = (first as u32, last as u32);
+            self.bbox = Some(match self.bbox {
+                None => (x0, y, x1, y),
+                Some((bx0, by0, bx1, by1)) => (bx0.min(x0), by0.min(y), bx1.max(x1), by1.max(y)),
+            });
+        }
     }
-    MaskStats {
-        levels,
-        object_pixels,
-        bbox,
-        edges,
+
+    /// The statistics of a mask `height` rows high, once every row was added.
+    pub(super) fn finish(self, height: u32) -> MaskStats {
+        let levels = (0..=255u8).filter(|&l| self.seen[usize::from(l)]).collect();
+        let mut edges = String::new();
+        if let Some((x0, y0, x1, y1)) = self.bbox {
+            for (letter, touches) in [
+                ('t', y0 == 0),
+                ('b', y1 == height - 1),
+                ('l', x0 == 0),
+                ('r', x1 == self.width - 1),
+            ] {
+                if touches {
+                    edges.push(letter);
+                }
+            }
+        }
+        MaskStats {
+            levels,
+            object_pixels: self.object_pixels,
+            bbox: self.bbox,
+            edges,
+        }
     }
 }
 
@@ -633,6 +685,170 @@ mod tests {
             }
         }
         !crc
+    }
+
+    #[test]
+    fn streamed_mask_stats_equal_the_full_decode_for_every_png_kind() {
+        let mut grey = GrayImage::new(37, 23);
+        for (x, y) in [(3, 2), (30, 2), (12, 20), (36, 9)] {
+            grey.put_pixel(x, y, Luma([255]));
+        }
+        grey.put_pixel(20, 11, Luma([90]));
+        let dynamic = DynamicImage::ImageLuma8(grey);
+        let kinds = [
+            dynamic.clone(),
+            DynamicImage::ImageLuma16(dynamic.to_luma16()),
+            DynamicImage::ImageLumaA8(dynamic.to_luma_alpha8()),
+            DynamicImage::ImageRgb8(dynamic.to_rgb8()),
+            DynamicImage::ImageRgba16(dynamic.to_rgba16()),
+        ];
+        for image in kinds {
+            let mut bytes = Cursor::new(Vec::new());
+            image.write_to(&mut bytes, ImageFormat::Png).unwrap();
+            let bytes = bytes.into_inner();
+            let (width, height, streamed) = mask_rows::streamed_png_mask(&bytes).unwrap();
+            assert_eq!((width, height), (37, 23));
+            let full = mask_stats(&image::load_from_memory(&bytes).unwrap().into_luma8());
+            assert_eq!(streamed, full, "{:?}", image.color());
+            assert_eq!(full.bbox, Some((3, 2, 36, 20)));
+        }
+        // A 1-bit palette mask, expanded as the full decode expands it.
+        let bytes = png_rows(
+            64,
+            8,
+            png::ColorType::Indexed,
+            png::BitDepth::One,
+            |y, row| {
+                row[0] = if y == 3 { 0b0001_0000 } else { 0 };
+            },
+        );
+        let (_, _, streamed) = mask_rows::streamed_png_mask(&bytes).unwrap();
+        let full = mask_stats(&image::load_from_memory(&bytes).unwrap().into_luma8());
+        assert_eq!(streamed, full);
+        assert_eq!(full.bbox, Some((3, 3, 3, 3)));
+    }
+
+    /// A PNG written row by row by the png crate; `fill(y, row)` writes row `y`'s raw bytes.
+    /// An indexed PNG gets a two-entry palette, black and white.
+    fn png_rows(
+        width: u32,
+        height: u32,
+        colour: png::ColorType,
+        depth: png::BitDepth,
+        mut fill: impl FnMut(u32, &mut [u8]),
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut encoder = png::Encoder::new(&mut out, width, height);
+        encoder.set_color(colour);
+        encoder.set_depth(depth);
+        encoder.set_compression(png::Compression::Fast);
+        if colour == png::ColorType::Indexed {
+            encoder.set_palette(vec![0, 0, 0, 255, 255, 255]);
+        }
+        let mut writer = encoder.write_header().unwrap();
+        let bits = u64::from(width) * u64::from(colour.samples() as u8) * depth as u64;
+        let mut row = vec![0u8; usize::try_from(bits.div_ceil(8)).unwrap()];
+        {
+            let mut stream = writer.stream_writer().unwrap();
+            for y in 0..height {
+                row.fill(0);
+                fill(y, &mut row);
+                std::io::Write::write_all(&mut stream, &row).unwrap();
+            }
+            stream.finish().unwrap();
+        }
+        writer.finish().unwrap();
+        out
+    }
+
+    #[test]
+    fn a_large_allowed_mask_is_read_row_by_row() {
+        // 35 megapixels, under the 40-megapixel cap: an object from (1000, 500) to
+        // (6999, 4999) touching the right and bottom edges, one grey pixel at (10, 20).
+        let (width, height) = (7000, 5000);
+        let bytes = png_rows(
+            width,
+            height,
+            png::ColorType::Grayscale,
+            png::BitDepth::Eight,
+            |y, row| {
+                if y >= 500 {
+                    row[1000..].fill(255);
+                }
+                if y == 20 {
+                    row[10] = 128;
+                }
+            },
+        );
+        let (w, h, stats) = mask_rows::streamed_png_mask(&bytes).unwrap();
+        assert_eq!((w, h), (width, height));
+        let a = mask(&bytes);
+        assert!(a.decoded, "{:?}", a.error);
+        assert_eq!(a.mask.as_ref(), Some(&stats));
+        assert_eq!(stats.levels, vec![0, 128, 255]);
+        assert_eq!(stats.object_pixels, 6000 * 4500 + 1);
+        assert_eq!(stats.bbox, Some((10, 20, 6999, 4999)));
+        assert_eq!(stats.edges, "br");
+    }
+
+    /// An Adam7-interlaced 8-bit grey PNG, which the png crate's encoder does not write: the
+    /// seven passes' rows, each with filter 0, in one stored (uncompressed) deflate block.
+    fn interlaced_grey_png(width: u32, height: u32, pixel: impl Fn(u32, u32) -> u8) -> Vec<u8> {
+        const PASSES: [(u32, u32, u32, u32); 7] = [
+            (0, 0, 8, 8),
+            (4, 0, 8, 8),
+            (0, 4, 4, 8),
+            (2, 0, 4, 4),
+            (0, 2, 2, 4),
+            (1, 0, 2, 2),
+            (0, 1, 1, 2),
+        ];
+        let mut raw = Vec::new();
+        for (x0, y0, dx, dy) in PASSES {
+            if x0 >= width || y0 >= height {
+                continue;
+            }
+            for y in (y0..height).step_by(dy as usize) {
+                raw.push(0);
+                raw.extend((x0..width).step_by(dx as usize).map(|x| pixel(x, y)));
+            }
+        }
+        let len = u16::try_from(raw.len()).unwrap();
+        let mut zlib = vec![0x78, 0x01, 0x01];
+        zlib.extend(len.to_le_bytes());
+        zlib.extend((!len).to_le_bytes());
+        zlib.extend(&raw);
+        let (mut a, mut b) = (1u32, 0u32);
+        for &byte in &raw {
+            a = (a + u32::from(byte)) % 65_521;
+            b = (b + a) % 65_521;
+        }
+        zlib.extend(((b << 16) | a).to_be_bytes());
+        let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+        let mut header = Vec::new();
+        header.extend(width.to_be_bytes());
+        header.extend(height.to_be_bytes());
+        header.extend([8, 0, 0, 0, 1]);
+        for (kind, data) in [(b"IHDR", header), (b"IDAT", zlib), (b"IEND", Vec::new())] {
+            out.extend(u32::try_from(data.len()).unwrap().to_be_bytes());
+            let start = out.len();
+            out.extend(kind);
+            out.extend(&data);
+            let crc = crc32(&out[start..]);
+            out.extend(crc.to_be_bytes());
+        }
+        out
+    }
+
+    #[test]
+    fn an_interlaced_mask_goes_through_the_full_decode() {
+        let bytes = interlaced_grey_png(16, 16, |x, y| if (x, y) == (7, 5) { 255 } else { 0 });
+        let full = image::load_from_memory(&bytes).unwrap().into_luma8();
+        assert_eq!(full.get_pixel(7, 5).0, [255]);
+        assert!(mask_rows::streamed_png_mask(&bytes).is_none());
+        let m = mask(&bytes).mask.unwrap();
+        assert_eq!(m.bbox, Some((7, 5, 7, 5)));
+        assert_eq!(m.object_pixels, 1);
     }
 
     #[tokio::test]

@@ -6,6 +6,7 @@
 pub mod analyse;
 pub mod checks;
 pub mod codes;
+mod mask_rows;
 pub mod picture;
 
 use serde::Serialize;
