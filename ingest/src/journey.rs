@@ -202,10 +202,16 @@ fn read_manifest(manifest_path: &Path) -> Result<(String, JourneyManifest), Jour
                 .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
         })
         .map_err(|e| invalid(manifest_path, format!("cannot read: {e}")))?;
-    let manifest: JourneyManifest = toml::from_str(&manifest_text)
-        .map_err(|e| invalid(manifest_path, crate::layout::toml_error(&manifest_text, &e)))?;
-    check_manifest(manifest_path, &manifest)?;
+    let manifest = parse_journey_manifest(manifest_path, &manifest_text)?;
     Ok((manifest_text, manifest))
+}
+
+/// Parses and checks the text of `journey.toml`; `path` is only used in error messages.
+pub fn parse_journey_manifest(path: &Path, text: &str) -> Result<JourneyManifest, JourneyError> {
+    let manifest: JourneyManifest =
+        toml::from_str(text).map_err(|e| invalid(path, crate::layout::toml_error(text, &e)))?;
+    check_manifest(path, &manifest)?;
+    Ok(manifest)
 }
 
 /// A journey's frames and the moment its first frame was taken on the phone clock.

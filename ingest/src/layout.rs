@@ -243,8 +243,13 @@ pub struct LineError {
 /// returned beside the bad ones.
 pub fn read_products_csv(path: &Path) -> Result<(Vec<Product>, Vec<LineError>), LayoutError> {
     let bytes = fs::read(path).map_err(|source| LayoutError::Read { source })?;
+    parse_products_csv(&bytes)
+}
+
+/// Parses the bytes of `products.csv`, as [`read_products_csv`] does.
+pub fn parse_products_csv(bytes: &[u8]) -> Result<(Vec<Product>, Vec<LineError>), LayoutError> {
     // Spreadsheets often save CSV with a byte-order mark; it is not part of the header.
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
@@ -353,8 +358,13 @@ struct VolunteerFile {
 /// Reads `<volunteer>/volunteer.toml`: optional `consent`, `phone_make`, `phone_model`.
 pub fn read_volunteer_file(volunteer: &str, path: &Path) -> Result<Volunteer, LayoutError> {
     let text = fs::read_to_string(path).map_err(|source| LayoutError::Read { source })?;
-    let parsed: VolunteerFile = toml::from_str(&text).map_err(|e| LayoutError::Toml {
-        message: toml_error(&text, &e),
+    parse_volunteer_file(volunteer, &text)
+}
+
+/// Parses the text of `volunteer.toml`, as [`read_volunteer_file`] does.
+pub fn parse_volunteer_file(volunteer: &str, text: &str) -> Result<Volunteer, LayoutError> {
+    let parsed: VolunteerFile = toml::from_str(text).map_err(|e| LayoutError::Toml {
+        message: toml_error(text, &e),
     })?;
     let clean = |value: Option<String>| {
         value

@@ -197,7 +197,8 @@ async fn options(State(state): State<AppState>) -> Response {
 const MAX_METADATA_BYTES: usize = 4096;
 
 /// `Upload-Metadata`: comma-separated `key base64value` pairs.
-fn parse_metadata(text: &str) -> Result<HashMap<String, String>, ApiError> {
+#[doc(hidden)]
+pub fn parse_metadata(text: &str) -> Result<HashMap<String, String>, ApiError> {
     let bad =
         |why: String| ApiError::bad_request("invalid-metadata", format!("Upload-Metadata: {why}"));
     if text.len() > MAX_METADATA_BYTES {
@@ -219,6 +220,55 @@ fn parse_metadata(text: &str) -> Result<HashMap<String, String>, ApiError> {
         }
     }
     Ok(out)
+}
+
+/// `Upload-Length` at creation: the size of the whole file, a whole number of bytes.
+#[doc(hidden)]
+pub fn parse_upload_length(headers: &HeaderMap) -> Result<u64, ApiError> {
+    header_text(headers, "upload-length")
+        .ok_or_else(|| {
+            ApiError::bad_request(
+                "upload-length",
+                "send Upload-Length: the size of the file in bytes",
+            )
+        })?
+        .trim()
+        .parse()
+        .map_err(|_| {
+            ApiError::bad_request(
+                "upload-length",
+                "Upload-Length must be a whole number of bytes",
+            )
+        })
+}
+
+/// The `sha256` the client declared in `Upload-Metadata`, when it did.
+#[doc(hidden)]
+pub fn declared_sha256(metadata: &HashMap<String, String>) -> Result<Option<Sha256>, ApiError> {
+    metadata
+        .get("sha256")
+        .map(|text| {
+            text.trim().parse::<Sha256>().map_err(|_| {
+                ApiError::bad_request(
+                    "invalid-sha256",
+                    "Upload-Metadata sha256 must be the 64-character hex SHA-256 of the whole file",
+                )
+            })
+        })
+        .transpose()
+}
+
+/// `Upload-Offset` of a PATCH: where its bytes start.
+#[doc(hidden)]
+pub fn parse_upload_offset(headers: &HeaderMap) -> Result<u64, ApiError> {
+    header_text(headers, "upload-offset")
+        .and_then(|v| v.trim().parse().ok())
+        .ok_or_else(|| {
+            ApiError::bad_request(
+                "upload-offset",
+                "send Upload-Offset: the offset this PATCH's bytes start at",
+            )
+        })
 }
 
 /// `POST /api/v1/uploads`: creates an upload, with its first bytes when a body is sent.
@@ -251,35 +301,13 @@ async fn create_inner(
             "this server needs Upload-Length at creation (creation-defer-length is not supported)",
         ));
     }
-    let length: u64 = header_text(headers, "upload-length")
-        .ok_or_else(|| {
-            ApiError::bad_request(
-                "upload-length",
-                "send Upload-Length: the size of the file in bytes",
-            )
-        })?
-        .trim()
-        .parse()
-        .map_err(|_| {
-            ApiError::bad_request(
-                "upload-length",
-                "Upload-Length must be a whole number of bytes",
-            )
-        })?;
+    let length = parse_upload_length(headers)?;
     uploads.check_length(length).map_err(refused)?;
     let metadata = match header_text(headers, "upload-metadata") {
         Some(text) => parse_metadata(text)?,
         None => HashMap::new(),
     };
-    let declared = match metadata.get("sha256") {
-        Some(text) => Some(text.trim().parse::<Sha256>().map_err(|_| {
-            ApiError::bad_request(
-                "invalid-sha256",
-                "Upload-Metadata sha256 must be the 64-character hex SHA-256 of the whole file",
-            )
-        })?),
-        None => None,
-    };
+    let declared = declared_sha256(&metadata)?;
     let new = NewUpload {
         owner: caller.name().to_string(),
         length,
@@ -393,14 +421,7 @@ async fn patch_inner(
             format!("a PATCH body must be sent as Content-Type: {OFFSET_CONTENT_TYPE}"),
         ));
     }
-    let claimed: u64 = header_text(headers, "upload-offset")
-        .and_then(|v| v.trim().parse().ok())
-        .ok_or_else(|| {
-            ApiError::bad_request(
-                "upload-offset",
-                "send Upload-Offset: the offset this PATCH's bytes start at",
-            )
-        })?;
+    let claimed = parse_upload_offset(headers)?;
     let refused = |error| upload_error(error, PATCH_BUSY);
     let uploads = state.uploads();
     let entry = uploads.entry(caller.name(), id).map_err(refused)?;
@@ -419,7 +440,8 @@ async fn patch_inner(
 
 /// `Upload-Checksum: sha256 <base64 digest>`; a header that cannot be read is reported by the
 /// append, where the checksum would have been checked.
-fn parse_checksum(headers: &HeaderMap) -> Result<Option<[u8; 32]>, ChecksumError> {
+#[doc(hidden)]
+pub fn parse_checksum(headers: &HeaderMap) -> Result<Option<[u8; 32]>, ChecksumError> {
     let Some(text) = header_text(headers, "upload-checksum") else {
         return Ok(None);
     };
