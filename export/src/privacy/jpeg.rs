@@ -58,9 +58,23 @@ pub(super) fn strip(
     let mut seen_scan = false;
     let mut end_of_image = None;
     let mut pos = 2;
+    // Stray bytes between the segments before the first scan (garbage, a stuffed zero or a
+    // restart marker out of place) are skipped by decoders. Behind a segment that goes they
+    // would land where its marker was, right after SOI say, where every reader expects a
+    // marker: they go with it.
+    let stray = |edits: &mut Vec<Edit>, seen_scan: bool, from: usize, to: usize| {
+        if let Some(edit) = edits.last_mut()
+            && !seen_scan
+            && edit.range.end == from
+        {
+            edit.range.end = to;
+        }
+    };
     while pos < len {
         if input[pos] != 0xff {
-            pos = next_ff(input, pos);
+            let next = next_ff(input, pos);
+            stray(&mut edits, seen_scan, pos, next);
+            pos = next;
             continue;
         }
         let Some(&marker) = input.get(pos + 1) else {
@@ -79,6 +93,7 @@ pub(super) fn strip(
             // Markers without a length: TEM, restart markers, a repeated SOI, and a stuffed
             // zero out of place.
             0x00 | 0x01 | 0xd0..=0xd8 => {
+                stray(&mut edits, seen_scan, pos, pos + 2);
                 pos += 2;
                 continue;
             }
@@ -407,17 +422,26 @@ mod tests {
 
     #[test]
     fn stray_bytes_and_fill_bytes_are_walked_over() {
+        // Stray bytes behind a kept segment stay where they are; behind a removed one they go
+        // with it, or they would follow the marker before it (SOI here) in place of a marker.
+        let jfif = segment_bytes(0xe0, b"JFIF\0\x01\x02\0\0\x01\0\x01\0\0");
         let comment = segment_bytes(0xfe, b"hello");
         let mut input = vec![0xff, 0xd8, 0xff, 0xff];
         input.extend_from_slice(&comment);
         input.extend_from_slice(b"junk");
+        input.extend_from_slice(&jfif);
+        input.extend_from_slice(b"kept");
         let tail = jpeg(&[], b"");
         input.extend_from_slice(&tail[2..]);
         let (out, report) = strip_jpeg(&input);
         assert_eq!(report.removed.len(), 1);
         let out = out.unwrap();
-        assert_eq!(out.len(), input.len() - comment.len());
-        assert!(out.windows(4).any(|w| w == b"junk"));
+        assert_eq!(out.len(), input.len() - comment.len() - 4);
+        // SOI, fill bytes, then the JFIF marker.
+        let fill = out[2..].iter().take_while(|&&b| b == 0xff).count();
+        assert!(fill >= 1 && out[2 + fill] == 0xe0, "{:02x?}", &out[..8]);
+        assert!(!out.windows(4).any(|w| w == b"junk"));
+        assert!(out.windows(4).any(|w| w == b"kept"));
     }
 
     #[test]

@@ -655,3 +655,29 @@ fn a_png_with_exif_and_text_is_clean_for_exiftool() {
         .collect();
     assert!(warnings.is_empty(), "{:?}", records[&after]);
 }
+
+/// Found by the `privacy_strip` fuzz target: a stray byte after the Photoshop segment, which
+/// goes, ended up right after SOI, and the stripped file no longer read as a JPEG.
+#[test]
+fn stray_bytes_behind_a_removed_segment_go_with_it() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/stray-byte-after-app13.jpg"
+    ))
+    .unwrap();
+    let (out, report) = strip("image/jpeg", &input).unwrap();
+    let out = out.expect("metadata was removed");
+    assert!(!report.removed.is_empty());
+    assert_eq!(
+        &out[..3],
+        &[0xff, 0xd8, 0xff],
+        "a marker follows SOI: {:02x?}",
+        &out[..8]
+    );
+    let decoded = |bytes: &[u8]| image::load_from_memory(bytes).map(|i| i.into_rgb8().into_raw());
+    if let Ok(original) = decoded(&input) {
+        assert_eq!(decoded(&out).expect("the stripped file decodes"), original);
+    }
+    let (again, _) = strip("image/jpeg", &out).unwrap();
+    assert!(again.is_none(), "stripping again removes nothing");
+}
