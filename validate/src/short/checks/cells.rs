@@ -9,6 +9,62 @@ use super::views::{CellContext, check_cell, majority_camera};
 use super::{ELEVATIONS, Findings, Grid, ROTATIONS, cell_of};
 use crate::short::{CellState, ProductCoverage, ShortConfig, Subsets};
 
+/// Where a record belongs in the checks.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Place {
+    /// A model view of a catalogue product's cell.
+    View(ProductId, (usize, usize)),
+    /// A mask of a catalogue product's cell.
+    Mask(ProductId, (usize, usize)),
+    /// A query still or video.
+    Query,
+    /// A model view or mask of no catalogue product or no valid cell, reported.
+    Reported,
+}
+
+/// Where `record` belongs, reporting a model view or mask of no catalogue product or no
+/// valid cell.
+pub(super) fn place(
+    record: &AssetRecord,
+    in_catalogue: impl Fn(ProductId) -> bool,
+    out: &mut Findings,
+) -> Place {
+    match record.role {
+        AssetRole::ModelView | AssetRole::ModelMask => {
+            if !in_catalogue(record.product_id) {
+                out.push(
+                    "view-product-unknown",
+                    Some(record.product_id),
+                    None,
+                    Some(&record.path),
+                    format!("expected a catalogue product, found {}", record.product_id),
+                );
+                return Place::Reported;
+            }
+            let Some(cell) = cell_of(record) else {
+                out.push(
+                    "view-bad-cell",
+                    Some(record.product_id),
+                    None,
+                    Some(&record.path),
+                    format!(
+                        "expected elevation 17, 47 or 68 cm and rotation 0..330° by 30°, \
+                         found elevation {:?} cm and rotation {:?}°",
+                        record.elevation_cm, record.rotation_deg
+                    ),
+                );
+                return Place::Reported;
+            };
+            if record.role == AssetRole::ModelView {
+                Place::View(record.product_id, cell)
+            } else {
+                Place::Mask(record.product_id, cell)
+            }
+        }
+        AssetRole::QueryStill | AssetRole::QueryVideo => Place::Query,
+    }
+}
+
 /// Sorts the model views and masks into the grids of the catalogue's products, reporting
 /// those of no product or no valid cell; returns the grids and the indexes of the queries.
 /// The records of a cell are in path order.
@@ -21,40 +77,11 @@ pub(super) fn sort_into_grids(
         catalogue.keys().map(|&p| (p, Grid::default())).collect();
     let mut queries: Vec<usize> = Vec::new();
     for (i, record) in records.iter().enumerate() {
-        match record.role {
-            AssetRole::ModelView | AssetRole::ModelMask => {
-                let Some(grid) = grids.get_mut(&record.product_id) else {
-                    out.push(
-                        "view-product-unknown",
-                        Some(record.product_id),
-                        None,
-                        Some(&record.path),
-                        format!("expected a catalogue product, found {}", record.product_id),
-                    );
-                    continue;
-                };
-                let Some((e, r)) = cell_of(record) else {
-                    out.push(
-                        "view-bad-cell",
-                        Some(record.product_id),
-                        None,
-                        Some(&record.path),
-                        format!(
-                            "expected elevation 17, 47 or 68 cm and rotation 0..330° by 30°, \
-                             found elevation {:?} cm and rotation {:?}°",
-                            record.elevation_cm, record.rotation_deg
-                        ),
-                    );
-                    continue;
-                };
-                let cells = if record.role == AssetRole::ModelView {
-                    &mut grid.views
-                } else {
-                    &mut grid.masks
-                };
-                cells[e][r].push(i);
-            }
-            AssetRole::QueryStill | AssetRole::QueryVideo => queries.push(i),
+        match place(record, |p| catalogue.contains_key(&p), out) {
+            Place::View(product, (e, r)) => grids.entry(product).or_default().views[e][r].push(i),
+            Place::Mask(product, (e, r)) => grids.entry(product).or_default().masks[e][r].push(i),
+            Place::Query => queries.push(i),
+            Place::Reported => {}
         }
     }
     for grid in grids.values_mut() {
@@ -91,8 +118,38 @@ pub(super) fn coverage(
     duplicated: &HashSet<usize>,
     out: &mut Findings,
 ) -> Vec<ProductCoverage> {
-    let mut coverage = Vec::with_capacity(grids.len());
-    for (product, grid) in grids {
+    grids
+        .iter()
+        .map(|(product, grid)| {
+            let checked = ProductCheck {
+                records,
+                analyses,
+                config,
+                duplicated,
+            };
+            checked.product(catalogue[product], grid, out)
+        })
+        .collect()
+}
+
+/// What the check of one product's grid reads besides the grid.
+pub(super) struct ProductCheck<'a> {
+    pub(super) records: &'a [AssetRecord],
+    pub(super) analyses: &'a HashMap<Sha256, BlobAnalysis>,
+    pub(super) config: &'a ShortConfig,
+    /// The views reported as duplicates of other cells' views.
+    pub(super) duplicated: &'a HashSet<usize>,
+}
+
+impl ProductCheck<'_> {
+    /// Checks every cell of one product and works out its coverage and subsets.
+    pub(super) fn product(
+        &self,
+        product: &Product,
+        grid: &Grid,
+        out: &mut Findings,
+    ) -> ProductCoverage {
+        let (records, analyses, config) = (self.records, self.analyses, self.config);
         let majority = majority_camera(records, grid);
         let mut cells = [[CellState::Missing; ROTATIONS]; ELEVATIONS];
         for (e, row) in cells.iter_mut().enumerate() {
@@ -102,12 +159,12 @@ pub(super) fn coverage(
                     analyses,
                     config,
                     CellContext {
-                        product: *product,
+                        product: product.product_id,
                         cell: (e, r),
                         views: &grid.views[e][r],
                         masks: &grid.masks[e][r],
                         majority: majority.as_ref(),
-                        duplicated,
+                        duplicated: self.duplicated,
                     },
                     out,
                 );
@@ -120,9 +177,9 @@ pub(super) fn coverage(
             .filter(|&e| (0..ROTATIONS).all(|r| sound(e, r)))
             .map(|e| Elevation::HEIGHTS_CM[e])
             .collect();
-        coverage.push(ProductCoverage {
-            product_id: product.to_string(),
-            first_release: catalogue[product].first_release.as_str().to_owned(),
+        ProductCoverage {
+            product_id: product.product_id.to_string(),
+            first_release: product.first_release.as_str().to_owned(),
             cells,
             covered: ts1,
             subsets: Subsets {
@@ -130,7 +187,6 @@ pub(super) fn coverage(
                 ts2,
                 ts3_elevations_cm,
             },
-        });
+        }
     }
-    coverage
 }

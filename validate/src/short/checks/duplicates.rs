@@ -25,16 +25,7 @@ pub(super) fn find_view_duplicates(
         let record = &records[i];
         match first_by_sha.get(&record.sha256) {
             Some(&(first, first_key)) if first_key != key => {
-                out.push(
-                    "duplicate-exact",
-                    Some(record.product_id),
-                    record_cell(record),
-                    Some(&record.path),
-                    format!(
-                        "expected distinct bytes per view, found the same bytes as {}",
-                        describe(&records[first])
-                    ),
-                );
+                exact_view(records, i, first, out);
                 duplicated.insert(i);
             }
             Some(_) => {}
@@ -63,20 +54,7 @@ pub(super) fn find_view_duplicates(
             same_picture(ai, aj, config.dhash_threshold).map(|distance| (distance, ri))
         });
         if let Some((distance, ri)) = found {
-            let record = &records[rj];
-            out.push(
-                "duplicate-perceptual",
-                Some(record.product_id),
-                record_cell(record),
-                Some(&record.path),
-                format!(
-                    "expected a distinct picture per view, found the same picture as {} \
-                     (dhash distance {}, threshold {})",
-                    describe(&records[ri]),
-                    distance,
-                    config.dhash_threshold
-                ),
-            );
+            perceptual_view(records, config, rj, (distance, ri), out);
             duplicated.insert(rj);
         }
     }
@@ -109,16 +87,7 @@ pub(super) fn check_queries_against_views(
             continue;
         }
         if let Some(&view) = by_sha.get(&query.sha256) {
-            out.push(
-                "duplicate-exact",
-                Some(query.product_id),
-                None,
-                Some(&query.path),
-                format!(
-                    "expected a query distinct from every model view, found the same bytes as {}",
-                    describe(&records[view])
-                ),
-            );
+            exact_query(records, q, view, out);
             continue;
         }
         let Some(aq) = analyses.get(&query.sha256) else {
@@ -127,20 +96,87 @@ pub(super) fn check_queries_against_views(
         let found = hashed.iter().find_map(|&(av, view)| {
             same_picture(av, aq, config.dhash_threshold).map(|distance| (distance, view))
         });
-        if let Some((distance, view)) = found {
-            out.push(
-                "duplicate-perceptual",
-                Some(query.product_id),
-                None,
-                Some(&query.path),
-                format!(
-                    "expected a query distinct from every model view, found the same picture \
-                     as {} (dhash distance {}, threshold {})",
-                    describe(&records[view]),
-                    distance,
-                    config.dhash_threshold
-                ),
-            );
+        if let Some(found) = found {
+            perceptual_query(records, config, q, found, out);
         }
     }
+}
+
+/// Reports view `i` as the same bytes as the earlier view `first` of another cell.
+pub(super) fn exact_view(records: &[AssetRecord], i: usize, first: usize, out: &mut Findings) {
+    let record = &records[i];
+    out.push(
+        "duplicate-exact",
+        Some(record.product_id),
+        record_cell(record),
+        Some(&record.path),
+        format!(
+            "expected distinct bytes per view, found the same bytes as {}",
+            describe(&records[first])
+        ),
+    );
+}
+
+/// Reports view `j` as the same picture as the earlier view `i` of another cell, `distance`
+/// bits apart.
+pub(super) fn perceptual_view(
+    records: &[AssetRecord],
+    config: &ShortConfig,
+    j: usize,
+    (distance, i): (u32, usize),
+    out: &mut Findings,
+) {
+    let record = &records[j];
+    out.push(
+        "duplicate-perceptual",
+        Some(record.product_id),
+        record_cell(record),
+        Some(&record.path),
+        format!(
+            "expected a distinct picture per view, found the same picture as {} \
+             (dhash distance {}, threshold {})",
+            describe(&records[i]),
+            distance,
+            config.dhash_threshold
+        ),
+    );
+}
+
+/// Reports query still `q` as the same bytes as model view `view`.
+pub(super) fn exact_query(records: &[AssetRecord], q: usize, view: usize, out: &mut Findings) {
+    let query = &records[q];
+    out.push(
+        "duplicate-exact",
+        Some(query.product_id),
+        None,
+        Some(&query.path),
+        format!(
+            "expected a query distinct from every model view, found the same bytes as {}",
+            describe(&records[view])
+        ),
+    );
+}
+
+/// Reports query still `q` as the same picture as model view `view`, `distance` bits apart.
+pub(super) fn perceptual_query(
+    records: &[AssetRecord],
+    config: &ShortConfig,
+    q: usize,
+    (distance, view): (u32, usize),
+    out: &mut Findings,
+) {
+    let query = &records[q];
+    out.push(
+        "duplicate-perceptual",
+        Some(query.product_id),
+        None,
+        Some(&query.path),
+        format!(
+            "expected a query distinct from every model view, found the same picture \
+             as {} (dhash distance {}, threshold {})",
+            describe(&records[view]),
+            distance,
+            config.dhash_threshold
+        ),
+    );
 }

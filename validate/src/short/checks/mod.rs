@@ -7,6 +7,7 @@
 
 mod cells;
 mod duplicates;
+mod incremental;
 mod queries;
 mod views;
 
@@ -18,6 +19,7 @@ use super::codes::severity;
 use super::{Finding, ShortConfig, ShortInventory, ShortReport};
 
 pub use super::analyse::THUMBNAIL_MAX_DIFFERENCE;
+pub use incremental::ShortState;
 
 const ROTATIONS: usize = 12;
 const ELEVATIONS: usize = 3;
@@ -25,7 +27,7 @@ const ELEVATIONS: usize = 3;
 /// Record indexes per cell, `[elevation][rotation]`.
 type Cells = [[Vec<usize>; ROTATIONS]; ELEVATIONS];
 
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 struct Grid {
     views: Cells,
     masks: Cells,
@@ -130,6 +132,18 @@ pub fn check_short(
     queries::check_queries(records, analyses, config, &catalogue, &queries, &mut out);
 
     let mut findings = out.0;
+    sort_findings(&mut findings);
+    ShortReport {
+        products: catalogue.len(),
+        covered: coverage.iter().filter(|c| c.covered).count(),
+        findings,
+        coverage,
+        config: config.clone(),
+    }
+}
+
+/// Puts findings in the order reports list them: by product, cell, code, path and message.
+fn sort_findings(findings: &mut [Finding]) {
     findings.sort_by(|a, b| {
         (
             &a.product_id,
@@ -148,13 +162,6 @@ pub fn check_short(
                 &b.message,
             ))
     });
-    ShortReport {
-        products: catalogue.len(),
-        covered: coverage.iter().filter(|c| c.covered).count(),
-        findings,
-        coverage,
-        config: config.clone(),
-    }
 }
 
 #[cfg(test)]

@@ -20,6 +20,9 @@ fn in_range(size: (u32, u32), min: (u32, u32), max: (u32, u32)) -> bool {
     (min_small..=max_small).contains(&small) && (min_large..=max_large).contains(&large)
 }
 
+/// The volunteer, product and session a query still is counted under.
+pub(super) type StillsKey = (String, ProductId, String);
+
 /// The query checks: each query's product, file and capture, then the number of stills per
 /// volunteer, product and session.
 pub(super) fn check_queries(
@@ -30,39 +33,60 @@ pub(super) fn check_queries(
     queries: &[usize],
     out: &mut Findings,
 ) {
-    // Stills per (volunteer, product, session), only for SHORT-30 products: others are
-    // already reported as wrong products, and counting them would only add noise.
-    let mut stills: BTreeMap<(String, ProductId, String), usize> = BTreeMap::new();
+    let mut stills: BTreeMap<StillsKey, usize> = BTreeMap::new();
     for &q in queries {
         let query = &records[q];
-        let is_still = query.role == AssetRole::QueryStill;
-        let short30 = check_query_product(query, catalogue, out);
-        check_query_file(query, analyses.get(&query.sha256), config, out);
-        check_query_capture(query, out);
-        if is_still && short30 {
-            let volunteer = query.volunteer.clone().unwrap_or_else(|| "unknown".into());
-            let session = query
-                .condition
-                .map_or_else(|| "unknown".to_owned(), |c| c.as_str().to_owned());
-            *stills
-                .entry((volunteer, query.product_id, session))
-                .or_default() += 1;
+        if let Some(key) = check_query(query, analyses.get(&query.sha256), config, catalogue, out) {
+            *stills.entry(key).or_default() += 1;
         }
     }
-    for ((volunteer, product, session), count) in stills {
-        if count < config.min_stills {
-            out.push(
-                "query-too-few-stills",
-                Some(product),
-                None,
-                None,
-                format!(
-                    "expected at least {} stills from volunteer {volunteer} of {product} in the \
-                     {session} session, found {count}",
-                    config.min_stills
-                ),
-            );
-        }
+    for (key, count) in &stills {
+        check_stills(key, *count, config, out);
+    }
+}
+
+/// Checks one query's product, file and capture; returns the key its still counts under.
+/// Stills are counted only for SHORT-30 products: others are already reported as wrong
+/// products, and counting them would only add noise.
+pub(super) fn check_query(
+    query: &AssetRecord,
+    analysis: Option<&BlobAnalysis>,
+    config: &ShortConfig,
+    catalogue: &BTreeMap<ProductId, &Product>,
+    out: &mut Findings,
+) -> Option<StillsKey> {
+    let is_still = query.role == AssetRole::QueryStill;
+    let short30 = check_query_product(query, catalogue, out);
+    check_query_file(query, analysis, config, out);
+    check_query_capture(query, out);
+    (is_still && short30).then(|| {
+        let volunteer = query.volunteer.clone().unwrap_or_else(|| "unknown".into());
+        let session = query
+            .condition
+            .map_or_else(|| "unknown".to_owned(), |c| c.as_str().to_owned());
+        (volunteer, query.product_id, session)
+    })
+}
+
+/// Reports a volunteer, product and session with fewer stills than requested.
+pub(super) fn check_stills(
+    (volunteer, product, session): &StillsKey,
+    count: usize,
+    config: &ShortConfig,
+    out: &mut Findings,
+) {
+    if count < config.min_stills {
+        out.push(
+            "query-too-few-stills",
+            Some(*product),
+            None,
+            None,
+            format!(
+                "expected at least {} stills from volunteer {volunteer} of {product} in the \
+                 {session} session, found {count}",
+                config.min_stills
+            ),
+        );
     }
 }
 
