@@ -87,6 +87,48 @@ impl Store {
         .fetch_all(self.pool())
         .await
         .map_err(|e| self.database_error(e))?;
+        self.analysis_kinds(rows)
+    }
+
+    /// As [`Store::blobs_to_analyse`] (without video frames), among the blobs `shas` only:
+    /// what a few new records need, read without going over every record.
+    pub async fn blobs_to_analyse_among(
+        &self,
+        version: u32,
+        shas: &[Sha256],
+    ) -> Result<Vec<(Sha256, AnalysisKind)>, StoreError> {
+        let mut rows: Vec<(String, String)> = Vec::new();
+        for chunk in shas.chunks(ROWS_PER_STATEMENT) {
+            let mut select = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
+                "SELECT DISTINCT a.sha256, a.role FROM assets a
+                 WHERE a.role IN ('model_view', 'model_mask', 'query_still')
+                 AND NOT EXISTS (SELECT 1 FROM blob_analysis x
+                                 WHERE x.sha256 = a.sha256 AND x.version >= ",
+            );
+            select.push_bind(version).push(") AND a.sha256 IN (");
+            let mut list = select.separated(", ");
+            for sha in chunk {
+                list.push_bind(sha.to_hex());
+            }
+            select.push(")");
+            rows.extend(
+                select
+                    .build_query_as::<(String, String)>()
+                    .fetch_all(self.pool())
+                    .await
+                    .map_err(|e| self.database_error(e))?,
+            );
+        }
+        rows.sort();
+        self.analysis_kinds(rows)
+    }
+
+    /// The blobs of `(sha256, role)` rows sorted by both, each with the kind it is analysed
+    /// as.
+    fn analysis_kinds(
+        &self,
+        rows: Vec<(String, String)>,
+    ) -> Result<Vec<(Sha256, AnalysisKind)>, StoreError> {
         let mut out = Vec::with_capacity(rows.len());
         for (sha, role) in rows {
             let sha: Sha256 = sha
@@ -151,64 +193,97 @@ impl Store {
 
     /// Every stored analysis, by blob.
     pub async fn analyses(&self) -> Result<HashMap<Sha256, BlobAnalysis>, StoreError> {
-        let rows = sqlx::query(
-            "SELECT sha256, version, kind, decoded, error, width, height, dhash, mask_levels,
-                    mask_object_pixels, bbox_x0, bbox_y0, bbox_x1, bbox_y1, mask_edges, thumbnail
-             FROM blob_analysis",
-        )
+        let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
+            "SELECT {ANALYSIS_COLUMNS} FROM blob_analysis"
+        )))
         .fetch_all(self.pool())
         .await
         .map_err(|e| self.database_error(e))?;
-        let mut out = HashMap::with_capacity(rows.len());
-        for row in rows {
-            let Ok(sha256) = row.get::<String, _>(0).parse::<Sha256>() else {
-                continue;
-            };
-            let kind = if row.get::<String, _>(2) == "mask" {
-                AnalysisKind::Mask
-            } else {
-                AnalysisKind::Picture
-            };
-            let mask = match kind {
-                AnalysisKind::Mask if row.get::<bool, _>(3) => {
-                    let levels: Option<String> = row.get(8);
-                    let bbox = match (
-                        row.get::<Option<u32>, _>(10),
-                        row.get::<Option<u32>, _>(11),
-                        row.get::<Option<u32>, _>(12),
-                        row.get::<Option<u32>, _>(13),
-                    ) {
-                        (Some(a), Some(b), Some(c), Some(d)) => Some((a, b, c, d)),
-                        _ => None,
-                    };
-                    Some(MaskStats {
-                        levels: levels
-                            .and_then(|l| serde_json::from_str(&l).ok())
-                            .unwrap_or_default(),
-                        object_pixels: u64::try_from(row.get::<Option<i64>, _>(9).unwrap_or(0))
-                            .unwrap_or(0),
-                        bbox,
-                        edges: row.get::<Option<String>, _>(14).unwrap_or_default(),
-                    })
-                }
-                _ => None,
-            };
-            out.insert(
-                sha256,
-                BlobAnalysis {
-                    sha256,
-                    version: row.get(1),
-                    kind,
-                    decoded: row.get(3),
-                    error: row.get(4),
-                    width: row.get(5),
-                    height: row.get(6),
-                    dhash: row.get::<Option<i64>, _>(7).map(|h| h as u64),
-                    thumbnail: row.get(15),
-                    mask,
-                },
-            );
+        Ok(analyses_from_rows(rows))
+    }
+
+    /// The stored analyses of the blobs `shas`, by blob: what a few new records need.
+    pub async fn analyses_of(
+        &self,
+        shas: &[Sha256],
+    ) -> Result<HashMap<Sha256, BlobAnalysis>, StoreError> {
+        let mut out = HashMap::with_capacity(shas.len());
+        for chunk in shas.chunks(ROWS_PER_STATEMENT) {
+            let mut select = sqlx::QueryBuilder::<sqlx::Sqlite>::new(format!(
+                "SELECT {ANALYSIS_COLUMNS} FROM blob_analysis WHERE sha256 IN ("
+            ));
+            let mut list = select.separated(", ");
+            for sha in chunk {
+                list.push_bind(sha.to_hex());
+            }
+            select.push(")");
+            let rows = select
+                .build()
+                .fetch_all(self.pool())
+                .await
+                .map_err(|e| self.database_error(e))?;
+            out.extend(analyses_from_rows(rows));
         }
         Ok(out)
     }
+}
+
+/// The columns [`analyses_from_rows`] reads, in its order.
+const ANALYSIS_COLUMNS: &str = "sha256, version, kind, decoded, error, width, height, dhash, \
+    mask_levels, mask_object_pixels, bbox_x0, bbox_y0, bbox_x1, bbox_y1, mask_edges, thumbnail";
+
+/// Analyses from rows of [`ANALYSIS_COLUMNS`], by blob; a row whose hash does not parse is
+/// skipped.
+fn analyses_from_rows(rows: Vec<sqlx::sqlite::SqliteRow>) -> HashMap<Sha256, BlobAnalysis> {
+    let mut out = HashMap::with_capacity(rows.len());
+    for row in rows {
+        let Ok(sha256) = row.get::<String, _>(0).parse::<Sha256>() else {
+            continue;
+        };
+        let kind = if row.get::<String, _>(2) == "mask" {
+            AnalysisKind::Mask
+        } else {
+            AnalysisKind::Picture
+        };
+        let mask = match kind {
+            AnalysisKind::Mask if row.get::<bool, _>(3) => {
+                let levels: Option<String> = row.get(8);
+                let bbox = match (
+                    row.get::<Option<u32>, _>(10),
+                    row.get::<Option<u32>, _>(11),
+                    row.get::<Option<u32>, _>(12),
+                    row.get::<Option<u32>, _>(13),
+                ) {
+                    (Some(a), Some(b), Some(c), Some(d)) => Some((a, b, c, d)),
+                    _ => None,
+                };
+                Some(MaskStats {
+                    levels: levels
+                        .and_then(|l| serde_json::from_str(&l).ok())
+                        .unwrap_or_default(),
+                    object_pixels: u64::try_from(row.get::<Option<i64>, _>(9).unwrap_or(0))
+                        .unwrap_or(0),
+                    bbox,
+                    edges: row.get::<Option<String>, _>(14).unwrap_or_default(),
+                })
+            }
+            _ => None,
+        };
+        out.insert(
+            sha256,
+            BlobAnalysis {
+                sha256,
+                version: row.get(1),
+                kind,
+                decoded: row.get(3),
+                error: row.get(4),
+                width: row.get(5),
+                height: row.get(6),
+                dhash: row.get::<Option<i64>, _>(7).map(|h| h as u64),
+                thumbnail: row.get(15),
+                mask,
+            },
+        );
+    }
+    out
 }

@@ -513,11 +513,30 @@ impl Store {
     /// time, so that only the kept records, never the whole table, are held at once.
     pub async fn assets_where(
         &self,
+        keep: impl FnMut(&AssetRecord) -> bool,
+    ) -> Result<Vec<AssetRecord>, StoreError> {
+        self.assets_after_where(0, keep).await
+    }
+
+    /// Every record with `asset_id > after`, in id order: the records added since a reader
+    /// saw the record `after` (ids only grow).
+    pub async fn assets_after(&self, after: i64) -> Result<Vec<AssetRecord>, StoreError> {
+        self.assets_after_where(after, |_| true).await
+    }
+
+    /// The record with `asset_id`, if there is one.
+    pub async fn asset(&self, asset_id: i64) -> Result<Option<AssetRecord>, StoreError> {
+        let mut page = self.list_assets(asset_id.saturating_sub(1), 1).await?;
+        Ok(page.pop().filter(|record| record.asset_id == asset_id))
+    }
+
+    async fn assets_after_where(
+        &self,
+        mut after: i64,
         mut keep: impl FnMut(&AssetRecord) -> bool,
     ) -> Result<Vec<AssetRecord>, StoreError> {
         const PAGE: u32 = 5000;
         let mut records = Vec::new();
-        let mut after = 0;
         loop {
             let page = self.list_assets(after, PAGE).await?;
             let Some(last) = page.last() else { break };

@@ -376,10 +376,19 @@ async fn analyse_pending_in(
     let pending = store
         .blobs_to_analyse(ANALYSIS_VERSION, video_frames)
         .await?;
-    let mut run = AnalysisRun {
-        cached,
-        ..AnalysisRun::default()
-    };
+    let run = analyse_blobs(store, pending, jobs).await?;
+    Ok(AnalysisRun { cached, ..run })
+}
+
+/// Analyses the blobs `pending` on `jobs` threads and saves the results in batches (whether
+/// they had an analysis or not): the work of [`analyse_pending`], for callers that know which
+/// blobs are new.
+pub async fn analyse_blobs(
+    store: &Store,
+    pending: Vec<(Sha256, AnalysisKind)>,
+    jobs: usize,
+) -> Result<AnalysisRun, StoreError> {
+    let mut run = AnalysisRun::default();
     if pending.is_empty() {
         return Ok(run);
     }

@@ -10,7 +10,7 @@ pub mod picture;
 
 use serde::Serialize;
 
-use curator_schema::{AssetRecord, Product, Store, StoreError};
+use curator_schema::{AssetRecord, Product, Sha256, Store, StoreError};
 
 /// Everything validation looks at, read from the store.
 #[derive(Debug, Clone, Default)]
@@ -161,12 +161,29 @@ pub async fn inventory(store: &Store) -> Result<ShortInventory, StoreError> {
 /// Analyses the blobs without a current analysis (on `jobs` threads); a blob that cannot be
 /// read is logged (the checks report the record).
 pub async fn analyse_new(store: &Store, jobs: usize) -> Result<(), StoreError> {
-    let run = analyse::analyse_pending(store, jobs).await?;
+    log_run(&analyse::analyse_pending(store, jobs).await?);
+    Ok(())
+}
+
+/// As [`analyse_new`], among the blobs `shas` only (those of records just added), so that
+/// the store is read only about them.
+pub async fn analyse_new_among(
+    store: &Store,
+    shas: &[Sha256],
+    jobs: usize,
+) -> Result<(), StoreError> {
+    let pending = store
+        .blobs_to_analyse_among(analyse::ANALYSIS_VERSION, shas)
+        .await?;
+    log_run(&analyse::analyse_blobs(store, pending, jobs).await?);
+    Ok(())
+}
+
+fn log_run(run: &analyse::AnalysisRun) {
     for (sha, reason) in &run.failed_to_read {
         tracing::warn!(%sha, reason, "a stored blob could not be read");
     }
     tracing::debug!(analysed = run.analysed, "pixel analysis");
-    Ok(())
 }
 
 /// Analyses the blobs without a current analysis (on `jobs` threads), then checks everything:
