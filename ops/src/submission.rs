@@ -379,8 +379,8 @@ pub async fn submit(
     let mut stored = stored?;
     drop(scratch);
     if kind != ContributionKind::Journey {
-        // The checks run with the store's records as they are now, the submission's included
-        // (outside the ingest lock: the snapshot takes it for its analysis).
+        // The checks take in the store's records as they are now, the submission's included
+        // (outside the ingest lock: they take it to analyse the new blobs).
         stored.findings = short_findings(curation, kind, &files, &stored.subjects).await?;
     }
     let named: Vec<Sha256> = files.iter().map(|(_, sha)| *sha).collect();
@@ -568,19 +568,25 @@ async fn submit_tree(
     })
 }
 
-/// The SHORT checks of `validate short`, run over the store with the submission in it: the
-/// findings about the submitted files (and, for model views, about their products' grids).
+/// The SHORT checks of `validate short`, brought up to date with the submission's records:
+/// the findings about the submitted files (and, for model views, about their products'
+/// grids).
 async fn short_findings(
     curation: &Curation,
     kind: ContributionKind,
     files: &[(String, Sha256)],
     subjects: &BTreeSet<String>,
 ) -> Result<Vec<wire::Finding>, StoreError> {
-    let snapshot = curation.short_snapshot().await?;
     let paths: HashSet<&str> = files.iter().map(|(p, _)| p.as_str()).collect();
-    Ok(snapshot
-        .report
-        .findings
+    let products = if kind == ContributionKind::ModelViews {
+        subjects.clone()
+    } else {
+        BTreeSet::new()
+    };
+    let candidates = curation
+        .short_checks(|checks| checks.findings_about(paths.iter().copied(), &products))
+        .await?;
+    Ok(candidates
         .iter()
         .filter(|f| match f.path.as_deref() {
             Some(path) => paths.contains(path),
