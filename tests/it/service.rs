@@ -404,6 +404,15 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
     assert!(!header(&response, "x-request-id").is_empty());
 }
 
+/// One submission of the load test: when it was sent (from the start), how long its answer
+/// took, the stills it named and the answer.
+struct Submitted {
+    begun: Duration,
+    latency: Duration,
+    paths: Vec<String>,
+    body: Value,
+}
+
 /// Percentile of sorted durations.
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
     let index = ((sorted.len() as f64 - 1.0) * p).round() as usize;
@@ -424,6 +433,8 @@ fn load_size(variable: &str, default: usize) -> usize {
 fn concurrent_volunteers_upload_and_submit_stills() {
     let volunteers = load_size("CURATOR_LOAD_VOLUNTEERS", 4);
     let stills = load_size("CURATOR_LOAD_STILLS", 50);
+    // Stills per submission: by default each volunteer submits all at once.
+    let batch = load_size("CURATOR_LOAD_BATCH", stills).clamp(1, stills.max(1));
     let dir = tempfile::tempdir().unwrap();
     let products: Vec<u32> = (1..=30).collect();
     let store = store_with_products(dir.path(), &products);
@@ -437,7 +448,7 @@ fn concurrent_volunteers_upload_and_submit_stills() {
     let maintainer = token(&store, "maintainer", "boss");
     let server = Server::start(&store, &[]);
     let started = Instant::now();
-    let results: Vec<(Vec<Duration>, Value)> = std::thread::scope(|scope| {
+    let results: Vec<(Vec<Duration>, Vec<Submitted>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = tokens
             .iter()
             .enumerate()
@@ -447,48 +458,60 @@ fn concurrent_volunteers_upload_and_submit_stills() {
                 scope.spawn(move || {
                     let http = client();
                     let mut latencies = Vec::with_capacity(stills);
-                    let mut files = vec![];
+                    let mut submitted = Vec::new();
                     let declaration = "consent = \"short-consent-2014-v1\"\nphone_make = \"LG\"\nphone_model = \"Nexus 4\"\n".to_string();
-                    let mut contents = vec![("volunteer.toml".to_string(), declaration.into_bytes())];
-                    for i in 0..stills {
-                        let seed = (v * stills + i) as u64;
-                        let product = products[i % products.len()];
-                        contents.push((
-                            format!("sighted/prd{product:03}/IMG_{i:04}.jpg"),
-                            curator_testdata::jpeg_with_exif(64, 48, seed, 70, None),
-                        ));
-                    }
-                    for (path, bytes) in &contents {
-                        let sha = hex(bytes);
+                    let all: Vec<(String, Vec<u8>)> = (0..stills)
+                        .map(|i| {
+                            let seed = (v * stills + i) as u64;
+                            let product = products[i % products.len()];
+                            (
+                                format!("sighted/prd{product:03}/IMG_{i:04}.jpg"),
+                                curator_testdata::jpeg_with_exif(64, 48, seed, 70, None),
+                            )
+                        })
+                        .collect();
+                    for chunk in all.chunks(batch) {
+                        let mut files = vec![];
+                        let declared = ("volunteer.toml".to_string(), declaration.clone().into_bytes());
+                        for (path, bytes) in std::iter::once(&declared).chain(chunk) {
+                            let sha = hex(bytes);
+                            let begun = Instant::now();
+                            // creation-with-upload: one request per still.
+                            let response = tus(http.post(format!("{url}/api/v1/uploads")), token)
+                                .header("Upload-Length", bytes.len().to_string())
+                                .header(
+                                    "Upload-Metadata",
+                                    format!("filename {},sha256 {}", b64(path), b64(&sha)),
+                                )
+                                .header("Content-Type", "application/offset+octet-stream")
+                                .header(
+                                    "Upload-Checksum",
+                                    format!("sha256 {}", BASE64.encode(sha2::Sha256::digest(bytes))),
+                                )
+                                .body(bytes.clone())
+                                .send()
+                                .expect("the upload request is answered");
+                            assert_eq!(response.status(), StatusCode::CREATED, "{path}");
+                            assert_eq!(header(&response, "upload-offset"), bytes.len().to_string());
+                            latencies.push(begun.elapsed());
+                            files.push(json!({"path": format!("{name}/{path}"), "sha256": sha}));
+                        }
                         let begun = Instant::now();
-                        // creation-with-upload: one request per still.
-                        let response = tus(http.post(format!("{url}/api/v1/uploads")), token)
-                            .header("Upload-Length", bytes.len().to_string())
-                            .header(
-                                "Upload-Metadata",
-                                format!("filename {},sha256 {}", b64(path), b64(&sha)),
-                            )
-                            .header("Content-Type", "application/offset+octet-stream")
-                            .header(
-                                "Upload-Checksum",
-                                format!("sha256 {}", BASE64.encode(sha2::Sha256::digest(bytes))),
-                            )
-                            .body(bytes.clone())
+                        let response = http
+                            .post(format!("{url}/api/v1/contributions"))
+                            .bearer_auth(token)
+                            .json(&json!({"kind": "queries", "files": files}))
                             .send()
-                            .expect("the upload request is answered");
-                        assert_eq!(response.status(), StatusCode::CREATED, "{path}");
-                        assert_eq!(header(&response, "upload-offset"), bytes.len().to_string());
-                        latencies.push(begun.elapsed());
-                        files.push(json!({"path": format!("{name}/{path}"), "sha256": sha}));
+                            .expect("the submission is answered");
+                        assert_eq!(response.status(), StatusCode::CREATED);
+                        submitted.push(Submitted {
+                            begun: begun - started,
+                            latency: begun.elapsed(),
+                            paths: chunk.iter().map(|(p, _)| format!("{name}/{p}")).collect(),
+                            body: response.json::<Value>().unwrap(),
+                        });
                     }
-                    let response = http
-                        .post(format!("{url}/api/v1/contributions"))
-                        .bearer_auth(token)
-                        .json(&json!({"kind": "queries", "files": files}))
-                        .send()
-                        .expect("the submission is answered");
-                    assert_eq!(response.status(), StatusCode::CREATED);
-                    (latencies, response.json::<Value>().unwrap())
+                    (latencies, submitted)
                 })
             })
             .collect();
@@ -497,20 +520,66 @@ fn concurrent_volunteers_upload_and_submit_stills() {
     let elapsed = started.elapsed();
     let mut latencies: Vec<Duration> = results.iter().flat_map(|(l, _)| l.clone()).collect();
     latencies.sort();
-    for (_, body) in &results {
-        assert_eq!(body["accepted"], stills + 1, "{}", body["files"]);
-        assert_eq!(body["rejected"], 0);
-        assert_eq!(body["contribution"]["counts"]["stills"], stills);
+    let mut submissions: Vec<&Submitted> = results.iter().flat_map(|(_, s)| s).collect();
+    for (_, theirs) in &results {
+        for (k, submitted) in theirs.iter().enumerate() {
+            let body = &submitted.body;
+            // The declaration is new only in a volunteer's first submission.
+            let declaration = usize::from(k == 0);
+            assert_eq!(
+                body["accepted"],
+                submitted.paths.len() + declaration,
+                "{}",
+                body["files"]
+            );
+            assert_eq!(body["rejected"], 0);
+            assert_eq!(
+                body["contribution"]["counts"]["stills"],
+                (k * batch + submitted.paths.len())
+            );
+            // Each answer holds the checks of its own stills (too small for the published
+            // range), however many other submissions ran at the same time, and no others.
+            let small: BTreeSet<&str> = body["findings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|f| f["code"] == "query-resolution-out-of-range")
+                .filter_map(|f| f["path"].as_str())
+                .collect();
+            let own: BTreeSet<&str> = submitted.paths.iter().map(String::as_str).collect();
+            assert_eq!(small, own);
+        }
     }
     let uploads = latencies.len();
     println!(
-        "load: {volunteers} volunteers × {stills} stills: {uploads} uploads in {:.1} s ({:.0} uploads/s including the ingest of {volunteers} submissions); upload latency p50 {:.1} ms, p99 {:.1} ms; server peak RSS {:.0} MB",
+        "load: {volunteers} volunteers × {stills} stills: {uploads} uploads in {:.1} s ({:.0} uploads/s including the ingest of {} submissions); upload latency p50 {:.1} ms, p99 {:.1} ms; server peak RSS {:.0} MB",
         elapsed.as_secs_f64(),
         uploads as f64 / elapsed.as_secs_f64(),
+        submissions.len(),
         percentile(&latencies, 0.5).as_secs_f64() * 1e3,
         percentile(&latencies, 0.99).as_secs_f64() * 1e3,
         server.peak_rss_mb().unwrap_or(f64::NAN),
     );
+    // Whether a submission's answer waits longer as the store fills: the first and the last
+    // submissions (in the order they were sent) side by side.
+    submissions.sort_by_key(|s| s.begun);
+    let shown = (submissions.len() / 2).min(100);
+    if shown > 0 {
+        let figures = |part: &[&Submitted]| {
+            let mut sorted: Vec<Duration> = part.iter().map(|s| s.latency).collect();
+            sorted.sort();
+            format!(
+                "median {:.1} ms, p95 {:.1} ms",
+                percentile(&sorted, 0.5).as_secs_f64() * 1e3,
+                percentile(&sorted, 0.95).as_secs_f64() * 1e3
+            )
+        };
+        println!(
+            "load: submission latency ({batch} stills each): first {shown} {}; last {shown} {}",
+            figures(&submissions[..shown]),
+            figures(&submissions[submissions.len() - shown..]),
+        );
+    }
     // Nothing lost or duplicated: every volunteer's stills are stored once, under their name.
     let all: Value = client()
         .get(format!("{}/api/v1/contributions", server.url))
