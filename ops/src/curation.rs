@@ -135,7 +135,7 @@ impl Curation {
             kept => self.short_change(kept.map(|(_, state)| state)).await?,
         };
         match (change, cached.as_mut()) {
-            (ShortChange::Rebuilt(state), _) => *cached = Some((generation, state)),
+            (ShortChange::Rebuilt(state), _) => *cached = Some((generation, *state)),
             (ShortChange::Added(added), Some((seen, state))) => {
                 state.add(added.records, added.changed, added.analyses);
                 *seen = generation;
@@ -194,7 +194,7 @@ impl Curation {
                 path: self.store().root().to_path_buf(),
                 source: std::io::Error::other(error),
             })?;
-            return Ok(ShortChange::Rebuilt(state));
+            return Ok(ShortChange::Rebuilt(Box::new(state)));
         };
         let records = reader.assets_after(state.last_asset_id()).await?;
         let mut changed = Vec::new();
@@ -228,7 +228,7 @@ impl Curation {
 enum ShortChange {
     None,
     /// New checks, of the whole store.
-    Rebuilt(ShortState),
+    Rebuilt(Box<ShortState>),
     Added(Added),
 }
 

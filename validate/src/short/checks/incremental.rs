@@ -270,10 +270,10 @@ impl ShortState {
         for v in affected {
             let was = self.duplicated.contains(&v);
             self.check_view_duplicate(v);
-            if was != self.duplicated.contains(&v) || views.contains(&v) {
-                if let Place::View(product, _) = self.places[v] {
-                    products.insert(product);
-                }
+            if (was != self.duplicated.contains(&v) || views.contains(&v))
+                && let Place::View(product, _) = self.places[v]
+            {
+                products.insert(product);
             }
         }
         let catalogue: BTreeMap<ProductId, &Product> =
