@@ -436,25 +436,21 @@ impl Store {
                 .fetch_one(self.pool())
                 .await
                 .map_err(error)?;
-        let end = |sql: &'static str| {
-            sqlx::query(sql)
+        let mut ends = [None, None];
+        for (end, sql) in ends.iter_mut().zip([
+            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
+             WHERE journey_id = ? ORDER BY line ASC LIMIT 1",
+            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
+             WHERE journey_id = ? ORDER BY line DESC LIMIT 1",
+        ]) {
+            *end = sqlx::query(sql)
                 .bind(journey_id)
                 .fetch_optional(self.pool())
-        };
-        let first = end(
-            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
-                         WHERE journey_id = ? ORDER BY line ASC LIMIT 1",
-        )
-        .await
-        .map_err(error)?
-        .map(|row| wheel_sample(&row));
-        let last = end(
-            "SELECT line, t_unix_ns, ticks, distance_m FROM wheel_samples
-                        WHERE journey_id = ? ORDER BY line DESC LIMIT 1",
-        )
-        .await
-        .map_err(error)?
-        .map(|row| wheel_sample(&row));
+                .await
+                .map_err(error)?
+                .map(|row| wheel_sample(&row));
+        }
+        let [first, last] = ends;
         Ok(WheelExtent {
             samples: usize::try_from(samples).unwrap_or(0),
             first,
