@@ -1654,3 +1654,15 @@ fn bad_exif_values_are_dropped_with_a_warning() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Found by the `image_metadata` fuzz target: a RIFF header declaring 3 bytes, fewer than its
+/// own 12, made the chunk walk subtract past zero (a panic in a debug build, a runaway walk in
+/// a release one).
+#[test]
+fn a_webp_whose_riff_size_is_smaller_than_its_header_is_an_error() {
+    let bytes = b"RIFF\x03\x00\x00\x00WEBP\x5e\x83\x00\x00\x00\x00\x00\x00\x002345\x0c\x00\xff";
+    let meta = describe_bytes(bytes);
+    assert_eq!(meta.media_type.as_deref(), Some("image/webp"));
+    let error = meta.error.expect("an error, not a panic");
+    assert!(error.contains("not a valid WebP"), "{error}");
+}

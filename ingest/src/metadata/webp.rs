@@ -28,7 +28,8 @@ pub(super) fn describe<R: Read + Seek>(
     let mut pos: u64 = 12;
     // Each chunk takes at least 8 bytes, so the walk ends after riff_end / 8 chunks.
     let result = loop {
-        if riff_end - pos < 8 {
+        // A RIFF header may declare fewer bytes than its own 12: nothing to walk then.
+        if riff_end.saturating_sub(pos) < 8 {
             break Ok(());
         }
         let mut header = [0u8; 8];
