@@ -33,15 +33,6 @@ fn count(counter: &AtomicUsize) {
     counter.fetch_add(1, Ordering::Relaxed);
 }
 
-fn rss_mb(pid: u32) -> f64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmRSS:"))
-        .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
 fn env_number(name: &str, default: u64) -> u64 {
     std::env::var(name)
         .ok()
@@ -305,12 +296,11 @@ fn soak() {
             "0",
         ],
     );
-    let pid = server.pid();
     let address = server.url.trim_start_matches("http://").to_string();
     let tally = Tally::default();
     let stop = AtomicBool::new(false);
     let started = Instant::now();
-    let mut samples: Vec<(f64, f64)> = vec![(0.0, rss_mb(pid))];
+    let mut samples: Vec<(f64, f64)> = vec![(0.0, server.rss_mb().unwrap_or(f64::NAN))];
     std::thread::scope(|scope| {
         for (v, (name, token)) in tokens.iter().enumerate() {
             let (url, tally, stop) = (&server.url, &tally, &stop);
@@ -320,7 +310,10 @@ fn soak() {
         scope.spawn(|| oversize(&server.url, &attacker, &stop, &tally));
         while started.elapsed() < Duration::from_secs(seconds) {
             std::thread::sleep(Duration::from_secs(10).min(Duration::from_secs(seconds)));
-            samples.push((started.elapsed().as_secs_f64(), rss_mb(pid)));
+            samples.push((
+                started.elapsed().as_secs_f64(),
+                server.rss_mb().unwrap_or(f64::NAN),
+            ));
         }
         stop.store(true, Ordering::Relaxed);
     });
