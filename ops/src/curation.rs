@@ -148,8 +148,8 @@ impl Curation {
     }
 
     /// The SHORT checks over the whole store (what `validate short` reports), with the
-    /// records they looked at: for the pages, rebuilt from the kept checks only when these
-    /// changed.
+    /// catalogue's model views and masks: for the pages, rebuilt from the kept checks only
+    /// when these changed.
     pub async fn short_snapshot(&self) -> Result<Arc<ShortSnapshot>, StoreError> {
         self.short_checks(|state| {
             let mut view = self.short_view.lock().unwrap_or_else(|e| e.into_inner());
@@ -160,7 +160,7 @@ impl Curation {
             }
             let snapshot = Arc::new(ShortSnapshot {
                 report: state.report(),
-                inventory: state.inventory(),
+                models: state.models(),
             });
             *view = Some((state.revision(), Arc::clone(&snapshot)));
             snapshot

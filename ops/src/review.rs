@@ -37,11 +37,11 @@ pub enum ReviewError {
     Store(#[from] StoreError),
 }
 
-/// The SHORT checks over the whole store, with the records they looked at.
+/// The SHORT checks over the whole store, with the catalogue and its model views and masks.
 #[derive(Debug)]
 pub struct ShortSnapshot {
     pub report: ShortReport,
-    pub inventory: ShortInventory,
+    pub models: ShortInventory,
 }
 
 /// Whether `caller` may see `contribution`: a maintainer sees all, a volunteer their own.

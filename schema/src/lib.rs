@@ -26,7 +26,7 @@ pub use journeys::{
     BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,
     StoredFrame, StoredJourney, StoredPosition, StoredWheelSample, WheelExtent,
 };
-pub use media::MediaMetadata;
+pub use media::{MediaMetadata, is_still_image_type, is_video_type};
 pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
 };

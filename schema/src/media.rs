@@ -39,26 +39,26 @@ pub struct MediaMetadata {
 impl MediaMetadata {
     /// Whether the file is a still image this project can store as a photo or a model view.
     pub fn is_still_image(&self) -> bool {
-        self.error.is_none()
-            && matches!(
-                self.media_type.as_deref(),
-                Some(
-                    "image/jpeg"
-                        | "image/png"
-                        | "image/webp"
-                        | "image/tiff"
-                        | "image/heic"
-                        | "image/heif"
-                )
-            )
+        self.error.is_none() && is_still_image_type(self.media_type.as_deref())
     }
 
     /// Whether the file is a video container (MP4, MOV, 3GP).
     pub fn is_video(&self) -> bool {
-        self.error.is_none()
-            && self
-                .media_type
-                .as_deref()
-                .is_some_and(|t| t.starts_with("video/"))
+        self.error.is_none() && is_video_type(self.media_type.as_deref())
     }
+}
+
+/// Whether `media_type` is a still image type this project can store as a photo or a view.
+pub fn is_still_image_type(media_type: Option<&str>) -> bool {
+    matches!(
+        media_type,
+        Some(
+            "image/jpeg" | "image/png" | "image/webp" | "image/tiff" | "image/heic" | "image/heif"
+        )
+    )
+}
+
+/// Whether `media_type` is a video container's (MP4, MOV, 3GP).
+pub fn is_video_type(media_type: Option<&str>) -> bool {
+    media_type.is_some_and(|t| t.starts_with("video/"))
 }

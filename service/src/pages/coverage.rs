@@ -187,13 +187,13 @@ pub(super) async fn page(
     State(state): State<AppState>,
 ) -> PageResult {
     let view = state.curation().short_snapshot().await?;
-    let (report, inventory) = (&view.report, &view.inventory);
-    let names: HashMap<String, &str> = inventory
+    let (report, models) = (&view.report, &view.models);
+    let names: HashMap<String, &str> = models
         .products
         .iter()
         .map(|p| (p.product_id.to_string(), p.name.as_str()))
         .collect();
-    let files = review::cell_files(&inventory.records);
+    let files = review::cell_files(&models.records);
     let mut by_product: BTreeMap<&str, Vec<&Finding>> = BTreeMap::new();
     for finding in &report.findings {
         if let Some(product) = finding.product_id.as_deref() {

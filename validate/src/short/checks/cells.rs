@@ -3,8 +3,9 @@
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 
-use curator_schema::{AssetRecord, AssetRole, BlobAnalysis, Elevation, Product, ProductId, Sha256};
+use curator_schema::{AssetRole, BlobAnalysis, Elevation, Product, ProductId, Sha256};
 
+use super::record::CheckRecord;
 use super::views::{CellContext, check_cell, majority_camera};
 use super::{ELEVATIONS, Findings, Grid, ROTATIONS, cell_of};
 use crate::short::{CellState, ProductCoverage, ShortConfig, Subsets};
@@ -25,7 +26,7 @@ pub(super) enum Place {
 /// Where `record` belongs, reporting a model view or mask of no catalogue product or no
 /// valid cell.
 pub(super) fn place(
-    record: &AssetRecord,
+    record: &CheckRecord,
     in_catalogue: impl Fn(ProductId) -> bool,
     out: &mut Findings,
 ) -> Place {
@@ -69,7 +70,7 @@ pub(super) fn place(
 /// those of no product or no valid cell; returns the grids and the indexes of the queries.
 /// The records of a cell are in path order.
 pub(super) fn sort_into_grids(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     catalogue: &BTreeMap<ProductId, &Product>,
     out: &mut Findings,
 ) -> (BTreeMap<ProductId, Grid>, Vec<usize>) {
@@ -110,7 +111,7 @@ pub(super) fn view_order(grids: &BTreeMap<ProductId, Grid>) -> Vec<(usize, u32)>
 
 /// Checks every cell of every product and works out each product's coverage and subsets.
 pub(super) fn coverage(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     catalogue: &BTreeMap<ProductId, &Product>,
@@ -134,7 +135,7 @@ pub(super) fn coverage(
 
 /// What the check of one product's grid reads besides the grid.
 pub(super) struct ProductCheck<'a> {
-    pub(super) records: &'a [AssetRecord],
+    pub(super) records: &'a [CheckRecord],
     pub(super) analyses: &'a HashMap<Sha256, BlobAnalysis>,
     pub(super) config: &'a ShortConfig,
     /// The views reported as duplicates of other cells' views.

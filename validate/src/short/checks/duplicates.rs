@@ -3,8 +3,9 @@
 
 use std::collections::{HashMap, HashSet};
 
-use curator_schema::{AssetRecord, AssetRole, BlobAnalysis, Sha256};
+use curator_schema::{AssetRole, BlobAnalysis, Sha256};
 
+use super::record::CheckRecord;
 use super::{Findings, describe, record_cell};
 use crate::short::ShortConfig;
 use crate::short::analyse::same_picture;
@@ -13,7 +14,7 @@ use crate::short::analyse::same_picture;
 /// cell are already `view-duplicate-cell`). Returns the records reported, whose cells are
 /// then unsound.
 pub(super) fn find_view_duplicates(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     views: &[(usize, u32)],
@@ -63,7 +64,7 @@ pub(super) fn find_view_duplicates(
 
 /// Query stills equal to a model view, exactly or perceptually: training data in a test.
 pub(super) fn check_queries_against_views(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     views: &[(usize, u32)],
@@ -103,7 +104,7 @@ pub(super) fn check_queries_against_views(
 }
 
 /// Reports view `i` as the same bytes as the earlier view `first` of another cell.
-pub(super) fn exact_view(records: &[AssetRecord], i: usize, first: usize, out: &mut Findings) {
+pub(super) fn exact_view(records: &[CheckRecord], i: usize, first: usize, out: &mut Findings) {
     let record = &records[i];
     out.push(
         "duplicate-exact",
@@ -120,7 +121,7 @@ pub(super) fn exact_view(records: &[AssetRecord], i: usize, first: usize, out: &
 /// Reports view `j` as the same picture as the earlier view `i` of another cell, `distance`
 /// bits apart.
 pub(super) fn perceptual_view(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     config: &ShortConfig,
     j: usize,
     (distance, i): (u32, usize),
@@ -143,7 +144,7 @@ pub(super) fn perceptual_view(
 }
 
 /// Reports query still `q` as the same bytes as model view `view`.
-pub(super) fn exact_query(records: &[AssetRecord], q: usize, view: usize, out: &mut Findings) {
+pub(super) fn exact_query(records: &[CheckRecord], q: usize, view: usize, out: &mut Findings) {
     let query = &records[q];
     out.push(
         "duplicate-exact",
@@ -159,7 +160,7 @@ pub(super) fn exact_query(records: &[AssetRecord], q: usize, view: usize, out: &
 
 /// Reports query still `q` as the same picture as model view `view`, `distance` bits apart.
 pub(super) fn perceptual_query(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     config: &ShortConfig,
     q: usize,
     (distance, view): (u32, usize),

@@ -18,6 +18,7 @@ use curator_schema::{AssetRecord, AssetRole, BlobAnalysis, Product, ProductId, S
 use super::cells::{Place, ProductCheck, place};
 use super::duplicates::{exact_query, exact_view, perceptual_query, perceptual_view};
 use super::queries::{StillsKey, check_query, check_stills};
+use super::record::{CheckRecord, Texts};
 use super::{Findings, Grid, ROTATIONS, sort_findings};
 use crate::short::analyse::same_picture;
 use crate::short::{Finding, ProductCoverage, ShortConfig, ShortInventory, ShortReport};
@@ -92,6 +93,50 @@ impl NearIndex {
     }
 }
 
+/// Records by a key: the newest record with each key, and per record the one before it
+/// with the same key, so that a key with one record costs one map entry and no list.
+#[derive(Debug, Clone)]
+struct Chains<K> {
+    heads: HashMap<K, usize>,
+    /// Per record: the previous record with its key, or `usize::MAX`.
+    previous: Vec<usize>,
+}
+
+impl<K: std::hash::Hash + Eq> Chains<K> {
+    fn new() -> Self {
+        Self {
+            heads: HashMap::new(),
+            previous: Vec::new(),
+        }
+    }
+
+    /// Adds `record`, the next one (records are added in index order).
+    fn push(&mut self, key: K, record: usize) {
+        debug_assert_eq!(record, self.previous.len());
+        let previous = self.heads.insert(key, record).unwrap_or(usize::MAX);
+        self.previous.push(previous);
+    }
+
+    /// The records with `key`, newest first.
+    fn get(&self, key: &K) -> impl Iterator<Item = usize> + '_ {
+        let mut next = self.heads.get(key).copied().unwrap_or(usize::MAX);
+        std::iter::from_fn(move || {
+            let record = (next != usize::MAX).then_some(next)?;
+            next = self.previous[record];
+            Some(record)
+        })
+    }
+}
+
+/// The key records are found by path with: a hash of it (the look-up then compares paths),
+/// so that the state holds each path once.
+fn path_key(path: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    path.hash(&mut hasher);
+    hasher.finish()
+}
+
 /// The difference hash of an analysis the duplicate checks compare: decoded, with a hash.
 fn hash_of(analysis: Option<&BlobAnalysis>) -> Option<u64> {
     analysis.filter(|a| a.decoded).and_then(|a| a.dhash)
@@ -103,18 +148,25 @@ pub struct ShortState {
     config: ShortConfig,
     products: BTreeMap<ProductId, Product>,
     /// In the order they were added (the store's id order), as `check_short` reads them.
-    records: Vec<AssetRecord>,
+    records: Vec<CheckRecord>,
+    /// The texts the records share.
+    texts: Texts,
+    /// The model views and masks as stored, for the pages that show them.
+    models: Vec<AssetRecord>,
     analyses: HashMap<Sha256, BlobAnalysis>,
     /// Where each record belongs.
     places: Vec<Place>,
     grids: BTreeMap<ProductId, Grid>,
-    by_path: HashMap<String, Vec<usize>>,
-    by_sha: HashMap<Sha256, Vec<usize>>,
+    by_path: Chains<u64>,
+    by_sha: Chains<Sha256>,
     /// Model views (in a grid) and query stills by difference hash.
     view_hashes: NearIndex,
     query_hashes: NearIndex,
-    /// Findings about one record alone: where it belongs, a query's own checks.
+    /// Findings about one record alone, where there are any: where it belongs, a query's
+    /// own checks.
     own: HashMap<usize, Vec<Finding>>,
+    /// Per record: whether it was checked as a query (and counted in its stills group).
+    counted: Vec<bool>,
     /// A view's or query still's duplicate finding.
     duplicate: HashMap<usize, Finding>,
     /// The views with a duplicate finding, whose cells are then unsound.
@@ -137,17 +189,20 @@ impl ShortState {
             config: config.clone(),
             products: products.iter().map(|p| (p.product_id, p.clone())).collect(),
             records: Vec::new(),
+            texts: Texts::default(),
+            models: Vec::new(),
             analyses: HashMap::new(),
             places: Vec::new(),
             grids: products
                 .iter()
                 .map(|p| (p.product_id, Grid::default()))
                 .collect(),
-            by_path: HashMap::new(),
-            by_sha: HashMap::new(),
+            by_path: Chains::new(),
+            by_sha: Chains::new(),
             view_hashes: NearIndex::new(config.dhash_threshold),
             query_hashes: NearIndex::new(config.dhash_threshold),
             own: HashMap::new(),
+            counted: Vec::new(),
             duplicate: HashMap::new(),
             duplicated: HashSet::new(),
             checked: BTreeMap::new(),
@@ -229,7 +284,7 @@ impl ShortState {
             }
         }
         for sha in &learnt {
-            let with: Vec<usize> = self.by_sha.get(sha).cloned().unwrap_or_default();
+            let with: Vec<usize> = self.by_sha.get(sha).collect();
             for i in with {
                 self.index_hash(i);
                 self.touch(i, &mut views, &mut queries, &mut products);
@@ -245,7 +300,7 @@ impl ShortState {
                 if record.frames_state.as_deref() == Some("extracted") {
                     self.unsettled.remove(&record.asset_id);
                 }
-                self.records[i] = record;
+                self.records[i] = CheckRecord::new(record, &mut self.texts);
                 queries.insert(i);
             }
         }
@@ -255,7 +310,7 @@ impl ShortState {
         let mut affected = views.clone();
         for &v in &views {
             let sha = self.records[v].sha256;
-            for &i in self.by_sha.get(&sha).into_iter().flatten() {
+            for i in self.by_sha.get(&sha) {
                 match self.places[i] {
                     Place::View(..) => affected.insert(i),
                     Place::Query => queries.insert(i),
@@ -290,11 +345,16 @@ impl ShortState {
                 &mut out,
             );
             // A query is counted once, when it is added (its key never changes).
-            if let (Some(key), false) = (key, self.own.contains_key(&q)) {
+            if let (Some(key), false) = (key, self.counted[q]) {
                 self.stills.entry(key.clone()).or_default().0 += 1;
                 groups.insert(key);
             }
-            self.own.insert(q, out.0);
+            self.counted[q] = true;
+            if out.0.is_empty() {
+                self.own.remove(&q);
+            } else {
+                self.own.insert(q, out.0);
+            }
         }
         for q in queries {
             self.check_query_duplicate(q);
@@ -311,13 +371,18 @@ impl ShortState {
     /// Adds one record to the indexes and its cell; returns its index.
     fn insert(&mut self, record: AssetRecord) -> usize {
         let i = self.records.len();
+        if matches!(record.role, AssetRole::ModelView | AssetRole::ModelMask) {
+            self.models.push(record.clone());
+        }
+        let record = CheckRecord::new(record, &mut self.texts);
         let mut out = Findings(Vec::new());
         let slot = place(&record, |p| self.products.contains_key(&p), &mut out);
         if !out.0.is_empty() {
             self.own.insert(i, out.0);
         }
-        self.by_path.entry(record.path.clone()).or_default().push(i);
-        self.by_sha.entry(record.sha256).or_default().push(i);
+        self.by_path.push(path_key(&record.path), i);
+        self.by_sha.push(record.sha256, i);
+        self.counted.push(false);
         if record.role == AssetRole::QueryVideo
             && record.frames_state.as_deref() != Some("extracted")
         {
@@ -380,9 +445,7 @@ impl ShortState {
     /// Where a view comes in the order the duplicate checks walk: product, cell, path, id.
     fn order(&self, i: usize) -> (ProductId, usize, &str, usize) {
         match self.places[i] {
-            Place::View(product, (e, r)) => {
-                (product, e * ROTATIONS + r, self.records[i].path.as_str(), i)
-            }
+            Place::View(product, (e, r)) => (product, e * ROTATIONS + r, &*self.records[i].path, i),
             _ => unreachable!("only views are ordered"),
         }
     }
@@ -398,9 +461,6 @@ impl ShortState {
     fn first_view_with(&self, sha: &Sha256) -> Option<usize> {
         self.by_sha
             .get(sha)
-            .into_iter()
-            .flatten()
-            .copied()
             .filter(|&i| matches!(self.places[i], Place::View(..)))
             .min_by(|&a, &b| self.order(a).cmp(&self.order(b)))
     }
@@ -524,7 +584,8 @@ impl ShortState {
         let mut records: BTreeSet<usize> = BTreeSet::new();
         let mut grids: BTreeSet<ProductId> = BTreeSet::new();
         for path in paths {
-            for &i in self.by_path.get(path).into_iter().flatten() {
+            let named = self.by_path.get(&path_key(path));
+            for i in named.filter(|&i| &*self.records[i].path == path) {
                 records.insert(i);
                 if let Place::View(product, _) | Place::Mask(product, _) = self.places[i] {
                     grids.insert(product);
@@ -560,11 +621,12 @@ impl ShortState {
         findings
     }
 
-    /// The catalogue and every record, as `check_short` takes them.
-    pub fn inventory(&self) -> ShortInventory {
+    /// The catalogue and its model views and masks as stored (the queries are left out:
+    /// the state keeps only what the checks read of them).
+    pub fn models(&self) -> ShortInventory {
         ShortInventory {
             products: self.products.values().cloned().collect(),
-            records: self.records.clone(),
+            records: self.models.clone(),
         }
     }
 }

@@ -9,17 +9,19 @@ mod cells;
 mod duplicates;
 mod incremental;
 mod queries;
+mod record;
 mod views;
 
 use std::collections::{BTreeMap, HashMap};
 
-use curator_schema::{AssetRecord, BlobAnalysis, Elevation, Product, ProductId, Sha256};
+use curator_schema::{BlobAnalysis, Elevation, Product, ProductId, Sha256};
 
 use super::codes::severity;
 use super::{Finding, ShortConfig, ShortInventory, ShortReport};
 
 pub use super::analyse::THUMBNAIL_MAX_DIFFERENCE;
 pub use incremental::ShortState;
+pub use record::{CheckMetadata, CheckRecord, Texts};
 
 const ROTATIONS: usize = 12;
 const ELEVATIONS: usize = 3;
@@ -63,7 +65,7 @@ fn rotation_deg(index: usize) -> u16 {
 }
 
 /// The grid cell a model record names, if it names a valid one.
-fn cell_of(record: &AssetRecord) -> Option<(usize, usize)> {
+fn cell_of(record: &CheckRecord) -> Option<(usize, usize)> {
     let e = Elevation::HEIGHTS_CM
         .iter()
         .position(|&h| Some(h) == record.elevation_cm)?;
@@ -80,7 +82,7 @@ fn cell_text(product: ProductId, (e, r): (usize, usize)) -> String {
 }
 
 /// A picture's pixel size: the decoded size when the analysis has it, else the header's.
-fn pixel_size(record: &AssetRecord, analysis: Option<&BlobAnalysis>) -> Option<(u32, u32)> {
+fn pixel_size(record: &CheckRecord, analysis: Option<&BlobAnalysis>) -> Option<(u32, u32)> {
     analysis
         .filter(|a| a.decoded)
         .and_then(|a| a.width.zip(a.height))
@@ -91,14 +93,14 @@ fn size_text(size: Option<(u32, u32)>) -> String {
     size.map_or_else(|| "no known size".to_owned(), |(w, h)| format!("{w}x{h}"))
 }
 
-fn record_cell(record: &AssetRecord) -> Option<(usize, usize)> {
+fn record_cell(record: &CheckRecord) -> Option<(usize, usize)> {
     cell_of(record)
 }
 
-fn describe(record: &AssetRecord) -> String {
+fn describe(record: &CheckRecord) -> String {
     match record_cell(record) {
         Some(cell) => format!("{} ({})", record.path, cell_text(record.product_id, cell)),
-        None => record.path.clone(),
+        None => record.path.to_string(),
     }
 }
 
@@ -108,7 +110,7 @@ pub fn check_short(
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
 ) -> ShortReport {
-    let records = &inventory.records;
+    let records = &CheckRecord::all(&inventory.records);
     let mut out = Findings(Vec::new());
     let catalogue: BTreeMap<ProductId, &Product> = inventory
         .products

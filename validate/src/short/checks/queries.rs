@@ -3,10 +3,9 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use curator_schema::{
-    AssetRecord, AssetRole, BlobAnalysis, FirstRelease, Product, ProductId, Sha256,
-};
+use curator_schema::{AssetRole, BlobAnalysis, FirstRelease, Product, ProductId, Sha256};
 
+use super::record::CheckRecord;
 use super::{Findings, pixel_size, size_text};
 use crate::short::ShortConfig;
 
@@ -26,7 +25,7 @@ pub(super) type StillsKey = (String, ProductId, String);
 /// The query checks: each query's product, file and capture, then the number of stills per
 /// volunteer, product and session.
 pub(super) fn check_queries(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     catalogue: &BTreeMap<ProductId, &Product>,
@@ -49,7 +48,7 @@ pub(super) fn check_queries(
 /// Stills are counted only for SHORT-30 products: others are already reported as wrong
 /// products, and counting them would only add noise.
 pub(super) fn check_query(
-    query: &AssetRecord,
+    query: &CheckRecord,
     analysis: Option<&BlobAnalysis>,
     config: &ShortConfig,
     catalogue: &BTreeMap<ProductId, &Product>,
@@ -60,7 +59,7 @@ pub(super) fn check_query(
     check_query_file(query, analysis, config, out);
     check_query_capture(query, out);
     (is_still && short30).then(|| {
-        let volunteer = query.volunteer.clone().unwrap_or_else(|| "unknown".into());
+        let volunteer = query.volunteer.as_deref().unwrap_or("unknown").to_owned();
         let session = query
             .condition
             .map_or_else(|| "unknown".to_owned(), |c| c.as_str().to_owned());
@@ -93,12 +92,12 @@ pub(super) fn check_stills(
 /// Checks that a query's product is a SHORT-30 product of the catalogue; returns whether it
 /// is.
 fn check_query_product(
-    query: &AssetRecord,
+    query: &CheckRecord,
     catalogue: &BTreeMap<ProductId, &Product>,
     out: &mut Findings,
 ) -> bool {
     let product = Some(query.product_id);
-    let path = Some(query.path.as_str());
+    let path = Some(&*query.path);
     let mut short30 = false;
     match catalogue.get(&query.product_id) {
         None => out.push(
@@ -127,20 +126,18 @@ fn check_query_product(
 /// Checks a query's file: that it reads, that its kind matches its group, and that its
 /// resolution is in the published range.
 fn check_query_file(
-    query: &AssetRecord,
+    query: &CheckRecord,
     analysis: Option<&BlobAnalysis>,
     config: &ShortConfig,
     out: &mut Findings,
 ) {
     let product = Some(query.product_id);
-    let path = Some(query.path.as_str());
+    let path = Some(&*query.path);
     let is_still = query.role == AssetRole::QueryStill;
-    let unreadable = query.metadata.error.clone().or_else(|| {
-        analysis.filter(|a| is_still && !a.decoded).map(|a| {
-            a.error
-                .clone()
-                .unwrap_or_else(|| "a decoding failure".into())
-        })
+    let unreadable = query.metadata.error.as_deref().or_else(|| {
+        analysis
+            .filter(|a| is_still && !a.decoded)
+            .map(|a| a.error.as_deref().unwrap_or("a decoding failure"))
     });
     if let Some(error) = &unreadable {
         out.push(
@@ -206,9 +203,9 @@ fn check_query_file(
 
 /// Checks what a query says of its capture: the phone it was taken with and, for a video,
 /// that its frames are extracted.
-fn check_query_capture(query: &AssetRecord, out: &mut Findings) {
+fn check_query_capture(query: &CheckRecord, out: &mut Findings) {
     let product = Some(query.product_id);
-    let path = Some(query.path.as_str());
+    let path = Some(&*query.path);
     let is_still = query.role == AssetRole::QueryStill;
     let no_phone = query.device_make.is_none()
         && query.device_model.is_none()

@@ -2,15 +2,17 @@
 //! mask's levels, size and object.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
+use std::sync::Arc;
 
-use curator_schema::{AssetRecord, BlobAnalysis, ProductId, Sha256};
+use curator_schema::{BlobAnalysis, ProductId, Sha256};
 
+use super::record::CheckRecord;
 use super::{Findings, Grid, cell_text, pixel_size, size_text};
 use crate::short::{CellState, ShortConfig};
 
-pub(super) type Camera = (Option<String>, Option<String>);
+pub(super) type Camera = (Option<Arc<str>>, Option<Arc<str>>);
 
-fn camera_of(record: &AssetRecord) -> Camera {
+fn camera_of(record: &CheckRecord) -> Camera {
     (
         record.metadata.camera_make.clone(),
         record.metadata.camera_model.clone(),
@@ -29,7 +31,7 @@ fn camera_text(camera: &Camera) -> String {
 }
 
 /// The most common camera among the views; ties go to the smallest, so runs agree.
-pub(super) fn majority_camera(records: &[AssetRecord], grid: &Grid) -> Option<Camera> {
+pub(super) fn majority_camera(records: &[CheckRecord], grid: &Grid) -> Option<Camera> {
     let mut counts: BTreeMap<Camera, usize> = BTreeMap::new();
     for &i in grid.views.iter().flatten().flatten() {
         *counts.entry(camera_of(&records[i])).or_default() += 1;
@@ -57,7 +59,7 @@ pub(super) struct CellContext<'a> {
 
 /// Checks one cell and reports each of its problems once; returns its state.
 pub(super) fn check_cell(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     ctx: CellContext<'_>,
@@ -90,9 +92,9 @@ pub(super) fn check_cell(
 }
 
 /// The paths of the records listed, for a finding that names them all.
-fn paths(records: &[AssetRecord], list: &[usize]) -> String {
+fn paths(records: &[CheckRecord], list: &[usize]) -> String {
     list.iter()
-        .map(|&i| records[i].path.as_str())
+        .map(|&i| &*records[i].path)
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -100,7 +102,7 @@ fn paths(records: &[AssetRecord], list: &[usize]) -> String {
 /// The one view of a cell; reports a cell of none or of several, whose state is then
 /// already known.
 fn the_view(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     ctx: &CellContext<'_>,
     out: &mut Findings,
 ) -> Result<usize, CellState> {
@@ -161,7 +163,7 @@ struct ViewCheck {
 
 /// Checks a cell's one view: its analysis, size, camera and orientation.
 fn check_view(
-    record: &AssetRecord,
+    record: &CheckRecord,
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     ctx: &CellContext<'_>,
@@ -267,11 +269,11 @@ enum Masks {
 /// Checks that a cell has one mask and that it is sound; `view_size` is the view's size when
 /// the mask is to be held to it.
 fn check_masks(
-    records: &[AssetRecord],
+    records: &[CheckRecord],
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     ctx: &CellContext<'_>,
-    view: &AssetRecord,
+    view: &CheckRecord,
     view_size: Option<(u32, u32)>,
     out: &mut Findings,
 ) -> Masks {
@@ -321,14 +323,14 @@ fn check_masks(
 
 /// Checks the one mask of a cell against its view's size; returns whether it is sound.
 fn check_mask(
-    mask: &AssetRecord,
+    mask: &CheckRecord,
     analyses: &HashMap<Sha256, BlobAnalysis>,
     config: &ShortConfig,
     view_size: Option<(u32, u32)>,
     (product, cell): (Option<ProductId>, Option<(usize, usize)>),
     out: &mut Findings,
 ) -> bool {
-    let path = Some(mask.path.as_str());
+    let path = Some(&*mask.path);
     let analysis = analyses.get(&mask.sha256);
     let Some(a) = analysis else {
         out.push(
