@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::csv_lines::Lines;
+
 /// A `corridors.csv` that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CorridorsError {
@@ -25,6 +27,13 @@ pub enum CorridorsError {
         line: usize,
         found: String,
     },
+    /// A row the CSV reader refuses.
+    #[error("{}:{line}: not valid CSV: {message}", path.display())]
+    Csv {
+        path: PathBuf,
+        line: u64,
+        message: String,
+    },
 }
 
 /// Reads `corridors.csv` (`corridor,length_m`): every corridor with its surveyed length in
@@ -37,45 +46,68 @@ pub fn read_corridors_csv(path: &Path) -> Result<Vec<(String, f64)>, CorridorsEr
     parse_corridors_csv(path, &text)
 }
 
-/// Parses the text of a `corridors.csv`; `path` only names it in errors.
+/// Parses the text of a `corridors.csv`; `path` only names it in errors. Fields may be
+/// quoted (a corridor named `"C1, east wing"`), lines may end in CRLF, and a byte-order mark
+/// before the header is ignored.
 pub fn parse_corridors_csv(path: &Path, text: &str) -> Result<Vec<(String, f64)>, CorridorsError> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, header))
-            if header.trim().trim_start_matches('\u{feff}') == "corridor,length_m" => {}
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut lines = Lines::new(text.as_bytes());
+    let not_csv = |lines: &mut Lines, error: csv::Error| CorridorsError::Csv {
+        path: path.to_path_buf(),
+        line: lines.of(error.position()),
+        message: error.to_string(),
+    };
+    let mut records = reader.records();
+    match records
+        .next()
+        .transpose()
+        .map_err(|e| not_csv(&mut lines, e))?
+    {
+        Some(header) if header.iter().eq(["corridor", "length_m"]) => {}
         found => {
             return Err(CorridorsError::Header {
                 path: path.to_path_buf(),
-                found: found.map_or("", |(_, l)| l).to_string(),
+                found: found.as_ref().map(joined).unwrap_or_default(),
             });
         }
     }
     let mut corridors = Vec::new();
-    for (number, line) in lines {
-        let line = line.trim();
-        if line.is_empty() {
+    for record in records {
+        let record = record.map_err(|e| not_csv(&mut lines, e))?;
+        let line = lines.of(record.position());
+        let line = usize::try_from(line).unwrap_or(usize::MAX);
+        if record.iter().all(str::is_empty) {
             continue;
         }
-        let Some((corridor, length)) = line.split_once(',') else {
+        let (Some(corridor), Some(length), 2) = (record.get(0), record.get(1), record.len()) else {
             return Err(CorridorsError::Row {
                 path: path.to_path_buf(),
-                line: number + 1,
-                found: line.to_string(),
+                line,
+                found: joined(&record),
             });
         };
         let length_m = length
-            .trim()
             .parse::<f64>()
             .ok()
             .filter(|l| l.is_finite() && *l > 0.0)
             .ok_or_else(|| CorridorsError::Length {
                 path: path.to_path_buf(),
-                line: number + 1,
+                line,
                 found: length.to_string(),
             })?;
-        corridors.push((corridor.trim().to_string(), length_m));
+        corridors.push((corridor.to_string(), length_m));
     }
     Ok(corridors)
+}
+
+/// A row as it would be written back, for an error message.
+fn joined(record: &csv::StringRecord) -> String {
+    record.iter().collect::<Vec<_>>().join(",")
 }
 
 #[cfg(test)]
@@ -96,6 +128,36 @@ mod tests {
         assert_eq!(
             error.to_string(),
             "corridors.csv:3: length_m \"-3\" is not a positive number of metres"
+        );
+    }
+
+    #[test]
+    fn reads_quoted_names_and_crlf_lines() {
+        let text = "corridor,length_m\r\n\"C1, east wing\",52.5\r\n\"C2 \"\"old\"\"\",10\r\n";
+        let corridors = parse_corridors_csv(Path::new("corridors.csv"), text).unwrap();
+        assert_eq!(
+            corridors,
+            vec![("C1, east wing".into(), 52.5), ("C2 \"old\"".into(), 10.0)]
+        );
+    }
+
+    #[test]
+    fn names_the_line_of_a_row_with_a_third_field() {
+        let text = "corridor,length_m\nC1,52.5\nC1, east wing,52.5\n";
+        let error = parse_corridors_csv(Path::new("corridors.csv"), text).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "corridors.csv:3: expected corridor,length_m, found \"C1,east wing,52.5\""
+        );
+    }
+
+    #[test]
+    fn names_the_line_after_blank_lines_in_a_crlf_file() {
+        let text = "corridor,length_m\r\nC1,52.5\r\n\r\n\r\nC2,none\r\n";
+        let error = parse_corridors_csv(Path::new("corridors.csv"), text).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "corridors.csv:5: length_m \"none\" is not a positive number of metres"
         );
     }
 

@@ -18,6 +18,7 @@ use curator_schema::{
 use serde::{Deserialize, Serialize};
 
 use crate::align::SyncEvent;
+use crate::csv_lines::Lines;
 use crate::inspect::{open_regular, read_and_describe, read_regular};
 use crate::layout::valid_pseudonym;
 use crate::metadata;
@@ -404,40 +405,53 @@ fn check_manifest(path: &Path, manifest: &JourneyManifest) -> Result<(), Journey
 }
 
 /// Parses `frames.csv`: header `index,pts_s`, indexes 0, 1, 2, … in order, times increasing.
+/// Fields may be quoted, lines may end in CRLF, and a byte-order mark before the header is
+/// ignored.
 pub fn parse_frames_csv(path: &Path, bytes: &[u8]) -> Result<Vec<f64>, JourneyError> {
     let text = std::str::from_utf8(bytes).map_err(|e| invalid(path, format!("not UTF-8: {e}")))?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, header)) if header.trim() == "index,pts_s" => {}
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut lines = Lines::new(text.as_bytes());
+    let not_csv = |lines: &mut Lines, error: csv::Error| {
+        let line = lines.of(error.position());
+        invalid(path, format!("line {line}: not valid CSV: {error}"))
+    };
+    let mut records = reader.records();
+    match records
+        .next()
+        .transpose()
+        .map_err(|e| not_csv(&mut lines, e))?
+    {
+        Some(header) if header.iter().eq(["index", "pts_s"]) => {}
         found => {
+            let found = found.map_or_else(String::new, |r| r.iter().collect::<Vec<_>>().join(","));
             return Err(invalid(
                 path,
-                format!(
-                    "line 1: expected the header \"index,pts_s\", found {:?}",
-                    found.map_or("", |(_, l)| l)
-                ),
+                format!("line 1: expected the header \"index,pts_s\", found {found:?}"),
             ));
         }
     }
     let mut pts = Vec::new();
-    for (number, line) in lines {
-        let line_no = number + 1;
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() {
+    for record in records {
+        let record = record.map_err(|e| not_csv(&mut lines, e))?;
+        let line_no = lines.of(record.position());
+        if record.iter().all(str::is_empty) {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').collect();
-        let [index, time] = fields[..] else {
+        let (Some(index), Some(time), 2) = (record.get(0), record.get(1), record.len()) else {
             return Err(invalid(
                 path,
                 format!(
                     "line {line_no}: expected 2 fields (index,pts_s), found {}",
-                    fields.len()
+                    record.len()
                 ),
             ));
         };
-        let index: usize = index.trim().parse().map_err(|_| {
+        let index: usize = index.parse().map_err(|_| {
             invalid(
                 path,
                 format!("line {line_no}: index {index:?} is not a whole number"),
@@ -453,7 +467,6 @@ pub fn parse_frames_csv(path: &Path, bytes: &[u8]) -> Result<Vec<f64>, JourneyEr
             ));
         }
         let time: f64 = time
-            .trim()
             .parse()
             .ok()
             .filter(|t: &f64| t.is_finite())
@@ -773,4 +786,39 @@ pub async fn ingest_journey(store: &Store, dir: &Path) -> Result<JourneyOutcome,
         frames: frames.len(),
         notes: journey.start_notes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frames(text: &[u8]) -> Result<Vec<f64>, String> {
+        parse_frames_csv(Path::new("frames.csv"), text).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn frames_csv_reads_quoted_fields_crlf_and_a_byte_order_mark() {
+        let text = b"\xEF\xBB\xBFindex,pts_s\r\n0,0.0\r\n\"1\",\"0.033367\"\r\n\r\n2, 0.066733\r\n";
+        assert_eq!(frames(text).unwrap(), vec![0.0, 0.033367, 0.066733]);
+    }
+
+    #[test]
+    fn frames_csv_errors_name_the_line() {
+        assert_eq!(
+            frames(b"index,pts_s\n0,0.0\n2,0.1\n").unwrap_err(),
+            "frames.csv: line 3: expected index 1, found 2"
+        );
+        assert_eq!(
+            frames(b"index,pts_s\r\n0,0.0\r\n1,\"0,1\",x\r\n").unwrap_err(),
+            "frames.csv: line 3: expected 2 fields (index,pts_s), found 3"
+        );
+        assert_eq!(
+            frames(b"index,pts_s\n0,0.5\n1,0.5\n").unwrap_err(),
+            "frames.csv: line 3: pts_s goes from 0.5 to 0.5; times must increase"
+        );
+        assert_eq!(
+            frames(b"frame,time\n0,0.0\n").unwrap_err(),
+            "frames.csv: line 1: expected the header \"index,pts_s\", found \"frame,time\""
+        );
+    }
 }

@@ -10,6 +10,8 @@ use curator_schema::{
 };
 use serde::Deserialize;
 
+use crate::csv_lines::Lines;
+
 /// The file a volunteer may put in their folder to declare consent and phone.
 pub const VOLUNTEER_FILE: &str = "volunteer.toml";
 
@@ -267,11 +269,12 @@ pub fn parse_products_csv(bytes: &[u8]) -> Result<(Vec<Product>, Vec<LineError>)
     let mut products = Vec::new();
     let mut errors = Vec::new();
     let mut seen: HashMap<ProductId, u64> = HashMap::new();
+    let mut lines = Lines::new(bytes);
     for record in reader.records() {
         let record = match record {
             Ok(record) => record,
             Err(error) => {
-                let line = error.position().map_or(0, |p| p.line());
+                let line = lines.of(error.position());
                 errors.push(LineError {
                     line,
                     reason: format!("not valid CSV: {error}"),
@@ -279,7 +282,7 @@ pub fn parse_products_csv(bytes: &[u8]) -> Result<(Vec<Product>, Vec<LineError>)
                 continue;
             }
         };
-        let line = record.position().map_or(0, |p| p.line());
+        let line = lines.of(record.position());
         if record.len() == 1 && record[0].trim().is_empty() {
             continue;
         }
@@ -382,6 +385,19 @@ pub fn parse_volunteer_file(volunteer: &str, text: &str) -> Result<Volunteer, La
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn products_csv_errors_name_their_line_in_a_crlf_file_with_blank_lines() {
+        let text =
+            b"product_id,name,first_release\r\nprd001,Tea,SHORT-30\r\n\r\nprd002,,SHORT-30\r\n";
+        let (products, errors) = parse_products_csv(text).unwrap();
+        assert_eq!(products.len(), 1);
+        assert_eq!(errors.len(), 1);
+        assert_eq!(
+            (errors[0].line, errors[0].reason.as_str()),
+            (4, "name of prd002 is empty")
+        );
+    }
 
     #[test]
     fn model_paths() {
