@@ -48,3 +48,10 @@ pub fn exit_for(clean: bool) -> ExitCode {
 pub fn stderr_is_terminal() -> bool {
     io::stderr().is_terminal()
 }
+
+/// Whether log lines on stderr are coloured: on a terminal, unless `NO_COLOR` is set to
+/// anything but the empty string (no-color.org).
+pub fn stderr_in_colour() -> bool {
+    let no_color = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
+    stderr_is_terminal() && !no_color
+}

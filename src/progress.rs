@@ -5,7 +5,7 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use tracing_subscriber::EnvFilter;
 
-/// Logs at `info` by default (`RUST_LOG` overrides), to stderr.
+/// Logs at `info` by default (`RUST_LOG` overrides), to stderr, coloured only on a terminal.
 pub fn init_logging() {
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| {
         EnvFilter::new("curator=info,curator_ingest=info,curator_schema=info,warn")
@@ -13,6 +13,7 @@ pub fn init_logging() {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(crate::output::stderr_in_colour())
         .with_target(false)
         .without_time()
         .init();

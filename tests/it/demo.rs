@@ -6,9 +6,13 @@ use crate::support::*;
 fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let store = dir.path().join("demo-store");
-    let output = run_expecting(curator(&store).arg("demo"), 0);
+    let output = run_expecting(curator(&store).arg("demo").env("RUST_LOG", "info"), 0);
     let text = stdout(&output);
     assert!(text.contains("created the store"), "{text}");
+    // Log lines piped to a file carry no colour codes.
+    let log = String::from_utf8_lossy(&output.stderr);
+    assert!(log.contains("computing a baseline"), "{log}");
+    assert!(!log.contains('\u{1b}'), "{log}");
     assert!(text.contains("models: 214 added"), "{text}");
     assert!(
         text.contains("rejected"),
