@@ -537,6 +537,23 @@ impl Uploads {
         }
     }
 
+    /// Whether uploads expire (an expiry of zero keeps them until submitted or removed).
+    pub fn expire(&self) -> bool {
+        !self.limits.expiry.is_zero()
+    }
+
+    /// When upload `id` expires: the configured expiry after it was last written to (each
+    /// append moves it on). `None` when uploads do not expire or `id` is unknown.
+    pub fn expires(&self, id: &str) -> Option<std::time::SystemTime> {
+        if !self.expire() {
+            return None;
+        }
+        let touched = fs::metadata(layout::upload_data(&self.dir, id))
+            .and_then(|m| m.modified())
+            .ok()?;
+        touched.checked_add(self.limits.expiry)
+    }
+
     /// Removes uploads untouched for longer than the configured expiry.
     pub fn remove_expired(&self) {
         if self.limits.expiry.is_zero() {

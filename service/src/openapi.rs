@@ -192,7 +192,7 @@ fn upload_paths() -> Value {
                     tus_header("Upload-Length", "the whole file's size in bytes", true),
                     tus_header("Upload-Metadata", "filename and sha256 (hex), each base64", false)],
                 "responses": {
-                    "201": {"description": "created; Location is the upload's URL, Upload-Offset its offset"},
+                    "201": {"description": "created; Location is the upload's URL, Upload-Offset its offset, Upload-Expires when it expires unless written to"},
                     "400": error_response("bad headers"),
                     "401": unauthorized(),
                     "412": error_response("wrong Tus-Resumable"),
@@ -204,7 +204,7 @@ fn upload_paths() -> Value {
         "/api/v1/uploads/{id}": {
             "parameters": [upload_id],
             "head": {"summary": "tus offset", "parameters": [tus_resumable.clone()],
-                "responses": {"200": {"description": "Upload-Offset and Upload-Length"},
+                "responses": {"200": {"description": "Upload-Offset, Upload-Length and Upload-Expires"},
                     "404": {"description": "no such upload of this caller"}}},
             "patch": {"summary": "tus: append bytes at Upload-Offset; 204 means they are durable",
                 "parameters": [tus_resumable.clone(),
@@ -212,7 +212,7 @@ fn upload_paths() -> Value {
                     tus_header("Upload-Checksum", "sha256 <base64 digest of this body>", false)],
                 "requestBody": {"required": true, "content": {"application/offset+octet-stream": {"schema": {"type": "string", "format": "binary"}}}},
                 "responses": {
-                    "204": {"description": "appended and synced; Upload-Offset is the new offset"},
+                    "204": {"description": "appended and synced; Upload-Offset is the new offset, Upload-Expires the new expiry"},
                     "404": not_found(),
                     "409": error_response("offset-mismatch, or the upload is complete"),
                     "413": error_response("beyond Upload-Length"),

@@ -24,6 +24,9 @@ use crate::error::ApiError;
 pub const TUS_VERSION: &str = "1.0.0";
 /// The extensions supported.
 pub const TUS_EXTENSIONS: &str = "creation,creation-with-upload,checksum,termination";
+
+/// The `expiration` extension, offered when uploads expire (`upload_expiry_hours` > 0).
+const TUS_EXPIRATION: &str = "expiration";
 /// The one checksum algorithm supported.
 pub const TUS_CHECKSUM: &str = "sha256";
 /// The route prefix of uploads.
@@ -144,6 +147,15 @@ fn tus_response(status: StatusCode, extra: &[(&'static str, String)]) -> Respons
     response
 }
 
+/// `Upload-Expires` (an HTTP date) for upload `id`, when uploads expire.
+fn expires_header(uploads: &store::Uploads, id: &str) -> Option<(&'static str, String)> {
+    let at = jiff::Timestamp::try_from(uploads.expires(id)?).ok()?;
+    let date = jiff::fmt::rfc2822::DateTimePrinter::new()
+        .timestamp_to_rfc9110_string(&at)
+        .ok()?;
+    Some(("upload-expires", date))
+}
+
 /// tus errors carry the protocol header too.
 fn tus_error(error: ApiError) -> Response {
     let mut response = error.into_response();
@@ -179,11 +191,16 @@ fn check_version(headers: &HeaderMap) -> Result<(), Response> {
 
 /// `OPTIONS`: what this server supports.
 async fn options(State(state): State<AppState>) -> Response {
+    let extensions = if state.uploads().expire() {
+        format!("{TUS_EXTENSIONS},{TUS_EXPIRATION}")
+    } else {
+        TUS_EXTENSIONS.to_string()
+    };
     tus_response(
         StatusCode::NO_CONTENT,
         &[
             ("tus-version", TUS_VERSION.to_string()),
-            ("tus-extension", TUS_EXTENSIONS.to_string()),
+            ("tus-extension", extensions),
             (
                 "tus-max-size",
                 state.uploads().max_upload_bytes().to_string(),
@@ -350,13 +367,12 @@ async fn create_inner(
     } else if length == 0 {
         uploads.finish(&id).map_err(refused)?;
     }
-    Ok(tus_response(
-        StatusCode::CREATED,
-        &[
-            ("location", location),
-            ("upload-offset", offset.to_string()),
-        ],
-    ))
+    let mut extra = vec![
+        ("location", location),
+        ("upload-offset", offset.to_string()),
+    ];
+    extra.extend(expires_header(uploads, &id));
+    Ok(tus_response(StatusCode::CREATED, &extra))
 }
 
 /// `HEAD /api/v1/uploads/{id}`: the durable offset.
@@ -384,6 +400,7 @@ async fn head(
     if let Some(sha) = entry.complete() {
         extra.push(("upload-sha256", sha.to_hex()));
     }
+    extra.extend(expires_header(uploads, &id));
     tus_response(StatusCode::OK, &extra)
 }
 
@@ -399,10 +416,11 @@ async fn patch(
         return response;
     }
     match patch_inner(&state, &caller, &id, &headers, body).await {
-        Ok(offset) => tus_response(
-            StatusCode::NO_CONTENT,
-            &[("upload-offset", offset.to_string())],
-        ),
+        Ok(offset) => {
+            let mut extra = vec![("upload-offset", offset.to_string())];
+            extra.extend(expires_header(state.uploads(), &id));
+            tus_response(StatusCode::NO_CONTENT, &extra)
+        }
         Err(error) => tus_error(error),
     }
 }

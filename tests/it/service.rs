@@ -913,6 +913,89 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
     }
 }
 
+/// The `Upload-Expires` date of a response, in Unix seconds.
+fn expires_s(response: &Response) -> i64 {
+    let text = header(response, "upload-expires");
+    jiff::fmt::rfc2822::parse(&text)
+        .unwrap_or_else(|e| panic!("Upload-Expires {text:?}: {e}"))
+        .timestamp()
+        .as_second()
+}
+
+#[test]
+fn uploads_say_when_they_expire_unless_they_never_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let volunteer = token(&store, "volunteer", "v01");
+    let http = client();
+    let sha = hex(b"abcd");
+    let expiry_s = 72 * 3600;
+    {
+        let server = Server::start(&store, &[]);
+        let response = tus(
+            http.request(
+                reqwest::Method::OPTIONS,
+                format!("{}/api/v1/uploads", server.url),
+            ),
+            &volunteer,
+        )
+        .send()
+        .unwrap();
+        let extensions = header(&response, "tus-extension");
+        assert!(
+            extensions.split(',').any(|e| e == "expiration"),
+            "{extensions}"
+        );
+
+        let before = jiff::Timestamp::now().as_second();
+        let response = tus(
+            http.post(format!("{}/api/v1/uploads", server.url)),
+            &volunteer,
+        )
+        .header("Upload-Length", "4")
+        .header("Upload-Metadata", format!("sha256 {}", b64(&sha)))
+        .send()
+        .unwrap();
+        assert_eq!(response.status(), StatusCode::CREATED);
+        let created = expires_s(&response);
+        // An HTTP date has whole seconds: the expiry is 72 hours after the upload was made.
+        assert!(
+            (before - 1 + expiry_s..=jiff::Timestamp::now().as_second() + expiry_s)
+                .contains(&created),
+            "{created} for an upload made at {before}"
+        );
+        let url = format!("{}{}", server.url, header(&response, "location"));
+        let response = patch(&http, &url, &volunteer, 0, b"ab", None);
+        assert_eq!(response.status(), StatusCode::NO_CONTENT);
+        assert!(
+            expires_s(&response) >= created,
+            "each append moves the expiry on"
+        );
+        let response = tus(http.head(&url), &volunteer).send().unwrap();
+        assert!(expires_s(&response) >= created);
+    }
+
+    // With upload_expiry_hours = 0 uploads are kept until submitted or removed: no date, and
+    // the extension is not offered.
+    let settings = dir.path().join("serve.toml");
+    std::fs::write(&settings, "upload_expiry_hours = 0\n").unwrap();
+    let server = Server::start(&store, &["--config", settings.to_str().unwrap()]);
+    let response = tus(
+        http.request(
+            reqwest::Method::OPTIONS,
+            format!("{}/api/v1/uploads", server.url),
+        ),
+        &volunteer,
+    )
+    .send()
+    .unwrap();
+    assert!(!header(&response, "tus-extension").contains("expiration"));
+    let url = create_upload(&http, &server, &volunteer, 4, &sha);
+    let response = tus(http.head(&url), &volunteer).send().unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    assert_eq!(header(&response, "upload-expires"), "");
+}
+
 #[test]
 fn pending_uploads_metadata_and_reasons_have_limits() {
     let dir = tempfile::tempdir().unwrap();
