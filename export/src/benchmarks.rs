@@ -4,7 +4,9 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use curator_schema::random::splitmix64;
-use curator_schema::{BenchmarkId, BlobAnalysis, DeviceSlug, FirstRelease, QueryGroup, Sha256};
+use curator_schema::{
+    BenchmarkId, BlobAnalysis, DeviceSlug, FirstRelease, QueryGroup, Rendition, Sha256,
+};
 use curator_validate::short::analyse::{hamming, same_picture};
 
 use crate::description::Dataset;
@@ -35,6 +37,75 @@ impl Benchmark {
     /// Its name, as the command line and the documents spell it (`rsm-loo`).
     pub fn name(&self) -> String {
         self.id.to_string()
+    }
+}
+
+impl Benchmark {
+    /// The facts of its protocol that a published figure must share to be compared with it.
+    pub fn key(&self) -> ProtocolKey {
+        let (products, group) = match self.id {
+            BenchmarkId::ShortGroup { products, group } => (Some(products), Some(group)),
+            _ => (None, None),
+        };
+        ProtocolKey {
+            dataset: self.dataset,
+            products,
+            group,
+            arrangement: match self.id {
+                BenchmarkId::RsmLoo => Arrangement::LeaveOneJourneyOut,
+                BenchmarkId::RsmCrossDevice => Arrangement::DatabaseFromOneDevice,
+                BenchmarkId::ShortGroup { .. } => Arrangement::GroupAgainstModelViews,
+                BenchmarkId::ShortByVolunteer => Arrangement::SplitByVolunteer,
+            },
+        }
+    }
+
+    /// The renditions its pictures are published at (SPEC §7, "Renditions"): the sizes a
+    /// figure measured on them may be compared with. An export holds one of them,
+    /// [`exported_rendition`].
+    pub fn renditions(&self) -> &'static [Rendition] {
+        Rendition::published(self.dataset)
+    }
+}
+
+/// How a protocol arranges queries against a database (or train against test), in words
+/// that both the benchmarks and the published figures use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Arrangement {
+    /// RSM: each journey's frames against the other passes of its corridor, every device.
+    LeaveOneJourneyOut,
+    /// RSM: the database (and anything learnt) from the passes of one device, queries from
+    /// other passes.
+    DatabaseFromOneDevice,
+    /// SHORT: one query group ranked against the model views of a product set.
+    GroupAgainstModelViews,
+    /// SHORT: a video classified by the majority vote of its first frames.
+    VideoVote,
+    /// SHORT: the queries split into train, validation and test by volunteer.
+    SplitByVolunteer,
+}
+
+/// The facts of a protocol that decide whether two results can be compared: the dataset,
+/// the SHORT product set on the database side and the query group, and the arrangement of
+/// queries against the database (which includes the devices on each side).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ProtocolKey {
+    pub dataset: Dataset,
+    pub products: Option<FirstRelease>,
+    pub group: Option<QueryGroup>,
+    pub arrangement: Arrangement,
+}
+
+/// The size an export of the dataset holds today: RSM frames at 208×117, SHORT model views at
+/// 986×653.
+pub fn exported_rendition(dataset: Dataset) -> Rendition {
+    match dataset {
+        Dataset::Rsm => Rendition::new(208, 117),
+        Dataset::Short => {
+            let (width_px, height_px) = crate::write::VIEW_RENDITION;
+            Rendition::new(width_px, height_px)
+        }
     }
 }
 

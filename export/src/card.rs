@@ -8,8 +8,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
+use crate::benchmarks::exported_rendition;
 use crate::description::{ColumnType, Dataset, ExportDescription};
-use crate::published::published_for;
+use crate::published::{missing_note, published_for};
 
 /// The dataset card of the export `d`, in Markdown, ending with a newline.
 pub fn dataset_card(d: &ExportDescription) -> String {
@@ -204,20 +205,49 @@ fn protocol(card: &mut String, d: &ExportDescription) {
              one-against-all; top-1 accuracy over queries is reported as well.\n\n"
         }
     });
-    let published = published_for(d.benchmark).len();
-    if published == 0 {
-        card.push_str(
-            "`baselines.json` holds no published figures for this benchmark (its `note` says \
-             why); scores computed by `curator` are under `computed`.\n\n",
-        );
-    } else {
+    published(card, d);
+}
+
+/// What `baselines.json` holds of the published figures: one line per entry with its source
+/// and the rendition it was measured on, or why there are none.
+fn published(card: &mut String, d: &ExportDescription) {
+    let entries = published_for(d.benchmark);
+    if let Some(why) = missing_note(d.benchmark) {
         let _ = writeln!(
             card,
-            "`baselines.json` lists {published} published figures for this benchmark, each with \
-             the table it comes from and its protocol, apart from the scores computed by \
-             `curator` (under `computed`).\n"
+            "`baselines.json` holds no published figures for this benchmark; its `note` \
+             says why: \"{why}\". Scores computed by `curator` are under `computed`.\n"
+        );
+        return;
+    }
+    let figures: usize = entries.iter().map(|e| e.figures.len()).sum();
+    let _ = writeln!(
+        card,
+        "`baselines.json` lists {figures} published figures for this benchmark in {} \
+         entries, each with its source, the protocol as the source states it, the rendition \
+         it was measured on and notes on what the source leaves ambiguous, apart from the \
+         scores computed by `curator` (under `computed`). This export's {} are {}.\n",
+        entries.len(),
+        match d.dataset {
+            Dataset::Rsm => "frames",
+            Dataset::Short => "model views",
+        },
+        exported_rendition(d.dataset)
+    );
+    for entry in &entries {
+        let rendition = entry.rendition.map_or_else(
+            || "rendition not stated".to_owned(),
+            |r| format!("measured on {r}"),
+        );
+        let count = entry.figures.len();
+        let figures = if count == 1 { "figure" } else { "figures" };
+        let _ = writeln!(
+            card,
+            "- {}: {} ({count} {figures}, {rendition})",
+            entry.source, entry.title
         );
     }
+    card.push('\n');
 }
 
 fn licence_and_consent(card: &mut String, d: &ExportDescription) {
@@ -385,7 +415,11 @@ mod tests {
         assert!(card.contains("| `position_m` | float | Metres from the corridor's start"));
         assert!(card.contains("Leave one journey out."));
         assert!(card.contains("surveyor's wheel"));
-        assert!(card.contains("97 published figures"));
+        assert!(card.contains("published figures for this benchmark in 5 entries"));
+        assert!(card.contains("- Table 8: RSM best-match localisation"));
+        assert!(card.contains(
+            "- §4.7 text: RSM LSD-SLAM localisation error and AUC (4 figures, measured on 1024x576)"
+        ));
         assert!(card.ends_with('\n'));
         assert_eq!(card, dataset_card(&d.clone()));
     }
@@ -399,7 +433,13 @@ mod tests {
         let card = dataset_card(&d);
         assert!(card.contains("Not stated in this release; ask the maintainers."));
         assert!(card.contains("No citation was given with this release."));
+        assert!(card.contains("- Table 11: RSM artificial place cells"));
+
+        d.dataset = Dataset::Short;
+        d.benchmark = "short100-st-sg".parse().unwrap();
+        let card = dataset_card(&d);
         assert!(card.contains("holds no published figures"));
+        assert!(card.contains("the source never evaluated SHORT-100"));
     }
 
     #[test]

@@ -1,73 +1,132 @@
 //! The baseline scores published with RSM and SHORT, as data, and `baselines.json`, which
 //! attaches the ones that apply to a benchmark beside the scores curator computed itself.
 //!
-//! Every figure is copied as printed in the source tables (SPEC §7). A cell the source left
-//! empty ("–") has no entry at all: it is not reported, which is not the same as zero.
+//! Every figure is copied as printed in the source (SPEC §7). A cell the source left empty
+//! ("–") has no figure at all: it is not reported, which is not the same as zero.
+//!
+//! The figures are grouped in entries, one per source table (or section) and per part of it
+//! that was measured on its own terms: a query group, a rendition. An entry carries its source,
+//! the protocol as the source states it, the facts of that protocol a benchmark must share to
+//! be compared with it ([`ProtocolKey`]), the rendition it was measured on, the benchmarks it
+//! applies to, and notes for what the source leaves ambiguous. A figure attaches to a benchmark
+//! only through an entry that names it; the tests check that every such benchmark has the
+//! entry's protocol.
 
-use curator_schema::{BenchmarkId, Condition, QueryGroup};
+use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Rendition};
 use serde::Serialize;
 
-const SOURCE_SHORT_GROUPS: &str = "SHORT HA-4000 mAP per query group (SPEC §7)";
-const SOURCE_SHORT_METHODS: &str = "SHORT methods table (SPEC §7)";
-const SOURCE_RSM_LOO: &str = "RSM leave-one-journey-out best-match table (SPEC §7)";
-const SOURCE_RSM_CDF: &str = "RSM P(|ε| ≤ x) table (SPEC §7)";
-const SOURCE_RSM_PLACE_CELLS: &str = "RSM artificial place cells figures (SPEC §7)";
-const SOURCE_RSM_RANDOM: &str = "RSM RANDOM sanity check (SPEC §7)";
+use crate::benchmarks::{Arrangement, Benchmark, ProtocolKey, exported_rendition};
+use crate::description::Dataset;
 
-const LSD_SLAM_FRAMES: &str = "LSD-SLAM used 1024×576 frames, not the 208×117 of the other methods";
+const RSM_APPEARANCE_FRAMES: Rendition = Rendition::new(208, 117);
+const LSD_SLAM_FRAMES: Rendition = Rendition::new(1024, 576);
+
+/// One published table, or the part of it measured on one protocol and rendition.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PublishedEntry {
+    /// Where in the source the figures are printed: `Table 3`, `§4.7 text`, `Fig. 26`.
+    pub source: &'static str,
+    /// What the table reports, in a few words.
+    pub title: &'static str,
+    /// The protocol as the source states it.
+    pub protocol: &'static str,
+    pub dataset: Dataset,
+    /// SHORT: the products whose model views were the database.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub products: Option<FirstRelease>,
+    /// SHORT: the query group the figures are of.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub group: Option<QueryGroup>,
+    pub arrangement: Arrangement,
+    /// The size of the pictures the figures were measured on; `null` where the source does
+    /// not state it or no picture is involved (a note says which).
+    pub rendition: Option<Rendition>,
+    /// The benchmarks whose protocol is the entry's; empty where curator has none yet.
+    pub applies_to: Vec<BenchmarkId>,
+    /// What the source leaves ambiguous, and how the figures were read.
+    pub notes: Vec<&'static str>,
+    pub figures: Vec<PublishedFigure>,
+}
+
+impl PublishedEntry {
+    /// The facts of the source's protocol a benchmark must share to be compared with it.
+    pub fn key(&self) -> ProtocolKey {
+        ProtocolKey {
+            dataset: self.dataset,
+            products: self.products,
+            group: self.group,
+            arrangement: self.arrangement,
+        }
+    }
+}
 
 /// One published figure, or one published statement (the RANDOM sanity check has no value).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PublishedScore {
+pub struct PublishedFigure {
     pub method: &'static str,
-    /// The table of SPEC §7 the figure comes from.
-    pub source: &'static str,
-    /// What was evaluated and how, including what the source leaves unsaid.
-    pub protocol: String,
-    /// `mAP`, `accuracy`, `mean_abs_error_m`, `std_abs_error_m`, `min_abs_error_m`,
-    /// `max_abs_error_m`, `auc_percent_min`, `auc_percent_max`, `p_abs_error_le_x` or
-    /// `sanity_check`.
+    /// `mAP`, `accuracy`, `vote_accuracy`, `mean_abs_error_m`, `sigma_epsilon_m`,
+    /// `plus_minus_m`, `std_abs_error_m`, `min_abs_error_m`, `max_abs_error_m`,
+    /// `auc_percent_min`, `auc_percent_max`, `p_abs_error_le_x`, `percent_abs_error_below_x`
+    /// or `sanity_check`.
     pub metric: &'static str,
     /// `percent`, `m` or `fraction`; absent for a statement without a value.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unit: Option<&'static str>,
+    /// The variant of the method where the table has more than one (place cells).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<&'static str>,
+    /// The product of a per-product figure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub product: Option<&'static str>,
+    /// The number of frames voted on, for a vote accuracy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<u32>,
+    /// The error bound x of a `p_abs_error_le_x` or `percent_abs_error_below_x` row, in
+    /// metres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x_m: Option<f64>,
     /// A single figure.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
-    /// The error bound x of a `p_abs_error_le_x` row, in metres.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub x_m: Option<f64>,
     /// The average of a figure given with its range (over products for SHORT, over
-    /// bootstrap runs for the RSM CDF table).
+    /// Monte-Carlo runs for the RSM CDF table).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub average: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max: Option<f64>,
+    /// The spread printed beside a vote accuracy (the std across videos).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub note: Option<String>,
+    pub std: Option<f64>,
+    /// What the figure is read as, where the source does not define it exactly (the AP rule,
+    /// the kind of accuracy, what σε spreads over).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reading: Option<&'static str>,
+    /// Where the figure is printed, when not in the entry's own source (text beside a table).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<&'static str>,
 }
 
-impl PublishedScore {
-    fn new(
-        method: &'static str,
-        source: &'static str,
-        protocol: String,
-        metric: &'static str,
-        unit: &'static str,
-    ) -> Self {
+impl PublishedFigure {
+    fn new(method: &'static str, metric: &'static str, unit: &'static str) -> Self {
         Self {
             method,
-            source,
-            protocol,
             metric,
             unit: Some(unit),
-            value: None,
+            variant: None,
+            product: None,
+            frames: None,
             x_m: None,
+            value: None,
             average: None,
             min: None,
             max: None,
+            std: None,
+            reading: None,
+            source: None,
             note: None,
         }
     }
@@ -77,8 +136,8 @@ impl PublishedScore {
         self
     }
 
-    /// Sets min, max and average from a `[min, max, average]` triple, the order the source
-    /// prints them in.
+    /// Sets min, max and average from a `[min, max, average]` triple, the order the SHORT
+    /// methods table prints them in.
     fn range(mut self, [min, max, average]: [f64; 3]) -> Self {
         self.min = Some(min);
         self.max = Some(max);
@@ -86,13 +145,21 @@ impl PublishedScore {
         self
     }
 
-    fn note(mut self, note: impl Into<String>) -> Self {
-        self.note = Some(note.into());
+    fn reading(mut self, reading: &'static str) -> Self {
+        self.reading = Some(reading);
+        self
+    }
+
+    fn note(mut self, note: &'static str) -> Self {
+        self.note = Some(note);
         self
     }
 }
 
-/// The published HA-4000 mAP of a query group.
+// ---------------------------------------------------------------------------------------------
+// SHORT
+
+/// Table 2: the published HA-4000 mAP of a query group.
 fn ha4000_map(group: QueryGroup) -> f64 {
     match group {
         QueryGroup::StSg => 45.86,
@@ -102,8 +169,7 @@ fn ha4000_map(group: QueryGroup) -> f64 {
     }
 }
 
-/// One row of the SHORT methods table: per-product `[min, max, average]`, `None` where the
-/// source prints "–".
+/// One row of Table 3: per-product `[min, max, average]`, `None` where the source prints "–".
 struct MethodRow {
     method: &'static str,
     stills_map: Option<[f64; 3]>,
@@ -178,13 +244,263 @@ const SHORT_METHODS: [MethodRow; 9] = [
     },
 ];
 
-/// The one figure of the SHORT methods table printed with three decimals.
+/// The methods whose Table 3 averages Table 4 prints again (stills and video mAP).
+const TABLE_4_METHODS: [&str; 4] = ["HA-4000", "HA-500", "LLC-S8-4000", "FV-S8-256"];
+
+/// The one figure of Table 3 printed with three decimals.
 const SHORT_ODD_FIGURE: f64 = 89.101;
 const SHORT_ODD_FIGURE_NOTE: &str = "the maximum 89.101 is printed so in the source (three \
      decimals where every other figure has two); kept as published, possibly a misprint";
 
-/// RSM leave-one-journey-out: mean abs error (m), std (m), AUC min (%), AUC max (%).
-const RSM_LOO: [(&str, [f64; 4]); 8] = [
+const AP_RULE_READING: &str = "mean over products of AP by the VOC 2007 11-point rule, \
+     believed likelier (the source compares its mAPs with VOC-2007 figures and does not state \
+     its rule); curator's default is VOC 2010+, every recall point";
+const BALANCED_READING: &str = "per-product balanced one-against-all accuracy, (TPR + TNR) / \
+     2, over all queries: fits this SVM-based row (several minima of the table are exactly \
+     50.00, a product never answered)";
+const TOP1_RECALL_READING: &str = "per-product top-1 recall (the share of a product's queries \
+     whose top answer is that product): a minimum of 19.70 cannot be balanced one-against-all \
+     accuracy, whose true-negative rate over 29 other products keeps it near or above one half";
+const DESCRIPTOR_STILLS_READING: &str = "not settled by the figures (a minimum of 61.43 fits \
+     either reading); per-product top-1 recall believed likelier, as for the same method's \
+     video-frames column";
+
+const SHORT_RENDITION_NOTE: &str = "the source does not state the size of the model views or \
+     queries the figures were measured on (model views exist as 4928×3264 originals and \
+     986×653; exports hold 986×653)";
+const SHORT_AP_NOTE: &str = "mAP: the source does not state its AP rule; it compares its mAPs \
+     with VOC-2007 figures, so the VOC 2007 11-point rule is believed likelier for these numbers \
+     (each mAP's `reading` says so); curator reports VOC 2010+ by default";
+
+fn short_table_2(group: QueryGroup) -> PublishedEntry {
+    PublishedEntry {
+        source: "Table 2",
+        title: "SHORT HA-4000 mAP per query group",
+        protocol: "the query group's queries against \"the database of 1,080 models\": the \
+                   model views of the 30 SHORT-30 products (30 products × 36 views); mAP over \
+                   products",
+        dataset: Dataset::Short,
+        products: Some(FirstRelease::Short30),
+        group: Some(group),
+        arrangement: Arrangement::GroupAgainstModelViews,
+        rendition: None,
+        applies_to: vec![BenchmarkId::ShortGroup {
+            products: FirstRelease::Short30,
+            group,
+        }],
+        notes: vec![SHORT_AP_NOTE, SHORT_RENDITION_NOTE],
+        figures: vec![
+            PublishedFigure::new("HA-4000", "mAP", "percent")
+                .value(ha4000_map(group))
+                .reading(AP_RULE_READING),
+        ],
+    }
+}
+
+/// Table 3's stills columns (on ST-SG) or its video-frames columns (on VF-SG).
+fn short_table_3(video: bool) -> PublishedEntry {
+    let group = if video {
+        QueryGroup::VfSg
+    } else {
+        QueryGroup::StSg
+    };
+    let mut figures = Vec::new();
+    for row in &SHORT_METHODS {
+        let (map, accuracy) = if video {
+            (row.video_map, row.video_accuracy)
+        } else {
+            (row.stills_map, row.stills_accuracy)
+        };
+        if let Some(triple) = map {
+            let mut figure = PublishedFigure::new(row.method, "mAP", "percent")
+                .range(triple)
+                .reading(AP_RULE_READING);
+            if TABLE_4_METHODS.contains(&row.method) {
+                figure = figure.note(
+                    "its average is printed again in Table 4 (dataset comparison); attached \
+                     once, here",
+                );
+            }
+            figures.push(figure);
+        }
+        if let Some(triple) = accuracy {
+            let reading = match (row.method, video) {
+                ("Descriptor match", true) => TOP1_RECALL_READING,
+                ("Descriptor match", false) => DESCRIPTOR_STILLS_READING,
+                _ => BALANCED_READING,
+            };
+            let mut figure = PublishedFigure::new(row.method, "accuracy", "percent")
+                .range(triple)
+                .reading(reading);
+            if triple.contains(&SHORT_ODD_FIGURE) {
+                figure = figure.note(SHORT_ODD_FIGURE_NOTE);
+            }
+            figures.push(figure);
+        }
+    }
+    PublishedEntry {
+        source: "Table 3",
+        title: if video {
+            "SHORT methods, video-frames columns: per-product minimum, maximum and average"
+        } else {
+            "SHORT methods, stills columns: per-product minimum, maximum and average"
+        },
+        protocol: "59,226 queries (stills and video frames; a subset of the 134,524) against \
+                   the 1,080 model views of the 30 SHORT-30 products; mAP and accuracy per \
+                   product, printed as minimum / maximum / average",
+        dataset: Dataset::Short,
+        products: Some(FirstRelease::Short30),
+        group: Some(group),
+        arrangement: Arrangement::GroupAgainstModelViews,
+        rendition: None,
+        applies_to: vec![BenchmarkId::ShortGroup {
+            products: FirstRelease::Short30,
+            group,
+        }],
+        notes: vec![
+            if video {
+                "the table names no query group: its video-frames columns are read as VF-SG, \
+                 because the HA-4000 average (36.86) equals Table 2's VF-SG figure and Table 4 \
+                 calls the same figures SHORT-VF"
+            } else {
+                "the table names no query group: its stills columns are read as ST-SG, \
+                 because the HA-4000 average (45.86) equals Table 2's ST-SG figure and Table 4 \
+                 calls the same figures SHORT-ST"
+            },
+            "the source used 59,226 queries, stills and video frames together; a full-group \
+             export has more (the published ST-SG group alone holds 2,797 stills and VF-SG \
+             91,293 video frames), and the source does not say which queries were kept",
+            "\"accuracy\" is not defined exactly in the source: each accuracy figure's \
+             `reading` gives the reading that fits its row (balanced one-against-all for the \
+             SVM-based rows, per-product top-1 recall for the descriptor-match video row)",
+            SHORT_AP_NOTE,
+            "Table 4 repeats the averages of HA-4000, HA-500, LLC-S8-4000 and FV-S8-256 \
+             (SHORT-ST / SHORT-VF); they are attached once, here",
+            "a cell the source prints as \"–\" has no figure",
+            SHORT_RENDITION_NOTE,
+        ],
+        figures,
+    }
+}
+
+/// Table 5: product (as printed), single-frame accuracy, then (accuracy, std) for each N.
+const VOTE_FRAMES: [u32; 5] = [10, 30, 50, 70, 90];
+const VOTES: [(&str, f64, [(f64, f64); 5]); 6] = [
+    (
+        "prd001",
+        37.9,
+        [
+            (85.7, 35.0),
+            (85.7, 35.0),
+            (85.7, 35.0),
+            (92.9, 25.8),
+            (92.9, 25.8),
+        ],
+    ),
+    (
+        "prd002",
+        55.6,
+        [
+            (75.0, 43.3),
+            (75.0, 43.3),
+            (66.7, 47.1),
+            (75.0, 43.3),
+            (91.7, 27.6),
+        ],
+    ),
+    (
+        "prd003",
+        40.9,
+        [
+            (73.3, 44.2),
+            (73.3, 44.2),
+            (80.0, 40.0),
+            (80.0, 40.0),
+            (80.0, 40.0),
+        ],
+    ),
+    (
+        "prd005",
+        43.1,
+        [
+            (62.5, 48.4),
+            (62.5, 48.4),
+            (62.5, 48.4),
+            (87.5, 33.1),
+            (87.5, 33.1),
+        ],
+    ),
+    (
+        "prd006",
+        80.6,
+        [
+            (92.3, 26.7),
+            (100.0, 0.0),
+            (100.0, 0.0),
+            (100.0, 0.0),
+            (100.0, 0.0),
+        ],
+    ),
+    (
+        "prd007",
+        46.2,
+        [
+            (78.6, 41.0),
+            (78.6, 41.0),
+            (92.9, 25.8),
+            (92.9, 25.8),
+            (92.9, 25.8),
+        ],
+    ),
+];
+
+fn short_table_5() -> PublishedEntry {
+    let mut figures = Vec::new();
+    for (product, single, votes) in VOTES {
+        let mut figure = PublishedFigure::new("Descriptor match", "accuracy", "percent")
+            .value(single)
+            .reading("single-frame accuracy over the product's video frames");
+        figure.product = Some(product);
+        figures.push(figure);
+        for (frames, (accuracy, std)) in VOTE_FRAMES.into_iter().zip(votes) {
+            let mut figure = PublishedFigure::new("Descriptor match", "vote_accuracy", "percent")
+                .value(accuracy);
+            figure.product = Some(product);
+            figure.frames = Some(frames);
+            figure.std = Some(std);
+            figures.push(figure);
+        }
+    }
+    PublishedEntry {
+        source: "Table 5",
+        title: "SHORT sequential-frame voting",
+        protocol: "a video is classified by the majority vote of its first N query frames; \
+                   accuracy = videos classified correctly / videos queried, per product over \
+                   its twelve videos, with the std across videos; descriptor matching \
+                   (source §2.2.4–2.2.5) against the SHORT-30 model views",
+        dataset: Dataset::Short,
+        products: Some(FirstRelease::Short30),
+        group: None,
+        arrangement: Arrangement::VideoVote,
+        rendition: None,
+        applies_to: Vec::new(),
+        notes: vec![
+            "no benchmark of this protocol exists yet (a voting benchmark of SHORT-30 videos), \
+             so the entry attaches to none",
+            "the source numbers products 1, 2, 3, …; they are read as prd001, prd002, prd003, …",
+            "the source does not say whether the videos are of the sighted session, the \
+             blindfolded one or both",
+            SHORT_RENDITION_NOTE,
+        ],
+        figures,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// RSM
+
+/// Table 8: µε (m), σε (m), AUC min (%), AUC max (%).
+const RSM_BEST_MATCH: [(&str, [f64; 4]); 7] = [
     ("SF-GABOR", [1.59, 0.11, 96.11, 96.39]),
     ("DSIFT", [1.62, 0.11, 95.96, 96.31]),
     ("KP-SIFT", [2.14, 0.17, 94.58, 95.19]),
@@ -192,10 +508,9 @@ const RSM_LOO: [(&str, [f64; 4]); 8] = [
     ("ST-GAUSS", [2.11, 0.24, 94.82, 95.57]),
     ("ST-GABOR", [2.54, 0.19, 93.90, 94.44]),
     ("HOG3D", [4.20, 1.33, 90.89, 91.83]),
-    ("LSD-SLAM", [2.48, 2.37, 89.71, 90.61]),
 ];
 
-/// RSM P(|ε| ≤ x): x (m), then SF-GABOR and LSD-SLAM as `[average, min, max]`.
+/// Table 9: x (m), then SF-GABOR and LSD-SLAM as `[average, min, max]`.
 const RSM_CDF: [(f64, [f64; 3], [f64; 3]); 10] = [
     (0.25, [0.23, 0.22, 0.25], [0.06, 0.05, 0.07]),
     (0.50, [0.53, 0.52, 0.55], [0.15, 0.14, 0.16]),
@@ -209,7 +524,11 @@ const RSM_CDF: [(f64, [f64; 3], [f64; 3]); 10] = [
     (2.50, [0.96, 0.95, 0.97], [0.60, 0.58, 0.61]),
 ];
 
-/// RSM artificial place cells: method, then mean / std / min / max of |ε| in metres.
+/// The text figures beside Table 9: the share of errors below 2.5 m, then within a ≈3 m
+/// grid cell, in percent, for SF-GABOR and LSD-SLAM.
+const RSM_CDF_TEXT: [(f64, f64); 2] = [(95.95, 59.88), (98.25, 69.59)];
+
+/// Table 11: method, then mean / std / min / max of |ε| in metres.
 const PLACE_CELLS_SUB_CELL: [(&str, [f64; 4]); 5] = [
     ("SIFT", [3.42, 2.72, 0.38, 6.47]),
     ("DSIFT", [2.78, 2.45, 0.47, 6.54]),
@@ -226,51 +545,354 @@ const PLACE_CELLS_ARGMAX: [(&str, [f64; 4]); 5] = [
 ];
 const PLACE_CELLS_LSD_SLAM: [f64; 4] = [2.48, 2.37, 1.21, 3.20];
 
-/// The published figures that apply to `benchmark`, in the order of the source tables;
-/// empty for a benchmark the published experiments did not use.
-pub fn published_for(benchmark: BenchmarkId) -> Vec<PublishedScore> {
-    match benchmark {
-        BenchmarkId::RsmLoo => rsm_loo(),
-        BenchmarkId::ShortGroup { group, .. } => short_group(group),
-        BenchmarkId::RsmCrossDevice | BenchmarkId::ShortByVolunteer => Vec::new(),
+const SUB_CELL: &str = "sub-cell regression, 16 wide cells";
+const ARGMAX: &str = "cell-level argmax, 40 narrow cells (0.61 m)";
+
+const LSD_SLAM_ODOMETRY: &str = "LSD-SLAM is an odometry method, not a best-match one: it is \
+     not a row of Table 8 and must not be compared as one";
+const LSD_SLAM_RENDITION: &str = "measured on 1024×576 frames, not the 208×117 frames of the \
+     appearance methods and of today's exports";
+const LSD_SLAM_RECOVERY: &str = "run with a tracking-recovery exception (Table 11 says tracking \
+     was lost in about 40 % of sequences); curator has no such exception";
+
+fn rsm_table_8() -> PublishedEntry {
+    let mut figures = Vec::new();
+    for (method, [mean, sigma, auc_min, auc_max]) in RSM_BEST_MATCH {
+        figures.push(PublishedFigure::new(method, "mean_abs_error_m", "m").value(mean));
+        figures.push(
+            PublishedFigure::new(method, "sigma_epsilon_m", "m")
+                .value(sigma)
+                .reading(
+                    "σε as printed: read as the spread of the mean |ε| over the permuted runs, \
+                     not the per-query standard deviation (the source is ambiguous)",
+                ),
+        );
+        figures.push(PublishedFigure::new(method, "auc_percent_min", "percent").value(auc_min));
+        figures.push(PublishedFigure::new(method, "auc_percent_max", "percent").value(auc_max));
+    }
+    PublishedEntry {
+        source: "Table 8",
+        title: "RSM best-match localisation: µε, σε and the AUC range",
+        protocol: "leave one journey out, best match: a query's estimate is the position of \
+                   its best-matching database frame; 208×117 frames; \"a subset of the complete \
+                   RSM dataset\"; the estimates come from permuting the queries, the dictionary \
+                   and the database paths",
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::LeaveOneJourneyOut,
+        rendition: Some(RSM_APPEARANCE_FRAMES),
+        applies_to: vec![BenchmarkId::RsmLoo],
+        notes: vec![
+            "σε cannot be a per-query spread (0.11 m beside a mean of 1.59 m, with \
+             P(|ε| ≤ 0.25 m) = 0.23): it reads as the spread of the mean error over the \
+             permuted runs, and the source is ambiguous; curator's `std` is the per-query \
+             population std and is not the comparable figure, the std of the mean over \
+             bootstrap runs is",
+            "measured on \"a subset of the complete RSM dataset\"; the source does not say \
+             which passes, so a full export has more queries",
+            "the AUC minimum and maximum are over the permuted runs",
+        ],
+        figures,
     }
 }
 
-/// Why a benchmark has no published figures, for the note in `baselines.json`.
-fn missing_note(benchmark: BenchmarkId) -> &'static str {
-    match benchmark {
-        BenchmarkId::RsmCrossDevice => {
-            "no published scores apply: every published RSM figure follows the \
-             leave-one-journey-out protocol (benchmark rsm-loo), not a database from one \
-             device with queries from the other"
+fn rsm_lsd_slam() -> PublishedEntry {
+    PublishedEntry {
+        source: "§4.7 text",
+        title: "RSM LSD-SLAM localisation error and AUC",
+        protocol: "box plots over corridors C1 and C3 for multiple leave-one-out passes \
+                   (µe = 2.48 ± 2.37 m); \"Area-Under-Curve comparisons\" by leave-one-out \
+                   without frame sampling (AUC 89.71–90.61 %)",
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::LeaveOneJourneyOut,
+        rendition: Some(LSD_SLAM_FRAMES),
+        applies_to: vec![BenchmarkId::RsmLoo],
+        notes: vec![
+            LSD_SLAM_ODOMETRY,
+            LSD_SLAM_RENDITION,
+            LSD_SLAM_RECOVERY,
+            "the error figures are over corridors C1 and C3 only",
+        ],
+        figures: vec![
+            PublishedFigure::new("LSD-SLAM", "mean_abs_error_m", "m").value(2.48),
+            PublishedFigure::new("LSD-SLAM", "plus_minus_m", "m")
+                .value(2.37)
+                .reading(
+                    "the ± of \"2.48 ± 2.37 m\" as printed; the source does not say whether it \
+                     is the per-query standard deviation or a spread over runs",
+                ),
+            PublishedFigure::new("LSD-SLAM", "auc_percent_min", "percent").value(89.71),
+            PublishedFigure::new("LSD-SLAM", "auc_percent_max", "percent").value(90.61),
+        ],
+    }
+}
+
+/// Table 9's column of one method, with the text figures beside it.
+fn rsm_table_9(lsd_slam: bool) -> PublishedEntry {
+    let method = if lsd_slam { "LSD-SLAM" } else { "SF-GABOR" };
+    let mut figures = Vec::new();
+    for (x_m, sf_gabor, lsd) in RSM_CDF {
+        let [average, min, max] = if lsd_slam { lsd } else { sf_gabor };
+        let mut figure = PublishedFigure::new(method, "p_abs_error_le_x", "fraction");
+        figure.x_m = Some(x_m);
+        figure.average = Some(average);
+        figure.min = Some(min);
+        figure.max = Some(max);
+        figures.push(figure);
+    }
+    let [(below, below_lsd), (cell, cell_lsd)] = RSM_CDF_TEXT;
+    let mut below_2_5 = PublishedFigure::new(method, "percent_abs_error_below_x", "percent")
+        .value(if lsd_slam { below_lsd } else { below })
+        .reading("the share of the sampled CDF values with an error below 2.5 m, on average");
+    below_2_5.x_m = Some(2.5);
+    below_2_5.source = Some("text beside Table 9");
+    figures.push(below_2_5);
+    let mut within_cell = PublishedFigure::new(method, "percent_abs_error_below_x", "percent")
+        .value(if lsd_slam { cell_lsd } else { cell })
+        .reading("the share of errors within a grid cell of about 3 m");
+    within_cell.x_m = Some(3.0);
+    within_cell.source = Some("text of a later chapter");
+    within_cell.note = Some("the cell is \"≈3 m\" in the source; x = 3.0 is approximate");
+    figures.push(within_cell);
+
+    let mut notes = vec![
+        "each figure is the average, minimum and maximum over Monte-Carlo runs of 10 million \
+         random queries drawn from all the error measurements (Fig. 29), not curator's 1,000 \
+         runs of 10,000; curator's full-sample P(|ε| ≤ x) with its band is not the comparable \
+         figure, the average over bootstrap runs is",
+    ];
+    if lsd_slam {
+        notes.extend([LSD_SLAM_ODOMETRY, LSD_SLAM_RENDITION, LSD_SLAM_RECOVERY]);
+    }
+    PublishedEntry {
+        source: "Table 9",
+        title: if lsd_slam {
+            "RSM P(|ε| ≤ x), LSD-SLAM column"
+        } else {
+            "RSM P(|ε| ≤ x), SF-GABOR column"
+        },
+        protocol: "leave one journey out; P(|ε| ≤ x) for x = 0.25 … 2.50 m as average (min, \
+                   max) over Monte-Carlo runs (Fig. 29: 10 million random queries sampled from \
+                   all the error measurements)",
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::LeaveOneJourneyOut,
+        rendition: Some(if lsd_slam {
+            LSD_SLAM_FRAMES
+        } else {
+            RSM_APPEARANCE_FRAMES
+        }),
+        applies_to: vec![BenchmarkId::RsmLoo],
+        notes,
+        figures,
+    }
+}
+
+fn rsm_random() -> PublishedEntry {
+    let mut random = PublishedFigure::new("RANDOM", "sanity_check", "")
+        .note("no figure published: RANDOM must score far below every real method");
+    random.unit = None;
+    PublishedEntry {
+        source: "Fig. 26",
+        title: "RSM RANDOM sanity check",
+        protocol: "a RANDOM method (a random database frame for every query) must score far \
+                   below every real method",
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::LeaveOneJourneyOut,
+        rendition: None,
+        applies_to: vec![BenchmarkId::RsmLoo],
+        notes: vec![
+            "published beside the leave-one-journey-out results; RANDOM looks at no pixel, so \
+             no rendition applies",
+        ],
+        figures: vec![random],
+    }
+}
+
+const CROSS_DEVICE_PROTOCOL: &str = "\"a dictionary based on a single device type was used, \
+     but all the combinations of remaining passes were submitted as queries\", the majority of \
+     the queries coming from the other device; 208×117 frames";
+
+/// How the source's cross-device protocol differs from the folds of `rsm-cross-device`.
+const CROSS_DEVICE_DIFFERENCE: &str = "the folds of rsm-cross-device differ from the source's \
+     arrangement: each fold's database is every pass of one corridor filmed with one device and \
+     its queries are only the passes filmed with the other device, so no query comes from the \
+     database's own device; in the source the dictionary came from one device's passes and \
+     every remaining pass of both devices was a query, pooled in one figure. The figures are \
+     attached for reference, not as a like-for-like comparison";
+const CROSS_DEVICE_UNSAID: &str = "the source does not say how many passes made the \
+     dictionary, whether the database was the same passes, or which corridors were used";
+
+fn rsm_table_11_place_cells() -> PublishedEntry {
+    let mut figures = Vec::new();
+    for (variant, rows) in [
+        (SUB_CELL, &PLACE_CELLS_SUB_CELL),
+        (ARGMAX, &PLACE_CELLS_ARGMAX),
+    ] {
+        for &(method, values) in rows {
+            figures.extend(place_cell_figures(method, Some(variant), values));
+        }
+    }
+    PublishedEntry {
+        source: "Table 11",
+        title: "RSM artificial place cells: mean / std / min / max of |ε|",
+        protocol: CROSS_DEVICE_PROTOCOL,
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::DatabaseFromOneDevice,
+        rendition: Some(RSM_APPEARANCE_FRAMES),
+        applies_to: vec![BenchmarkId::RsmCrossDevice],
+        notes: vec![
+            CROSS_DEVICE_DIFFERENCE,
+            CROSS_DEVICE_UNSAID,
+            PLACE_CELL_EXTREMES,
+            "artificial place cells are a different method family from best-match \
+             localisation; the two variants are told apart by `variant`",
+        ],
+        figures,
+    }
+}
+
+fn rsm_table_11_lsd_slam() -> PublishedEntry {
+    PublishedEntry {
+        source: "Table 11",
+        title: "RSM LSD-SLAM row of the place-cells table: mean / std / min / max of |ε|",
+        protocol: CROSS_DEVICE_PROTOCOL,
+        dataset: Dataset::Rsm,
+        products: None,
+        group: None,
+        arrangement: Arrangement::DatabaseFromOneDevice,
+        rendition: Some(LSD_SLAM_FRAMES),
+        applies_to: vec![BenchmarkId::RsmCrossDevice],
+        notes: vec![
+            "its mean and std equal the §4.7 leave-one-out figures (2.48 ± 2.37 m over C1 and \
+             C3), and LSD-SLAM learns no dictionary: the row may repeat that result for \
+             comparison rather than come from a cross-device run; the source does not say",
+            CROSS_DEVICE_DIFFERENCE,
+            LSD_SLAM_ODOMETRY,
+            LSD_SLAM_RENDITION,
+            LSD_SLAM_RECOVERY,
+            PLACE_CELL_EXTREMES,
+        ],
+        figures: place_cell_figures("LSD-SLAM", None, PLACE_CELLS_LSD_SLAM),
+    }
+}
+
+// Several rows have a standard deviation above half their range (ST-GABOR argmax: 9.19
+// against 3.67–13.13), so the extremes cannot be over the same queries as the deviation.
+const PLACE_CELL_EXTREMES: &str = "the minimum and maximum of |ε| are printed without saying \
+     over what they are taken; they are not over the same queries as the std (several stds are \
+     above half the range)";
+
+fn place_cell_figures(
+    method: &'static str,
+    variant: Option<&'static str>,
+    [mean, std, min, max]: [f64; 4],
+) -> Vec<PublishedFigure> {
+    [
+        ("mean_abs_error_m", mean),
+        ("std_abs_error_m", std),
+        ("min_abs_error_m", min),
+        ("max_abs_error_m", max),
+    ]
+    .into_iter()
+    .map(|(metric, value)| {
+        let mut figure = PublishedFigure::new(method, metric, "m").value(value);
+        figure.variant = variant;
+        figure
+    })
+    .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Attaching
+
+/// Every published entry of SPEC §7, in the order of the source: the SHORT tables, then the
+/// RSM ones.
+pub fn catalogue() -> Vec<PublishedEntry> {
+    let mut entries: Vec<PublishedEntry> = QueryGroup::ALL.into_iter().map(short_table_2).collect();
+    entries.push(short_table_3(false));
+    entries.push(short_table_3(true));
+    entries.push(short_table_5());
+    entries.push(rsm_table_8());
+    entries.push(rsm_lsd_slam());
+    entries.push(rsm_table_9(false));
+    entries.push(rsm_table_9(true));
+    entries.push(rsm_table_11_place_cells());
+    entries.push(rsm_table_11_lsd_slam());
+    entries.push(rsm_random());
+    entries
+}
+
+/// The published entries that apply to `benchmark`, in the order of the source; empty for a
+/// benchmark whose protocol the source never ran.
+pub fn published_for(benchmark: BenchmarkId) -> Vec<PublishedEntry> {
+    catalogue()
+        .into_iter()
+        .filter(|e| e.applies_to.contains(&benchmark))
+        .collect()
+}
+
+/// How many published figures apply to `benchmark`, over all its entries.
+pub fn published_figure_count(benchmark: BenchmarkId) -> usize {
+    published_for(benchmark)
+        .iter()
+        .map(|e| e.figures.len())
+        .sum()
+}
+
+/// Why a benchmark has no published figures, for the note in `baselines.json` and the card;
+/// `None` for a benchmark that has some.
+pub fn missing_note(benchmark: BenchmarkId) -> Option<&'static str> {
+    if !published_for(benchmark).is_empty() {
+        return None;
+    }
+    Some(match benchmark {
+        BenchmarkId::ShortGroup {
+            products: FirstRelease::Short100,
+            ..
+        } => {
+            "no published figure applies: the source never evaluated SHORT-100. Its SHORT \
+             figures (Tables 2 and 3) rank the queries against \"the database of 1,080 \
+             models\", the model views of the 30 SHORT-30 products, not against the model \
+             views of all 100 products with 70 distractors; they attach to the short30 \
+             benchmarks only"
         }
         BenchmarkId::ShortByVolunteer => {
-            "no published scores apply: the published SHORT figures rank a whole query group \
+            "no published figure applies: the published SHORT figures rank a whole query group \
              against the model views, not train/validation/test splits of the queries by \
              volunteer"
         }
-        _ => "no published scores are known for this benchmark",
-    }
+        _ => "no published figure applies: the source did not evaluate this protocol",
+    })
 }
 
-/// `baselines.json`: the published figures for `benchmark` and the scores curator computed,
-/// kept apart, as pretty JSON with a trailing newline. A benchmark without published
-/// figures carries a `note` saying why.
+/// `baselines.json`: the published entries for `benchmark` and the scores curator computed,
+/// kept apart, as pretty JSON with a trailing newline. A benchmark without published figures
+/// carries a `note` saying why. `rendition` is the size of the export's own pictures, beside
+/// the one each entry was measured on.
 pub fn baselines_json(benchmark: BenchmarkId, computed: &[serde_json::Value]) -> String {
     #[derive(Serialize)]
     struct Baselines<'a> {
         benchmark: BenchmarkId,
+        rendition: Rendition,
         #[serde(skip_serializing_if = "Option::is_none")]
         note: Option<&'static str>,
-        published: Vec<PublishedScore>,
+        published: Vec<PublishedEntry>,
         computed: &'a [serde_json::Value],
     }
-    let published = published_for(benchmark);
-    let note = published.is_empty().then(|| missing_note(benchmark));
     let baselines = Baselines {
         benchmark,
-        note,
-        published,
+        rendition: exported_rendition(Benchmark::of(benchmark).dataset),
+        note: missing_note(benchmark),
+        published: published_for(benchmark),
         computed,
     };
     let mut text = serde_json::to_string_pretty(&baselines).expect("baselines serialise to JSON");
@@ -278,366 +900,5 @@ pub fn baselines_json(benchmark: BenchmarkId, computed: &[serde_json::Value]) ->
     text
 }
 
-fn short_group(group: QueryGroup) -> Vec<PublishedScore> {
-    let name = group.name();
-    let database_caveat = "The source does not say whether the database held the model views \
-         of the 30 SHORT-30 products or of all 100 SHORT-100 products.";
-    let mut scores = vec![
-        PublishedScore::new(
-            "HA-4000",
-            SOURCE_SHORT_GROUPS,
-            format!(
-                "{name} queries ranked against the SHORT model views; mAP over products. \
-                 {database_caveat}"
-            ),
-            "mAP",
-            "percent",
-        )
-        .value(ha4000_map(group)),
-    ];
-    // The methods table names no query group, but its HA-4000 averages (45.86 stills, 36.86
-    // video frames) are the ST-SG and VF-SG figures: it reports the sighted queries, and
-    // attaching it to a blindfolded benchmark would compare unlike with unlike.
-    if group.condition() != Condition::Sighted {
-        return scores;
-    }
-    type Column = fn(&MethodRow) -> Option<[f64; 3]>;
-    let (columns, map_of, accuracy_of): (&str, Column, Column) = if group.is_video() {
-        ("video frames", |r| r.video_map, |r| r.video_accuracy)
-    } else {
-        ("stills", |r| r.stills_map, |r| r.stills_accuracy)
-    };
-    let protocol = format!(
-        "{name} queries ranked against the SHORT model views ({columns} columns; the table \
-         names no group, and its HA-4000 averages equal the {name} figure); per-product \
-         minimum, maximum and average. Accuracy as published is per-product one-against-all. \
-         {database_caveat}"
-    );
-    for row in &SHORT_METHODS {
-        let figures: [(&'static str, Option<[f64; 3]>); 2] =
-            [("mAP", map_of(row)), ("accuracy", accuracy_of(row))];
-        for (metric, triple) in figures {
-            let Some(triple) = triple else { continue };
-            let mut score = PublishedScore::new(
-                row.method,
-                SOURCE_SHORT_METHODS,
-                protocol.clone(),
-                metric,
-                "percent",
-            )
-            .range(triple);
-            if triple.contains(&SHORT_ODD_FIGURE) {
-                score = score.note(SHORT_ODD_FIGURE_NOTE);
-            }
-            scores.push(score);
-        }
-    }
-    scores
-}
-
-fn rsm_loo() -> Vec<PublishedScore> {
-    let loo = "Leave one journey out: each journey's frames are the queries, the other passes \
-         of the same corridor the database; a query's estimate is the position of its best \
-         matching database frame (208×117 frames)";
-    let mut scores = Vec::new();
-    for (method, [mean, std, auc_min, auc_max]) in RSM_LOO {
-        let figures = [
-            ("mean_abs_error_m", "m", mean),
-            ("std_abs_error_m", "m", std),
-            ("auc_percent_min", "percent", auc_min),
-            ("auc_percent_max", "percent", auc_max),
-        ];
-        for (metric, unit, value) in figures {
-            let protocol = if metric.starts_with("auc") {
-                format!("{loo}. AUC over bootstrap runs: minimum and maximum.")
-            } else {
-                format!("{loo}.")
-            };
-            let mut score =
-                PublishedScore::new(method, SOURCE_RSM_LOO, protocol, metric, unit).value(value);
-            if method == "LSD-SLAM" {
-                score = score.note(LSD_SLAM_FRAMES);
-            }
-            scores.push(score);
-        }
-    }
-
-    let cdf_protocol =
-        format!("{loo}. P(|ε| ≤ x): average over bootstrap runs, with their minimum and maximum.");
-    for (method, column) in [("SF-GABOR", 0), ("LSD-SLAM", 1)] {
-        for (x_m, sf_gabor, lsd_slam) in RSM_CDF {
-            let [average, min, max] = if column == 0 { sf_gabor } else { lsd_slam };
-            let mut score = PublishedScore::new(
-                method,
-                SOURCE_RSM_CDF,
-                cdf_protocol.clone(),
-                "p_abs_error_le_x",
-                "fraction",
-            );
-            score.x_m = Some(x_m);
-            score.average = Some(average);
-            score.min = Some(min);
-            score.max = Some(max);
-            if method == "LSD-SLAM" {
-                score = score.note(LSD_SLAM_FRAMES);
-            }
-            scores.push(score);
-        }
-    }
-
-    let family = "artificial place cells, a different method family from best-match \
-         localisation, on the same leave-one-journey-out protocol";
-    let variants = [
-        (
-            format!("Leave one journey out; {family}: sub-cell regression with 16 wide cells."),
-            &PLACE_CELLS_SUB_CELL[..],
-        ),
-        (
-            format!("Leave one journey out; {family}: cell-level argmax with 40 narrow cells."),
-            &PLACE_CELLS_ARGMAX[..],
-        ),
-    ];
-    for (protocol, rows) in variants {
-        for &(method, figures) in rows {
-            scores.extend(place_cell_scores(method, &protocol, figures, None));
-        }
-    }
-    scores.extend(place_cell_scores(
-        "LSD-SLAM",
-        "Leave one journey out; LSD-SLAM as listed beside the artificial place cells figures.",
-        PLACE_CELLS_LSD_SLAM,
-        Some(LSD_SLAM_FRAMES),
-    ));
-
-    let mut random = PublishedScore::new(
-        "RANDOM",
-        SOURCE_RSM_RANDOM,
-        format!("{loo}; RANDOM picks a random database frame for every query."),
-        "sanity_check",
-        "",
-    )
-    .note("no figure published: RANDOM must score far below every real method");
-    random.unit = None;
-    scores.push(random);
-    scores
-}
-
-fn place_cell_scores(
-    method: &'static str,
-    protocol: &str,
-    [mean, std, min, max]: [f64; 4],
-    note: Option<&str>,
-) -> Vec<PublishedScore> {
-    // Several rows have a standard deviation above half their range (ST-GABOR argmax: 9.19
-    // against 3.67–13.13), so the extremes cannot be over the same queries as the deviation.
-    let extreme_note = "published as the minimum or maximum of |ε|; the source does not say \
-         over what it is taken, and it is not over the same queries as the std";
-    [
-        ("mean_abs_error_m", mean, None),
-        ("std_abs_error_m", std, None),
-        ("min_abs_error_m", min, Some(extreme_note)),
-        ("max_abs_error_m", max, Some(extreme_note)),
-    ]
-    .into_iter()
-    .map(|(metric, value, extreme)| {
-        let mut score = PublishedScore::new(
-            method,
-            SOURCE_RSM_PLACE_CELLS,
-            protocol.to_owned(),
-            metric,
-            "m",
-        )
-        .value(value);
-        let parts: Vec<&str> = [note, extreme].into_iter().flatten().collect();
-        if !parts.is_empty() {
-            score = score.note(parts.join("; "));
-        }
-        score
-    })
-    .collect()
-}
-
 #[cfg(test)]
-mod tests {
-    use std::collections::BTreeSet;
-
-    use super::*;
-
-    fn id(name: &str) -> BenchmarkId {
-        name.parse().unwrap()
-    }
-
-    fn find<'a>(
-        scores: &'a [PublishedScore],
-        method: &str,
-        metric: &str,
-    ) -> Vec<&'a PublishedScore> {
-        scores
-            .iter()
-            .filter(|s| s.method == method && s.metric == metric)
-            .collect()
-    }
-
-    #[test]
-    fn short30_vf_sg_has_the_video_columns_and_the_group_figure() {
-        let scores = published_for(id("short30-vf-sg"));
-        let group = &scores[0];
-        assert_eq!(group.source, SOURCE_SHORT_GROUPS);
-        assert_eq!((group.method, group.metric), ("HA-4000", "mAP"));
-        assert_eq!(group.value, Some(36.86));
-        assert!(
-            group
-                .protocol
-                .contains("30 SHORT-30 products or of all 100")
-        );
-
-        let ha500 = find(&scores, "HA-500", "mAP");
-        assert_eq!(ha500.len(), 1);
-        assert_eq!(
-            (ha500[0].min, ha500[0].max, ha500[0].average),
-            (Some(5.86), Some(62.43), Some(22.39))
-        );
-
-        let descriptor = find(&scores, "Descriptor match", "accuracy");
-        assert_eq!(
-            (descriptor[0].min, descriptor[0].max, descriptor[0].average),
-            (Some(19.70), Some(48.98), Some(32.43))
-        );
-        assert!(find(&scores, "Descriptor match", "mAP").is_empty());
-
-        let ha4000_accuracy = find(&scores, "HA-4000", "accuracy");
-        assert_eq!(ha4000_accuracy[0].max, Some(89.101));
-        assert!(
-            ha4000_accuracy[0]
-                .note
-                .as_deref()
-                .unwrap()
-                .contains("89.101")
-        );
-        let flagged = scores.iter().filter(|s| s.note.is_some()).count();
-        assert_eq!(flagged, 1, "only the 89.101 entry carries a note");
-
-        // FV rows have no video figures at all.
-        assert!(scores.iter().all(|s| !s.method.starts_with("FV-")));
-        // 1 group figure + Descriptor match accuracy + 6 methods × (mAP, accuracy).
-        assert_eq!(scores.len(), 1 + 1 + 6 * 2);
-        // No stills figure leaked in (45.86 is the HA-4000 stills average).
-        assert!(scores.iter().all(|s| s.average != Some(45.86)));
-    }
-
-    #[test]
-    fn short_st_sg_has_the_stills_columns() {
-        let scores = published_for(id("short100-st-sg"));
-        assert_eq!(scores[0].value, Some(45.86));
-        assert_eq!(scores.len(), 1 + 9 * 2);
-        let fv = find(&scores, "FV-S8-256", "accuracy");
-        assert_eq!(
-            (fv[0].min, fv[0].max, fv[0].average),
-            (Some(50.00), Some(83.68), Some(68.44))
-        );
-        assert!(scores.iter().all(|s| s.note.is_none()));
-        assert_eq!(published_for(id("short30-st-sg")), scores);
-    }
-
-    #[test]
-    fn blindfolded_groups_get_only_their_group_figure() {
-        for (benchmark, value) in [("short30-st-bf", 27.56), ("short100-vf-bf", 26.03)] {
-            let scores = published_for(id(benchmark));
-            assert_eq!(scores.len(), 1, "{benchmark}");
-            assert_eq!(scores[0].value, Some(value));
-        }
-    }
-
-    #[test]
-    fn rsm_loo_has_the_three_tables_and_the_sanity_check() {
-        let scores = published_for(id("rsm-loo"));
-        let loo: Vec<_> = scores
-            .iter()
-            .filter(|s| s.source == SOURCE_RSM_LOO)
-            .collect();
-        let methods: BTreeSet<_> = loo.iter().map(|s| s.method).collect();
-        assert_eq!(methods.len(), 8);
-        assert_eq!(loo.len(), 8 * 4);
-        let sf = find(&scores, "SF-GABOR", "auc_percent_max");
-        assert_eq!(sf.len(), 1);
-        assert_eq!(sf[0].value, Some(96.39));
-        let lsd = find(&scores, "LSD-SLAM", "mean_abs_error_m");
-        assert!(
-            lsd.iter()
-                .all(|s| s.note.as_deref().unwrap().contains("1024×576"))
-        );
-
-        let cdf: Vec<_> = scores
-            .iter()
-            .filter(|s| s.source == SOURCE_RSM_CDF)
-            .collect();
-        assert_eq!(cdf.len(), 10 * 2);
-        let row = cdf
-            .iter()
-            .find(|s| s.method == "LSD-SLAM" && s.x_m == Some(2.0))
-            .unwrap();
-        assert_eq!(
-            (row.average, row.min, row.max),
-            (Some(0.51), Some(0.50), Some(0.53))
-        );
-
-        let cells: Vec<_> = scores
-            .iter()
-            .filter(|s| s.source == SOURCE_RSM_PLACE_CELLS)
-            .collect();
-        assert_eq!(cells.len(), 11 * 4);
-        assert!(cells.iter().all(|s| s.protocol.contains("one journey out")));
-        let argmax_gabor = cells
-            .iter()
-            .find(|s| {
-                s.method == "ST-GABOR"
-                    && s.metric == "max_abs_error_m"
-                    && s.protocol.contains("40 narrow")
-            })
-            .unwrap();
-        assert_eq!(argmax_gabor.value, Some(13.13));
-
-        let random = find(&scores, "RANDOM", "sanity_check");
-        assert_eq!(random.len(), 1);
-        assert_eq!(random[0].value, None);
-        assert!(random[0].note.is_some());
-        assert_eq!(scores.len(), 32 + 20 + 44 + 1);
-    }
-
-    #[test]
-    fn other_benchmarks_have_none() {
-        for benchmark in [BenchmarkId::RsmCrossDevice, BenchmarkId::ShortByVolunteer] {
-            assert!(published_for(benchmark).is_empty(), "{benchmark}");
-        }
-    }
-
-    #[test]
-    fn baselines_json_keeps_published_and_computed_apart() {
-        let computed = [serde_json::json!({"method": "mine", "mAP": 50.0})];
-        let text = baselines_json(id("short30-vf-sg"), &computed);
-        assert!(text.ends_with("}\n"));
-        let value: serde_json::Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(value["benchmark"], "short30-vf-sg");
-        assert_eq!(value["published"].as_array().unwrap().len(), 14);
-        assert_eq!(value["computed"][0]["method"], "mine");
-        assert!(value.get("note").is_none());
-        assert!(
-            !text.contains("null"),
-            "absent figures are left out, not null"
-        );
-
-        let cross: serde_json::Value =
-            serde_json::from_str(&baselines_json(id("rsm-cross-device"), &[])).unwrap();
-        assert_eq!(cross["published"].as_array().unwrap().len(), 0);
-        assert!(
-            cross["note"]
-                .as_str()
-                .unwrap()
-                .contains("leave-one-journey-out")
-        );
-        assert_eq!(
-            baselines_json(id("rsm-loo"), &[]),
-            baselines_json(id("rsm-loo"), &[])
-        );
-    }
-}
+mod tests;

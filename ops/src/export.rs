@@ -147,7 +147,7 @@ pub async fn export(
     Ok(ExportOutcome {
         summary,
         computed: all.into_inner().expect("no panic while holding it"),
-        published: curator_export::published::published_for(request.benchmark).len(),
+        published: curator_export::published::published_figure_count(request.benchmark),
         release_id: row.release_id,
         release_date,
         split_seed: *split_seed,

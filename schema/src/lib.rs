@@ -42,4 +42,6 @@ pub use short::{
 };
 pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
-pub use vocabulary::{BenchmarkId, Dataset, DeviceSlug, ParseDatasetError, UnknownBenchmark};
+pub use vocabulary::{
+    BenchmarkId, Dataset, DeviceSlug, ParseDatasetError, Rendition, UnknownBenchmark,
+};

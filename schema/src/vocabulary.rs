@@ -176,6 +176,53 @@ impl<'de> Deserialize<'de> for BenchmarkId {
     }
 }
 
+/// A size pictures are published at: RSM frames, or SHORT model views (SPEC §7,
+/// "Renditions"). Printed `208x117`, as the command line and the documents spell it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Rendition {
+    pub width_px: u32,
+    pub height_px: u32,
+}
+
+impl Rendition {
+    pub const fn new(width_px: u32, height_px: u32) -> Self {
+        Self {
+            width_px,
+            height_px,
+        }
+    }
+
+    /// The published sizes of a dataset's pictures: RSM frames "from the native 1920×1080
+    /// to the lightest 208×117", SHORT model views as 4928×3264 originals and 986×653.
+    pub fn published(dataset: Dataset) -> &'static [Rendition] {
+        const RSM: [Rendition; 6] = [
+            Rendition::new(1920, 1080),
+            Rendition::new(1280, 720),
+            Rendition::new(1024, 576),
+            Rendition::new(640, 360),
+            Rendition::new(416, 234),
+            Rendition::new(208, 117),
+        ];
+        const SHORT: [Rendition; 2] = [Rendition::new(4928, 3264), Rendition::new(986, 653)];
+        match dataset {
+            Dataset::Rsm => &RSM,
+            Dataset::Short => &SHORT,
+        }
+    }
+}
+
+impl fmt::Display for Rendition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}x{}", self.width_px, self.height_px)
+    }
+}
+
+impl Serialize for Rendition {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
 /// The fold-name form of a recording device: lower case ASCII letters and digits, one `-` for
 /// each run of anything else, `unknown` when nothing is left ("Google Glass (Explorer)" →
 /// `google-glass-explorer`). Exports, `release diff` and the pages all name devices by it.
@@ -249,6 +296,18 @@ mod tests {
         assert_eq!(json, "\"rsm-cross-device\"");
         let back: BenchmarkId = serde_json::from_str("\"short100-vf-sg\"").unwrap();
         assert_eq!(back.to_string(), "short100-vf-sg");
+    }
+
+    #[test]
+    fn renditions_print_as_the_command_line_spells_them() {
+        assert_eq!(Rendition::new(1024, 576).to_string(), "1024x576");
+        let rsm = Rendition::published(Dataset::Rsm);
+        assert_eq!(rsm.len(), 6);
+        assert_eq!(rsm.first(), Some(&Rendition::new(1920, 1080)));
+        assert_eq!(rsm.last(), Some(&Rendition::new(208, 117)));
+        assert!(Rendition::published(Dataset::Short).contains(&Rendition::new(986, 653)));
+        let json = serde_json::to_string(&Rendition::new(4928, 3264)).unwrap();
+        assert_eq!(json, "\"4928x3264\"");
     }
 
     #[test]

@@ -434,6 +434,33 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
         }
     }
 
+    // Published figures: leave-one-journey-out has Tables 8 and 9 and LSD-SLAM's own entry
+    // (§4.7 text, 1024×576 frames); the place cells (Table 11) are cross-device.
+    let sources = |baselines: &Value| -> Vec<String> {
+        baselines["published"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| format!("{} {}", e["source"].as_str().unwrap(), e["rendition"]))
+            .collect()
+    };
+    let loo: Value = serde_json::from_slice(&everything["baselines.json"]).unwrap();
+    assert_eq!(
+        sources(&loo),
+        [
+            "Table 8 \"208x117\"",
+            "§4.7 text \"1024x576\"",
+            "Table 9 \"208x117\"",
+            "Table 9 \"1024x576\"",
+            "Fig. 26 null"
+        ]
+    );
+    let cross: Value = read_json(&out.join("baselines.json"));
+    assert_eq!(
+        sources(&cross),
+        ["Table 11 \"208x117\"", "Table 11 \"1024x576\""]
+    );
+
     // The same release and benchmark export the same bytes.
     let again = w.root.join("exports/rsm-loo-again");
     export(w, "rsm-1.0.0", "rsm-loo", &again);
@@ -569,9 +596,31 @@ fn short_benchmarks_hold_exactly_the_protocols_records() {
                 assert!(!tree.keys().any(|p| p.contains(excluded.as_str())));
             }
             assert!(tree.contains_key("metadata.json") && tree.contains_key("README.md"));
+            // The source evaluated only the 30 SHORT-30 products' model views: its figures
+            // attach to short30-* (Table 2 on every group, Table 3 on the sighted ones), and
+            // short100-* has none and says why.
             let baselines: Value = serde_json::from_slice(&tree["baselines.json"]).unwrap();
-            assert!(
-                !baselines["published"].as_array().unwrap().is_empty(),
+            let sources: Vec<&str> = baselines["published"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|e| e["source"].as_str().unwrap())
+                .collect();
+            match (scope, group) {
+                ("short100", _) => {
+                    assert!(sources.is_empty(), "{benchmark}: {sources:?}");
+                    let note = baselines["note"].as_str().unwrap();
+                    assert!(note.contains("never evaluated SHORT-100"), "{note}");
+                }
+                (_, "ST-SG" | "VF-SG") => {
+                    assert_eq!(sources, ["Table 2", "Table 3"], "{benchmark}")
+                }
+                _ => assert_eq!(sources, ["Table 2"], "{benchmark}"),
+            }
+            let card = String::from_utf8(tree["README.md"].clone()).unwrap();
+            assert_eq!(
+                card.contains("the source never evaluated SHORT-100"),
+                scope == "short100",
                 "{benchmark}"
             );
         }
