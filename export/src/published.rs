@@ -385,7 +385,9 @@ fn short_table_3(video: bool) -> PublishedEntry {
 
 /// Table 5: product (as printed), single-frame accuracy, then (accuracy, std) for each N.
 const VOTE_FRAMES: [u32; 5] = [10, 30, 50, 70, 90];
-const VOTES: [(&str, f64, [(f64, f64); 5]); 6] = [
+/// A product's accuracy and std for each N of [`VOTE_FRAMES`].
+type Votes = [(f64, f64); 5];
+const VOTES: [(&str, f64, Votes); 6] = [
     (
         "prd001",
         37.9,
