@@ -4,6 +4,7 @@
 
 use std::collections::BTreeSet;
 
+use super::rsm::{ARGMAX, SUB_CELL};
 use super::*;
 use crate::benchmarks::benchmarks;
 
