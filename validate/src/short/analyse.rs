@@ -11,12 +11,12 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use image::imageops::{FilterType, resize};
-use image::{ImageError, ImageReader, Limits};
+use image::{DynamicImage, ImageError, ImageReader, Limits};
 use serde::Serialize;
 
 use curator_schema::{AnalysisKind, BlobAnalysis, MaskStats, Sha256, Store, StoreError};
 
-use super::mask_rows;
+use super::{box_average, mask_rows};
 
 /// The version of what [`analyse`] computes, stored with each analysis.
 pub const ANALYSIS_VERSION: u32 = 2;
@@ -232,12 +232,23 @@ const HASH_PRESHRINK: (u32, u32) = (9 * 16, 8 * 16);
 /// converting every pixel to grey and resizing it with a wide triangle filter cost more than
 /// the decode itself. Grey is a weighted sum of the channels and averaging is linear, so this
 /// gives the same hash up to rounding.
-fn shrink_for_hash(image: &image::DynamicImage) -> std::borrow::Cow<'_, image::DynamicImage> {
+fn shrink_for_hash(image: &DynamicImage) -> std::borrow::Cow<'_, DynamicImage> {
     let (w, h) = HASH_PRESHRINK;
     if image.width() <= w * 2 || image.height() <= h * 2 {
         return std::borrow::Cow::Borrowed(image);
     }
-    std::borrow::Cow::Owned(image.thumbnail_exact(w, h))
+    // The common 8-bit layouts go through the row-wise box average; it gives the same pixels
+    // as `thumbnail_exact`, which stays for the rest.
+    let shrunk = match image {
+        DynamicImage::ImageRgb8(rgb) => box_average::shrink(rgb, w, h).map(DynamicImage::from),
+        DynamicImage::ImageLuma8(grey) => box_average::shrink(grey, w, h).map(DynamicImage::from),
+        DynamicImage::ImageRgba8(rgba) => box_average::shrink(rgba, w, h).map(DynamicImage::from),
+        DynamicImage::ImageLumaA8(grey) => {
+            box_average::shrink(grey, w, h).map(DynamicImage::from)
+        }
+        _ => None,
+    };
+    std::borrow::Cow::Owned(shrunk.unwrap_or_else(|| image.thumbnail_exact(w, h)))
 }
 
 /// Side of the grey thumbnail kept to confirm a perceptual match.
@@ -506,7 +517,7 @@ pub async fn analyse_blobs(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use image::{DynamicImage, GrayImage, ImageFormat, Luma};
+    use image::{GrayImage, ImageFormat, Luma};
 
     fn sha(bytes: &[u8]) -> Sha256 {
         Sha256::of_bytes(bytes)

@@ -4,6 +4,7 @@
 //! run only decodes what is new.
 
 pub mod analyse;
+mod box_average;
 pub mod checks;
 pub mod codes;
 mod mask_rows;
