@@ -8,7 +8,7 @@
 #   --work DIR   keep generated files in DIR and reuse them on the next run
 #   --no-build   use the release binaries already built
 #
-# Targets on a 2-core machine: under 30 s cold, under 1 s after one change.
+# Targets on a 2-core machine: under 15 s cold, under 1 s after one change.
 set -euo pipefail
 
 # shellcheck source=bench/common.sh
@@ -43,5 +43,5 @@ printf '%-52s %10s\n' "ingest 7,200 model files and 10,000 queries" "$(elapsed "
 printf '%-52s %10s\n' "validate short, cold ($findings)" "$(elapsed "$t1" "$t2")"
 printf '%-52s %10s\n' "validate short after one view changed" "$(elapsed "$t3" "$t4")"
 awk -v c="$(elapsed "$t1" "$t2")" -v w="$(elapsed "$t3" "$t4")" 'BEGIN {
-    printf "targets: cold under 30 s: %s; after one change under 1 s: %s\n",
-        (c < 30 ? "met" : "MISSED"), (w < 1 ? "met" : "MISSED") }'
+    printf "targets: cold under 15 s: %s; after one change under 1 s: %s\n",
+        (c < 15 ? "met" : "MISSED"), (w < 1 ? "met" : "MISSED") }'

@@ -16,10 +16,12 @@ use serde::Serialize;
 
 use curator_schema::{AnalysisKind, BlobAnalysis, MaskStats, Sha256, Store, StoreError};
 
-use super::{box_average, mask_rows};
+use super::{box_average, mask_rows, scaled_jpeg};
 
 /// The version of what [`analyse`] computes, stored with each analysis.
-pub const ANALYSIS_VERSION: u32 = 2;
+/// Version 3: JPEG pictures are hashed from a reduced-scale decode (the hashes and thumbnails
+/// move by a little, so stored ones are redone).
+pub const ANALYSIS_VERSION: u32 = 3;
 
 /// Largest width or height decoded. SHORT's largest pictures are 4928 × 3264; the default
 /// `Limits` of the image crate cap memory but not dimensions, so a header claiming an absurd
@@ -55,7 +57,9 @@ pub fn analyse(sha256: Sha256, bytes: &[u8], kind: AnalysisKind) -> BlobAnalysis
     };
     // Decoders are written for untrusted input, but a panic in one must not take down a
     // validation run over thousands of files.
-    let result = catch_unwind(AssertUnwindSafe(|| analyse_pixels(bytes, kind)));
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        analyse_pixels(bytes, kind, Decode::Shortcuts)
+    }));
     match result {
         Ok(Ok(pixels)) => {
             out.decoded = true;
@@ -108,7 +112,16 @@ struct Pixels {
     mask: Option<MaskStats>,
 }
 
-fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError> {
+/// Whether [`analyse_pixels`] may take its shortcuts (the reduced-scale JPEG decode), or must
+/// decode in full, as tests comparing the two ask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Decode {
+    Shortcuts,
+    #[cfg_attr(not(test), allow(dead_code))]
+    Full,
+}
+
+fn analyse_pixels(bytes: &[u8], kind: AnalysisKind, decode: Decode) -> Result<Pixels, PixelError> {
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| PixelError::Read { source })?;
@@ -147,6 +160,16 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
             });
         }
     }
+    // A JPEG picture is decoded at reduced scale when it can be: the hash and the thumbnail
+    // need no more, and the full decode below decides every file the shortcut leaves to it.
+    if is_jpeg
+        && kind == AnalysisKind::Picture
+        && decode == Decode::Shortcuts
+        && ends_with_jpeg_eoi(bytes)
+        && let Some(scaled) = scaled_jpeg::decode(bytes)
+    {
+        return Ok(picture_pixels(scaled.width, scaled.height, &scaled.image));
+    }
     let image = reader
         .decode()
         .map_err(|source| PixelError::Decode { source })?;
@@ -160,16 +183,7 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
         return Err(PixelError::NoPixels);
     }
     Ok(match kind {
-        AnalysisKind::Picture => {
-            let grey = shrink_for_hash(&image).to_luma8();
-            Pixels {
-                width,
-                height,
-                dhash: Some(dhash(&grey)),
-                thumbnail: Some(thumbnail(&grey)),
-                mask: None,
-            }
-        }
+        AnalysisKind::Picture => picture_pixels(width, height, &image),
         AnalysisKind::Mask => Pixels {
             width,
             height,
@@ -178,6 +192,19 @@ fn analyse_pixels(bytes: &[u8], kind: AnalysisKind) -> Result<Pixels, PixelError
             mask: Some(mask_stats(&image.into_luma8())),
         },
     })
+}
+
+/// The analysis of a picture `width` × `height` pixels large, from `image`: the picture itself
+/// or a reduced-scale decode of it.
+fn picture_pixels(width: u32, height: u32, image: &DynamicImage) -> Pixels {
+    let grey = shrink_for_hash(image).to_luma8();
+    Pixels {
+        width,
+        height,
+        dhash: Some(dhash(&grey)),
+        thumbnail: Some(thumbnail(&grey)),
+        mask: None,
+    }
 }
 
 /// Whether an end-of-image marker (FF D9) follows the last start-of-scan marker (FF DA). Neither
@@ -243,9 +270,7 @@ fn shrink_for_hash(image: &DynamicImage) -> std::borrow::Cow<'_, DynamicImage> {
         DynamicImage::ImageRgb8(rgb) => box_average::shrink(rgb, w, h).map(DynamicImage::from),
         DynamicImage::ImageLuma8(grey) => box_average::shrink(grey, w, h).map(DynamicImage::from),
         DynamicImage::ImageRgba8(rgba) => box_average::shrink(rgba, w, h).map(DynamicImage::from),
-        DynamicImage::ImageLumaA8(grey) => {
-            box_average::shrink(grey, w, h).map(DynamicImage::from)
-        }
+        DynamicImage::ImageLumaA8(grey) => box_average::shrink(grey, w, h).map(DynamicImage::from),
         _ => None,
     };
     std::borrow::Cow::Owned(shrunk.unwrap_or_else(|| image.thumbnail_exact(w, h)))
@@ -869,6 +894,130 @@ mod tests {
         let m = mask(&bytes).mask.unwrap();
         assert_eq!(m.bbox, Some((7, 5, 7, 5)));
         assert_eq!(m.object_pixels, 1);
+    }
+
+    /// Every JPEG among the third-party fixtures (real phones' photos and real broken files).
+    fn fixture_jpegs() -> Vec<std::path::PathBuf> {
+        let root =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/third-party");
+        let mut found = Vec::new();
+        let mut folders = vec![root];
+        while let Some(folder) = folders.pop() {
+            for entry in std::fs::read_dir(&folder).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    folders.push(path);
+                } else if path.extension().is_some_and(|e| {
+                    e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg")
+                }) {
+                    found.push(path);
+                }
+            }
+        }
+        found.sort();
+        found
+    }
+
+    /// The analysis of a picture through the full decode only, as before the reduced-scale
+    /// shortcut.
+    fn picture_in_full(bytes: &[u8]) -> BlobAnalysis {
+        let mut out = picture(bytes);
+        match analyse_pixels(bytes, AnalysisKind::Picture, Decode::Full) {
+            Ok(pixels) => {
+                out.decoded = true;
+                out.error = None;
+                (out.width, out.height) = (Some(pixels.width), Some(pixels.height));
+                (out.dhash, out.thumbnail) = (pixels.dhash, pixels.thumbnail);
+            }
+            Err(error) => {
+                out.decoded = false;
+                out.error = Some(error.to_string());
+                (out.width, out.height, out.dhash, out.thumbnail) = (None, None, None, None);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_reduced_scale_decode_agrees_with_the_full_decode_on_the_fixtures() {
+        let files = fixture_jpegs();
+        assert!(files.len() >= 50, "{} fixtures", files.len());
+        let (mut decoded, mut scaled) = (0, 0);
+        for path in &files {
+            let bytes = std::fs::read(path).unwrap();
+            let fast = picture(&bytes);
+            let full = picture_in_full(&bytes);
+            let name = path.display();
+            assert_eq!(fast.decoded, full.decoded, "{name}: {:?}", full.error);
+            assert_eq!(fast.error, full.error, "{name}");
+            assert_eq!(
+                (fast.width, fast.height),
+                (full.width, full.height),
+                "{name}"
+            );
+            if !full.decoded {
+                continue;
+            }
+            decoded += 1;
+            if ends_with_jpeg_eoi(&bytes) && scaled_jpeg::decode(&bytes).is_some() {
+                scaled += 1;
+            }
+            // The crash tests are files made to break decoders: both decoders read them, but
+            // what their broken blocks become is each decoder's own guess.
+            if path.components().any(|c| c.as_os_str() == "crashtest") {
+                continue;
+            }
+            let distance = hamming(fast.dhash.unwrap(), full.dhash.unwrap());
+            let difference = thumbnail_difference(
+                fast.thumbnail.as_deref().unwrap(),
+                full.thumbnail.as_deref().unwrap(),
+            )
+            .unwrap();
+            assert!(
+                same_picture(&fast, &full, 6).is_some(),
+                "{name}: dhash {distance} bits apart, thumbnails {difference:.2} levels"
+            );
+        }
+        // The shortcut served most real photos; the rest went through the full decode.
+        assert!(
+            decoded >= 30 && scaled * 4 >= decoded * 3,
+            "{scaled} of {decoded}"
+        );
+    }
+
+    #[test]
+    fn a_jpeg_and_a_png_of_one_picture_are_the_same_picture_and_another_is_not() {
+        for (w, h) in [(986, 653), (640, 480), (4928, 3264), (320, 240), (99, 65)] {
+            let jpeg = curator_testdata::jpeg_with_exif(w, h, 21, 90, None);
+            let mut png = Cursor::new(Vec::new());
+            image::load_from_memory(&jpeg)
+                .unwrap()
+                .write_to(&mut png, ImageFormat::Png)
+                .unwrap();
+            let (a, b) = (picture(&jpeg), picture(&png.into_inner()));
+            assert!(a.decoded && b.decoded, "{:?} {:?}", a.error, b.error);
+            assert_eq!((a.width, a.height), (Some(w), Some(h)));
+            assert_eq!((b.width, b.height), (Some(w), Some(h)));
+            assert!(same_picture(&a, &b, 6).is_some(), "{w}×{h}");
+            let other = picture(&curator_testdata::jpeg_with_exif(w, h, 22, 90, None));
+            assert!(same_picture(&a, &other, 6).is_none(), "{w}×{h}");
+        }
+    }
+
+    #[test]
+    fn a_jpeg_cut_short_is_truncated_whichever_decode_reads_it() {
+        let jpeg = curator_testdata::jpeg_with_exif(986, 653, 5, 90, None);
+        let cut = picture(&jpeg[..jpeg.len() * 2 / 3]);
+        assert!(!cut.decoded);
+        assert_eq!(cut, picture_in_full(&jpeg[..jpeg.len() * 2 / 3]));
+        // Cut short with an end-of-image marker put back: the full decode, lenient, decides.
+        let mut patched = jpeg[..jpeg.len() * 2 / 3].to_vec();
+        patched.extend([0xFF, 0xD9]);
+        let (fast, full) = (picture(&patched), picture_in_full(&patched));
+        assert_eq!(
+            (fast.decoded, &fast.error, fast.width, fast.height),
+            (full.decoded, &full.error, full.width, full.height)
+        );
     }
 
     #[tokio::test]

@@ -146,7 +146,11 @@ mod tests {
             Rgb([pattern(x, y, 0), pattern(x, y, 1), pattern(x, y, 2)])
         });
         for (w, h) in [(9, 8), (16, 16), (1, 1), (250, 200), (7, 199)] {
-            assert_eq!(shrink(&rgb, w, h).unwrap(), thumbnail(&rgb, w, h), "{w}×{h}");
+            assert_eq!(
+                shrink(&rgb, w, h).unwrap(),
+                thumbnail(&rgb, w, h),
+                "{w}×{h}"
+            );
         }
         let flat = GrayImage::from_pixel(333, 222, Luma([77]));
         let small = shrink(&flat, 16, 16).unwrap();

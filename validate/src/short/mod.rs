@@ -9,6 +9,7 @@ pub mod checks;
 pub mod codes;
 mod mask_rows;
 pub mod picture;
+mod scaled_jpeg;
 
 use serde::Serialize;
 
