@@ -4,10 +4,12 @@
 //! run only decodes what is new.
 
 pub mod analyse;
+mod box_average;
 pub mod checks;
 pub mod codes;
 mod mask_rows;
 pub mod picture;
+mod scaled_jpeg;
 
 use serde::Serialize;
 
