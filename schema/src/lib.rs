@@ -7,6 +7,7 @@ mod analysis;
 mod blobs;
 pub mod durable;
 mod journeys;
+pub mod jpeg;
 pub mod layout;
 mod media;
 pub mod random;

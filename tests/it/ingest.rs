@@ -128,6 +128,14 @@ fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
         "v01/sighted/prd002/clip.mp4",
         "drewnoakes-metadata-extractor-images/mp4/with-gps.mp4",
     );
+    // Found by the privacy_strip fuzz target: a scan far too short for its picture, ended by
+    // its end-of-image marker, with more bytes and another such marker after it.
+    fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("export/tests/fixtures/short-scan-then-trailer.jpg"),
+        queries.join("v01/sighted/prd001/short-scan.jpg"),
+    )
+    .unwrap();
     fs::write(
         queries.join("v01/sighted/prd001/notes.jpg"),
         "not a photo at all\n",
@@ -141,6 +149,10 @@ fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
         ("cut.jpg", "truncated"),
         ("empty.jpg", "empty"),
         ("huge.jpg", "truncated"),
+        (
+            "short-scan.jpg",
+            "truncated JPEG: a 480x640 image needs at least 900 bytes of scan data, found 27",
+        ),
         ("iphone.jpg", "content is image/heic"),
         ("prd099/tower.jpg", "prd099 is not in the catalogue"),
         (
@@ -152,16 +164,17 @@ fn bad_files_are_named_and_skipped_and_the_rest_is_stored() {
         let reason = rejected_reason(&summary, file);
         assert!(reason.contains(needle), "{file}: {reason}");
     }
-    assert_eq!(summary["rejected"].as_array().unwrap().len(), 7);
+    assert_eq!(summary["rejected"].as_array().unwrap().len(), 8);
     assert_eq!(summary["ignored"].as_array().unwrap().len(), 1);
 
     // The text form names each rejected file on stderr, and exits 3 as well.
     let text = run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 3);
-    assert!(
-        stderr(&text).contains("cut.jpg: truncated"),
-        "{}",
-        stderr(&text)
-    );
+    for line in [
+        "cut.jpg: truncated",
+        "short-scan.jpg: truncated JPEG: a 480x640 image needs at least 900 bytes of scan data",
+    ] {
+        assert!(stderr(&text).contains(line), "{line}: {}", stderr(&text));
+    }
 
     // Nothing of a rejected file reached the store: no blob, no row, no staged leftover.
     // The video's three frames become VF queries when ffmpeg is there to decode them; without

@@ -4,11 +4,16 @@
 //!
 //! The walk resynchronises on stray bytes the way decoders and exiftool do (skip to the next
 //! 0xFF), skips entropy-coded data to the next real marker (not a stuffed `FF 00` or a restart
-//! marker), and so follows every scan of a progressive file to the end-of-image marker. A
-//! segment whose length runs past the end of the file before the first scan is an error;
+//! marker), and so follows every scan of a progressive file. Where the primary picture ends is
+//! decided at its first scan by `curator_schema::jpeg::primary_end`, the rule the metadata
+//! reader applies too, so that a file the reader accepts as whole is never released cut
+//! short: its end-of-image marker, or the marker that cuts it short. What follows is a trailer.
+//! A segment whose length runs past the end of the file before the first scan is an error;
 //! after it, the rest of the file is copied as it is, as decoders stop there too.
 
 use std::ops::Range;
+
+use curator_schema::jpeg::{self as boundary, PrimaryEnd};
 
 use super::tiff::{self, Cleaned};
 use super::{Category, PrivacyError, PrivacyReport};
@@ -56,7 +61,10 @@ pub(super) fn strip(
     let mut edits = Vec::new();
     let mut multi_picture = Vec::new();
     let mut seen_scan = false;
-    let mut end_of_image = None;
+    // Where the primary picture ends: known at its end-of-image marker before any scan, or at
+    // its first scan, from which the shared rule walks the rest of it.
+    let mut picture_end = len;
+    let mut ends_with_eoi = false;
     let mut pos = 2;
     // Stray bytes between the segments before the first scan (garbage, a stuffed zero or a
     // restart marker out of place) are skipped by decoders. Behind a segment that goes they
@@ -70,14 +78,14 @@ pub(super) fn strip(
             edit.range.end = to;
         }
     };
-    while pos < len {
+    while pos < picture_end {
         if input[pos] != 0xff {
             let next = next_ff(input, pos);
             stray(&mut edits, seen_scan, pos, next);
             pos = next;
             continue;
         }
-        let Some(&marker) = input.get(pos + 1) else {
+        let Some(&marker) = input[..picture_end].get(pos + 1) else {
             break;
         };
         match marker {
@@ -87,7 +95,8 @@ pub(super) fn strip(
                 continue;
             }
             EOI => {
-                end_of_image = Some(pos + 2);
+                picture_end = pos + 2;
+                ends_with_eoi = true;
                 break;
             }
             // Markers without a length: TEM, restart markers, a repeated SOI, and a stuffed
@@ -103,7 +112,7 @@ pub(super) fn strip(
             .get(pos + 2..pos + 4)
             .map(|b| usize::from(u16::from_be_bytes([b[0], b[1]])));
         let end = declared.filter(|&l| l >= 2).map(|l| pos + 2 + l);
-        let Some(end) = end.filter(|&end| end <= len) else {
+        let Some(end) = end.filter(|&end| end <= picture_end) else {
             if seen_scan {
                 break;
             }
@@ -141,21 +150,31 @@ pub(super) fn strip(
         }
         pos = end;
         if marker == SOS {
+            if !seen_scan {
+                let primary = boundary::primary_end(input, end as u64);
+                picture_end = primary.boundary(len as u64) as usize;
+                ends_with_eoi = matches!(primary, PrimaryEnd::Eoi { .. });
+            }
             seen_scan = true;
-            pos = skip_entropy_coded(input, pos);
+            pos = skip_entropy_coded(&input[..picture_end], pos);
         }
     }
 
     // Bytes after the end-of-image marker belong to no picture a decoder shows: phones put a
     // second picture there (indexed by the MPF segment), a motion-photo video or vendor
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
-    if let Some(end) = end_of_image
-        && input[end..].iter().any(|&b| b != 0x00 && b != 0xff)
-    {
+    // After a picture cut short, what follows is no part of it either (the metadata reader
+    // refuses such a file, but the stripper promises no more than it can keep).
+    if picture_end < len && input[picture_end..].iter().any(|&b| b != 0x00 && b != 0xff) {
+        let location = if ends_with_eoi {
+            "after EOI"
+        } else {
+            "after the cut-short scan data"
+        };
         let mut trailer = PrivacyReport::default();
-        trailer.push("Trailer", Category::Other, "after EOI");
+        trailer.push("Trailer", Category::Other, location);
         edits.push(Edit {
-            range: end..len,
+            range: picture_end..len,
             replacement: None,
             report: trailer,
         });

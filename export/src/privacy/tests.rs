@@ -681,3 +681,99 @@ fn stray_bytes_behind_a_removed_segment_go_with_it() {
     let (again, _) = strip("image/jpeg", &out).unwrap();
     assert!(again.is_none(), "stripping again removes nothing");
 }
+
+/// The primary picture of `jpeg` as the shared rule sees it: its first scan's entropy-coded data
+/// and how it ends.
+fn primary(jpeg: &[u8]) -> (usize, curator_schema::jpeg::PrimaryEnd) {
+    let scan = first_scan(jpeg).expect("a scan");
+    let data_start = scan + 2 + usize::from(u16::from_be_bytes([jpeg[scan + 2], jpeg[scan + 3]]));
+    (
+        data_start,
+        curator_schema::jpeg::primary_end(jpeg, data_start as u64),
+    )
+}
+
+/// Found by the `privacy_strip` fuzz target: 27 bytes of scan data for a 480x640 picture, its
+/// end-of-image marker, then 4,976 more bytes ending with another one. The trailer goes from the
+/// first marker on, which is where the metadata reader ends the picture too (and refuses it as
+/// truncated, so such a file is never stored); the released picture is the same picture.
+#[test]
+fn a_trailer_goes_where_the_metadata_reader_ends_the_picture() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/short-scan-then-trailer.jpg"
+    ))
+    .unwrap();
+    let (out, report) = strip("image/jpeg", &input).unwrap();
+    let out = out.expect("metadata and the trailer were removed");
+    assert!(
+        report
+            .removed
+            .iter()
+            .any(|r| r.field == "Trailer" && r.location == "after EOI"),
+        "{report:?}"
+    );
+    let (start_in, end_in) = primary(&input);
+    let (start_out, end_out) = primary(&out);
+    assert_eq!(
+        end_in.boundary(input.len() as u64) as usize,
+        input.len() - 4976
+    );
+    assert_eq!(end_out.boundary(out.len() as u64) as usize, out.len());
+    let scan = |end| match end {
+        curator_schema::jpeg::PrimaryEnd::Eoi { at, scan_bytes } => (at, scan_bytes),
+        other => panic!("expected an end-of-image marker, found {other:?}"),
+    };
+    let ((eoi_in, bytes_in), (eoi_out, bytes_out)) = (scan(end_in), scan(end_out));
+    assert_eq!((bytes_in, bytes_out), (27, 27));
+    assert_eq!(
+        input[start_in..eoi_in as usize + 2],
+        out[start_out..eoi_out as usize + 2]
+    );
+    let (again, _) = strip("image/jpeg", &out).unwrap();
+    assert!(again.is_none(), "stripping again removes nothing");
+}
+
+/// A second picture after a real phone photo (as phones append MPF previews and depth maps)
+/// goes with the MPF index, and the photo is released as it would be on its own. Cut short
+/// inside its scan, with the second picture right after the cut, the photo keeps only itself.
+#[test]
+fn a_second_picture_after_a_phone_photo_goes() {
+    let read = |relative: &str| std::fs::read(Path::new(FIXTURES).join(relative)).unwrap();
+    let phone = read("ianare-exif-samples/jpg/tests/67-0_length_string.jpg");
+    let preview = read("ianare-exif-samples/jpg/Canon_40D.jpg");
+    // The MPF index right after SOI, as phones write it.
+    let mut indexed = phone[..2].to_vec();
+    indexed.extend_from_slice(b"\xff\xe2\x00\x0cMPF\0II*\0\x08\0");
+    indexed.extend_from_slice(&phone[2..]);
+    let (alone, alone_report) = strip("image/jpeg", &phone).unwrap();
+    let alone = alone.expect("the photo has a position");
+    let mut both = indexed.clone();
+    both.extend_from_slice(&preview);
+    let (out, report) = strip("image/jpeg", &both).unwrap();
+    assert_eq!(out.as_deref(), Some(&alone[..]));
+    let fields: Vec<_> = report.removed.iter().map(|r| r.field.as_str()).collect();
+    let mut expected: Vec<_> = alone_report
+        .removed
+        .iter()
+        .map(|r| r.field.as_str())
+        .collect();
+    expected.insert(0, "MPF");
+    expected.push("Trailer");
+    assert_eq!(fields, expected);
+
+    let cut = phone.len() / 2;
+    let mut cut_short = phone[..cut].to_vec();
+    cut_short.extend_from_slice(&preview);
+    let (out, report) = strip("image/jpeg", &cut_short).unwrap();
+    let out = out.expect("the trailer was removed");
+    let (out_alone, _) = strip("image/jpeg", &phone[..cut]).unwrap();
+    assert_eq!(out, out_alone.expect("the photo has a position"));
+    assert!(
+        report
+            .removed
+            .iter()
+            .any(|r| r.field == "Trailer" && r.location == "after the cut-short scan data"),
+        "{report:?}"
+    );
+}

@@ -7,14 +7,18 @@
 //! ends the walk.
 //!
 //! A file whose scan was cut off still has intact headers, so the size alone says nothing. Two
-//! cheap checks stand in for decoding: an end-of-image marker (`FF D9`) must follow the start
-//! of the scan (searched from the end of the file backwards, since phones append trailers after
-//! it), and the scan must be long enough for the declared size: Huffman coding spends at least
-//! one bit per 8x8 block, so a 186-byte file cannot hold 65535x65535 pixels.
+//! cheap checks stand in for decoding. The primary picture must end with its own end-of-image
+//! marker (`FF D9`), found by walking its scans as a decoder does (`curator_schema::jpeg`, the
+//! rule the privacy stripper uses too): phones append second pictures after it, so an EOI
+//! further on proves nothing, and a marker that cannot continue the picture (the SOI of an
+//! appended picture, say) means it was cut short. And its scan data must be long enough for the
+//! declared size: Huffman coding spends at least one bit per 8x8 block, so a 186-byte file
+//! cannot hold 65535x65535 pixels.
 
 use std::io::{Read, Seek};
 
 use curator_schema::MediaMetadata;
+use curator_schema::jpeg::{PrimaryEnd, ScanWalk};
 
 use super::source::Source;
 use super::{MAX_METADATA_BLOCK, exif};
@@ -174,19 +178,45 @@ pub(super) fn describe<R: Read + Seek>(
             frame.height
         ));
     }
-    let Some(eoi_at) = last_eoi(src, data_start)? else {
-        return Err(format!(
-            "truncated JPEG: no end-of-image marker (FF D9) after the scan that starts at byte {scan_at}"
-        ));
-    };
-    if let Some(minimum) = minimum_scan_bytes(&frame) {
-        let found = eoi_at - data_start;
-        if found < minimum {
+    let (eoi_at, scan_bytes) = match primary_end(src, data_start)? {
+        PrimaryEnd::Eoi { at, scan_bytes } => (at, scan_bytes),
+        PrimaryEnd::EndOfFile => {
             return Err(format!(
-                "truncated JPEG: a {}x{} image needs at least {minimum} bytes of scan data, found {found} between byte {data_start} and the end-of-image marker at byte {eoi_at}",
-                frame.width, frame.height
+                "truncated JPEG: no end-of-image marker (FF D9) after the scan that starts at byte {scan_at}"
             ));
         }
+        PrimaryEnd::Interrupted { marker: 0xD8, at } => {
+            return Err(format!(
+                "truncated JPEG: the scan data that starts at byte {data_start} is cut short by a start-of-image marker (SOI) at byte {at}, where another picture begins"
+            ));
+        }
+        PrimaryEnd::Interrupted { marker, at } => {
+            return Err(format!(
+                "truncated JPEG: the scan data that starts at byte {data_start} is cut short by {} at byte {at}, a marker that cannot follow scan data",
+                marker_name(marker)
+            ));
+        }
+        PrimaryEnd::BadLength { marker, at, length } => {
+            return Err(format!(
+                "truncated JPEG: {} segment at byte {at} after the scan that starts at byte {scan_at} has length {length}, expected at least 2",
+                marker_name(marker)
+            ));
+        }
+    };
+    if let Some(minimum) = minimum_scan_bytes(&frame)
+        && scan_bytes < minimum
+    {
+        // What follows the picture's end (a second picture, a trailer) cannot make up for it.
+        let after = src.len() - (eoi_at + 2);
+        let trailer = if after > 0 {
+            format!(", followed by {after} bytes that are not part of the picture")
+        } else {
+            String::new()
+        };
+        return Err(format!(
+            "truncated JPEG: a {}x{} image needs at least {minimum} bytes of scan data, found {scan_bytes} between byte {data_start} and the end-of-image marker at byte {eoi_at}{trailer}",
+            frame.width, frame.height
+        ));
     }
     Ok(())
 }
@@ -478,24 +508,25 @@ fn minimum_scan_bytes(frame: &Frame) -> Option<u64> {
     Some(units.div_ceil(8))
 }
 
-/// The position of the last `FF D9` at or after `from`, searched backwards from the end of the
-/// file in growing chunks: usually the first 64 KiB find it, and a truncated file is read once.
-fn last_eoi<R: Read + Seek>(src: &mut Source<'_, R>, from: u64) -> Result<Option<u64>, String> {
-    let len = src.len();
-    let mut end = len;
-    let mut chunk: u64 = 64 * 1024;
-    while end > from {
-        let start = end.saturating_sub(chunk).max(from);
-        // One byte of overlap finds a marker that straddles two chunks.
-        let read_end = (end + 1).min(len);
-        let data = src.read_vec(start, read_end - start, read_end - start)?;
-        if let Some(i) = data.windows(2).rposition(|w| w == [0xFF, 0xD9]) {
-            return Ok(Some(start + i as u64));
+/// How the primary picture ends, its first scan's data starting at `data_start`: the scans are
+/// walked in pieces the size of a large read, so that the file is read once and not kept.
+fn primary_end<R: Read + Seek>(
+    src: &mut Source<'_, R>,
+    data_start: u64,
+) -> Result<PrimaryEnd, String> {
+    let mut walk = ScanWalk::new(data_start);
+    let mut piece = vec![0u8; 256 * 1024];
+    loop {
+        let at = walk.position();
+        if at >= src.len() {
+            return Ok(PrimaryEnd::EndOfFile);
         }
-        end = start;
-        chunk = 1024 * 1024;
+        let count = (src.len() - at).min(piece.len() as u64) as usize;
+        src.read_at(at, &mut piece[..count])?;
+        if let Some(end) = walk.feed(&piece[..count]) {
+            return Ok(end);
+        }
     }
-    Ok(None)
 }
 
 fn is_sof(code: u8) -> bool {

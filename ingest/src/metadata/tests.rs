@@ -1113,6 +1113,27 @@ mod build {
         out
     }
 
+    /// Where the first scan's data starts in [`progressive_jpeg`].
+    pub const PROGRESSIVE_DATA_START: usize = 25;
+
+    /// A progressive 16x16 JPEG in three scans, with a table, a comment and restart markers
+    /// between them, and stuffed bytes in their (meaningless) data.
+    pub fn progressive_jpeg() -> Vec<u8> {
+        let mut out = vec![0xFF, 0xD8];
+        out.extend(segment(0xC2, &[8, 0, 16, 0, 16, 1, 1, 0x11, 0]));
+        out.extend(segment(0xDA, &[1, 1, 0, 0, 0, 0]));
+        assert_eq!(out.len(), PROGRESSIVE_DATA_START);
+        out.extend([0x55, 0xFF, 0x00, 0x55, 0xFF, 0xD0, 0x55]);
+        out.extend(segment(0xC4, &[0x10; 17]));
+        out.extend(segment(0xFE, b"between scans: \xFF\xD9"));
+        out.extend(segment(0xDA, &[1, 1, 0, 1, 63, 0]));
+        out.extend([0xAA, 0xFF, 0x00, 0xFF, 0xD1, 0xAA]);
+        out.extend(segment(0xDA, &[1, 1, 0, 1, 63, 0x10]));
+        out.extend([0x12, 0x34, 0xFF, 0xFF]);
+        out.extend([0xFF, 0xD9]);
+        out
+    }
+
     fn crc32(bytes: &[u8]) -> u32 {
         let mut crc = 0xFFFF_FFFFu32;
         for &b in bytes {
@@ -1665,4 +1686,88 @@ fn a_webp_whose_riff_size_is_smaller_than_its_header_is_an_error() {
     assert_eq!(meta.media_type.as_deref(), Some("image/webp"));
     let error = meta.error.expect("an error, not a panic");
     assert!(error.contains("not a valid WebP"), "{error}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Where the primary picture ends
+// ---------------------------------------------------------------------------------------------
+
+/// Found by export's `privacy_strip` fuzz target (a mutation of a real 480x640 JPEG; see
+/// `export/tests/fixtures/SOURCES.md`): 27 bytes of scan data, the end-of-image marker, then
+/// 4,976 bytes that end with another one. Measured up to that last marker, the scan looked long
+/// enough and the file was accepted; the privacy stripper drops what follows the first one, so
+/// the released file read as truncated. The picture ends at its own marker, and is truncated.
+#[test]
+fn a_short_scan_is_truncated_whatever_follows_its_end_of_image_marker() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../export/tests/fixtures/short-scan-then-trailer.jpg"
+    );
+    let meta = describe_path(Path::new(path));
+    assert_eq!(
+        meta.error.as_deref(),
+        Some(
+            "truncated JPEG: a 480x640 image needs at least 900 bytes of scan data, found 27 between byte 2673 and the end-of-image marker at byte 2700, followed by 4976 bytes that are not part of the picture"
+        )
+    );
+    assert_eq!((meta.width, meta.height), (Some(480), Some(640)));
+}
+
+/// Phones append second pictures (an MPF preview, a depth map) after the primary's end-of-image
+/// marker: the file reads as the primary alone does. A primary cut short inside its scan, with a
+/// second picture after it, is truncated however whole the second picture is.
+#[test]
+fn a_second_picture_after_the_primary_neither_hides_nor_spoils_it() {
+    let read = |relative: &str| std::fs::read(fixture(relative)).expect("fixture reads");
+    let phone = read("ianare-exif-samples/jpg/tests/67-0_length_string.jpg");
+    let preview = read("ianare-exif-samples/jpg/Canon_40D.jpg");
+    let alone = describe_bytes(&phone);
+    assert_eq!(alone.error, None);
+    assert_eq!(alone.camera_make.as_deref(), Some("samsung"));
+    let mut both = phone.clone();
+    both.extend_from_slice(&preview);
+    assert_eq!(describe_bytes(&both), alone);
+
+    let cut = phone.len() / 2;
+    let mut cut_short = phone[..cut].to_vec();
+    cut_short.extend_from_slice(&preview);
+    let meta = describe_bytes(&cut_short);
+    let error = meta.error.as_deref().unwrap_or_default();
+    assert!(
+        error.starts_with("truncated JPEG: the scan data that starts at byte ")
+            && error.ends_with(&format!(
+                " is cut short by a start-of-image marker (SOI) at byte {cut}, where another picture begins"
+            )),
+        "{error}"
+    );
+    assert_eq!((meta.width, meta.height), (alone.width, alone.height));
+}
+
+/// The scans of a progressive file, and the tables and comments between them, are walked to
+/// the primary's end-of-image marker; a frame header where the next scan should be cuts it
+/// short.
+#[test]
+fn every_scan_of_a_progressive_picture_is_walked() {
+    let progressive = build::progressive_jpeg();
+    let alone = describe_bytes(&progressive);
+    assert_eq!(alone.error, None);
+    assert_eq!((alone.width, alone.height), (Some(16), Some(16)));
+    let mut trailer = progressive.clone();
+    trailer.extend_from_slice(b"\xff\xd8\xff\xe1\x00\x04ab\xff\xd9");
+    assert_eq!(describe_bytes(&trailer), alone);
+
+    let eoi = progressive.len() - 2;
+    let mut frame_again = progressive[..eoi].to_vec();
+    frame_again.extend_from_slice(&build::segment(0xc2, &[8, 0, 16, 0, 16, 1, 1, 0x11, 0]));
+    frame_again.extend_from_slice(&progressive[eoi..]);
+    assert_eq!(
+        describe_bytes(&frame_again).error.as_deref(),
+        Some(
+            format!(
+                "truncated JPEG: the scan data that starts at byte {} is cut short by SOF2 at byte {eoi}, a marker that cannot follow scan data",
+                build::PROGRESSIVE_DATA_START
+            )
+            .as_str()
+        )
+    );
 }
