@@ -7,9 +7,11 @@
 //! marker), and so follows every scan of a progressive file. Where the primary picture ends is
 //! decided at its first scan by `curator_schema::jpeg::primary_end`, the rule the metadata
 //! reader applies too, so that a file the reader accepts as whole is never released cut
-//! short: its end-of-image marker, or the marker that cuts it short. What follows is a trailer.
-//! A segment whose length runs past the end of the file before the first scan is an error;
-//! after it, the rest of the file is copied as it is, as decoders stop there too.
+//! short: what follows its end-of-image marker is a trailer. A picture cut short by a marker
+//! that cannot continue it (a second SOI, say) is an error, as the reader refuses it too: what
+//! follows the cut could be neither dropped (the picture would no longer read as it did) nor
+//! kept unread. A segment whose length runs past the end of the file before the first scan is
+//! an error; after it, the rest of the file is copied as it is, as decoders stop there too.
 
 use std::ops::Range;
 
@@ -64,7 +66,6 @@ pub(super) fn strip(
     // Where the primary picture ends: known at its end-of-image marker before any scan, or at
     // its first scan, from which the shared rule walks the rest of it.
     let mut picture_end = len;
-    let mut ends_with_eoi = false;
     let mut pos = 2;
     // Stray bytes between the segments before the first scan (garbage, a stuffed zero or a
     // restart marker out of place) are skipped by decoders. Behind a segment that goes they
@@ -96,7 +97,6 @@ pub(super) fn strip(
             }
             EOI => {
                 picture_end = pos + 2;
-                ends_with_eoi = true;
                 break;
             }
             // Markers without a length: TEM, restart markers, a repeated SOI, and a stuffed
@@ -152,8 +152,26 @@ pub(super) fn strip(
         if marker == SOS {
             if !seen_scan {
                 let primary = boundary::primary_end(input, end as u64);
+                match primary {
+                    // The metadata reader refuses such a picture as truncated. What follows
+                    // the cut is no part of it and cannot be walked as part of it: dropped, the
+                    // picture would no longer read as it did; kept, it would be released
+                    // unread.
+                    PrimaryEnd::Interrupted { marker, at } => {
+                        return Err(damaged(format!(
+                            "the scan data that starts at byte {end} is cut short by {} at byte {at}, a marker that cannot follow scan data",
+                            marker_name(marker)
+                        )));
+                    }
+                    PrimaryEnd::BadLength { marker, at, length } => {
+                        return Err(damaged(format!(
+                            "segment {} at byte {at} after the first scan declares a length of {length}, less than its own 2 bytes",
+                            marker_name(marker)
+                        )));
+                    }
+                    PrimaryEnd::Eoi { .. } | PrimaryEnd::EndOfFile => {}
+                }
                 picture_end = primary.boundary(len as u64) as usize;
-                ends_with_eoi = matches!(primary, PrimaryEnd::Eoi { .. });
             }
             seen_scan = true;
             pos = skip_entropy_coded(&input[..picture_end], pos);
@@ -163,16 +181,11 @@ pub(super) fn strip(
     // Bytes after the end-of-image marker belong to no picture a decoder shows: phones put a
     // second picture there (indexed by the MPF segment), a motion-photo video or vendor
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
-    // After a picture cut short, what follows is no part of it either (the metadata reader
-    // refuses such a file, but the stripper promises no more than it can keep).
+    // The end-of-image marker is the primary picture's own, found as the metadata reader finds
+    // it, so what is released is the picture the reader accepted.
     if picture_end < len && input[picture_end..].iter().any(|&b| b != 0x00 && b != 0xff) {
-        let location = if ends_with_eoi {
-            "after EOI"
-        } else {
-            "after the cut-short scan data"
-        };
         let mut trailer = PrivacyReport::default();
-        trailer.push("Trailer", Category::Other, location);
+        trailer.push("Trailer", Category::Other, "after EOI");
         edits.push(Edit {
             range: picture_end..len,
             replacement: None,
@@ -295,6 +308,7 @@ fn marker_name(marker: u8) -> String {
         0xc4 => "DHT".to_owned(),
         0xdb => "DQT".to_owned(),
         0xda => "SOS".to_owned(),
+        0xd8 => "SOI".to_owned(),
         0xfe => "COM".to_owned(),
         0xc0..=0xcf => format!("SOF{}", marker - 0xc0),
         _ => format!("FF{marker:02X}"),

@@ -736,7 +736,8 @@ fn a_trailer_goes_where_the_metadata_reader_ends_the_picture() {
 
 /// A second picture after a real phone photo (as phones append MPF previews and depth maps)
 /// goes with the MPF index, and the photo is released as it would be on its own. Cut short
-/// inside its scan, with the second picture right after the cut, the photo keeps only itself.
+/// inside its scan, with the second picture right after the cut, the photo is refused, as the
+/// metadata reader refuses it.
 #[test]
 fn a_second_picture_after_a_phone_photo_goes() {
     let read = |relative: &str| std::fs::read(Path::new(FIXTURES).join(relative)).unwrap();
@@ -765,15 +766,31 @@ fn a_second_picture_after_a_phone_photo_goes() {
     let cut = phone.len() / 2;
     let mut cut_short = phone[..cut].to_vec();
     cut_short.extend_from_slice(&preview);
-    let (out, report) = strip("image/jpeg", &cut_short).unwrap();
-    let out = out.expect("the trailer was removed");
-    let (out_alone, _) = strip("image/jpeg", &phone[..cut]).unwrap();
-    assert_eq!(out, out_alone.expect("the photo has a position"));
+    let error = strip("image/jpeg", &cut_short).unwrap_err().to_string();
     assert!(
-        report
-            .removed
-            .iter()
-            .any(|r| r.field == "Trailer" && r.location == "after the cut-short scan data"),
-        "{report:?}"
+        error.starts_with("damaged JPEG: the scan data that starts at byte ")
+            && error.ends_with(&format!(
+                " is cut short by SOI at byte {cut}, a marker that cannot follow scan data"
+            )),
+        "{error}"
+    );
+}
+
+/// Found by the `privacy_strip` fuzz target: a photo's scan followed by a comment, an EXIF
+/// segment and a second frame header with its tables, scan and end-of-image marker (another
+/// seed's). Decoders show the first scan; the stripper used to drop everything from the frame
+/// header on, and the released file no longer decoded. The picture is cut short there, so it
+/// is refused, as the metadata reader refuses it.
+#[test]
+fn a_frame_header_after_the_scan_is_refused() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/frame-header-after-scan.jpg"
+    ))
+    .unwrap();
+    let error = strip("image/jpeg", &input).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "damaged JPEG: the scan data that starts at byte 1228 is cut short by SOF0 at byte 3010, a marker that cannot follow scan data"
     );
 }

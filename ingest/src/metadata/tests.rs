@@ -1771,3 +1771,20 @@ fn every_scan_of_a_progressive_picture_is_walked() {
         )
     );
 }
+
+/// Found by export's `privacy_strip` fuzz target as well (see `export/tests/fixtures/SOURCES.md`):
+/// a second frame header where the first scan's segments should go on. The last end-of-image
+/// marker in the file made it look whole.
+#[test]
+fn a_frame_header_after_the_scan_cuts_the_picture_short() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../export/tests/fixtures/frame-header-after-scan.jpg"
+    );
+    assert_eq!(
+        describe_path(Path::new(path)).error.as_deref(),
+        Some(
+            "truncated JPEG: the scan data that starts at byte 1228 is cut short by SOF0 at byte 3010, a marker that cannot follow scan data"
+        )
+    );
+}
