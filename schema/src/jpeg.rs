@@ -24,7 +24,7 @@ const SOS: u8 = 0xDA;
 pub enum PrimaryEnd {
     /// The end-of-image marker starts at byte `at`: the picture is everything before it and the
     /// marker's two bytes. `scan_bytes` counts the entropy-coded data of all its scans (not the
-    /// headers and tables between them).
+    /// headers and tables between them, nor fill bytes before a marker).
     Eoi { at: u64, scan_bytes: u64 },
     /// A marker that cannot continue a picture starts at byte `at`, where scan data or the
     /// segments between scans should go on: the picture is cut short there.
@@ -139,10 +139,11 @@ impl ScanWalk {
                             self.scan_bytes += 1;
                             self.state = State::Entropy;
                         }
-                        // Fill before a marker.
-                        0xFF => self.scan_bytes += 1,
+                        // Fill before a marker, not data: the stripper drops it with a
+                        // segment it drops.
+                        0xFF => {}
                         _ => {
-                            // The FF before the code was the marker's, not data.
+                            // The first FF of the run was the marker's, not data.
                             self.scan_bytes -= 1;
                             if let Some(end) = self.marker(code, at - 1) {
                                 return Some(end);
@@ -246,6 +247,8 @@ mod tests {
 
     /// Entropy-coded data with a stuffed zero, a restart marker and fill before the next marker.
     const DATA: &[u8] = &[0x12, 0xFF, 0x00, 0x34, 0xFF, 0xD3, 0x56, 0xFF, 0xFF];
+    /// Its bytes without the fill.
+    const DATA_BYTES: u64 = 7;
 
     /// Every way of cutting `file` into two pieces gives the same answer as the whole.
     fn end_in_pieces(file: &[u8], data_start: u64) -> PrimaryEnd {
@@ -281,7 +284,7 @@ mod tests {
         file.extend_from_slice(DATA);
         let eoi = file.len() as u64;
         file.extend_from_slice(b"\xFF\xD9\xFF\xD8second\xFF\xD9");
-        let scan_bytes = 2 * DATA.len() as u64;
+        let scan_bytes = 2 * DATA_BYTES;
         assert_eq!(
             end_in_pieces(&file, 0),
             PrimaryEnd::Eoi {
@@ -352,7 +355,7 @@ mod tests {
             end_in_pieces(&file, start),
             PrimaryEnd::Eoi {
                 at: eoi,
-                scan_bytes: DATA.len() as u64
+                scan_bytes: DATA_BYTES
             }
         );
         assert_eq!(primary_end(&file, eoi + 10), PrimaryEnd::EndOfFile);

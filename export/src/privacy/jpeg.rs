@@ -79,8 +79,12 @@ pub(super) fn strip(
             edit.range.end = to;
         }
     };
+    // Fill bytes (0xFF) before a marker belong to it: a segment that goes takes them along, or
+    // one left behind would pair with the byte after the segment into a marker of its own.
+    let mut fill_from = None;
     while pos < picture_end {
         if input[pos] != 0xff {
+            fill_from = None;
             let next = next_ff(input, pos);
             stray(&mut edits, seen_scan, pos, next);
             pos = next;
@@ -92,6 +96,7 @@ pub(super) fn strip(
         match marker {
             // A fill byte before a marker.
             0xff => {
+                fill_from.get_or_insert(pos);
                 pos += 1;
                 continue;
             }
@@ -102,12 +107,14 @@ pub(super) fn strip(
             // Markers without a length: TEM, restart markers, a repeated SOI, and a stuffed
             // zero out of place.
             0x00 | 0x01 | 0xd0..=0xd8 => {
+                fill_from = None;
                 stray(&mut edits, seen_scan, pos, pos + 2);
                 pos += 2;
                 continue;
             }
             _ => {}
         }
+        let start = fill_from.take().unwrap_or(pos);
         let declared = input
             .get(pos + 2..pos + 4)
             .map(|b| usize::from(u16::from_be_bytes([b[0], b[1]])));
@@ -136,14 +143,14 @@ pub(super) fn strip(
         let mut segment_report = PrivacyReport::default();
         match segment(marker, payload, &mut segment_report)? {
             Action::Keep => {}
-            Action::KeepUnlessTrailerGoes => multi_picture.push(pos..end),
+            Action::KeepUnlessTrailerGoes => multi_picture.push(start..end),
             Action::Drop => edits.push(Edit {
-                range: pos..end,
+                range: start..end,
                 replacement: None,
                 report: segment_report,
             }),
             Action::Replace(bytes) => edits.push(Edit {
-                range: pos..end,
+                range: start..end,
                 replacement: Some(bytes),
                 report: segment_report,
             }),
@@ -322,17 +329,21 @@ fn next_ff(input: &[u8], from: usize) -> usize {
         .map_or(input.len(), |at| from + at)
 }
 
-/// The position of the first marker after the entropy-coded data starting at `from`: a 0xFF
-/// followed by something other than a stuffed zero, a restart marker or another fill byte.
+/// The position of the first marker after the entropy-coded data starting at `from`, fill
+/// bytes before it included: a run of 0xFF followed by something other than a stuffed zero or
+/// a restart marker.
 fn skip_entropy_coded(input: &[u8], from: usize) -> usize {
     let mut at = from;
     loop {
         at = next_ff(input, at);
+        let run = at;
+        while input.get(at + 1) == Some(&0xff) {
+            at += 1;
+        }
         match input.get(at + 1) {
             None => return input.len(),
             Some(0x00 | 0xd0..=0xd7) => at += 2,
-            Some(0xff) => at += 1,
-            Some(_) => return at,
+            Some(_) => return run,
         }
     }
 }
@@ -457,6 +468,7 @@ mod tests {
     fn stray_bytes_and_fill_bytes_are_walked_over() {
         // Stray bytes behind a kept segment stay where they are; behind a removed one they go
         // with it, or they would follow the marker before it (SOI here) in place of a marker.
+        // Fill bytes before a removed segment's marker go with it too.
         let jfif = segment_bytes(0xe0, b"JFIF\0\x01\x02\0\0\x01\0\x01\0\0");
         let comment = segment_bytes(0xfe, b"hello");
         let mut input = vec![0xff, 0xd8, 0xff, 0xff];
@@ -469,12 +481,32 @@ mod tests {
         let (out, report) = strip_jpeg(&input);
         assert_eq!(report.removed.len(), 1);
         let out = out.unwrap();
-        assert_eq!(out.len(), input.len() - comment.len() - 4);
-        // SOI, fill bytes, then the JFIF marker.
-        let fill = out[2..].iter().take_while(|&&b| b == 0xff).count();
-        assert!(fill >= 1 && out[2 + fill] == 0xe0, "{:02x?}", &out[..8]);
+        assert_eq!(out.len(), input.len() - 2 - comment.len() - 4);
+        // SOI, then the JFIF marker: the fill bytes before the comment went with it.
+        assert_eq!(&out[..4], &[0xff, 0xd8, 0xff, 0xe0], "{:02x?}", &out[..8]);
         assert!(!out.windows(4).any(|w| w == b"junk"));
         assert!(out.windows(4).any(|w| w == b"kept"));
+    }
+
+    /// Found by the `privacy_strip` fuzz target: scan data ended by a fill byte before an APPn
+    /// segment that goes, with stray bytes after the segment. The fill byte stayed and paired
+    /// with the first stray byte into a marker that cut the picture short, so the stripped file
+    /// could not be stripped again.
+    #[test]
+    fn a_segment_that_goes_takes_its_fill_bytes_along() {
+        let mut input = vec![0xff, 0xd8];
+        input.extend_from_slice(&segment_bytes(0xdb, &[0; 65]));
+        input.extend_from_slice(&segment_bytes(SOS, &[1, 1, 0, 0, 63, 0]));
+        input.extend_from_slice(&[0x12, 0xff, 0x00, 0x34, 0xff, 0xff]);
+        let app = input.len() - 1;
+        input.extend_from_slice(&segment_bytes(0xea, b"vendor\0"));
+        let after = input.len();
+        input.extend_from_slice(&[0x47, 0x11, 0xff, 0xd9]);
+        let (out, report) = strip_jpeg(&input);
+        let out = out.expect("the APP10 segment went");
+        assert_eq!(report.removed.len(), 1);
+        assert_eq!(out, [&input[..app - 1], &input[after..]].concat());
+        assert_eq!(strip_jpeg(&out).0, None);
     }
 
     #[test]
