@@ -67,13 +67,12 @@ pub(super) fn strip(
     // its first scan, from which the shared rule walks the rest of it.
     let mut picture_end = len;
     let mut pos = 2;
-    // Stray bytes between the segments before the first scan (garbage, a stuffed zero or a
-    // restart marker out of place) are skipped by decoders. Behind a segment that goes they
-    // would land where its marker was, right after SOI say, where every reader expects a
-    // marker: they go with it.
-    let stray = |edits: &mut Vec<Edit>, seen_scan: bool, from: usize, to: usize| {
+    // Stray bytes between segments (garbage, a stuffed zero or a restart marker out of place)
+    // are skipped by decoders. Behind a segment that goes they would land where its marker was:
+    // right after SOI say, where every reader expects a marker, or right after a scan's data,
+    // which decoders would then read on into them. They go with it.
+    let stray = |edits: &mut Vec<Edit>, from: usize, to: usize| {
         if let Some(edit) = edits.last_mut()
-            && !seen_scan
             && edit.range.end == from
         {
             edit.range.end = to;
@@ -86,7 +85,7 @@ pub(super) fn strip(
         if input[pos] != 0xff {
             fill_from = None;
             let next = next_ff(input, pos);
-            stray(&mut edits, seen_scan, pos, next);
+            stray(&mut edits, pos, next);
             pos = next;
             continue;
         }
@@ -108,7 +107,7 @@ pub(super) fn strip(
             // zero out of place.
             0x00 | 0x01 | 0xd0..=0xd8 => {
                 fill_from = None;
-                stray(&mut edits, seen_scan, pos, pos + 2);
+                stray(&mut edits, pos, pos + 2);
                 pos += 2;
                 continue;
             }
@@ -491,7 +490,8 @@ mod tests {
     /// Found by the `privacy_strip` fuzz target: scan data ended by a fill byte before an APPn
     /// segment that goes, with stray bytes after the segment. The fill byte stayed and paired
     /// with the first stray byte into a marker that cut the picture short, so the stripped file
-    /// could not be stripped again.
+    /// could not be stripped again; without the fill byte, decoders read on from the scan's
+    /// data into the stray bytes, and the pixels changed. Both go with the segment.
     #[test]
     fn a_segment_that_goes_takes_its_fill_bytes_along() {
         let mut input = vec![0xff, 0xd8];
@@ -505,7 +505,7 @@ mod tests {
         let (out, report) = strip_jpeg(&input);
         let out = out.expect("the APP10 segment went");
         assert_eq!(report.removed.len(), 1);
-        assert_eq!(out, [&input[..app - 1], &input[after..]].concat());
+        assert_eq!(out, [&input[..app - 1], &input[after + 2..]].concat());
         assert_eq!(strip_jpeg(&out).0, None);
     }
 

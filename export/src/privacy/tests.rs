@@ -794,3 +794,25 @@ fn a_frame_header_after_the_scan_is_refused() {
         "damaged JPEG: the scan data that starts at byte 1228 is cut short by SOF0 at byte 3010, a marker that cannot follow scan data"
     );
 }
+
+/// Found by the `privacy_strip` fuzz target: a photo's scan data ended by a fill byte and an
+/// APP10 segment, then stray bytes. The segment goes; its fill byte and the stray bytes must go
+/// with it, or decoders read on from the scan's data into them and the pixels change.
+#[test]
+fn a_segment_after_the_scan_goes_with_its_fill_and_stray_bytes() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/fill-byte-before-app10.jpg"
+    ))
+    .unwrap();
+    let (out, _) = strip("image/jpeg", &input).unwrap();
+    let out = out.expect("metadata was removed");
+    let decoded = |bytes: &[u8]| {
+        image::load_from_memory_with_format(bytes, image::ImageFormat::Jpeg)
+            .map(|i| i.into_bytes())
+            .expect("decodes")
+    };
+    assert!(decoded(&input) == decoded(&out), "the pixels changed");
+    let (again, _) = strip("image/jpeg", &out).unwrap();
+    assert!(again.is_none(), "stripping again removes nothing");
+}
