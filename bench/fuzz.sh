@@ -7,12 +7,16 @@
 # (fuzz/seeds, sample/, tests/fixtures) and from /work/shared/fixtures/third-party when present;
 # later runs start from what earlier runs found.
 #
-# usage: bench/fuzz.sh [--sanitizer address|none] [--no-build] [SECONDS_PER_TARGET] [TARGET…]
+# usage: bench/fuzz.sh [--sanitizer address|none] [--no-build] [--max-len BYTES]
+#                      [SECONDS_PER_TARGET] [TARGET…]
 #   SECONDS_PER_TARGET   how long each target runs (default 60)
 #   TARGET…              the targets to run (default: all of them)
 #   --sanitizer S        address (the default) or none, which builds faster and runs faster
 #                        but finds only panics, hangs and exhaustion, not memory errors
 #   --no-build           use the targets already built (in FUZZ_BIN_DIR when it is set)
+#   --max-len BYTES      libFuzzer's -max_len: longer corpus files are cut to it and no longer
+#                        input is made (default: the longest corpus file); phone-sized seeds
+#                        run a few times a second, their first 64 KiB tens to hundreds of times
 #
 # Prints each target's executions, executions per second, corpus size and result; exits 1 when a
 # target found a crash, a hang or an out-of-memory input, naming the file that reproduces it
@@ -23,11 +27,13 @@ seconds=60
 targets=()
 sanitizer=address
 build=1
+max_len=()
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --sanitizer) sanitizer="${2:?--sanitizer needs address or none}"; shift 2 ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --max-len) max_len=("-max_len=${2:?--max-len needs a number of bytes}"); shift 2 ;;
+        -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         -*) echo "bench/fuzz.sh: unknown option $1 (try --help)" >&2; exit 2 ;;
         *)
             if [[ ${#targets[@]} -eq 0 && "$1" =~ ^[0-9]+$ ]]; then
@@ -146,7 +152,8 @@ for target in "${targets[@]}"; do
     echo "$target: fuzzing for $seconds s"
     set +e
     "$bin_dir/$target" -artifact_prefix="$fuzz/artifacts/$target/" -max_total_time="$seconds" \
-        -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 "$corpus" >"$log" 2>&1
+        -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 ${max_len[@]+"${max_len[@]}"} \
+        "$corpus" >"$log" 2>&1
     code=$?
     set -e
     runs[$target]=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
