@@ -4,11 +4,18 @@
 //!
 //! The walk resynchronises on stray bytes the way decoders and exiftool do (skip to the next
 //! 0xFF), skips entropy-coded data to the next real marker (not a stuffed `FF 00` or a restart
-//! marker), and so follows every scan of a progressive file to the end-of-image marker. A
-//! segment whose length runs past the end of the file before the first scan is an error;
-//! after it, the rest of the file is copied as it is, as decoders stop there too.
+//! marker), and so follows every scan of a progressive file. Where the primary picture ends is
+//! decided at its first scan by `curator_schema::jpeg::primary_end`, the rule the metadata
+//! reader applies too, so that a file the reader accepts as whole is never released cut
+//! short: what follows its end-of-image marker is a trailer. A picture cut short by a marker
+//! that cannot continue it (a second SOI, say) is an error, as the reader refuses it too: what
+//! follows the cut could be neither dropped (the picture would no longer read as it did) nor
+//! kept unread. A segment whose length runs past the end of the file before the first scan is
+//! an error; after it, the rest of the file is copied as it is, as decoders stop there too.
 
 use std::ops::Range;
+
+use curator_schema::jpeg::{self as boundary, PrimaryEnd};
 
 use super::tiff::{self, Cleaned};
 use super::{Category, PrivacyError, PrivacyReport};
@@ -56,54 +63,62 @@ pub(super) fn strip(
     let mut edits = Vec::new();
     let mut multi_picture = Vec::new();
     let mut seen_scan = false;
-    let mut end_of_image = None;
+    // Where the primary picture ends: known at its end-of-image marker before any scan, or at
+    // its first scan, from which the shared rule walks the rest of it.
+    let mut picture_end = len;
     let mut pos = 2;
-    // Stray bytes between the segments before the first scan (garbage, a stuffed zero or a
-    // restart marker out of place) are skipped by decoders. Behind a segment that goes they
-    // would land where its marker was, right after SOI say, where every reader expects a
-    // marker: they go with it.
-    let stray = |edits: &mut Vec<Edit>, seen_scan: bool, from: usize, to: usize| {
+    // Stray bytes between segments (garbage, a stuffed zero or a restart marker out of place)
+    // are skipped by decoders. Behind a segment that goes they would land where its marker was:
+    // right after SOI say, where every reader expects a marker, or right after a scan's data,
+    // which decoders would then read on into them. They go with it.
+    let stray = |edits: &mut Vec<Edit>, from: usize, to: usize| {
         if let Some(edit) = edits.last_mut()
-            && !seen_scan
             && edit.range.end == from
         {
             edit.range.end = to;
         }
     };
-    while pos < len {
+    // Fill bytes (0xFF) before a marker belong to it: a segment that goes takes them along, or
+    // one left behind would pair with the byte after the segment into a marker of its own.
+    let mut fill_from = None;
+    while pos < picture_end {
         if input[pos] != 0xff {
+            fill_from = None;
             let next = next_ff(input, pos);
-            stray(&mut edits, seen_scan, pos, next);
+            stray(&mut edits, pos, next);
             pos = next;
             continue;
         }
-        let Some(&marker) = input.get(pos + 1) else {
+        let Some(&marker) = input[..picture_end].get(pos + 1) else {
             break;
         };
         match marker {
             // A fill byte before a marker.
             0xff => {
+                fill_from.get_or_insert(pos);
                 pos += 1;
                 continue;
             }
             EOI => {
-                end_of_image = Some(pos + 2);
+                picture_end = pos + 2;
                 break;
             }
             // Markers without a length: TEM, restart markers, a repeated SOI, and a stuffed
             // zero out of place.
             0x00 | 0x01 | 0xd0..=0xd8 => {
-                stray(&mut edits, seen_scan, pos, pos + 2);
+                fill_from = None;
+                stray(&mut edits, pos, pos + 2);
                 pos += 2;
                 continue;
             }
             _ => {}
         }
+        let start = fill_from.take().unwrap_or(pos);
         let declared = input
             .get(pos + 2..pos + 4)
             .map(|b| usize::from(u16::from_be_bytes([b[0], b[1]])));
         let end = declared.filter(|&l| l >= 2).map(|l| pos + 2 + l);
-        let Some(end) = end.filter(|&end| end <= len) else {
+        let Some(end) = end.filter(|&end| end <= picture_end) else {
             if seen_scan {
                 break;
             }
@@ -127,35 +142,58 @@ pub(super) fn strip(
         let mut segment_report = PrivacyReport::default();
         match segment(marker, payload, &mut segment_report)? {
             Action::Keep => {}
-            Action::KeepUnlessTrailerGoes => multi_picture.push(pos..end),
+            Action::KeepUnlessTrailerGoes => multi_picture.push(start..end),
             Action::Drop => edits.push(Edit {
-                range: pos..end,
+                range: start..end,
                 replacement: None,
                 report: segment_report,
             }),
             Action::Replace(bytes) => edits.push(Edit {
-                range: pos..end,
+                range: start..end,
                 replacement: Some(bytes),
                 report: segment_report,
             }),
         }
         pos = end;
         if marker == SOS {
+            if !seen_scan {
+                let primary = boundary::primary_end(input, end as u64);
+                match primary {
+                    // The metadata reader refuses such a picture as truncated. What follows
+                    // the cut is no part of it and cannot be walked as part of it: dropped, the
+                    // picture would no longer read as it did; kept, it would be released
+                    // unread.
+                    PrimaryEnd::Interrupted { marker, at } => {
+                        return Err(damaged(format!(
+                            "the scan data that starts at byte {end} is cut short by {} at byte {at}, a marker that cannot follow scan data",
+                            marker_name(marker)
+                        )));
+                    }
+                    PrimaryEnd::BadLength { marker, at, length } => {
+                        return Err(damaged(format!(
+                            "segment {} at byte {at} after the first scan declares a length of {length}, less than its own 2 bytes",
+                            marker_name(marker)
+                        )));
+                    }
+                    PrimaryEnd::Eoi { .. } | PrimaryEnd::EndOfFile => {}
+                }
+                picture_end = primary.boundary(len as u64) as usize;
+            }
             seen_scan = true;
-            pos = skip_entropy_coded(input, pos);
+            pos = skip_entropy_coded(&input[..picture_end], pos);
         }
     }
 
     // Bytes after the end-of-image marker belong to no picture a decoder shows: phones put a
     // second picture there (indexed by the MPF segment), a motion-photo video or vendor
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
-    if let Some(end) = end_of_image
-        && input[end..].iter().any(|&b| b != 0x00 && b != 0xff)
-    {
+    // The end-of-image marker is the primary picture's own, found as the metadata reader finds
+    // it, so what is released is the picture the reader accepted.
+    if picture_end < len && input[picture_end..].iter().any(|&b| b != 0x00 && b != 0xff) {
         let mut trailer = PrivacyReport::default();
         trailer.push("Trailer", Category::Other, "after EOI");
         edits.push(Edit {
-            range: end..len,
+            range: picture_end..len,
             replacement: None,
             report: trailer,
         });
@@ -276,6 +314,7 @@ fn marker_name(marker: u8) -> String {
         0xc4 => "DHT".to_owned(),
         0xdb => "DQT".to_owned(),
         0xda => "SOS".to_owned(),
+        0xd8 => "SOI".to_owned(),
         0xfe => "COM".to_owned(),
         0xc0..=0xcf => format!("SOF{}", marker - 0xc0),
         _ => format!("FF{marker:02X}"),
@@ -289,17 +328,21 @@ fn next_ff(input: &[u8], from: usize) -> usize {
         .map_or(input.len(), |at| from + at)
 }
 
-/// The position of the first marker after the entropy-coded data starting at `from`: a 0xFF
-/// followed by something other than a stuffed zero, a restart marker or another fill byte.
+/// The position of the first marker after the entropy-coded data starting at `from`, fill
+/// bytes before it included: a run of 0xFF followed by something other than a stuffed zero or
+/// a restart marker.
 fn skip_entropy_coded(input: &[u8], from: usize) -> usize {
     let mut at = from;
     loop {
         at = next_ff(input, at);
+        let run = at;
+        while input.get(at + 1) == Some(&0xff) {
+            at += 1;
+        }
         match input.get(at + 1) {
             None => return input.len(),
             Some(0x00 | 0xd0..=0xd7) => at += 2,
-            Some(0xff) => at += 1,
-            Some(_) => return at,
+            Some(_) => return run,
         }
     }
 }
@@ -424,6 +467,7 @@ mod tests {
     fn stray_bytes_and_fill_bytes_are_walked_over() {
         // Stray bytes behind a kept segment stay where they are; behind a removed one they go
         // with it, or they would follow the marker before it (SOI here) in place of a marker.
+        // Fill bytes before a removed segment's marker go with it too.
         let jfif = segment_bytes(0xe0, b"JFIF\0\x01\x02\0\0\x01\0\x01\0\0");
         let comment = segment_bytes(0xfe, b"hello");
         let mut input = vec![0xff, 0xd8, 0xff, 0xff];
@@ -436,12 +480,33 @@ mod tests {
         let (out, report) = strip_jpeg(&input);
         assert_eq!(report.removed.len(), 1);
         let out = out.unwrap();
-        assert_eq!(out.len(), input.len() - comment.len() - 4);
-        // SOI, fill bytes, then the JFIF marker.
-        let fill = out[2..].iter().take_while(|&&b| b == 0xff).count();
-        assert!(fill >= 1 && out[2 + fill] == 0xe0, "{:02x?}", &out[..8]);
+        assert_eq!(out.len(), input.len() - 2 - comment.len() - 4);
+        // SOI, then the JFIF marker: the fill bytes before the comment went with it.
+        assert_eq!(&out[..4], &[0xff, 0xd8, 0xff, 0xe0], "{:02x?}", &out[..8]);
         assert!(!out.windows(4).any(|w| w == b"junk"));
         assert!(out.windows(4).any(|w| w == b"kept"));
+    }
+
+    /// Found by the `privacy_strip` fuzz target: scan data ended by a fill byte before an APPn
+    /// segment that goes, with stray bytes after the segment. The fill byte stayed and paired
+    /// with the first stray byte into a marker that cut the picture short, so the stripped file
+    /// could not be stripped again; without the fill byte, decoders read on from the scan's
+    /// data into the stray bytes, and the pixels changed. Both go with the segment.
+    #[test]
+    fn a_segment_that_goes_takes_its_fill_bytes_along() {
+        let mut input = vec![0xff, 0xd8];
+        input.extend_from_slice(&segment_bytes(0xdb, &[0; 65]));
+        input.extend_from_slice(&segment_bytes(SOS, &[1, 1, 0, 0, 63, 0]));
+        input.extend_from_slice(&[0x12, 0xff, 0x00, 0x34, 0xff, 0xff]);
+        let app = input.len() - 1;
+        input.extend_from_slice(&segment_bytes(0xea, b"vendor\0"));
+        let after = input.len();
+        input.extend_from_slice(&[0x47, 0x11, 0xff, 0xd9]);
+        let (out, report) = strip_jpeg(&input);
+        let out = out.expect("the APP10 segment went");
+        assert_eq!(report.removed.len(), 1);
+        assert_eq!(out, [&input[..app - 1], &input[after + 2..]].concat());
+        assert_eq!(strip_jpeg(&out).0, None);
     }
 
     #[test]

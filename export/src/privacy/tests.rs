@@ -681,3 +681,138 @@ fn stray_bytes_behind_a_removed_segment_go_with_it() {
     let (again, _) = strip("image/jpeg", &out).unwrap();
     assert!(again.is_none(), "stripping again removes nothing");
 }
+
+/// The primary picture of `jpeg` as the shared rule sees it: its first scan's entropy-coded data
+/// and how it ends.
+fn primary(jpeg: &[u8]) -> (usize, curator_schema::jpeg::PrimaryEnd) {
+    let scan = first_scan(jpeg).expect("a scan");
+    let data_start = scan + 2 + usize::from(u16::from_be_bytes([jpeg[scan + 2], jpeg[scan + 3]]));
+    (
+        data_start,
+        curator_schema::jpeg::primary_end(jpeg, data_start as u64),
+    )
+}
+
+/// Found by the `privacy_strip` fuzz target: 27 bytes of scan data for a 480x640 picture, its
+/// end-of-image marker, then 4,976 more bytes ending with another one. The trailer goes from the
+/// first marker on, which is where the metadata reader ends the picture too (and refuses it as
+/// truncated, so such a file is never stored); the released picture is the same picture.
+#[test]
+fn a_trailer_goes_where_the_metadata_reader_ends_the_picture() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/short-scan-then-trailer.jpg"
+    ))
+    .unwrap();
+    let (out, report) = strip("image/jpeg", &input).unwrap();
+    let out = out.expect("metadata and the trailer were removed");
+    assert!(
+        report
+            .removed
+            .iter()
+            .any(|r| r.field == "Trailer" && r.location == "after EOI"),
+        "{report:?}"
+    );
+    let (start_in, end_in) = primary(&input);
+    let (start_out, end_out) = primary(&out);
+    assert_eq!(
+        end_in.boundary(input.len() as u64) as usize,
+        input.len() - 4976
+    );
+    assert_eq!(end_out.boundary(out.len() as u64) as usize, out.len());
+    let scan = |end| match end {
+        curator_schema::jpeg::PrimaryEnd::Eoi { at, scan_bytes } => (at, scan_bytes),
+        other => panic!("expected an end-of-image marker, found {other:?}"),
+    };
+    let ((eoi_in, bytes_in), (eoi_out, bytes_out)) = (scan(end_in), scan(end_out));
+    assert_eq!((bytes_in, bytes_out), (27, 27));
+    assert_eq!(
+        input[start_in..eoi_in as usize + 2],
+        out[start_out..eoi_out as usize + 2]
+    );
+    let (again, _) = strip("image/jpeg", &out).unwrap();
+    assert!(again.is_none(), "stripping again removes nothing");
+}
+
+/// A second picture after a real phone photo (as phones append MPF previews and depth maps)
+/// goes with the MPF index, and the photo is released as it would be on its own. Cut short
+/// inside its scan, with the second picture right after the cut, the photo is refused, as the
+/// metadata reader refuses it.
+#[test]
+fn a_second_picture_after_a_phone_photo_goes() {
+    let read = |relative: &str| std::fs::read(Path::new(FIXTURES).join(relative)).unwrap();
+    let phone = read("ianare-exif-samples/jpg/tests/67-0_length_string.jpg");
+    let preview = read("ianare-exif-samples/jpg/Canon_40D.jpg");
+    // The MPF index right after SOI, as phones write it.
+    let mut indexed = phone[..2].to_vec();
+    indexed.extend_from_slice(b"\xff\xe2\x00\x0cMPF\0II*\0\x08\0");
+    indexed.extend_from_slice(&phone[2..]);
+    let (alone, alone_report) = strip("image/jpeg", &phone).unwrap();
+    let alone = alone.expect("the photo has a position");
+    let mut both = indexed.clone();
+    both.extend_from_slice(&preview);
+    let (out, report) = strip("image/jpeg", &both).unwrap();
+    assert_eq!(out.as_deref(), Some(&alone[..]));
+    let fields: Vec<_> = report.removed.iter().map(|r| r.field.as_str()).collect();
+    let mut expected: Vec<_> = alone_report
+        .removed
+        .iter()
+        .map(|r| r.field.as_str())
+        .collect();
+    expected.insert(0, "MPF");
+    expected.push("Trailer");
+    assert_eq!(fields, expected);
+
+    let cut = phone.len() / 2;
+    let mut cut_short = phone[..cut].to_vec();
+    cut_short.extend_from_slice(&preview);
+    let error = strip("image/jpeg", &cut_short).unwrap_err().to_string();
+    assert!(
+        error.starts_with("damaged JPEG: the scan data that starts at byte ")
+            && error.ends_with(&format!(
+                " is cut short by SOI at byte {cut}, a marker that cannot follow scan data"
+            )),
+        "{error}"
+    );
+}
+
+/// Found by the `privacy_strip` fuzz target: a photo's scan followed by a comment, an EXIF
+/// segment and a second frame header with its tables, scan and end-of-image marker (another
+/// seed's). Decoders show the first scan; the stripper used to drop everything from the frame
+/// header on, and the released file no longer decoded. The picture is cut short there, so it
+/// is refused, as the metadata reader refuses it.
+#[test]
+fn a_frame_header_after_the_scan_is_refused() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/frame-header-after-scan.jpg"
+    ))
+    .unwrap();
+    let error = strip("image/jpeg", &input).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "damaged JPEG: the scan data that starts at byte 1228 is cut short by SOF0 at byte 3010, a marker that cannot follow scan data"
+    );
+}
+
+/// Found by the `privacy_strip` fuzz target: a photo's scan data ended by a fill byte and an
+/// APP10 segment, then stray bytes. The segment goes; its fill byte and the stray bytes must go
+/// with it, or decoders read on from the scan's data into them and the pixels change.
+#[test]
+fn a_segment_after_the_scan_goes_with_its_fill_and_stray_bytes() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/fill-byte-before-app10.jpg"
+    ))
+    .unwrap();
+    let (out, _) = strip("image/jpeg", &input).unwrap();
+    let out = out.expect("metadata was removed");
+    let decoded = |bytes: &[u8]| {
+        image::load_from_memory_with_format(bytes, image::ImageFormat::Jpeg)
+            .map(|i| i.into_bytes())
+            .expect("decodes")
+    };
+    assert!(decoded(&input) == decoded(&out), "the pixels changed");
+    let (again, _) = strip("image/jpeg", &out).unwrap();
+    assert!(again.is_none(), "stripping again removes nothing");
+}
