@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::csv_lines::Lines;
+use crate::csv_lines::{self, Lines};
 
 /// A `corridors.csv` that cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -50,13 +50,7 @@ pub fn read_corridors_csv(path: &Path) -> Result<Vec<(String, f64)>, CorridorsEr
 /// quoted (a corridor named `"C1, east wing"`), lines may end in CRLF, and a byte-order mark
 /// before the header is ignored.
 pub fn parse_corridors_csv(path: &Path, text: &str) -> Result<Vec<(String, f64)>, CorridorsError> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut lines = Lines::new(text.as_bytes());
+    let (mut reader, mut lines) = csv_lines::reader(text);
     let not_csv = |lines: &mut Lines, error: csv::Error| CorridorsError::Csv {
         path: path.to_path_buf(),
         line: lines.of(error.position()),

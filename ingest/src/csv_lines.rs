@@ -3,6 +3,18 @@
 //! record after a blank line, or any record of a CRLF file, is given a line before its own.
 //! [`Lines`] finds the line the record's first field is on.
 
+/// A reader of `text` as headerless, flexible CSV with trimmed fields (a byte-order mark
+/// before the first line dropped), and the [`Lines`] that number its records.
+pub(crate) fn reader(text: &str) -> (csv::Reader<&[u8]>, Lines<'_>) {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text).as_bytes();
+    let reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text);
+    (reader, Lines::new(text))
+}
+
 /// Finds the line of each record of one text, in order (a cursor: each look-up scans only
 /// from the previous one, so a whole file costs one pass).
 #[derive(Debug)]

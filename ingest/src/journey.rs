@@ -18,7 +18,7 @@ use curator_schema::{
 use serde::{Deserialize, Serialize};
 
 use crate::align::SyncEvent;
-use crate::csv_lines::Lines;
+use crate::csv_lines::{self, Lines};
 use crate::inspect::{open_regular, read_and_describe, read_regular};
 use crate::layout::valid_pseudonym;
 use crate::metadata;
@@ -409,13 +409,7 @@ fn check_manifest(path: &Path, manifest: &JourneyManifest) -> Result<(), Journey
 /// ignored.
 pub fn parse_frames_csv(path: &Path, bytes: &[u8]) -> Result<Vec<f64>, JourneyError> {
     let text = std::str::from_utf8(bytes).map_err(|e| invalid(path, format!("not UTF-8: {e}")))?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let mut lines = Lines::new(text.as_bytes());
+    let (mut reader, mut lines) = csv_lines::reader(text);
     let not_csv = |lines: &mut Lines, error: csv::Error| {
         let line = lines.of(error.position());
         invalid(path, format!("line {line}: not valid CSV: {error}"))

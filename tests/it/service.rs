@@ -913,6 +913,14 @@ fn the_api_takes_state_changes_only_from_bearer_tokens_and_request_ids_are_kept_
     }
 }
 
+/// `OPTIONS /api/v1/uploads`: what the server's tus offers.
+fn options(http: &Client, server: &Server, token: &str) -> Response {
+    let url = format!("{}/api/v1/uploads", server.url);
+    tus(http.request(reqwest::Method::OPTIONS, url), token)
+        .send()
+        .unwrap()
+}
+
 /// The `Upload-Expires` date of a response, in Unix seconds.
 fn expires_s(response: &Response) -> i64 {
     let text = header(response, "upload-expires");
@@ -932,16 +940,7 @@ fn uploads_say_when_they_expire_unless_they_never_do() {
     let expiry_s = 72 * 3600;
     {
         let server = Server::start(&store, &[]);
-        let response = tus(
-            http.request(
-                reqwest::Method::OPTIONS,
-                format!("{}/api/v1/uploads", server.url),
-            ),
-            &volunteer,
-        )
-        .send()
-        .unwrap();
-        let extensions = header(&response, "tus-extension");
+        let extensions = header(&options(&http, &server, &volunteer), "tus-extension");
         assert!(
             extensions.split(',').any(|e| e == "expiration"),
             "{extensions}"
@@ -980,15 +979,7 @@ fn uploads_say_when_they_expire_unless_they_never_do() {
     let settings = dir.path().join("serve.toml");
     std::fs::write(&settings, "upload_expiry_hours = 0\n").unwrap();
     let server = Server::start(&store, &["--config", settings.to_str().unwrap()]);
-    let response = tus(
-        http.request(
-            reqwest::Method::OPTIONS,
-            format!("{}/api/v1/uploads", server.url),
-        ),
-        &volunteer,
-    )
-    .send()
-    .unwrap();
+    let response = options(&http, &server, &volunteer);
     assert!(!header(&response, "tus-extension").contains("expiration"));
     let url = create_upload(&http, &server, &volunteer, 4, &sha);
     let response = tus(http.head(&url), &volunteer).send().unwrap();

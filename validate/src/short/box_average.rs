@@ -77,7 +77,11 @@ mod tests {
         let noise = (x.wrapping_mul(7919) ^ y.wrapping_mul(104_729) ^ channel.wrapping_mul(31))
             .wrapping_mul(2_654_435_761)
             >> 24;
-        let checker = if (x / 5 + y / 3).is_multiple_of(2) { 60 } else { 0 };
+        let checker = if (x / 5 + y / 3).is_multiple_of(2) {
+            60
+        } else {
+            0
+        };
         ((x * 3 + y * 2 + channel * 50 + checker + noise) % 256) as u8
     }
 
