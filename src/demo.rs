@@ -12,6 +12,7 @@ use curator_ingest::TreeKind;
 use curator_ops::export::{ExportOutcome, ExportRequest, export};
 use curator_ops::release::{PendingDecision, ReleaseRequest, accept_consented};
 use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Store};
+use curator_validate::short::ShortConfig;
 
 use crate::flags::journey::AlignArgs;
 use crate::flags::validate::CheckOptions;
@@ -44,8 +45,19 @@ pub async fn run(store_path: &Path, sample: Option<&Path>, jobs: usize) -> Resul
     let (store, created) = Store::init(store_path)
         .await
         .with_context(|| format!("creating the store at {}", store_path.display()))?;
+    // The sample's views are a tenth of the 986×653 rendition. The store keeps that among its
+    // settings, so that `validate short`, `release create` and `serve` on it agree with the
+    // demo without flags (settings a user changed on a reopened store stay).
+    let in_force = curator_ops::settings::in_force(&store).await?;
+    let kept = if in_force.changed_unix_ns.is_none() {
+        let sample = crate::validate::config(&CheckOptions::sample(), ShortConfig::default())?;
+        curator_ops::settings::keep(&store, &sample).await?;
+        "sample view size 99x65 kept in its settings"
+    } else {
+        "its settings kept as they were"
+    };
     println!(
-        "1. {} the store at {} (curator.db and blobs/sha256/)",
+        "1. {} the store at {} (curator.db and blobs/sha256/; {kept})",
         if created { "created" } else { "reopened" },
         store_path.display()
     );
@@ -118,11 +130,11 @@ async fn short_sample(store: &Store, sample: &Path, reports: &Path, jobs: usize)
         );
     }
 
-    // Validation of the SHORT sample: its views are a tenth of the 986×653 rendition.
+    // Validation of the SHORT sample, with the settings the store keeps (step 1).
     let args = crate::validate::ShortArgs {
         json: false,
         picture: None,
-        checks: CheckOptions::sample(),
+        checks: CheckOptions::default(),
         jobs,
     };
     let report = crate::validate::run_short(store, &args).await?;
@@ -251,7 +263,7 @@ async fn release_and_export(
                     Dataset::Short => vec!["view-missing".into()],
                     Dataset::Rsm => Vec::new(),
                 },
-                short_config: crate::validate::config(&CheckOptions::sample())?,
+                short_config: ShortConfig::of_store(store).await?,
                 jobs,
             };
             let created = curator_ops::release::create(store, &request)

@@ -24,6 +24,7 @@ mod progress;
 mod records;
 mod release;
 mod serve;
+mod settings;
 mod submit;
 mod token;
 mod validate;
@@ -101,6 +102,7 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             json,
         } => check::run(store_path, blobs, repair, from.as_deref(), json, jobs).await,
         Command::Token(command) => token::token(store_path, command).await,
+        Command::Settings(command) => settings::run(store_path, command).await,
         Command::Submit(command) => submit::run(command, jobs).await,
         Command::Demo { sample } => demo::run(store_path, sample.as_deref(), jobs).await,
         Command::Align(args) => journeys::align(store_path, &args).await,

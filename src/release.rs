@@ -183,7 +183,14 @@ pub async fn release(store_path: &Path, command: ReleaseCommand, jobs: usize) ->
 
 async fn create(store_path: &Path, args: CreateArgs, jobs: usize) -> Result<ExitCode> {
     let dataset = args.dataset;
-
+    let store = open(store_path, Access::Write).await?;
+    let short_config = match crate::validate::store_config(&store, &args.checks).await {
+        Ok(config) => config,
+        Err(e) => {
+            store.close().await;
+            return Err(e);
+        }
+    };
     let request = ReleaseRequest {
         dataset,
         version: args.version,
@@ -192,10 +199,9 @@ async fn create(store_path: &Path, args: CreateArgs, jobs: usize) -> Result<Exit
         citation: args.citation,
         created_by: decided_by(args.by),
         allow_findings: args.allow_findings,
-        short_config: crate::validate::config(&args.checks)?,
+        short_config,
         jobs,
     };
-    let store = open(store_path, Access::Write).await?;
     let result = curator_ops::release::create(&store, &request).await;
     store.close().await;
     match result {

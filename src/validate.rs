@@ -67,12 +67,15 @@ fn parse_size(text: &str) -> Result<(u32, u32)> {
     Ok((parse(w)?, parse(h)?))
 }
 
-pub fn config(args: &CheckOptions) -> Result<ShortConfig> {
-    let mut config = ShortConfig {
-        min_stills: args.min_stills,
-        dhash_threshold: args.dhash_threshold,
-        ..ShortConfig::default()
-    };
+/// `base` with the settings given in `args` in place of its own.
+pub fn config(args: &CheckOptions, base: ShortConfig) -> Result<ShortConfig> {
+    let mut config = base;
+    if let Some(n) = args.min_stills {
+        config.min_stills = n;
+    }
+    if let Some(bits) = args.dhash_threshold {
+        config.dhash_threshold = bits;
+    }
     if !args.view_sizes.is_empty() {
         config.view_sizes = args
             .view_sizes
@@ -90,12 +93,23 @@ pub fn config(args: &CheckOptions) -> Result<ShortConfig> {
             })
             .collect::<Result<_>>()?;
     }
+    config
+        .sound()
+        .map_err(|problem| anyhow::anyhow!("the SHORT check settings: {problem}"))?;
     Ok(config)
+}
+
+/// The store's settings of the SHORT checks with those given in `args` in their place.
+pub async fn store_config(store: &Store, args: &CheckOptions) -> Result<ShortConfig> {
+    let base = ShortConfig::of_store(store)
+        .await
+        .context("reading the store's settings")?;
+    config(args, base)
 }
 
 /// Analyses what is new, then checks everything. Returns the report.
 pub async fn run_short(store: &Store, args: &ShortArgs) -> Result<ShortReport> {
-    let config = config(&args.checks)?;
+    let config = store_config(store, &args.checks).await?;
     short::run(store, &config, args.jobs)
         .await
         .context("validating the SHORT records")

@@ -57,13 +57,14 @@ pub struct Curation {
 
 impl Curation {
     /// Opens the store at `root` for writing (holding its lock) and for reading, and its
-    /// uploads folder.
+    /// uploads folder. The SHORT checks run with `short_config` of the store's own settings.
     pub async fn open(
         root: &Path,
         limits: UploadLimits,
-        short_config: ShortConfig,
+        short_config: impl FnOnce(ShortConfig) -> ShortConfig,
     ) -> Result<Self, StoreError> {
         let store = Store::open(root, Access::Write).await?;
+        let short_config = short_config(ShortConfig::of_store(&store).await?);
         let reader = Store::open(root, Access::Read).await?;
         let uploads = Uploads::open(root, limits).map_err(|source| StoreError::Io {
             action: "opening the uploads folder of",

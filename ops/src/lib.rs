@@ -18,6 +18,7 @@ pub mod records;
 pub mod release;
 pub mod review;
 mod scores;
+pub mod settings;
 pub mod submission;
 pub mod uploads;
 pub mod wire;

@@ -228,7 +228,8 @@ pub struct Dashboard {
     /// The latest releases, newest first.
     pub releases: Vec<ReleaseRow>,
     pub short: Arc<ShortSnapshot>,
-    /// SHORT findings by code: their severity and how many.
+    /// SHORT findings by code: their severity and how many, leaving out those about files
+    /// only rejected contributions hold.
     pub short_codes: BTreeMap<&'static str, (Severity, usize)>,
     pub journeys: usize,
     pub unaligned: usize,
@@ -244,8 +245,15 @@ pub async fn dashboard(curation: &Curation) -> Result<Dashboard, StoreError> {
     releases.truncate(LATEST_RELEASES);
 
     let short = curation.short_snapshot().await?;
+    // A rejected file's findings no longer ask anything of anyone.
+    let rejected = reader.rejected_only_paths().await?;
     let mut short_codes: BTreeMap<&'static str, (Severity, usize)> = BTreeMap::new();
-    for finding in &short.report.findings {
+    let standing = short
+        .report
+        .findings
+        .iter()
+        .filter(|f| f.path.as_ref().is_none_or(|p| !rejected.contains(p)));
+    for finding in standing {
         short_codes
             .entry(finding.code)
             .or_insert((finding.severity, 0))
@@ -255,7 +263,18 @@ pub async fn dashboard(curation: &Curation) -> Result<Dashboard, StoreError> {
     let journeys = reader.list_journeys().await?;
     let unaligned = journeys.iter().filter(|j| j.offset_s.is_none()).count();
     let mut flagged = Vec::new();
-    for journey in journeys.iter().filter(|j| j.findings > 0) {
+    let rejected_journeys: std::collections::HashSet<i64> = reader
+        .contributions(Some(ReviewState::Rejected))
+        .await?
+        .iter()
+        .map(|c| c.contribution_id)
+        .collect();
+    let standing = journeys.iter().filter(|j| {
+        j.findings > 0
+            && j.contribution_id
+                .is_none_or(|id| !rejected_journeys.contains(&id))
+    });
+    for journey in standing {
         let Some(alignment) = reader.alignment(journey.journey_id).await? else {
             continue;
         };

@@ -14,6 +14,7 @@ pub mod random;
 mod records;
 mod review;
 mod sessions;
+mod settings;
 mod sha256;
 mod short;
 mod store;
@@ -36,6 +37,7 @@ pub use review::{
     ReviewError, ReviewState,
 };
 pub use sessions::{Session, SessionLifetime, SessionRow};
+pub use settings::StoredSetting;
 pub use sha256::{Hasher, ParseSha256Error, Sha256};
 pub use short::{
     AssetRole, Condition, Elevation, FirstRelease, ParseProductIdError, ParseQueryGroupError,

@@ -226,6 +226,28 @@ impl Store {
         self.contributions_where(state, None).await
     }
 
+    /// The ingest paths that only records of rejected contributions have: findings about
+    /// them are about files a maintainer turned down (a path some other record also has is
+    /// not among them).
+    pub async fn rejected_only_paths(
+        &self,
+    ) -> Result<std::collections::HashSet<String>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT DISTINCT a.source_path FROM assets a
+             JOIN contributions c ON c.contribution_id = a.contribution_id
+             WHERE c.state = 'rejected'
+               AND NOT EXISTS (
+                   SELECT 1 FROM assets b
+                   LEFT JOIN contributions d ON d.contribution_id = b.contribution_id
+                   WHERE b.source_path = a.source_path
+                     AND (d.state IS NULL OR d.state <> 'rejected'))",
+        )
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(rows.iter().map(|row| row.get(0)).collect())
+    }
+
     /// One contribution.
     pub async fn contribution(&self, id: i64) -> Result<Option<Contribution>, StoreError> {
         Ok(self.contributions_where(None, Some(id)).await?.pop())

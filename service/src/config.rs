@@ -47,7 +47,8 @@ pub struct ServiceConfig {
     /// Log lines as JSON objects instead of text.
     pub log_json: bool,
     /// Accepted pixel sizes of a SHORT model view, `[width, height]`, for the coverage page
-    /// and the checks of submitted views; empty means SPEC §2's full size and rendition.
+    /// and the checks of submitted views, in place of the store's own (`curator settings`);
+    /// empty means the store's, else SPEC §2's full size and rendition.
     pub view_sizes: Vec<(u32, u32)>,
 }
 
@@ -89,9 +90,13 @@ impl ServiceConfig {
         )
     }
 
-    /// The SHORT checks' settings under this configuration.
-    pub fn short_config(&self) -> curator_validate::short::ShortConfig {
-        let mut config = curator_validate::short::ShortConfig::default();
+    /// The SHORT checks' settings under this configuration: the store's (`kept`) with what
+    /// this configuration sets in their place.
+    pub fn short_config(
+        &self,
+        kept: curator_validate::short::ShortConfig,
+    ) -> curator_validate::short::ShortConfig {
+        let mut config = kept;
         if !self.view_sizes.is_empty() {
             config.view_sizes = self.view_sizes.clone();
         }

@@ -121,7 +121,7 @@ impl AppState {
             max_pending_uploads: config.max_pending_uploads,
             max_pending_bytes: config.max_pending_bytes,
         };
-        let curation = Curation::open(root, limits, config.short_config()).await?;
+        let curation = Curation::open(root, limits, |kept| config.short_config(kept)).await?;
         let submissions =
             curator_ops::submission::SubmissionQuota::new(config.max_submissions_per_hour);
         Ok(Self {

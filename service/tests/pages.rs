@@ -675,6 +675,15 @@ async fn access_rules_and_the_review_flow_over_http() {
     for file in ["IMG_0001.jpg", "IMG_0002.jpg", "VID_0003.mp4"] {
         assert!(html.contains(file), "{file} listed: {html}");
     }
+    // The findings about two of its files count on the dashboard until it is rejected.
+    let about_its_files = [
+        "<code>query-resolution-out-of-range</code>",
+        "<code>query-phone-unknown</code>",
+    ];
+    let dashboard = page_text(&client, &service.url("/"), m).await;
+    for code in about_its_files {
+        assert!(dashboard.contains(code), "{code}: {dashboard}");
+    }
     let response = post(
         &client,
         &format!("{queries}/decide"),
@@ -704,6 +713,10 @@ async fn access_rules_and_the_review_flow_over_http() {
         Some("the stills are blurred; send them again")
     );
     reader.close().await;
+    let dashboard = page_text(&client, &service.url("/"), m).await;
+    for code in about_its_files {
+        assert!(!dashboard.contains(code), "{code}: {dashboard}");
+    }
     // The volunteer sees the decision.
     let html = page_text(&client, &service.url("/me"), v).await;
     assert!(html.contains("<td>accepted</td>"), "{html}");

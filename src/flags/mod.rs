@@ -106,6 +106,10 @@ pub enum Command {
     /// Access tokens for the curation service: create, list, revoke.
     #[command(subcommand)]
     Token(store::TokenCommand),
+    /// The settings the store keeps for every command and the service that open it (the
+    /// SHORT checks' view sizes, mask levels and thresholds): show, set, reset.
+    #[command(subcommand)]
+    Settings(validate::SettingsCommand),
     /// Run the curation service (HTTP API, tus uploads and review pages) over the store. The
     /// service is the store's writer while it runs: stop it before writing with other commands.
     Serve(crate::serve::ServeArgs),

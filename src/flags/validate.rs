@@ -21,21 +21,24 @@ pub enum ValidateCommand {
     },
 }
 
-/// The settings of the SHORT checks, shared by `validate short` and `release create`.
-#[derive(Debug, Clone, Args)]
+/// The settings of the SHORT checks, shared by `validate short`, `release create` and
+/// `settings set`. Each one given overrides the store's own (`curator settings show`); those
+/// not given are the store's, else the defaults.
+#[derive(Debug, Clone, Default, Args)]
 pub struct CheckOptions {
     /// An accepted model-view size, WIDTHxHEIGHT (repeatable; default 4928x3264 and 986x653).
-    #[arg(long = "view-size")]
+    #[arg(long = "view-size", value_name = "WxH")]
     pub view_sizes: Vec<String>,
     /// Accepted mask grey levels, comma-separated (default 0,255).
-    #[arg(long)]
+    #[arg(long, value_name = "LEVELS")]
     pub mask_levels: Option<String>,
-    /// Stills requested per volunteer, product and session.
-    #[arg(long, default_value_t = 5)]
-    pub min_stills: usize,
-    /// Largest Hamming distance of difference hashes that counts as the same picture.
-    #[arg(long, default_value_t = 6)]
-    pub dhash_threshold: u32,
+    /// Stills requested per volunteer, product and session (default 5).
+    #[arg(long, value_name = "N")]
+    pub min_stills: Option<usize>,
+    /// Largest Hamming distance of difference hashes that counts as the same picture
+    /// (default 6).
+    #[arg(long, value_name = "BITS")]
+    pub dhash_threshold: Option<u32>,
 }
 
 impl CheckOptions {
@@ -43,9 +46,34 @@ impl CheckOptions {
     pub fn sample() -> Self {
         Self {
             view_sizes: vec!["99x65".into()],
-            mask_levels: None,
-            min_stills: 5,
-            dhash_threshold: 6,
+            ..Self::default()
         }
     }
+
+    /// Whether any setting is given.
+    pub fn any(&self) -> bool {
+        !self.view_sizes.is_empty()
+            || self.mask_levels.is_some()
+            || self.min_stills.is_some()
+            || self.dhash_threshold.is_some()
+    }
+}
+
+/// `curator settings`: what the store keeps for every command and the service that open it.
+#[derive(Debug, Subcommand)]
+pub enum SettingsCommand {
+    /// Print the settings in force: the store's own, else the defaults.
+    Show {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Keep the given settings in the store; those not given stay as they are. `validate
+    /// short`, `release create` and `serve` use them unless told otherwise.
+    Set {
+        #[command(flatten)]
+        checks: CheckOptions,
+    },
+    /// Forget the store's settings: the defaults apply again.
+    Reset,
 }

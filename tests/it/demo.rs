@@ -65,6 +65,7 @@ fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
             .is_file()
     );
 
+    served_coverage_matches_the_demo(&store, &text);
     served_releases_match_the_cli(&store);
 
     let again = stdout(&run_expecting(curator(&store).arg("demo"), 0));
@@ -74,6 +75,40 @@ fn demo_builds_the_sample_store_and_a_second_run_adds_nothing() {
     );
     assert!(again.contains("release rsm-1.0.0: already made"), "{again}");
     assert_eq!(stored_records(&store), records);
+}
+
+/// `serve` on the demo's store checks the SHORT sample with the settings the demo kept in it
+/// (the sample's 99×65 views), so its dashboard counts what the demo printed.
+fn served_coverage_matches_the_demo(store: &std::path::Path, demo: &str) {
+    use crate::server::{Server, client, token};
+    let shown = stdout(&run_expecting(curator(store).args(["settings", "show"]), 0));
+    assert!(shown.contains("the store's own"), "{shown}");
+    assert!(shown.contains("view sizes        99x65\n"), "{shown}");
+    let validation = demo
+        .lines()
+        .find(|l| l.contains("validation: "))
+        .unwrap_or_else(|| panic!("no validation line in {demo}"));
+    // "   validation: 3 products, 2 covered (all 36 views sound), …"
+    let figures = validation
+        .split("validation: ")
+        .nth(1)
+        .and_then(|rest| rest.split(" (").next())
+        .unwrap()
+        .to_string();
+    let maintainer = token(store, "maintainer", "demo-check");
+    let server = Server::start(store, &[]);
+    let page = client()
+        .get(format!("{}/", server.url))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
+    assert!(
+        page.contains(&format!("{figures}. ")),
+        "the dashboard says other than the demo's {figures:?}: {page}"
+    );
+    assert!(!page.contains("view-wrong-size"), "{page}");
 }
 
 /// The service publishes the demo's releases without a token, and its export download holds

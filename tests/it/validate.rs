@@ -126,13 +126,59 @@ fn findings_name_exactly_the_damaged_cells() {
         "the picture names the missing cell"
     );
 
-    // Incremental: nothing new to analyse, the same report.
-    let again = run_expecting(
-        curator(&store).args(["validate", "short", "--json", "--view-size", "99x65"]),
-        3,
+    // Incremental: nothing new to analyse, the same report; with the view size kept in the
+    // store's settings, no flag is needed for it.
+    let kept = run_expecting(
+        curator(&store).args(["settings", "set", "--view-size", "99x65"]),
+        0,
     );
+    assert!(
+        stdout(&kept).contains("view sizes        99x65\n"),
+        "{}",
+        stdout(&kept)
+    );
+    let again = run_expecting(curator(&store).args(["validate", "short", "--json"]), 3);
     let again: Value = serde_json::from_str(stdout(&again).trim()).unwrap();
     assert_eq!(again["findings"], report["findings"]);
+    assert_eq!(again["config"]["view_sizes"], serde_json::json!([[99, 65]]));
+    // A flag still wins over the store's settings, for that run only.
+    let full_size = run_expecting(
+        curator(&store).args(["validate", "short", "--json", "--view-size", "4928x3264"]),
+        3,
+    );
+    let full_size: Value = serde_json::from_str(stdout(&full_size).trim()).unwrap();
+    let wrong_size = full_size["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["code"] == "view-wrong-size")
+        .count();
+    assert!(wrong_size > 3000, "{wrong_size} views of the wrong size");
+    let shown = stdout(&run_expecting(
+        curator(&store).args(["settings", "show", "--json"]),
+        0,
+    ));
+    let shown: Value = serde_json::from_str(shown.trim()).unwrap();
+    assert_eq!(
+        shown["short_checks"]["view_sizes"],
+        serde_json::json!([[99, 65]])
+    );
+    // A setting that does not make sense is refused, naming it, and nothing is kept.
+    let refused = run_expecting(
+        curator(&store).args(["settings", "set", "--mask-levels", "0,300"]),
+        1,
+    );
+    assert!(
+        stderr(&refused).contains("--mask-levels: \"300\""),
+        "{}",
+        stderr(&refused)
+    );
+    run_expecting(curator(&store).args(["settings", "reset"]), 0);
+    let defaults = stdout(&run_expecting(
+        curator(&store).args(["settings", "show"]),
+        0,
+    ));
+    assert!(defaults.contains("the defaults"), "{defaults}");
 
     // Every code explains itself.
     let explained = run_expecting(

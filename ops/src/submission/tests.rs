@@ -92,9 +92,7 @@ async fn curation(root: &Path) -> Curation {
         max_pending_uploads: 10_000,
         max_pending_bytes: 1 << 40,
     };
-    Curation::open(root, limits, Default::default())
-        .await
-        .unwrap()
+    Curation::open(root, limits, |kept| kept).await.unwrap()
 }
 
 /// Uploads `bytes` as `owner` the way the tus handlers do: create, then one append.

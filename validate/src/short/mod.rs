@@ -11,9 +11,9 @@ mod mask_rows;
 pub mod picture;
 mod scaled_jpeg;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use curator_schema::{AssetRecord, Product, Sha256, Store, StoreError};
+use curator_schema::{AssetRecord, DATABASE_FILE, Product, Sha256, Store, StoreError};
 
 /// Everything validation looks at, read from the store.
 #[derive(Debug, Clone, Default)]
@@ -24,8 +24,10 @@ pub struct ShortInventory {
     pub records: Vec<AssetRecord>,
 }
 
-/// Settings a maintainer may change.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Settings a maintainer may change. A store keeps its own (`curator settings`, under
+/// [`SETTING`]); what it does not set is the default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShortConfig {
     /// Accepted pixel sizes of a model view (width, height): the full size and the rendition.
     pub view_sizes: Vec<(u32, u32)>,
@@ -51,6 +53,66 @@ impl Default for ShortConfig {
             query_min: (320, 240),
             query_max: (3264, 2448),
         }
+    }
+}
+
+/// The name the SHORT checks' settings are kept under in a store.
+pub const SETTING: &str = "short_checks";
+
+impl ShortConfig {
+    /// The settings `store` keeps, or the defaults when it keeps none. A kept value that no
+    /// longer reads (edited by hand, or from a newer curator) is an error naming the setting,
+    /// not silently the defaults.
+    pub async fn of_store(store: &Store) -> Result<Self, StoreError> {
+        let Some(kept) = store.setting(SETTING).await? else {
+            return Ok(Self::default());
+        };
+        let unreadable = |what: String| StoreError::Inconsistent {
+            path: store.root().join(DATABASE_FILE),
+            what: format!(
+                "the setting {SETTING:?} ({}): {what}; `curator settings reset` goes back to \
+                 the defaults",
+                kept.value_json
+            ),
+        };
+        let config: Self =
+            serde_json::from_str(&kept.value_json).map_err(|e| unreadable(e.to_string()))?;
+        config.sound().map_err(unreadable)?;
+        Ok(config)
+    }
+
+    /// Keeps these settings in `store`, for every command and the service that open it.
+    pub async fn save_to(&self, store: &Store) -> Result<(), StoreError> {
+        let json = serde_json::to_string(self).expect("the settings serialise");
+        store.set_setting(SETTING, &json).await
+    }
+
+    /// Whether these settings can be checked with: at least one view size and one mask level,
+    /// no zero sizes, and a query range whose smallest size is not above its largest.
+    pub fn sound(&self) -> Result<(), String> {
+        if self.view_sizes.is_empty() {
+            return Err("no accepted view size".into());
+        }
+        if let Some((w, h)) = self.view_sizes.iter().find(|(w, h)| *w == 0 || *h == 0) {
+            return Err(format!("the view size {w}x{h} has a zero side"));
+        }
+        if self.mask_levels.is_empty() {
+            return Err("no accepted mask grey level".into());
+        }
+        if self.dhash_threshold > 64 {
+            return Err(format!(
+                "a difference-hash threshold of {} is more than the hash's 64 bits",
+                self.dhash_threshold
+            ));
+        }
+        let (min, max) = (self.query_min, self.query_max);
+        if min.0 > max.0 || min.1 > max.1 {
+            return Err(format!(
+                "the smallest query size {}x{} is above the largest {}x{}",
+                min.0, min.1, max.0, max.1
+            ));
+        }
+        Ok(())
     }
 }
 
