@@ -317,22 +317,7 @@ async fn release_and_export(
 fn print_baselines(exported: &ExportOutcome) {
     let published = exported.published;
     for entry in &exported.computed {
-        let pooled = &entry["scores"]["pooled"];
-        let figure = |key: &str| pooled[key].as_f64();
-        let line = if let Some(auc) = figure("auc") {
-            format!(
-                "median |ε| {} m, AUC {:.1} %",
-                figure("median_abs_error_m").map_or_else(|| "-".into(), |m| format!("{m:.2}")),
-                auc * 100.0
-            )
-        } else {
-            format!(
-                "mAP {}, top-1 {}",
-                figure("map").map_or_else(|| "-".into(), |m| format!("{:.1} %", m * 100.0)),
-                figure("top1_accuracy")
-                    .map_or_else(|| "-".into(), |m| format!("{:.1} %", m * 100.0))
-            )
-        };
+        let line = curator_ops::releases::headline(&entry["scores"]["pooled"]);
         println!(
             "   baseline {}: {line} (computed by curator; {published} published figures beside it in baselines.json)",
             entry["method"].as_str().unwrap_or("?")

@@ -16,6 +16,7 @@ pub mod export;
 pub mod journey;
 pub mod records;
 pub mod release;
+pub mod releases;
 pub mod review;
 mod scores;
 pub mod settings;

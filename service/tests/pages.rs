@@ -725,6 +725,215 @@ async fn access_rules_and_the_review_flow_over_http() {
     service.stop().await;
 }
 
+/// Accepts every pending contribution of `kind` over the API.
+async fn accept_all(client: &reqwest::Client, service: &Service, kind: &str) {
+    let listed: Value = client
+        .get(service.url("/api/v1/contributions?state=pending"))
+        .bearer_auth(&service.maintainer)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let ids: Vec<i64> = listed["contributions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == kind && c["state"] == "pending")
+        .map(|c| c["id"].as_i64().unwrap())
+        .collect();
+    assert!(!ids.is_empty(), "no pending {kind}: {listed}");
+    for id in ids {
+        let response = client
+            .post(service.url(&format!("/api/v1/contributions/{id}/accept")))
+            .bearer_auth(&service.maintainer)
+            .json(&json!({}))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "accepting {id}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn releases_are_created_listed_and_compared_in_the_pages() {
+    let service = Service::start().await;
+    let client = client();
+    let origin = service.base.clone();
+    let m = &sign_in(&client, &service.base, &service.maintainer).await;
+    let v = &sign_in(&client, &service.base, &service.volunteer).await;
+    let releases = service.url("/releases");
+
+    let html = page_text(&client, &releases, m).await;
+    assert!(html.contains("No release has been cut yet."), "{html}");
+    assert!(
+        html.contains("<h2 id=\"create\">Create a release</h2>"),
+        "{html}"
+    );
+    assert!(
+        html.contains("aria-current=\"page\">Releases</a>"),
+        "{html}"
+    );
+    // Releases are public; only maintainers see the form.
+    let html = page_text(&client, &releases, v).await;
+    assert!(!html.contains("Create a release"), "{html}");
+    let anonymous = get(&client, &releases, None).await;
+    assert_eq!(anonymous.status(), StatusCode::OK);
+    let response = post(
+        &client,
+        &releases,
+        Some(v),
+        Some(&origin),
+        &[("dataset", "short"), ("version", "1.0.0")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+
+    // SHORT: the sample's prd002 lacks a view, which blocks the release until it is allowed.
+    accept_all(&client, &service, "model_views").await;
+    let fields = [
+        ("dataset", "short"),
+        ("version", "1.0.0"),
+        ("notes", "the first SHORT release"),
+    ];
+    let response = post(&client, &releases, Some(m), Some(&origin), &fields).await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "refused release");
+    assert!(html.contains("Refused: 1 blocking finding"), "{html}");
+    assert!(html.contains("<code>view-missing</code> prd002"), "{html}");
+    assert!(
+        html.contains("id=\"allow-view-missing\" name=\"allow\" value=\"view-missing\""),
+        "a box allows the code: {html}"
+    );
+    assert!(
+        html.contains("value=\"1.0.0\""),
+        "the form keeps what was typed: {html}"
+    );
+    assert!(
+        html.contains("the first SHORT release</textarea>"),
+        "{html}"
+    );
+    let response = post(
+        &client,
+        &releases,
+        Some(m),
+        Some("http://evil.example"),
+        &[
+            ("dataset", "short"),
+            ("version", "1.0.0"),
+            ("allow", "view-missing"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+
+    let mut allowed = fields.to_vec();
+    allowed.push(("allow", "view-missing"));
+    let response = post(&client, &releases, Some(m), Some(&origin), &allowed).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/releases/short-1.0.0?created=1");
+    let html = page_text(&client, &service.url(location(&response)), m).await;
+    assert!(html.contains("role=\"status\""), "{html}");
+    assert!(
+        html.contains("Created short-1.0.0 with 107 records."),
+        "{html}"
+    );
+    assert!(
+        html.contains("href=\"/api/v1/releases/short-1.0.0/exports/short30-st-sg\""),
+        "{html}"
+    );
+    assert!(html.contains("<code>view-missing</code>: 1 "), "{html}");
+    assert!(html.contains("(allowed)"), "{html}");
+    assert!(html.contains("the first SHORT release"), "{html}");
+
+    // A second one, the code typed, with a code that matches nothing said so.
+    let response = post(
+        &client,
+        &releases,
+        Some(m),
+        Some(&origin),
+        &[
+            ("dataset", "short"),
+            ("version", "1.1.0"),
+            ("allow_typed", "view-missing, no-such-code"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let html = page_text(&client, &service.url(location(&response)), m).await;
+    assert!(html.contains("<code>no-such-code</code>"), "{html}");
+    assert!(
+        html.contains("href=\"/releases/short-1.0.0/diff/short-1.1.0\""),
+        "the parent's diff is linked: {html}"
+    );
+    // A version that is not one, said on the form.
+    let response = post(
+        &client,
+        &releases,
+        Some(m),
+        Some(&origin),
+        &[("dataset", "short"), ("version", "2")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("expected X.Y.Z"), "{html}");
+
+    // The list, newest first, and the diff.
+    let html = page_text(&client, &releases, v).await;
+    let (newer, older) = (
+        html.find("href=\"/releases/short-1.1.0\"").unwrap(),
+        html.find("href=\"/releases/short-1.0.0\"").unwrap(),
+    );
+    assert!(newer < older, "{html}");
+    let html = page_text(
+        &client,
+        &service.url("/releases/short-1.0.0/diff/short-1.1.0"),
+        v,
+    )
+    .await;
+    assert!(
+        html.contains("Every benchmark&#39;s results compare")
+            || html.contains("Every benchmark's results compare"),
+        "{html}"
+    );
+    assert!(html.contains("<pre class=\"report\">"), "{html}");
+
+    // RSM: the journey, then a diff across datasets, which cannot be.
+    accept_all(&client, &service, "journey").await;
+    let response = post(
+        &client,
+        &releases,
+        Some(m),
+        Some(&origin),
+        &[("dataset", "rsm"), ("version", "1.0.0")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let html = page_text(&client, &service.url("/releases/rsm-1.0.0"), m).await;
+    assert!(html.contains("rsm-loo"), "{html}");
+    let response = get(
+        &client,
+        &service.url("/releases/rsm-1.0.0/diff/short-1.0.0"),
+        Some(m),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let response = get(&client, &service.url("/releases/short-9.0.0"), Some(m)).await;
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+    // The dashboard links them.
+    let html = page_text(&client, &service.url("/"), m).await;
+    assert!(
+        html.contains("<a href=\"/releases/rsm-1.0.0\">rsm-1.0.0</a>"),
+        "{html}"
+    );
+
+    drop(client);
+    service.stop().await;
+}
+
 /// Who `/api/v1/me` says the session `id` is, or the error code it answers.
 async fn who_is(client: &reqwest::Client, base: &str, id: &str) -> Result<String, String> {
     let response = get(client, &format!("{base}/api/v1/me"), Some(id)).await;
@@ -1111,6 +1320,40 @@ impl Browser {
         .await;
     }
 
+    /// Runs `script` in the page and gives what it returns.
+    async fn execute(&self, script: &str) -> Value {
+        self.command(
+            "POST",
+            &self.session_path("/execute/sync"),
+            Some(json!({ "script": script, "args": [] })),
+        )
+        .await
+    }
+
+    /// Resizes the window so that the page's viewport is `width` × `height` CSS pixels.
+    async fn viewport(&self, width: i64, height: i64) {
+        let inner = self
+            .execute("return [window.innerWidth, window.innerHeight, window.outerWidth, window.outerHeight];")
+            .await;
+        let size = |i: usize| inner[i].as_i64().unwrap_or(0);
+        let (extra_w, extra_h) = (size(2) - size(0), size(3) - size(1));
+        self.command(
+            "POST",
+            &self.session_path("/window/rect"),
+            Some(json!({ "width": width + extra_w, "height": height + extra_h })),
+        )
+        .await;
+    }
+
+    /// How much wider than the viewport the page is laid out, in CSS pixels (0: no sideways
+    /// scrolling).
+    async fn overflow_x(&self) -> i64 {
+        self.execute("const e = document.documentElement; return e.scrollWidth - e.clientWidth;")
+            .await
+            .as_i64()
+            .unwrap_or(i64::MAX)
+    }
+
     async fn find_all(&self, css: &str) -> Vec<String> {
         let found = self
             .command(
@@ -1369,7 +1612,44 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
         "{notice}"
     );
 
-    for path in [dashboard, coverage, grid, journey, review_shot] {
+    // A release of the accepted journey, made with the form.
+    browser.go(&service.url("/releases")).await;
+    assert_eq!(browser.title().await, "Releases · curator");
+    browser.click("#dataset option[value=\"rsm\"]").await;
+    browser.type_into("#version", "1.0.0").await;
+    browser.type_into("#notes", "made in the browser").await;
+    browser
+        .click("form[action=\"/releases\"] button[type=submit]")
+        .await;
+    browser
+        .wait_for_url(&service.url("/releases/rsm-1.0.0?created=1"))
+        .await;
+    let status = browser.text("#status").await;
+    assert!(status.contains("Created rsm-1.0.0 with"), "{status}");
+    assert_eq!(
+        browser.execute("return document.activeElement.id;").await,
+        "status",
+        "the status message has the focus, so a screen reader reads it"
+    );
+    let release_shot = browser.screenshot("release").await;
+
+    // At phone size the release pages lay out without sideways scrolling.
+    browser.viewport(390, 844).await;
+    for path in ["/releases", "/releases/rsm-1.0.0"] {
+        browser.go(&service.url(path)).await;
+        assert_eq!(browser.overflow_x().await, 0, "{path} is wider than 390 px");
+    }
+    let release_phone = browser.screenshot("release-phone").await;
+
+    for path in [
+        dashboard,
+        coverage,
+        grid,
+        journey,
+        review_shot,
+        release_shot,
+        release_phone,
+    ] {
         assert!(
             std::fs::metadata(&path).unwrap().len() > 1000,
             "{}",

@@ -10,7 +10,7 @@ use curator_schema::{Contribution, ContributionKind, ReleaseRow, Role};
 use curator_validate::short::Severity;
 use maud::{Markup, html};
 
-use super::layout::{self, Nav, consent_words, kind_words};
+use super::layout::{self, Nav, consent_words, counted, kind_words};
 use super::{MaybeViewer, PageResult, Viewer, format_time};
 use crate::AppState;
 
@@ -56,7 +56,10 @@ fn pending_section(pending: &[Contribution]) -> Markup {
             p { "Nothing waits for review." }
         } @else {
             table {
-                caption { (pending.len()) " contributions wait for review" }
+                caption {
+                    (counted(pending.len(), "contribution waits", "contributions wait"))
+                    " for review"
+                }
                 thead {
                     tr {
                         th scope="col" { "Contribution" }
@@ -90,11 +93,15 @@ fn pending_section(pending: &[Contribution]) -> Markup {
 fn releases_section(releases: &[ReleaseRow]) -> Markup {
     html! {
         h2 { "Latest releases" }
+        p { a href="/releases" { "All releases, and the form to create one" } "." }
         @if releases.is_empty() {
             p { "No release has been cut yet." }
         } @else {
             table {
-                caption { "The " (releases.len()) " most recent releases, newest first" }
+                caption {
+                    @if releases.len() == 1 { "The most recent release" }
+                    @else { "The " (releases.len()) " most recent releases, newest first" }
+                }
                 thead {
                     tr {
                         th scope="col" { "Release" }
@@ -106,7 +113,7 @@ fn releases_section(releases: &[ReleaseRow]) -> Markup {
                 tbody {
                     @for r in releases {
                         tr {
-                            th scope="row" { (r.name) }
+                            th scope="row" { a href={ "/releases/" (r.name) } { (r.name) } }
                             td.num { (r.records) }
                             td { (format_time(r.created_unix_ns)) }
                             td { (r.notes) }
@@ -130,7 +137,8 @@ fn findings_section(
         h2 { "Findings" }
         h3 { "SHORT checks" }
         p {
-            (short.report.products) " products, " (short.report.covered) " covered. "
+            (counted(short.report.products, "product", "products")) ", "
+            (short.report.covered) " covered. "
             a href="/coverage" { "See the coverage grid" } "."
         }
         @if short_codes.is_empty() {
@@ -158,7 +166,7 @@ fn findings_section(
         }
         h3 { "Journeys" }
         p {
-            (journeys) " journeys stored"
+            (counted(journeys, "journey", "journeys")) " stored"
             @if unaligned > 0 { ", " (unaligned) " not aligned yet" }
             "."
         }

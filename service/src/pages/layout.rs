@@ -11,6 +11,7 @@ use maud::{DOCTYPE, Markup, PreEscaped, html};
 pub(super) enum Nav {
     Dashboard,
     Coverage,
+    Releases,
     Mine,
     /// A page that is no entry of the navigation.
     None,
@@ -68,6 +69,16 @@ button { font: inherit; padding: 0.35rem 1rem; border: 2px solid #14325c; border
   background: #14325c; color: #ffffff; cursor: pointer; }
 button.secondary { background: #ffffff; color: #14325c; }
 .hint { color: #4a4a4a; font-size: 0.9rem; margin: 0.25rem 0; }
+ul.cards { list-style: none; padding: 0; margin: 0.5rem 0 1rem; display: grid; gap: 0.75rem; }
+ul.cards > li { border: 1px solid #8a8a8a; border-radius: 4px; padding: 0.5rem 0.75rem; }
+ul.cards p { margin: 0.25rem 0; }
+code.wrap, pre.report { overflow-wrap: anywhere; white-space: pre-wrap; }
+pre.report { background: #f6f6f6; border: 1px solid #c4c4c4; padding: 0.5rem; font-size: 0.9rem; }
+form.stacked select { font: inherit; padding: 0.4rem; min-height: 2.75rem; border: 2px solid #5c5c5c; }
+form.stacked fieldset { margin: 1rem 0 0; border: 1px solid #8a8a8a; }
+form.stacked .check { display: flex; align-items: center; gap: 0.5rem; min-height: 2.75rem; }
+form.stacked .check label { display: inline; margin: 0; font-weight: normal; }
+form.stacked input[type=checkbox] { width: 1.5rem; height: 1.5rem; }
 img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
 .sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
   clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }
@@ -96,6 +107,7 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                                 li { a href="/" aria-current=[here(Nav::Dashboard)] { "Dashboard" } }
                                 li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
                             }
+                            li { a href="/releases" aria-current=[here(Nav::Releases)] { "Releases" } }
                             @if let Some(viewer) = viewer {
                                 li { a href="/me" aria-current=[here(Nav::Mine)] { "My contributions" } }
                                 li.who { "Signed in as " (viewer.name) " (" (viewer.role.as_str()) ")" }
@@ -183,5 +195,14 @@ pub(super) fn consent_words(contribution: &curator_schema::Contribution) -> Stri
         (_, false) => "not needed".to_owned(),
         (Some(version), true) if !version.trim().is_empty() => format!("recorded ({version})"),
         _ => "missing".to_owned(),
+    }
+}
+
+/// `n` and the noun in the form that agrees with it: `1 contribution`, `3 contributions`.
+pub(super) fn counted(n: usize, one: &str, many: &str) -> String {
+    if n == 1 {
+        format!("1 {one}")
+    } else {
+        format!("{n} {many}")
     }
 }

@@ -13,6 +13,7 @@ mod dashboard;
 mod journeys;
 mod layout;
 mod login;
+mod releases;
 mod review;
 
 use axum::Router;
@@ -38,6 +39,9 @@ pub fn router() -> Router<AppState> {
         .route("/files/{sha256}", get(coverage::file))
         .route("/journeys/{id}", get(journeys::page))
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
+        .route("/releases", get(releases::list).post(releases::create))
+        .route("/releases/{name}", get(releases::show))
+        .route("/releases/{from}/diff/{to}", get(releases::diff))
         .route("/review/{id}", get(review::page))
         .route("/review/{id}/confirm", post(review::confirm))
         .route("/review/{id}/decide", post(review::decide))

@@ -12,7 +12,7 @@ use curator_schema::{
 use maud::{Markup, html};
 use serde::Deserialize;
 
-use super::layout::{self, Nav, consent_words, kind_words};
+use super::layout::{self, Nav, consent_words, counted, kind_words};
 use super::{MaintainerViewer, PageError, PageResult, SameOrigin, format_time};
 use crate::AppState;
 
@@ -113,6 +113,10 @@ async fn load(state: &AppState, viewer: &TokenInfo, id: &str) -> Result<Contribu
     review::contribution(state.curation(), &viewer.into(), contribution_id)
         .await
         .map_err(|error| review_error(viewer, id, error))
+}
+
+fn to_usize(n: u64) -> usize {
+    usize::try_from(n).unwrap_or(usize::MAX)
 }
 
 fn role_words(role: AssetRole) -> &'static str {
@@ -260,17 +264,23 @@ fn review_page(
                 ContributionKind::Journey => {
                     dt { "Journey" } dd {
                         (c.corridor.as_deref().unwrap_or("?")) " pass " (c.pass.unwrap_or(0))
-                        " on " (c.device.as_deref().unwrap_or("?")) ", " (n.frames) " frames"
+                        " on " (c.device.as_deref().unwrap_or("?")) ", "
+                        (counted(to_usize(n.frames), "frame", "frames"))
                     }
                 }
                 ContributionKind::Queries => {
                     dt { "Holds" } dd {
-                        (n.stills) " stills, " (n.videos) " videos (" (n.video_frames)
-                        " frames) over " (n.products) " products"
+                        (counted(to_usize(n.stills), "still", "stills")) ", "
+                        (counted(to_usize(n.videos), "video", "videos")) " ("
+                        (counted(to_usize(n.video_frames), "frame", "frames")) ") over "
+                        (counted(to_usize(n.products), "product", "products"))
                     }
                 }
                 ContributionKind::ModelViews => {
-                    dt { "Holds" } dd { (n.views) " views, " (n.masks) " masks" }
+                    dt { "Holds" } dd {
+                        (counted(to_usize(n.views), "view", "views")) ", "
+                        (counted(to_usize(n.masks), "mask", "masks"))
+                    }
                 }
             }
             @if let Some(by) = &c.decided_by {
