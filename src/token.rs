@@ -14,7 +14,8 @@ pub async fn token(store_path: &Path, command: TokenCommand) -> Result<ExitCode>
         TokenCommand::Create { role, name } => {
             let role = curator_schema::Role::parse(&role)
                 .with_context(|| format!("--role {role:?}: expected volunteer or maintainer"))?;
-            let store = open(store_path, Access::Write).await?;
+            // Beside a running service too: it reads tokens from the database on every request.
+            let store = open(store_path, Access::Accounts).await?;
             let created = store.create_token(&name, role).await;
             store.close().await;
             let (token, info) = created?;
@@ -49,7 +50,7 @@ pub async fn token(store_path: &Path, command: TokenCommand) -> Result<ExitCode>
             }
         }
         TokenCommand::Revoke { name } => {
-            let store = open(store_path, Access::Write).await?;
+            let store = open(store_path, Access::Accounts).await?;
             let revoked = store.revoke_token(&name).await;
             store.close().await;
             let info = revoked?;

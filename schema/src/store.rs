@@ -31,6 +31,11 @@ pub enum Access {
     Read,
     /// Holds the writer lock; an older schema is upgraded in place.
     Write,
+    /// No lock, but writes: only what every other process reads afresh from the database on
+    /// each use and keeps no copy of (tokens and the sessions they end), so that `curator
+    /// token create` and `revoke` work beside a running service, whose ingests SQLite
+    /// serialises with them. The schema must be exactly the one this binary knows.
+    Accounts,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -197,7 +202,7 @@ impl Store {
             }
         };
         let lock = match access {
-            Access::Read => None,
+            Access::Read | Access::Accounts => None,
             Access::Write => {
                 let lock_path = root.join(LOCK_FILE);
                 let file = File::options()
@@ -252,7 +257,7 @@ impl Store {
             .busy_timeout(Duration::from_secs(10))
             .read_only(access == Access::Read);
         let pool = SqlitePoolOptions::new()
-            .max_connections(if access == Access::Write { 1 } else { 4 })
+            .max_connections(if access == Access::Read { 4 } else { 1 })
             .connect_with(options)
             .await
             .map_err(database_error)?;
@@ -300,7 +305,7 @@ impl Store {
             });
         }
         if found < supported {
-            if access == Access::Read {
+            if access != Access::Write {
                 return Err(StoreError::SchemaTooOld {
                     path: self.root.clone(),
                     found,

@@ -103,7 +103,7 @@ pub enum Command {
     /// Run a reference method (random or appearance) on every fold of a release's benchmark,
     /// score it, and keep the scores for the release's exports.
     Baseline(evaluate::BaselineArgs),
-    /// Access tokens for the curation service: create, list, revoke.
+    /// Access tokens for the curation service: create, list, revoke (also while `serve` runs).
     #[command(subcommand)]
     Token(store::TokenCommand),
     /// The settings the store keeps for every command and the service that open it (the

@@ -57,3 +57,31 @@ fn a_token_is_shown_once_listed_without_its_secret_and_revoked() {
     let missing = run_expecting(curator(&store).args(["token", "revoke", "nobody"]), 1);
     assert!(stderr(&missing).contains("no token named"));
 }
+
+/// A running service keeps the store's writer lock, but tokens are read afresh on every
+/// request: `token create` and `revoke` work beside it, and take effect at once.
+#[test]
+fn tokens_are_made_and_revoked_while_the_service_runs() {
+    use crate::server::{Server, client, token};
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("store");
+    run_expecting(curator(&store).arg("init"), 0);
+    let server = Server::start(&store, &[]);
+    // Other writers still wait for the service to stop.
+    let refused = run_expecting(curator(&store).args(["settings", "reset"]), 1);
+    assert!(stderr(&refused).contains("in use"), "{}", stderr(&refused));
+
+    let mia = token(&store, "maintainer", "mia");
+    let http = client();
+    let me = |token: &str| {
+        http.get(format!("{}/api/v1/me", server.url))
+            .bearer_auth(token)
+            .send()
+            .unwrap()
+    };
+    let answer: serde_json::Value = me(&mia).json().unwrap();
+    assert_eq!(answer["name"], "mia", "{answer}");
+    assert_eq!(answer["role"], "maintainer", "{answer}");
+    run_expecting(curator(&store).args(["token", "revoke", "mia"]), 0);
+    assert_eq!(me(&mia).status(), 401);
+}
