@@ -16,7 +16,7 @@ pub async fn token(store_path: &Path, command: TokenCommand) -> Result<ExitCode>
                 .with_context(|| format!("--role {role:?}: expected volunteer or maintainer"))?;
             // Beside a running service too: it reads tokens from the database on every request.
             let store = open(store_path, Access::Accounts).await?;
-            let created = store.create_token(&name, role).await;
+            let created = curator_ops::people::create_token(&store, &name, role).await;
             store.close().await;
             let (token, info) = created?;
             println!(
@@ -51,7 +51,7 @@ pub async fn token(store_path: &Path, command: TokenCommand) -> Result<ExitCode>
         }
         TokenCommand::Revoke { name } => {
             let store = open(store_path, Access::Accounts).await?;
-            let revoked = store.revoke_token(&name).await;
+            let revoked = curator_ops::people::revoke_token(&store, &name).await;
             store.close().await;
             let info = revoked?;
             println!("revoked the {} token {:?}", info.role.as_str(), info.name);

@@ -14,6 +14,7 @@ pub mod download;
 pub mod evaluate;
 pub mod export;
 pub mod journey;
+pub mod people;
 pub mod records;
 pub mod release;
 pub mod releases;

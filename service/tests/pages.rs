@@ -934,6 +934,104 @@ async fn releases_are_created_listed_and_compared_in_the_pages() {
     service.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn tokens_are_created_once_and_revoked_on_the_people_page() {
+    let service = Service::start().await;
+    let client = client();
+    let origin = service.base.clone();
+    let m = &sign_in(&client, &service.base, &service.maintainer).await;
+    let v = &sign_in(&client, &service.base, &service.volunteer).await;
+    let people = service.url("/people");
+    let html = page_text(&client, &people, m).await;
+    assert!(html.contains("<strong>mia</strong> · maintainer"), "{html}");
+    assert!(
+        html.contains("<strong>v01</strong>: "),
+        "contributors are listed: {html}"
+    );
+    assert_eq!(
+        get(&client, &people, Some(v)).await.status(),
+        StatusCode::FORBIDDEN
+    );
+
+    let create = service.url("/people/tokens");
+    let response = post(
+        &client,
+        &create,
+        Some(m),
+        Some(&origin),
+        &[("name", "v42"), ("role", "volunteer")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    assert_eq!(response.headers()["cache-control"], "no-store");
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "token created");
+    let shown = html
+        .split("<code class=\"wrap\" id=\"new-token\">")
+        .nth(1)
+        .and_then(|rest| rest.split('<').next())
+        .unwrap_or_else(|| panic!("no token shown: {html}"))
+        .to_owned();
+    assert!(shown.starts_with("cur_"), "{shown}");
+    let me: Value = client
+        .get(service.url("/api/v1/me"))
+        .bearer_auth(&shown)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(me["name"], "v42", "{me}");
+    // Shown once: the page lists it by name only from now on.
+    let html = page_text(&client, &people, m).await;
+    assert!(html.contains("<strong>v42</strong> · volunteer"), "{html}");
+    assert!(!html.contains(&shown), "{html}");
+
+    let response = post(
+        &client,
+        &create,
+        Some(m),
+        Some(&origin),
+        &[("name", "v42"), ("role", "volunteer")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("exists already"), "{html}");
+    assert!(
+        html.contains("value=\"v42\""),
+        "the form keeps the name: {html}"
+    );
+    let response = post(
+        &client,
+        &create,
+        Some(m),
+        Some("http://evil.example"),
+        &[("name", "v43"), ("role", "maintainer")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+
+    let revoke = service.url("/people/tokens/revoke");
+    let response = post(&client, &revoke, Some(m), Some(&origin), &[("name", "v42")]).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    assert!(html.contains("Revoked <strong>v42</strong>"), "{html}");
+    let response = client
+        .get(service.url("/api/v1/me"))
+        .bearer_auth(&shown)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    let response = post(&client, &revoke, Some(m), Some(&origin), &[("name", "mia")]).await;
+    assert_eq!(response.status(), StatusCode::BAD_REQUEST);
+
+    drop(client);
+    service.stop().await;
+}
+
 /// Who `/api/v1/me` says the session `id` is, or the error code it answers.
 async fn who_is(client: &reqwest::Client, base: &str, id: &str) -> Result<String, String> {
     let response = get(client, &format!("{base}/api/v1/me"), Some(id)).await;

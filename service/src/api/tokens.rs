@@ -38,9 +38,7 @@ pub(super) async fn create_token(
             format!("role {:?}: expected volunteer or maintainer", body.role),
         )
     })?;
-    let (token, info) = state
-        .store()
-        .create_token(&body.name, role)
+    let (token, info) = curator_ops::people::create_token(state.store(), &body.name, role)
         .await
         .map_err(token_error)?;
     tracing::info!(name = %info.name, role = role.as_str(), by = %maintainer.0.name, "token created");
@@ -74,9 +72,7 @@ pub(super) async fn revoke_token(
     maintainer: Maintainer,
     UrlPath(name): UrlPath<String>,
 ) -> ApiResult<Json<Value>> {
-    let info = state
-        .store()
-        .revoke_token(&name)
+    let info = curator_ops::people::revoke_token(state.store(), &name)
         .await
         .map_err(token_error)?;
     tracing::info!(name = %info.name, by = %maintainer.0.name, "token revoked");

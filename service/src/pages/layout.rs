@@ -12,6 +12,7 @@ pub(super) enum Nav {
     Dashboard,
     Coverage,
     Releases,
+    People,
     Mine,
     /// A page that is no entry of the navigation.
     None,
@@ -106,6 +107,7 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                             @if maintainer {
                                 li { a href="/" aria-current=[here(Nav::Dashboard)] { "Dashboard" } }
                                 li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
+                                li { a href="/people" aria-current=[here(Nav::People)] { "People" } }
                             }
                             li { a href="/releases" aria-current=[here(Nav::Releases)] { "Releases" } }
                             @if let Some(viewer) = viewer {

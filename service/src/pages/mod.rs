@@ -13,6 +13,7 @@ mod dashboard;
 mod journeys;
 mod layout;
 mod login;
+mod people;
 mod releases;
 mod review;
 
@@ -39,6 +40,9 @@ pub fn router() -> Router<AppState> {
         .route("/files/{sha256}", get(coverage::file))
         .route("/journeys/{id}", get(journeys::page))
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
+        .route("/people", get(people::page))
+        .route("/people/tokens", post(people::create))
+        .route("/people/tokens/revoke", post(people::revoke))
         .route("/releases", get(releases::list).post(releases::create))
         .route("/releases/{name}", get(releases::show))
         .route("/releases/{from}/diff/{to}", get(releases::diff))
