@@ -196,16 +196,7 @@ pub async fn contribution_files(
     curation: &Curation,
     id: i64,
 ) -> Result<Vec<AssetRecord>, StoreError> {
-    let mut files = Vec::new();
-    let mut after = 0;
-    loop {
-        let page = curation.reader().list_assets(after, 5000).await?;
-        let Some(last) = page.last() else { break };
-        after = last.asset_id;
-        files.extend(page.into_iter().filter(|a| a.contribution_id == Some(id)));
-    }
-    files.sort_by(|a, b| a.path.cmp(&b.path));
-    Ok(files)
+    curation.reader().assets_of_contribution(id).await
 }
 
 /// A journey whose alignment found errors or warnings.

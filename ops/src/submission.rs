@@ -386,6 +386,7 @@ pub async fn submit(
         // (outside the ingest lock: they take it to analyse the new blobs).
         stored.findings = short_findings(curation, kind, &files, &stored.subjects).await?;
     }
+    record(curation.store(), &who.name, kind, &stored).await?;
     let named: Vec<Sha256> = files.iter().map(|(_, sha)| *sha).collect();
     curation.uploads().consume(&who.name, &named);
     Ok(SubmissionOutcome {
@@ -394,6 +395,39 @@ pub async fn submit(
         contributions: stored.contributions,
         findings: stored.findings,
     })
+}
+
+/// Keeps the verdicts the submission is answered with, for its review and its volunteer.
+async fn record(
+    store: &curator_schema::Store,
+    submitter: &str,
+    kind: ContributionKind,
+    stored: &Stored,
+) -> Result<(), StoreError> {
+    let files: Vec<curator_schema::SubmittedFile> = stored
+        .files
+        .iter()
+        .map(|f| curator_schema::SubmittedFile {
+            path: f.path.clone(),
+            sha256: f.sha256,
+            verdict: f.verdict.as_str().to_owned(),
+            reason: f.reason.clone(),
+        })
+        .collect();
+    let contributions: Vec<i64> = stored
+        .contributions
+        .iter()
+        .map(|c| c.contribution_id)
+        .collect();
+    store
+        .record_submission(&curator_schema::NewSubmission {
+            submitter,
+            kind,
+            contributions: &contributions,
+            files: &files,
+        })
+        .await?;
+    Ok(())
 }
 
 /// Up to ten paths, quoted, and how many more.

@@ -1,6 +1,6 @@
 //! The folders of a store that hold files beside the database and the blobs: the uploads that
-//! have not become blobs yet (`uploads/`) and the export tars built for download
-//! (`exports-cache/`). The blob folder and its staging folder are [`crate::BlobStore`]'s.
+//! have not become blobs yet (`uploads/`), the export tars built for download
+//! (`exports-cache/`) and the previews of stored pictures for the pages (`thumbnails/`). The blob folder and its staging folder are [`crate::BlobStore`]'s.
 //!
 //! Only the names and the path builders live here; what goes into each folder is decided by
 //! the code that writes it.
@@ -12,6 +12,9 @@ pub const UPLOADS_DIR: &str = "uploads";
 
 /// Export tars kept for the next download (releases never change).
 pub const EXPORTS_CACHE_DIR: &str = "exports-cache";
+
+/// Small previews of stored pictures, made once per blob (blobs never change).
+pub const THUMBNAILS_DIR: &str = "thumbnails";
 
 /// The uploads folder of the store at `root`.
 pub fn uploads_dir(root: &Path) -> PathBuf {
@@ -46,6 +49,15 @@ pub fn exports_cache_dir(root: &Path) -> PathBuf {
 /// The tar of the export folder `folder` (`<release>-<benchmark>`) in the cache at `root`.
 pub fn export_tar(root: &Path, folder: &str) -> PathBuf {
     exports_cache_dir(root).join(format!("{folder}.tar"))
+}
+
+/// The preview named `name` (a content hash, or two joined, and a version) in the store at
+/// `root`, in a subfolder per its first two characters.
+pub fn thumbnail(root: &Path, name: &str) -> PathBuf {
+    let shard = name.get(..2).unwrap_or("00");
+    root.join(THUMBNAILS_DIR)
+        .join(shard)
+        .join(format!("{name}.jpg"))
 }
 
 #[cfg(test)]

@@ -18,6 +18,7 @@ mod settings;
 mod sha256;
 mod short;
 mod store;
+mod submissions;
 pub mod svg;
 mod tokens;
 mod vocabulary;
@@ -44,6 +45,7 @@ pub use short::{
     ProductId, QueryGroup, Rotation,
 };
 pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
+pub use submissions::{NewSubmission, SubmissionRow, SubmittedFile};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
 pub use vocabulary::{
     BenchmarkId, Dataset, DeviceSlug, ParseDatasetError, Rendition, UnknownBenchmark,

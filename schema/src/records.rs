@@ -119,6 +119,18 @@ pub struct AssetRecord {
     pub contribution_id: Option<i64>,
 }
 
+/// The columns of a record as `AssetRecord` reads them, for a `WHERE` to follow.
+const RECORD_COLUMNS: &str = "SELECT a.asset_id, a.source_path, a.sha256, b.bytes, b.media_type,
+        b.width, b.height, b.orientation, b.camera_make, b.camera_model, b.captured_at,
+        b.captured_at_offset, b.captured_at_utc, b.gps_latitude, b.gps_longitude,
+        b.gps_altitude_m, b.warnings, a.role, a.product_id, a.elevation_index,
+        a.rotation_index, a.volunteer, a.condition, a.device_make, a.device_model,
+        a.device_source, a.frames_state, a.contribution_id,
+        CASE a.role WHEN 'query_video' THEN
+            (SELECT COUNT(*) FROM video_frames f WHERE f.asset_id = a.asset_id)
+        END AS frames
+ FROM assets a JOIN blobs b ON b.sha256 = a.sha256";
+
 /// Rows per multi-row statement: one round trip per chunk instead of one or two per row, which
 /// is most of the writer's time on a large tree. 100 rows × 16 columns stays far below SQLite's
 /// limit on bound parameters.
@@ -417,24 +429,34 @@ impl Store {
         after: i64,
         limit: u32,
     ) -> Result<Vec<AssetRecord>, StoreError> {
-        let rows = sqlx::query(
-            "SELECT a.asset_id, a.source_path, a.sha256, b.bytes, b.media_type, b.width, b.height,
-                    b.orientation, b.camera_make, b.camera_model, b.captured_at,
-                    b.captured_at_offset, b.captured_at_utc, b.gps_latitude, b.gps_longitude,
-                    b.gps_altitude_m, b.warnings, a.role, a.product_id, a.elevation_index,
-                    a.rotation_index, a.volunteer, a.condition, a.device_make, a.device_model,
-                    a.device_source, a.frames_state, a.contribution_id,
-                    CASE a.role WHEN 'query_video' THEN
-                        (SELECT COUNT(*) FROM video_frames f WHERE f.asset_id = a.asset_id)
-                    END AS frames
-             FROM assets a JOIN blobs b ON b.sha256 = a.sha256
-             WHERE a.asset_id > ? ORDER BY a.asset_id LIMIT ?",
-        )
-        .bind(after)
-        .bind(limit)
-        .fetch_all(self.pool())
-        .await
-        .map_err(|e| self.database_error(e))?;
+        // A fixed text: the columns above and a condition on bound values.
+        let sql = sqlx::AssertSqlSafe(format!(
+            "{RECORD_COLUMNS} WHERE a.asset_id > ? ORDER BY a.asset_id LIMIT ?"
+        ));
+        let rows = sqlx::query(sql)
+            .bind(after)
+            .bind(limit)
+            .fetch_all(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
+        Ok(Self::records_of_rows(rows))
+    }
+
+    /// The records that arrived in contribution `id`, by path.
+    pub async fn assets_of_contribution(&self, id: i64) -> Result<Vec<AssetRecord>, StoreError> {
+        // A fixed text: the columns above and a condition on a bound value.
+        let sql = sqlx::AssertSqlSafe(format!(
+            "{RECORD_COLUMNS} WHERE a.contribution_id = ? ORDER BY a.source_path, a.asset_id"
+        ));
+        let rows = sqlx::query(sql)
+            .bind(id)
+            .fetch_all(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
+        Ok(Self::records_of_rows(rows))
+    }
+
+    fn records_of_rows(rows: Vec<sqlx::sqlite::SqliteRow>) -> Vec<AssetRecord> {
         let mut records = Vec::with_capacity(rows.len());
         for row in rows {
             let sha_text: String = row.get("sha256");
@@ -506,7 +528,7 @@ impl Store {
                 contribution_id: row.get("contribution_id"),
             });
         }
-        Ok(records)
+        records
     }
 
     /// Every record for which `keep` is true, in id order. The table is read 5,000 rows at a

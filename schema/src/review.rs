@@ -484,6 +484,27 @@ impl Store {
         Ok(release_id)
     }
 
+    /// The frames of the query video `asset_id`: (frame index, pts, blob), in frame order.
+    pub async fn video_frames_of(
+        &self,
+        asset_id: i64,
+    ) -> Result<Vec<(usize, f64, Sha256)>, StoreError> {
+        let rows: Vec<(i64, f64, String)> = sqlx::query_as(
+            "SELECT frame_index, pts_s, sha256 FROM video_frames WHERE asset_id = ?
+             ORDER BY frame_index",
+        )
+        .bind(asset_id)
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(rows
+            .into_iter()
+            .filter_map(|(index, pts, sha)| {
+                Some((usize::try_from(index).ok()?, pts, sha.parse().ok()?))
+            })
+            .collect())
+    }
+
     /// The frames of SHORT query videos, by video record: (frame index, pts, blob).
     pub async fn video_frames_by_asset(
         &self,

@@ -934,6 +934,138 @@ async fn releases_are_created_listed_and_compared_in_the_pages() {
     service.stop().await;
 }
 
+/// The pending contribution of `kind` whose subject is `subject`, over the API.
+async fn contribution_of(
+    client: &reqwest::Client,
+    service: &Service,
+    kind: &str,
+    subject: &str,
+) -> i64 {
+    let listed: Value = client
+        .get(service.url("/api/v1/contributions"))
+        .bearer_auth(&service.maintainer)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    listed["contributions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["kind"] == kind && c["subject"] == subject)
+        .and_then(|c| c["id"].as_i64())
+        .unwrap_or_else(|| panic!("no {kind} contribution of {subject}: {listed}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reviews_show_each_file_with_its_preview_and_findings() {
+    let service = Service::start().await;
+    let client = client();
+    let origin = service.base.clone();
+    let m = &sign_in(&client, &service.base, &service.maintainer).await;
+
+    // Queries: a tile per still and video, previews included, each file's findings on it.
+    let queries = service.url(&format!("/review/{}", service.queries_contribution));
+    let html = page_text(&client, &queries, m).await;
+    assert!(html.contains("<h2>Findings</h2>"), "{html}");
+    assert!(
+        html.contains("href=\"#decide\""),
+        "a skip link to the decision: {html}"
+    );
+    let tiles = html.matches("<li class=\"tile").count();
+    assert_eq!(tiles, 3, "two stills and a video: {html}");
+    let previews: Vec<String> = tags(&html, "img")
+        .into_iter()
+        .filter_map(|t| attribute(t, "src"))
+        .filter(|src| src.starts_with("/thumbs/"))
+        .map(str::to_owned)
+        .collect();
+    assert_eq!(
+        previews.len(),
+        3,
+        "the video shows one of its frames: {html}"
+    );
+    let video = html
+        .split("<li class=\"tile")
+        .find(|t| t.contains("VID_0003.mp4"))
+        .unwrap();
+    assert!(
+        video.contains("query-phone-unknown"),
+        "the video's finding is on it: {video}"
+    );
+    assert!(video.contains("3 frames"), "{video}");
+    for src in &previews {
+        let response = get(&client, &service.url(src), Some(m)).await;
+        assert_eq!(response.status(), StatusCode::OK, "{src}");
+        assert_eq!(response.headers()[CONTENT_TYPE], "image/jpeg");
+        let bytes = response.bytes().await.unwrap();
+        let preview = image::load_from_memory(&bytes).unwrap();
+        assert!(preview.width().max(preview.height()) <= 320, "{src}");
+    }
+    // Made once: the second answer is the kept file.
+    let kept = std::fs::read_dir(service.root.join("thumbnails"))
+        .unwrap()
+        .flat_map(|d| std::fs::read_dir(d.unwrap().path()).unwrap())
+        .count();
+    assert_eq!(kept, 3);
+    let response = get(
+        &client,
+        &service.url(&format!("/thumbs/{}", "0".repeat(64))),
+        Some(m),
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+
+    // Model views: prd002 lacks a view, an error, said at the top with what accepting means,
+    // and named again before accepting; each view shows its mask over it.
+    let prd002 = contribution_of(&client, &service, "model_views", "prd002").await;
+    let review = service.url(&format!("/review/{prd002}"));
+    let html = page_text(&client, &review, m).await;
+    assert!(
+        html.contains("<strong>1 error</strong> would block a release."),
+        "{html}"
+    );
+    assert!(
+        html.contains("<code>view-missing</code>: Accepting it: the product lacks a view"),
+        "{html}"
+    );
+    assert_eq!(html.matches("<li class=\"tile").count(), 35, "{html}");
+    assert!(
+        html.contains("?mask="),
+        "views are previewed with their masks: {html}"
+    );
+    let response = post(
+        &client,
+        &format!("{review}/confirm"),
+        Some(m),
+        Some(&origin),
+        &[("action", "accept"), ("reason", "")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "confirming over an error");
+    assert!(
+        html.contains("It has 1 error finding: <code>view-missing</code>."),
+        "{html}"
+    );
+
+    // A journey's review shows its alignment: the plot, linked at full size, and the findings.
+    let journey = service.url(&format!("/review/{}", service.journey_contribution));
+    let html = page_text(&client, &journey, m).await;
+    let plot = format!("/journeys/{}/plot.svg", service.journey_id);
+    assert!(
+        html.contains(&format!("<a href=\"{plot}\"><img class=\"plot\"")),
+        "{html}"
+    );
+    assert!(html.contains("<h2>Alignment</h2>"), "{html}");
+
+    drop(client);
+    service.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn tokens_are_created_once_and_revoked_on_the_people_page() {
     let service = Service::start().await;
@@ -1710,6 +1842,27 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
         "{notice}"
     );
 
+    // A queries review: every file with its preview; the previews load.
+    browser
+        .go(&service.url(&format!("/review/{}", service.queries_contribution)))
+        .await;
+    // They load lazily, as they scroll into view: ask for them all, then wait for them.
+    browser
+        .execute("document.querySelectorAll('li.tile img').forEach(i => { i.loading = 'eager'; });")
+        .await;
+    let give_up = Instant::now() + Duration::from_secs(60);
+    loop {
+        let loaded = browser
+            .execute("return Array.from(document.querySelectorAll('li.tile img')).filter(i => i.complete && i.naturalWidth > 0).length;")
+            .await;
+        if loaded == 3 {
+            break;
+        }
+        assert!(Instant::now() < give_up, "{loaded} of 3 previews loaded");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let evidence_shot = browser.screenshot("review-queries").await;
+
     // A release of the accepted journey, made with the form.
     browser.go(&service.url("/releases")).await;
     assert_eq!(browser.title().await, "Releases · curator");
@@ -1745,6 +1898,7 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
         grid,
         journey,
         review_shot,
+        evidence_shot,
         release_shot,
         release_phone,
     ] {

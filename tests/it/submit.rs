@@ -553,4 +553,34 @@ fn a_broken_photo_is_rejected_by_name_and_a_second_run_uploads_only_it() {
     assert_eq!(second["upload"]["files"], 2, "{second}");
     assert_eq!(second["upload"]["skipped"], 3, "{second}");
     assert_eq!(second["upload"]["resumed"], json!([]), "{second}");
+
+    // The review shows the maintainer what the volunteer was told: the rejected photo with its
+    // reason, and the files the second run found already stored.
+    let maintainer = token(&store, "maintainer", "mia");
+    let id = second["contributions"][0]["id"]
+        .as_i64()
+        .unwrap_or_else(|| panic!("no contribution: {second}"));
+    let page = reqwest::blocking::Client::new()
+        .get(format!("{}/review/{id}", server.url))
+        .bearer_auth(&maintainer)
+        .send()
+        .unwrap()
+        .text()
+        .unwrap();
+    assert!(page.contains("Turned away when submitted"), "{page}");
+    let turned = page.split("Turned away when submitted").nth(1).unwrap();
+    assert!(
+        turned.contains(&format!("<strong>rejected</strong> {broken}: "))
+            && turned.contains("truncated"),
+        "{turned}"
+    );
+    for photo in photos {
+        assert!(
+            turned.contains(&format!("<strong>duplicate</strong> {photo}")),
+            "{photo}: {turned}"
+        );
+    }
+    // And the stored ones as tiles, each with its preview.
+    assert_eq!(page.matches("<li class=\"tile").count(), 3, "{page}");
+    assert_eq!(page.matches("src=\"/thumbs/").count(), 3, "{page}");
 }

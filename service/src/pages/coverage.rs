@@ -9,6 +9,7 @@ use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::IntoResponse;
 use curator_ops::review::{self, BlobFile, Cell, CellFiles};
+use curator_ops::thumbnails::{self, Preview};
 use curator_schema::{AssetRecord, Elevation, Sha256};
 use curator_validate::short::{self, CellState, Finding, ShortReport};
 use maud::{Markup, html};
@@ -332,6 +333,74 @@ pub(super) async fn file(
         HeaderValue::from_static("default-src 'none'; sandbox"),
     );
     // A blob's bytes never change; only the signed-in browser may keep them.
+    headers.insert(
+        header::CACHE_CONTROL,
+        HeaderValue::from_static("private, max-age=86400, immutable"),
+    );
+    Ok(response)
+}
+
+/// The optional mask of a preview.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(default)]
+pub(super) struct PreviewQuery {
+    mask: Option<String>,
+}
+
+/// The address of a preview.
+pub(super) fn preview_url(preview: Preview) -> String {
+    match preview {
+        Preview::Picture(sha) => format!("/thumbs/{sha}"),
+        Preview::Masked { view, mask } => format!("/thumbs/{view}?mask={mask}"),
+    }
+}
+
+/// `GET /thumbs/{sha256}[?mask={sha256}]`: a small JPEG preview of a stored picture (a model
+/// view with its mask laid over it), made once and kept.
+pub(super) async fn thumbnail(
+    MaintainerViewer(viewer): MaintainerViewer,
+    State(state): State<AppState>,
+    Path(sha): Path<String>,
+    axum::extract::Query(query): axum::extract::Query<PreviewQuery>,
+) -> PageResult {
+    let parse = |text: &str| {
+        text.parse::<Sha256>().map_err(|_| {
+            PageError::bad_request(
+                Some(&viewer),
+                "A file is named by its SHA-256: 64 hexadecimal digits.",
+            )
+        })
+    };
+    let picture = parse(&sha)?;
+    let preview = match &query.mask {
+        Some(mask) => Preview::Masked {
+            view: picture,
+            mask: parse(mask)?,
+        },
+        None => Preview::Picture(picture),
+    };
+    let path = match thumbnails::thumbnail(state.reader(), preview).await {
+        Ok(Some(path)) => path,
+        Ok(None) => {
+            return Err(PageError::not_found(
+                &viewer,
+                format!(
+                    "There is no preview of {sha}: the store has no such picture, or it is not a JPEG or PNG that decodes."
+                ),
+            ));
+        }
+        Err(e) => return Err(PageError::internal(format!("preview of {sha}: {e}"))),
+    };
+    let bytes = tokio::fs::read(&path)
+        .await
+        .map_err(|e| PageError::internal(format!("reading {}: {e}", path.display())))?;
+    let mut response = (StatusCode::OK, bytes).into_response();
+    let headers = response.headers_mut();
+    headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/jpeg"));
+    headers.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
     headers.insert(
         header::CACHE_CONTROL,
         HeaderValue::from_static("private, max-age=86400, immutable"),

@@ -7,7 +7,7 @@ use axum::extract::{Path, State};
 use curator_ops::review::{self, JourneyView};
 use curator_schema::{Role, StoredAlignment, StoredJourney, TokenInfo};
 use curator_validate::journey_plot;
-use maud::html;
+use maud::{Markup, html};
 
 use super::layout::{self, Nav};
 use super::{PageError, PageResult, Viewer};
@@ -84,6 +84,82 @@ fn frame_range(first: Option<usize>, last: Option<usize>) -> String {
     }
 }
 
+/// A journey's alignment in numbers, as a plot (linked at full size) and its findings: the
+/// journey page and the journey's review show the same.
+pub(super) fn alignment_section(
+    journey: &StoredJourney,
+    alignment: Option<&StoredAlignment>,
+) -> Markup {
+    let mut by_status: BTreeMap<&str, usize> = BTreeMap::new();
+    for (_, status) in alignment.iter().flat_map(|a| &a.frames) {
+        *by_status.entry(status.as_str()).or_default() += 1;
+    }
+    html! {
+        h2 { "Alignment" }
+        @match alignment {
+            None => { p { "This journey has not been aligned yet." } }
+            Some(alignment) => {
+                p {
+                    (placed(alignment)) " of " (alignment.frames.len()) " frames placed on the "
+                    "wheel log. Offset " (format!("{:.3}", alignment.offset_s)) " s (phone "
+                    "clock minus wheel clock), " (alignment.offset_source) ", confidence "
+                    (format!("{:.2}", alignment.confidence)) "; drift "
+                    (format!("{:.1}", alignment.drift_ppm)) " ppm; distance scale "
+                    (format!("{:.3}", alignment.scale)) "."
+                }
+                table {
+                    caption { "Frames by alignment status" }
+                    thead {
+                        tr { th scope="col" { "Status" } th scope="col" { "Frames" } }
+                    }
+                    tbody {
+                        @for (status, n) in &by_status {
+                            tr { th scope="row" { (status_words(status)) } td.num { (n) } }
+                        }
+                    }
+                }
+                figure {
+                    a href={ "/journeys/" (journey.journey_id) "/plot.svg" } {
+                        img.plot src={ "/journeys/" (journey.journey_id) "/plot.svg" }
+                            width="960" height="580" alt=(plot_alt(journey, alignment));
+                    }
+                    figcaption {
+                        "Wheel distance over wheel-clock time, each frame marked where it was "
+                        "placed (green) or left without a position (red), the walking speed "
+                        "below, and the spans findings flag shaded. Open it for the full size."
+                    }
+                }
+                h3 { "Findings" }
+                @if alignment.findings.is_empty() {
+                    p { "The alignment checks found nothing." }
+                } @else {
+                    table {
+                        caption { (alignment.findings.len()) " findings of the alignment" }
+                        thead {
+                            tr {
+                                th scope="col" { "Severity" }
+                                th scope="col" { "Code" }
+                                th scope="col" { "Frames" }
+                                th scope="col" { "Message" }
+                            }
+                        }
+                        tbody {
+                            @for f in &alignment.findings {
+                                tr {
+                                    td class=(f.severity) { (f.severity) }
+                                    td { code { (f.code) } }
+                                    td { (frame_range(f.first_frame, f.last_frame)) }
+                                    td { (f.message) }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// `GET /journeys/{id}`.
 pub(super) async fn page(
     Viewer(viewer): Viewer,
@@ -100,10 +176,6 @@ pub(super) async fn page(
     let maintainer = viewer.role == Role::Maintainer;
     let fields = &journey.fields;
     let wheel_span = journey.wheel.span();
-    let mut by_status: BTreeMap<&str, usize> = BTreeMap::new();
-    for (_, status) in alignment.iter().flat_map(|a| &a.frames) {
-        *by_status.entry(status.as_str()).or_default() += 1;
-    }
     let body = html! {
         h2 { "Journey" }
         dl.facts {
@@ -135,66 +207,7 @@ pub(super) async fn page(
             }
         }
 
-        h2 { "Alignment" }
-        @match &alignment {
-            None => { p { "This journey has not been aligned yet." } }
-            Some(alignment) => {
-                p {
-                    (placed(alignment)) " of " (alignment.frames.len()) " frames placed on the "
-                    "wheel log. Offset " (format!("{:.3}", alignment.offset_s)) " s (phone "
-                    "clock minus wheel clock), " (alignment.offset_source) ", confidence "
-                    (format!("{:.2}", alignment.confidence)) "; drift "
-                    (format!("{:.1}", alignment.drift_ppm)) " ppm; distance scale "
-                    (format!("{:.3}", alignment.scale)) "."
-                }
-                table {
-                    caption { "Frames by alignment status" }
-                    thead {
-                        tr { th scope="col" { "Status" } th scope="col" { "Frames" } }
-                    }
-                    tbody {
-                        @for (status, n) in &by_status {
-                            tr { th scope="row" { (status_words(status)) } td.num { (n) } }
-                        }
-                    }
-                }
-                figure {
-                    img.plot src={ "/journeys/" (journey.journey_id) "/plot.svg" }
-                        width="960" height="580" alt=(plot_alt(&journey, alignment));
-                    figcaption {
-                        "Wheel distance over wheel-clock time, each frame marked where it was "
-                        "placed (green) or left without a position (red), the walking speed "
-                        "below, and the spans findings flag shaded."
-                    }
-                }
-                h3 { "Findings" }
-                @if alignment.findings.is_empty() {
-                    p { "The alignment checks found nothing." }
-                } @else {
-                    table {
-                        caption { (alignment.findings.len()) " findings of the alignment" }
-                        thead {
-                            tr {
-                                th scope="col" { "Severity" }
-                                th scope="col" { "Code" }
-                                th scope="col" { "Frames" }
-                                th scope="col" { "Message" }
-                            }
-                        }
-                        tbody {
-                            @for f in &alignment.findings {
-                                tr {
-                                    td class=(f.severity) { (f.severity) }
-                                    td { code { (f.code) } }
-                                    td { (frame_range(f.first_frame, f.last_frame)) }
-                                    td { (f.message) }
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        (alignment_section(&journey, alignment.as_ref()))
     };
     Ok(layout::ok(layout::page(
         Some(&viewer),

@@ -80,6 +80,13 @@ form.stacked fieldset { margin: 1rem 0 0; border: 1px solid #8a8a8a; }
 form.stacked .check { display: flex; align-items: center; gap: 0.5rem; min-height: 2.75rem; }
 form.stacked .check label { display: inline; margin: 0; font-weight: normal; }
 form.stacked input[type=checkbox] { width: 1.5rem; height: 1.5rem; }
+ul.tiles { list-style: none; padding: 0; margin: 0.5rem 0 1rem; display: grid; gap: 0.75rem;
+  grid-template-columns: repeat(auto-fill, minmax(10.5rem, 1fr)); }
+li.tile { border: 1px solid #8a8a8a; border-radius: 4px; padding: 0.4rem; overflow-wrap: anywhere; }
+li.tile.has-error { border: 3px solid #a0001c; }
+li.tile img { display: block; width: 100%; height: auto; background: #e8e8e8; }
+li.tile p { margin: 0.25rem 0; }
+ul.findings { padding-left: 1rem; margin: 0.25rem 0; font-size: 0.9rem; }
 img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
 .sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
   clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }

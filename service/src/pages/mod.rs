@@ -38,6 +38,7 @@ pub fn router() -> Router<AppState> {
         .route("/coverage", get(coverage::page))
         .route("/coverage.svg", get(coverage::picture))
         .route("/files/{sha256}", get(coverage::file))
+        .route("/thumbs/{sha256}", get(coverage::thumbnail))
         .route("/journeys/{id}", get(journeys::page))
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
         .route("/people", get(people::page))

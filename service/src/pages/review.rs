@@ -5,10 +5,12 @@ use axum::Form;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect};
+use curator_ops::evidence::{self, Evidence, Tile};
 use curator_ops::review::{self, DecisionRequest, ReviewError};
 use curator_schema::{
     AssetRecord, AssetRole, Contribution, ContributionKind, ReviewState, TokenInfo,
 };
+use curator_validate::short::Severity;
 use maud::{Markup, html};
 use serde::Deserialize;
 
@@ -17,9 +19,6 @@ use super::{MaintainerViewer, PageError, PageResult, SameOrigin, format_time};
 use crate::AppState;
 
 use curator_ops::review::MAX_REASON_CHARS;
-
-/// Files the review page lists; the rest are counted.
-const MAX_FILES_LISTED: usize = 500;
 
 /// The accept or reject form as posted, and the confirmation form that carries it on.
 #[derive(Debug, Default, Deserialize)]
@@ -151,46 +150,31 @@ fn placement(file: &AssetRecord) -> String {
     }
 }
 
-fn files_table(id: i64, files: &[AssetRecord]) -> Markup {
-    let shown = &files[..files.len().min(MAX_FILES_LISTED)];
+/// The contribution's findings, errors first, with what accepting each error means.
+fn findings_section(evidence: &Evidence) -> Markup {
+    let errors = evidence.errors().count();
     html! {
-        h2 { "Files" }
-        @if files.is_empty() {
-            p { "No file is recorded under this contribution." }
+        h2 { "Findings" }
+        @if evidence.findings.is_empty() {
+            p { "The checks found nothing in this contribution." }
         } @else {
-            table {
-                caption {
-                    "Files of contribution " (id)
-                    @if shown.len() < files.len() {
-                        ": the first " (shown.len()) " of " (files.len())
-                    }
-                }
-                thead {
-                    tr {
-                        th scope="col" { "File" }
-                        th scope="col" { "Role" }
-                        th scope="col" { "Belongs to" }
-                        th scope="col" { "Type" }
-                        th scope="col" { "Pixels" }
-                        th scope="col" { "Bytes" }
-                    }
-                }
-                tbody {
-                    @for file in shown {
-                        tr {
-                            th scope="row" {
-                                a href={ "/files/" (file.sha256.to_hex()) } { (file.path) }
-                            }
-                            td { (role_words(file.role)) }
-                            td { (placement(file)) }
-                            td { (file.metadata.media_type.as_deref().unwrap_or("unknown")) }
-                            td {
-                                @if let (Some(w), Some(h)) = (file.metadata.width, file.metadata.height) {
-                                    (w) "×" (h)
-                                } @else { "—" }
-                            }
-                            td.num { (file.bytes) }
+            @if errors > 0 {
+                div.alert role="note" {
+                    p { strong { (counted(errors, "error", "errors")) } " would block a release." }
+                    ul {
+                        @for (code, consequence) in &evidence.consequences {
+                            li { code { (code) } ": " (consequence) }
                         }
+                    }
+                }
+            }
+            ul {
+                @for f in &evidence.findings {
+                    li {
+                        span class=(f.severity.as_str()) { (f.severity.as_str()) } " "
+                        code { (f.code) }
+                        @if let Some(path) = &f.path { " " (path) }
+                        ": " (f.message)
                     }
                 }
             }
@@ -198,7 +182,91 @@ fn files_table(id: i64, files: &[AssetRecord]) -> Markup {
     }
 }
 
-/// The review page, with the contribution's files.
+/// Every stored file with its preview and findings, then the files that were turned away.
+fn files_section(id: i64, evidence: &Evidence) -> Markup {
+    html! {
+        h2 { "Files" }
+        @if evidence.tiles.is_empty() {
+            p { "No file is recorded under this contribution." }
+        } @else {
+            p {
+                (counted(evidence.stored, "file is", "files are")) " stored under contribution " (id)
+                @if evidence.tiles.len() < evidence.stored {
+                    "; the first " (evidence.tiles.len()) " are shown"
+                }
+                "."
+                @if evidence.tiles.iter().any(|t| t.mask.is_some()) {
+                    " Each model view shows its mask: what the mask leaves out is dimmed."
+                }
+            }
+            ul.tiles {
+                @for tile in &evidence.tiles {
+                    (file_tile(tile))
+                }
+            }
+        }
+        @if !evidence.turned_away.is_empty() {
+            h3 { "Turned away when submitted" }
+            p { "These files became no record; the volunteer was told why." }
+            ul {
+                @for t in &evidence.turned_away {
+                    li {
+                        strong { (t.file.verdict) } " " (t.file.path)
+                        @if let Some(reason) = &t.file.reason { ": " (reason) }
+                        " (" (format_time(t.submitted_unix_ns)) ")"
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn file_tile(tile: &Tile) -> Markup {
+    let file = &tile.record;
+    let size = match (file.metadata.width, file.metadata.height) {
+        (Some(w), Some(h)) => format!("{w}×{h}"),
+        _ => "size unknown".to_owned(),
+    };
+    let errors = tile
+        .findings
+        .iter()
+        .filter(|f| f.severity == Severity::Error)
+        .count();
+    html! {
+        li.tile.has-error[errors > 0] {
+            @if let Some(preview) = tile.preview {
+                a href={ "/files/" (file.sha256.to_hex()) } {
+                    img src=(super::coverage::preview_url(preview)) loading="lazy" width="160"
+                        alt={ (role_words(file.role)) " " (file.path) };
+                }
+            } @else {
+                p.hint { "No preview" }
+            }
+            p.name { a href={ "/files/" (file.sha256.to_hex()) } { (file.path) } }
+            p.hint {
+                "stored · " (role_words(file.role)) " · " (placement(file)) " · " (size)
+                @if file.role == AssetRole::QueryVideo { " · " (counted(tile.frames, "frame", "frames")) }
+                @if let Some(mask) = &tile.mask { " · mask " (mask.path) }
+            }
+            @if !tile.findings.is_empty() {
+                ul.findings {
+                    @for f in &tile.findings {
+                        li { span class=(f.severity.as_str()) { (f.severity.as_str()) } " " code { (f.code) } ": " (f.message) }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// What the review page shows beside the contribution's facts.
+enum Shown {
+    Short(Evidence),
+    Journey(Box<review::JourneyView>),
+    Nothing,
+}
+
+/// The review page, with the contribution's evidence.
 async fn render(
     state: &AppState,
     viewer: &TokenInfo,
@@ -206,19 +274,24 @@ async fn render(
     problem: Option<&FormProblem>,
     reason: &str,
 ) -> Result<Markup, PageError> {
-    let files = match c.kind {
-        ContributionKind::Journey => None,
+    let shown = match c.kind {
+        ContributionKind::Journey => {
+            match review::journey_view(state.curation(), &viewer.into(), &c.subject).await? {
+                Some(view) => Shown::Journey(Box::new(view)),
+                None => Shown::Nothing,
+            }
+        }
         ContributionKind::Queries | ContributionKind::ModelViews => {
-            Some(review::contribution_files(state.curation(), c.contribution_id).await?)
+            Shown::Short(evidence::evidence(state.curation(), c).await?)
         }
     };
-    Ok(review_page(viewer, c, files.as_deref(), problem, reason))
+    Ok(review_page(viewer, c, &shown, problem, reason))
 }
 
 fn review_page(
     viewer: &TokenInfo,
     c: &Contribution,
-    files: Option<&[AssetRecord]>,
+    shown: &Shown,
     problem: Option<&FormProblem>,
     reason: &str,
 ) -> Markup {
@@ -241,6 +314,10 @@ fn review_page(
                 "."
             }
         }
+        @if let Shown::Short(evidence) = shown {
+            (findings_section(evidence))
+        }
+        p { a href="#decide" { "Skip to the decision" } }
         h2 { "Details" }
         dl.facts {
             dt { "Summary" } dd { (c.summary) }
@@ -291,11 +368,13 @@ fn review_page(
             }
         }
 
-        @if let Some(files) = files {
-            (files_table(id, files))
+        @match shown {
+            Shown::Short(evidence) => { (files_section(id, evidence)) }
+            Shown::Journey(view) => { (super::journeys::alignment_section(&view.journey, view.alignment.as_ref())) }
+            Shown::Nothing => {}
         }
 
-        h2 { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
+        h2 id="decide" { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
         p.hint { "Each button leads to a confirmation page; nothing changes before you confirm." }
         form.stacked method="post" action={ "/review/" (id) "/confirm" } {
             h3 { "Accept" }
@@ -365,7 +444,32 @@ pub(super) async fn confirm(
         c.contribution_id,
         c.summary
     );
+    // Accepting over an error is allowed, but never without saying so.
+    let evidence = match (action, c.kind) {
+        (Action::Accept, ContributionKind::Queries | ContributionKind::ModelViews) => {
+            Some(evidence::evidence(state.curation(), &c).await?)
+        }
+        _ => None,
+    };
+    let errors: Vec<_> = evidence.iter().flat_map(Evidence::errors).collect();
     let body = html! {
+        @if let Some(evidence) = evidence.as_ref().filter(|_| !errors.is_empty()) {
+            div.alert role="alert" {
+                p {
+                    "It has " (counted(errors.len(), "error finding", "error findings")) ": "
+                    @for (i, (code, _)) in evidence.consequences.iter().enumerate() {
+                        @if i > 0 { ", " }
+                        code { (code) }
+                    }
+                    "."
+                }
+                ul {
+                    @for (code, consequence) in &evidence.consequences {
+                        li { code { (code) } ": " (consequence) }
+                    }
+                }
+            }
+        }
         p { (question) }
         @if let Some(reason) = reason {
             p { "Reason: " (reason) }

@@ -146,6 +146,10 @@ pub struct Finding {
     pub rotation_deg: Option<u16>,
     /// The record's path as ingested, when the finding is about one file.
     pub path: Option<String>,
+    /// The volunteer, when the finding is about one volunteer's queries as a whole (too few
+    /// stills in a session).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub volunteer: Option<String>,
     pub message: String,
 }
 

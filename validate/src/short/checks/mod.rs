@@ -54,8 +54,16 @@ impl Findings {
             elevation_cm: cell.map(|(e, _)| Elevation::HEIGHTS_CM[e]),
             rotation_deg: cell.map(|(_, r)| rotation_deg(r)),
             path: path.map(str::to_owned),
+            volunteer: None,
             message,
         });
+    }
+
+    /// Says that the finding pushed last is about `volunteer`'s queries.
+    fn about_volunteer(&mut self, volunteer: &str) {
+        if let Some(last) = self.0.last_mut() {
+            last.volunteer = Some(volunteer.to_owned());
+        }
     }
 }
 

@@ -86,6 +86,7 @@ pub(super) fn check_stills(
                 config.min_stills
             ),
         );
+        out.about_volunteer(volunteer);
     }
 }
 
