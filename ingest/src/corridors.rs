@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::csv_lines::{self, Lines};
+use curator_schema::csv_lines::{self, Lines};
 
 /// A `corridors.csv` that cannot be read.
 #[derive(Debug, thiserror::Error)]

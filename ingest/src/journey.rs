@@ -18,12 +18,12 @@ use curator_schema::{
 use serde::{Deserialize, Serialize};
 
 use crate::align::SyncEvent;
-use crate::csv_lines::{self, Lines};
 use crate::inspect::{open_regular, read_and_describe, read_regular};
 use crate::layout::valid_pseudonym;
 use crate::metadata;
 use crate::video::{self, VideoInfo};
 use crate::wheel::{self, WheelLog};
+use curator_schema::csv_lines::{self, Lines};
 
 /// The published frame size of RSM experiments.
 pub const FRAME_WIDTH: u32 = 208;

@@ -10,7 +10,7 @@ use curator_schema::{
 };
 use serde::Deserialize;
 
-use crate::csv_lines::Lines;
+use curator_schema::csv_lines::Lines;
 
 /// The file a volunteer may put in their folder to declare consent and phone.
 pub const VOLUNTEER_FILE: &str = "volunteer.toml";

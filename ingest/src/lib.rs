@@ -7,7 +7,6 @@
 
 pub mod align;
 pub mod corridors;
-mod csv_lines;
 pub mod inspect;
 pub mod journey;
 pub mod layout;

@@ -5,6 +5,7 @@
 
 mod analysis;
 mod blobs;
+pub mod csv_lines;
 pub mod durable;
 mod journeys;
 pub mod jpeg;

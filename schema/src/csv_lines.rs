@@ -1,11 +1,13 @@
 //! Line numbers of CSV records. The `csv` reader's own positions count from where it started
 //! looking for a record, before the blank lines and the `\n` of a CRLF it then skips, so a
 //! record after a blank line, or any record of a CRLF file, is given a line before its own.
-//! [`Lines`] finds the line the record's first field is on.
+//! [`Lines`] finds the line the record's first field is on. Every CSV that curator reads
+//! strictly (`frames.csv`, `corridors.csv`, `products.csv`, predictions files) numbers its
+//! records with it.
 
 /// A reader of `text` as headerless, flexible CSV with trimmed fields (a byte-order mark
 /// before the first line dropped), and the [`Lines`] that number its records.
-pub(crate) fn reader(text: &str) -> (csv::Reader<&[u8]>, Lines<'_>) {
+pub fn reader(text: &str) -> (csv::Reader<&[u8]>, Lines<'_>) {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text).as_bytes();
     let reader = csv::ReaderBuilder::new()
         .has_headers(false)
@@ -18,7 +20,7 @@ pub(crate) fn reader(text: &str) -> (csv::Reader<&[u8]>, Lines<'_>) {
 /// Finds the line of each record of one text, in order (a cursor: each look-up scans only
 /// from the previous one, so a whole file costs one pass).
 #[derive(Debug)]
-pub(crate) struct Lines<'a> {
+pub struct Lines<'a> {
     text: &'a [u8],
     /// Byte offset scanned up to, and the line it is on.
     at: usize,
@@ -26,7 +28,7 @@ pub(crate) struct Lines<'a> {
 }
 
 impl<'a> Lines<'a> {
-    pub(crate) fn new(text: &'a [u8]) -> Self {
+    pub fn new(text: &'a [u8]) -> Self {
         Self {
             text,
             at: 0,
@@ -35,7 +37,7 @@ impl<'a> Lines<'a> {
     }
 
     /// The 1-based line of the record the reader placed at `position`.
-    pub(crate) fn of(&mut self, position: Option<&csv::Position>) -> u64 {
+    pub fn of(&mut self, position: Option<&csv::Position>) -> u64 {
         let Some(position) = position else {
             return self.line;
         };
