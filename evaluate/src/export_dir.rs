@@ -29,6 +29,9 @@ pub struct Row {
     pub mask_file: Option<String>,
     /// For a video frame: the video's record id.
     pub video: Option<String>,
+    /// The camera (RSM: the journey's device; SHORT: a query's phone, make and model), as the
+    /// export's `device` column gives it.
+    pub device: Option<String>,
 }
 
 /// One fold: the rows scored (queries or test) and the rows a method may match against
@@ -120,6 +123,7 @@ fn read_table(dir: &Path, relative: &str, seen: &mut Rows) -> Result<Vec<Arc<Row
         "kind",
         "mask_file",
         "video",
+        "device",
     ]
     .map(column);
     let mut rows = Vec::new();
@@ -153,6 +157,7 @@ fn read_table(dir: &Path, relative: &str, seen: &mut Rows) -> Result<Vec<Arc<Row
             kind: field(optional[4]),
             mask_file: field(optional[5]),
             video: field(optional[6]),
+            device: field(optional[7]),
         };
         let shared = match seen.get(&row.record_id) {
             Some(earlier) if **earlier == row => Arc::clone(earlier),

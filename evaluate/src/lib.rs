@@ -3,10 +3,13 @@
 //! - [`export_dir`]: an export folder read back (`benchmark.json` and the split tables).
 //! - [`predictions`]: predictions files, read strictly.
 //! - [`rsm`]: localisation errors, the error CDF, AUC and bootstrap bands.
-//! - [`short`]: per-product AP (VOC 2010+ or VOC 2007), mAP, top-1, one-against-all and
-//!   per-video majority-vote accuracy.
-//! - [`run`]: scoring an export against predictions, per fold, per corridor or group, and
-//!   pooled; running a baseline over an export.
+//! - [`rsm`]'s bootstrap also gives the average of each CDF point and the spread of the mean
+//!   error over runs.
+//! - [`short`]: per-product AP (VOC 2010+ and VOC 2007, both), mAP, top-1, balanced
+//!   one-against-all accuracy, top-1 recall and per-video majority-vote accuracy.
+//! - [`selective`]: risk–coverage, for predictions with a confidence or abstentions.
+//! - [`run`]: scoring an export against predictions, per fold, per corridor or group, per
+//!   query device, and pooled; running a baseline over an export.
 //! - [`picture`]: the error CDF with its band, and precision/recall curves, as SVG.
 //! - [`appearance`]: the appearance baselines; [`random`]: the published sanity check.
 
@@ -19,6 +22,7 @@ pub mod predictions;
 pub mod random;
 pub mod rsm;
 pub mod run;
+pub mod selective;
 pub mod short;
 pub mod types;
 

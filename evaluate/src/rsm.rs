@@ -15,6 +15,10 @@
 //!   estimate has no mean, std, median or max; such a figure's band is taken over the runs that
 //!   have it, and is `None` when no run has it. `runs == 0` or `size == 0` switches the bootstrap
 //!   off.
+//! - Besides each figure's band, the bootstrap gives the average over runs of every CDF point
+//!   (the form of the source's Table 9) and the average and population standard deviation over
+//!   runs of the mean |ε| (the "std of the mean", the reading of Table 8's σε that fits it),
+//!   taken over the runs that have a mean.
 //!
 //! The bootstrap draws are published numbers, so the generator is written here and must never
 //! change: see [`SplitMix64`] for the generator and the order of the draws.
@@ -42,6 +46,7 @@ pub fn score_rsm(queries: &[RsmQuery], bootstrap: Bootstrap) -> RsmScores {
         cdf: grid.iter().zip(&full.cdf).map(|(&x, &p)| [x, p]).collect(),
         auc: full.auc,
         bootstrap,
+        risk_coverage: None,
     }
 }
 
@@ -239,18 +244,34 @@ fn bands(
     let mut max = Range::default();
     let mut auc = Range::default();
     let mut cdf = vec![Range::default(); grid.len()];
+    let mut cdf_sum = vec![0.0; grid.len()];
+    let mut run_means = Vec::with_capacity(bootstrap.runs);
     for _ in 0..bootstrap.runs {
         let draws = (0..bootstrap.size).map(|_| generator.below(population) as usize);
         let run = scratch.figures(prepared, draws);
         mean.add(run.mean);
+        run_means.extend(run.mean);
         std.add(run.std);
         median.add(run.median);
         max.add(run.max);
         auc.add(Some(run.auc));
-        for (range, p) in cdf.iter_mut().zip(run.cdf) {
+        for ((range, sum), p) in cdf.iter_mut().zip(&mut cdf_sum).zip(run.cdf) {
             range.add(Some(p));
+            *sum += p;
         }
     }
+    let (mean_average, mean_std) = if run_means.is_empty() {
+        (None, None)
+    } else {
+        let n = run_means.len() as f64;
+        let average = run_means.iter().sum::<f64>() / n;
+        let variance = run_means
+            .iter()
+            .map(|m| (m - average) * (m - average))
+            .sum::<f64>()
+            / n;
+        (Some(average), Some(variance.sqrt()))
+    };
     // Every run has a CDF and an AUC, and there is at least one run.
     let always = |range: Range| range.0.unwrap_or(Band { min: 0.0, max: 0.0 });
     RsmBands {
@@ -270,6 +291,13 @@ fn bands(
             })
             .collect(),
         auc: always(auc),
+        cdf_average: grid
+            .iter()
+            .zip(cdf_sum)
+            .map(|(&x, sum)| [x, sum / bootstrap.runs as f64])
+            .collect(),
+        mean_abs_error_average_m: mean_average,
+        mean_abs_error_std_m: mean_std,
     }
 }
 
@@ -292,6 +320,8 @@ mod tests {
             truth_m,
             estimate_m,
             corridor_length_m,
+            confidence: None,
+            abstained: false,
         }
     }
 
@@ -476,6 +506,38 @@ mod tests {
         for ([_, min, max], [_, p]) in bands.cdf.iter().zip(&run.cdf) {
             assert_eq!((min, max), (p, p));
         }
+        // One run: its averages are its figures, and the mean does not spread.
+        for ([_, average], [_, p]) in bands.cdf_average.iter().zip(&run.cdf) {
+            assert_eq!(average, p);
+        }
+        assert_eq!(bands.mean_abs_error_average_m, run.mean_abs_error_m);
+        assert_eq!(bands.mean_abs_error_std_m, Some(0.0));
+    }
+
+    #[test]
+    fn std_of_the_mean_is_the_spread_of_the_runs_means() {
+        // Two queries, errors 1 and 3, runs of one draw: each run's mean is 1 or 3.
+        let queries = [query(0.0, Some(1.0), 50.0), query(0.0, Some(3.0), 50.0)];
+        let bootstrap = Bootstrap {
+            runs: 40,
+            size: 1,
+            seed: 2,
+        };
+        let bands = score_rsm(&queries, bootstrap).bootstrap.unwrap();
+        let mut generator = SplitMix64::new(2);
+        let means: Vec<f64> = (0..40)
+            .map(|_| if generator.below(2) == 0 { 1.0 } else { 3.0 })
+            .collect();
+        let average = means.iter().sum::<f64>() / 40.0;
+        let variance = means.iter().map(|m| (m - average).powi(2)).sum::<f64>() / 40.0;
+        assert!(close(bands.mean_abs_error_average_m.unwrap(), average));
+        assert!(close(bands.mean_abs_error_std_m.unwrap(), variance.sqrt()));
+        // P(|ε| ≤ 1) averages to the share of runs that drew the first query.
+        let ones = means.iter().filter(|m| **m == 1.0).count() as f64 / 40.0;
+        assert!(close(bands.cdf_average[3][1], ones));
+        assert!(0.0 < ones && ones < 1.0);
+        // The per-query std is another figure: 1 here.
+        assert_eq!(score_rsm(&queries, bootstrap).std_abs_error_m, Some(1.0));
     }
 
     #[test]
@@ -503,6 +565,8 @@ mod tests {
             .unwrap();
         assert_eq!(bands.mean_abs_error_m, None);
         assert_eq!(bands.max_abs_error_m, None);
+        assert_eq!(bands.mean_abs_error_average_m, None);
+        assert_eq!(bands.mean_abs_error_std_m, None);
         assert!(
             bands
                 .cdf

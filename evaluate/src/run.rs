@@ -5,12 +5,12 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use curator_schema::Dataset;
+use curator_schema::{Dataset, DeviceSlug};
 
 use serde::Serialize;
 
 use crate::export_dir::{ExportSet, Fold, Row};
-use crate::predictions::{Estimate, Predictions, RsmPrediction, ShortPrediction};
+use crate::predictions::{Estimate, Predictions, ProductScore, RsmPrediction, ShortPrediction};
 use crate::{
     ApRule, Bootstrap, EvaluateError, RsmQuery, RsmScores, ShortQuery, ShortScores, appearance,
     random,
@@ -44,6 +44,15 @@ pub struct Evaluation {
     /// RSM: per corridor; SHORT: per query group.
     #[serde(rename = "by")]
     pub by: BTreeMap<String, Scores>,
+    /// Per query device, by its fold-name form (`DeviceSlug`: `nexus4`, `glass`,
+    /// `apple-iphone-5`; `unknown` where the export's `device` column is empty).
+    pub by_device: BTreeMap<String, Scores>,
+    /// Whether the predictions carry a confidence or an abstention: then every result has
+    /// `risk_coverage`, and its usual figures count an abstention as a failure.
+    pub selective: bool,
+    /// Queries the method abstained on (counted as failures, or as unscored, in the usual
+    /// figures).
+    pub abstentions: usize,
     /// Predictions read, and queries that had none (counted as failures or as −∞ everywhere).
     pub predictions: usize,
     pub queries_without_prediction: usize,
@@ -118,9 +127,14 @@ pub fn evaluate(
             }
         };
 
+    let selective = predictions.is_selective();
     match (set.dataset, predictions) {
-        (Dataset::Rsm, Predictions::Rsm(rows)) => evaluate_rsm(set, rows, options, &targets),
-        (Dataset::Short, Predictions::Short(rows)) => evaluate_short(set, rows, options, &targets),
+        (Dataset::Rsm, Predictions::Rsm(rows)) => {
+            evaluate_rsm(set, rows, options, selective, &targets)
+        }
+        (Dataset::Short, Predictions::Short(rows)) => {
+            evaluate_short(set, rows, options, selective, &targets)
+        }
         (dataset, _) => Err(EvaluateError::Prediction {
             line: 1,
             message: format!(
@@ -136,10 +150,11 @@ fn evaluate_rsm(
     set: &ExportSet,
     rows: &[RsmPrediction],
     options: Options,
+    selective: bool,
     targets: &Targets<'_>,
 ) -> Result<Evaluation, EvaluateError> {
-    // estimate[fold][record]
-    let mut estimates: Vec<HashMap<&str, f64>> = vec![HashMap::new(); set.folds.len()];
+    // prediction[fold][record]
+    let mut predicted: Vec<HashMap<&str, Predicted>> = vec![HashMap::new(); set.folds.len()];
     let databases: Vec<HashMap<&str, Option<f64>>> = set
         .folds
         .iter()
@@ -152,46 +167,68 @@ fn evaluate_rsm(
         .collect();
     for p in rows {
         for f in targets(p.line, &p.record_id, &p.fold)? {
-            let value = match &p.estimate {
-                Estimate::Position(v) => *v,
-                Estimate::Matched(id) => databases[f]
-                    .get(id.as_str())
-                    .copied()
-                    .flatten()
-                    .ok_or_else(|| EvaluateError::Prediction {
-                        line: p.line,
-                        message: format!(
-                            "{id} (matched by {}) is not a database frame of fold {}",
-                            p.record_id, set.folds[f].name
-                        ),
-                    })?,
+            let estimate_m = match &p.estimate {
+                None => None,
+                Some(Estimate::Position(v)) => Some(*v),
+                Some(Estimate::Matched(id)) => Some(
+                    databases[f]
+                        .get(id.as_str())
+                        .copied()
+                        .flatten()
+                        .ok_or_else(|| EvaluateError::Prediction {
+                            line: p.line,
+                            message: format!(
+                                "{id} (matched by {}) is not a database frame of fold {}",
+                                p.record_id, set.folds[f].name
+                            ),
+                        })?,
+                ),
             };
-            estimates[f].insert(p.record_id.as_str(), value);
+            predicted[f].insert(
+                p.record_id.as_str(),
+                Predicted {
+                    estimate_m,
+                    confidence: p.confidence,
+                    abstained: p.abstain == Some(true),
+                },
+            );
         }
     }
+    let score = |queries: &[RsmQuery]| {
+        let mut scores = crate::rsm::score_rsm(queries, options.bootstrap);
+        if selective {
+            scores.risk_coverage = Some(crate::selective::rsm_risk_coverage(queries));
+        }
+        Scores::Rsm(scores)
+    };
     let mut folds = BTreeMap::new();
     let mut pooled = Vec::new();
     let mut by_corridor: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
-    let mut without = 0;
+    let mut by_device: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
+    let (mut without, mut abstentions) = (0, 0);
     for (f, fold) in set.folds.iter().enumerate() {
-        let queries: Vec<RsmQuery> = fold
+        let queries: Vec<(&Row, RsmQuery)> = fold
             .queries
             .iter()
             .filter_map(|row| {
-                rsm_query(set, row, estimates[f].get(row.record_id.as_str()).copied())
+                let query = rsm_query(set, row, predicted[f].get(row.record_id.as_str()))?;
+                Some((row.as_ref(), query))
             })
             .collect();
-        without += queries.iter().filter(|q| q.estimate_m.is_none()).count();
-        folds.insert(
-            fold.name.clone(),
-            Scores::Rsm(crate::rsm::score_rsm(&queries, options.bootstrap)),
-        );
-        for q in &queries {
+        without += queries
+            .iter()
+            .filter(|(row, _)| !predicted[f].contains_key(row.record_id.as_str()))
+            .count();
+        abstentions += queries.iter().filter(|(_, q)| q.abstained).count();
+        for (row, q) in &queries {
             by_corridor
                 .entry(q.corridor.clone())
                 .or_default()
                 .push(q.clone());
+            by_device.entry(device_of(row)).or_default().push(q.clone());
         }
+        let queries: Vec<RsmQuery> = queries.into_iter().map(|(_, q)| q).collect();
+        folds.insert(fold.name.clone(), score(&queries));
         pooled.extend(queries);
     }
     let abs_errors = pooled
@@ -203,79 +240,170 @@ fn evaluate_rsm(
         release: set.release.clone(),
         dataset: set.dataset,
         metrics: METRICS,
-        pooled: Scores::Rsm(crate::rsm::score_rsm(&pooled, options.bootstrap)),
+        pooled: score(&pooled),
         folds,
         by: by_corridor
             .into_iter()
-            .map(|(c, q)| (c, Scores::Rsm(crate::rsm::score_rsm(&q, options.bootstrap))))
+            .map(|(c, q)| (c, score(&q)))
             .collect(),
+        by_device: by_device.into_iter().map(|(d, q)| (d, score(&q))).collect(),
+        selective,
+        abstentions,
         predictions: rows.len(),
         queries_without_prediction: without,
         abs_errors,
     })
 }
 
+/// What the predictions say of one RSM query in one fold.
+#[derive(Debug, Clone, Copy)]
+struct Predicted {
+    estimate_m: Option<f64>,
+    confidence: Option<f64>,
+    abstained: bool,
+}
+
+/// The key of a query's device in `by_device`.
+fn device_of(row: &Row) -> String {
+    DeviceSlug::of(row.device.as_deref().unwrap_or("")).to_string()
+}
+
 /// Where the metric definitions are pinned.
 pub const METRICS: &str = "the pinned definitions of SPEC §6";
 
-fn rsm_query(set: &ExportSet, row: &Row, estimate: Option<f64>) -> Option<RsmQuery> {
+/// The query of `row`; an abstention has no estimate, whatever the row said.
+fn rsm_query(set: &ExportSet, row: &Row, predicted: Option<&Predicted>) -> Option<RsmQuery> {
     let truth_m = row.position_m?;
     let corridor = row.corridor.clone().unwrap_or_default();
+    let abstained = predicted.is_some_and(|p| p.abstained);
     Some(RsmQuery {
         record_id: row.record_id.clone(),
         corridor_length_m: set.corridor_lengths.get(&corridor).copied().unwrap_or(0.0),
         corridor,
         truth_m,
-        estimate_m: estimate,
+        estimate_m: predicted.and_then(|p| p.estimate_m).filter(|_| !abstained),
+        confidence: predicted.and_then(|p| p.confidence),
+        abstained,
     })
+}
+
+/// What the predictions say of one SHORT query in one fold, with the line that first gave
+/// its confidence and its abstention, to name in a disagreement.
+#[derive(Debug, Clone, Default)]
+struct ShortPredicted {
+    scores: BTreeMap<String, f64>,
+    confidence: Option<(f64, u64)>,
+    abstain: Option<(bool, u64)>,
+}
+
+/// Keeps the query's value of a per-query column, or refuses one that disagrees with an
+/// earlier row's.
+fn agree<T: PartialEq + Copy + std::fmt::Display>(
+    kept: &mut Option<(T, u64)>,
+    given: Option<T>,
+    line: u64,
+    column: &str,
+    record: &str,
+) -> Result<(), EvaluateError> {
+    let Some(value) = given else { return Ok(()) };
+    match kept {
+        None => {
+            *kept = Some((value, line));
+            Ok(())
+        }
+        Some((earlier, _)) if *earlier == value => Ok(()),
+        Some((earlier, earlier_line)) => Err(EvaluateError::Prediction {
+            line,
+            message: format!(
+                "{column} {value} for {record} disagrees with {earlier} on line {earlier_line}: \
+                 it is the query's, and its rows must agree"
+            ),
+        }),
+    }
 }
 
 fn evaluate_short(
     set: &ExportSet,
     rows: &[ShortPrediction],
     options: Options,
+    selective: bool,
     targets: &Targets<'_>,
 ) -> Result<Evaluation, EvaluateError> {
-    let mut scores: Vec<HashMap<&str, BTreeMap<String, f64>>> =
-        vec![HashMap::new(); set.folds.len()];
+    let mut predicted: Vec<HashMap<&str, ShortPredicted>> = vec![HashMap::new(); set.folds.len()];
     for p in rows {
         for f in targets(p.line, &p.record_id, &p.fold)? {
-            scores[f]
-                .entry(p.record_id.as_str())
-                .or_default()
-                .insert(p.product_id.clone(), p.score);
+            let query = predicted[f].entry(p.record_id.as_str()).or_default();
+            if let Some(ProductScore { product_id, score }) = &p.score {
+                query.scores.insert(product_id.clone(), *score);
+            }
+            agree(
+                &mut query.confidence,
+                p.confidence,
+                p.line,
+                "confidence",
+                &p.record_id,
+            )?;
+            agree(
+                &mut query.abstain,
+                p.abstain,
+                p.line,
+                "abstain",
+                &p.record_id,
+            )?;
         }
     }
+    let score = |queries: &[ShortQuery], products: &[String]| {
+        let mut scores = crate::short::score_short(queries, products, options.rule);
+        if selective {
+            scores.risk_coverage = Some(crate::selective::short_risk_coverage(queries));
+        }
+        Scores::Short(scores)
+    };
     let mut folds = BTreeMap::new();
     let mut pooled = Vec::new();
     let mut pooled_products = BTreeSet::new();
     let mut by_group: BTreeMap<String, Vec<ShortQuery>> = BTreeMap::new();
-    let mut without = 0;
+    let mut by_device: BTreeMap<String, Vec<ShortQuery>> = BTreeMap::new();
+    let (mut without, mut abstentions) = (0, 0);
     for (f, fold) in set.folds.iter().enumerate() {
         let products = short_products(set, fold);
         let queries: Vec<ShortQuery> = fold
             .queries
             .iter()
-            .map(|row| ShortQuery {
-                record_id: row.record_id.clone(),
-                product_id: row.product_id.clone().unwrap_or_default(),
-                video: row.video.clone(),
-                scores: scores[f]
-                    .get(row.record_id.as_str())
-                    .cloned()
-                    .unwrap_or_default(),
+            .map(|row| {
+                let given = predicted[f].get(row.record_id.as_str());
+                let abstained = given.and_then(|g| g.abstain).is_some_and(|(a, _)| a);
+                ShortQuery {
+                    record_id: row.record_id.clone(),
+                    product_id: row.product_id.clone().unwrap_or_default(),
+                    video: row.video.clone(),
+                    // An abstention is scored as a query given no score.
+                    scores: given
+                        .filter(|_| !abstained)
+                        .map(|g| g.scores.clone())
+                        .unwrap_or_default(),
+                    confidence: given.and_then(|g| g.confidence).map(|(c, _)| c),
+                    abstained,
+                }
             })
             .collect();
-        without += queries.iter().filter(|q| q.scores.is_empty()).count();
-        folds.insert(
-            fold.name.clone(),
-            Scores::Short(crate::short::score_short(&queries, &products, options.rule)),
-        );
+        without += fold
+            .queries
+            .iter()
+            .filter(|row| {
+                predicted[f]
+                    .get(row.record_id.as_str())
+                    .is_none_or(|g| g.scores.is_empty())
+            })
+            .count();
+        abstentions += queries.iter().filter(|q| q.abstained).count();
+        folds.insert(fold.name.clone(), score(&queries, &products));
         for (row, q) in fold.queries.iter().zip(&queries) {
             by_group
                 .entry(row.group.clone().unwrap_or_default())
                 .or_default()
                 .push(q.clone());
+            by_device.entry(device_of(row)).or_default().push(q.clone());
         }
         pooled_products.extend(products);
         pooled.extend(queries);
@@ -286,17 +414,18 @@ fn evaluate_short(
         release: set.release.clone(),
         dataset: set.dataset,
         metrics: METRICS,
-        pooled: Scores::Short(crate::short::score_short(&pooled, &products, options.rule)),
+        pooled: score(&pooled, &products),
         folds,
         by: by_group
             .into_iter()
-            .map(|(g, q)| {
-                (
-                    g,
-                    Scores::Short(crate::short::score_short(&q, &products, options.rule)),
-                )
-            })
+            .map(|(g, q)| (g, score(&q, &products)))
             .collect(),
+        by_device: by_device
+            .into_iter()
+            .map(|(d, q)| (d, score(&q, &products)))
+            .collect(),
+        selective,
+        abstentions,
         predictions: rows.len(),
         queries_without_prediction: without,
         abs_errors: Vec::new(),
@@ -391,8 +520,12 @@ pub fn run_baseline(
                             line: 0,
                             fold: Some(fold.name.clone()),
                             record_id: row.record_id.clone(),
-                            product_id,
-                            score: 1.0,
+                            score: Some(ProductScore {
+                                product_id,
+                                score: 1.0,
+                            }),
+                            confidence: None,
+                            abstain: None,
                         });
                     }
                 }
@@ -500,8 +633,12 @@ fn short_appearance(set: &ExportSet, jobs: usize) -> Result<BaselineRun, Evaluat
                         line: 0,
                         fold: Some(fold.name.clone()),
                         record_id: row.record_id.clone(),
-                        product_id: products[p].clone(),
-                        score,
+                        score: Some(ProductScore {
+                            product_id: products[p].clone(),
+                            score,
+                        }),
+                        confidence: None,
+                        abstain: None,
                     });
                 }
             }
@@ -518,7 +655,11 @@ fn rsm_prediction(fold: &Fold, row: &Row, database_index: usize) -> RsmPredictio
         line: 0,
         fold: Some(fold.name.clone()),
         record_id: row.record_id.clone(),
-        estimate: Estimate::Matched(fold.references[database_index].record_id.clone()),
+        estimate: Some(Estimate::Matched(
+            fold.references[database_index].record_id.clone(),
+        )),
+        confidence: None,
+        abstain: None,
     }
 }
 

@@ -1,6 +1,8 @@
-//! SHORT recognition figures with the pinned definitions of SPEC §6: per-product AP (VOC 2010+
-//! by default, the VOC 2007 11-point rule on request), mAP with its min and max, top-1 accuracy,
-//! per-product one-against-all accuracy as published, and per-video majority-vote accuracy.
+//! SHORT recognition figures with the pinned definitions of SPEC §6: per-product AP by both
+//! rules (VOC 2010+ and the VOC 2007 11-point rule, each labelled; `ap`/`map` follow the rule
+//! asked for, VOC 2010+ by default), mAP with its min and max, top-1 accuracy, per-product
+//! balanced one-against-all accuracy and top-1 recall (the two readings of the published
+//! "accuracy"), and per-video majority-vote accuracy.
 //!
 //! Conventions this module fixes where SPEC §6 leaves a choice:
 //!
@@ -25,6 +27,9 @@
 //!   per-product accuracies are: a product the method never answers gets exactly 50.00 (TPR 0,
 //!   TNR 1), which is the published minimum of several methods. When every query is a positive
 //!   there is no TNR, and the accuracy is the TPR alone.
+//! - **Top-1 recall.** For product p, the share of p's queries whose top-1 answer is p (the TPR
+//!   above). It cannot be 50.00 by never answering p; it is the reading of a published
+//!   per-product accuracy that balanced one-against-all cannot explain (a minimum below 50).
 //! - **Videos.** The frames of a video vote with their top-1 answers (frames without an answer do
 //!   not vote); the most votes win, ties to the lowest product id. A video no frame of which voted
 //!   is wrong, and so is a video whose frames disagree on their ground truth (an input error that
@@ -34,7 +39,7 @@ use std::cmp::Ordering;
 use std::collections::{BTreeMap, BTreeSet};
 use std::iter::Peekable;
 
-use crate::types::{ApRule, PrCurve, ShortQuery, ShortScores};
+use crate::types::{ApFigures, ApRule, PrCurve, ShortQuery, ShortScores};
 
 /// Scores SHORT queries against the catalogue `products` of the evaluated benchmark.
 pub fn score_short(queries: &[ShortQuery], products: &[String], rule: ApRule) -> ShortScores {
@@ -54,8 +59,10 @@ pub fn score_short(queries: &[ShortQuery], products: &[String], rule: ApRule) ->
     // Each query's scores are walked once, in id order, alongside the products in id order,
     // rather than looked up again for every product.
     let mut cursors: Vec<_> = queries.iter().map(|q| q.scores.iter().peekable()).collect();
-    let mut ap = BTreeMap::new();
+    let mut ap_voc2010_of = BTreeMap::new();
+    let mut ap_voc07_of = BTreeMap::new();
     let mut one_vs_all_accuracy = BTreeMap::new();
+    let mut top1_recall = BTreeMap::new();
     let mut curves = Vec::new();
     for (k, &product) in positive_products.iter().enumerate() {
         let ranked = cursors
@@ -64,28 +71,40 @@ pub fn score_short(queries: &[ShortQuery], products: &[String], rule: ApRule) ->
             .map(|(cursor, truth)| (score_for(cursor, product), *truth == Some(k)))
             .collect();
         let points = pr_points(ranked);
-        let product_ap = match rule {
-            ApRule::Voc2010 => ap_voc2010(&points),
-            ApRule::Voc07 => ap_voc07(&points),
-        };
+        let (voc2010, voc07) = (ap_voc2010(&points), ap_voc07(&points));
         curves.push(PrCurve {
             product_id: product.to_owned(),
-            ap: product_ap,
+            ap: match rule {
+                ApRule::Voc2010 => voc2010,
+                ApRule::Voc07 => voc07,
+            },
             points,
         });
-        ap.insert(product.to_owned(), Some(product_ap));
-        let accuracy = one_vs_all(&truth_index, &answer_index, k);
+        ap_voc2010_of.insert(product.to_owned(), Some(voc2010));
+        ap_voc07_of.insert(product.to_owned(), Some(voc07));
+        let (accuracy, recall) = one_vs_all(&truth_index, &answer_index, k);
         one_vs_all_accuracy.insert(product.to_owned(), Some(accuracy));
+        top1_recall.insert(product.to_owned(), Some(recall));
     }
     for &product in &catalogue {
-        ap.entry(product.to_owned()).or_insert(None);
-        one_vs_all_accuracy
-            .entry(product.to_owned())
-            .or_insert(None);
+        for map in [
+            &mut ap_voc2010_of,
+            &mut ap_voc07_of,
+            &mut one_vs_all_accuracy,
+            &mut top1_recall,
+        ] {
+            map.entry(product.to_owned()).or_insert(None);
+        }
     }
 
-    let aps: Vec<f64> = ap.values().flatten().copied().collect();
+    let voc2010 = ap_figures(ApRule::Voc2010, ap_voc2010_of);
+    let voc07 = ap_figures(ApRule::Voc07, ap_voc07_of);
+    let chosen = match rule {
+        ApRule::Voc2010 => voc2010.clone(),
+        ApRule::Voc07 => voc07.clone(),
+    };
     let accuracies: Vec<f64> = one_vs_all_accuracy.values().flatten().copied().collect();
+    let recalls: Vec<f64> = top1_recall.values().flatten().copied().collect();
     let right = queries
         .iter()
         .zip(&answers)
@@ -96,18 +115,36 @@ pub fn score_short(queries: &[ShortQuery], products: &[String], rule: ApRule) ->
     ShortScores {
         queries: queries.len(),
         ap_rule: rule,
-        map: mean(&aps),
-        map_min: aps.iter().copied().reduce(f64::min),
-        map_max: aps.iter().copied().reduce(f64::max),
-        ap,
+        map: chosen.map,
+        map_min: chosen.map_min,
+        map_max: chosen.map_max,
+        ap: chosen.ap,
+        voc2010,
+        voc07,
         top1_accuracy: (!queries.is_empty()).then(|| right as f64 / queries.len() as f64),
         one_vs_all_min: accuracies.iter().copied().reduce(f64::min),
         one_vs_all_max: accuracies.iter().copied().reduce(f64::max),
         one_vs_all_mean: mean(&accuracies),
         one_vs_all_accuracy,
+        top1_recall_min: recalls.iter().copied().reduce(f64::min),
+        top1_recall_max: recalls.iter().copied().reduce(f64::max),
+        top1_recall_mean: mean(&recalls),
+        top1_recall,
         video_vote_accuracy,
         videos,
+        risk_coverage: None,
         curves,
+    }
+}
+
+fn ap_figures(rule: ApRule, ap: BTreeMap<String, Option<f64>>) -> ApFigures {
+    let aps: Vec<f64> = ap.values().flatten().copied().collect();
+    ApFigures {
+        rule,
+        map: mean(&aps),
+        map_min: aps.iter().copied().reduce(f64::min),
+        map_max: aps.iter().copied().reduce(f64::max),
+        ap,
     }
 }
 
@@ -190,7 +227,7 @@ fn ap_voc07(points: &[[f64; 2]]) -> f64 {
 }
 
 /// The query's top-1 answer: its best score, ties to the lowest product id.
-fn top1(query: &ShortQuery) -> Option<&str> {
+pub(crate) fn top1(query: &ShortQuery) -> Option<&str> {
     let mut best: Option<(&str, f64)> = None;
     // The map iterates in ascending id order, so a strictly greater score is needed to win.
     for (product, &score) in &query.scores {
@@ -204,9 +241,10 @@ fn top1(query: &ShortQuery) -> Option<&str> {
     best.map(|(product, _)| product)
 }
 
-/// Balanced accuracy of the decision "the answer is product `k`", for a product with a
-/// positive query; truths and answers are given as indices of the products with a positive.
-fn one_vs_all(truths: &[Option<usize>], answers: &[Option<usize>], k: usize) -> f64 {
+/// Balanced accuracy of the decision "the answer is product `k`", and its TPR (the product's
+/// top-1 recall), for a product with a positive query; truths and answers are given as indices
+/// of the products with a positive.
+fn one_vs_all(truths: &[Option<usize>], answers: &[Option<usize>], k: usize) -> (f64, f64) {
     let (mut positives, mut true_positives, mut negatives, mut true_negatives) = (0, 0, 0, 0);
     for (truth, answer) in truths.iter().zip(answers) {
         let said = *answer == Some(k);
@@ -219,11 +257,12 @@ fn one_vs_all(truths: &[Option<usize>], answers: &[Option<usize>], k: usize) -> 
         }
     }
     let tpr = true_positives as f64 / positives as f64;
-    if negatives == 0 {
+    let balanced = if negatives == 0 {
         tpr
     } else {
         (tpr + true_negatives as f64 / negatives as f64) / 2.0
-    }
+    };
+    (balanced, tpr)
 }
 
 /// Majority-vote accuracy over videos and the number of videos; the accuracy is `None` when no
@@ -275,6 +314,8 @@ mod tests {
             product_id: truth.to_owned(),
             video: None,
             scores: scores.iter().map(|(p, s)| ((*p).to_owned(), *s)).collect(),
+            confidence: None,
+            abstained: false,
         }
     }
 
@@ -321,6 +362,19 @@ mod tests {
             (6.0 + 5.0 * 2.0 / 3.0) / 11.0
         ));
         assert!(close(voc07.curves[0].ap, voc07.ap["p"].unwrap()));
+        // Both rules are always there, labelled, whichever was asked for.
+        for scores in [&scores, &voc07] {
+            assert_eq!(scores.voc2010.rule, ApRule::Voc2010);
+            assert_eq!(scores.voc07.rule, ApRule::Voc07);
+            assert!(close(scores.voc2010.ap["p"].unwrap(), 5.0 / 6.0));
+            assert!(close(
+                scores.voc07.ap["p"].unwrap(),
+                (6.0 + 5.0 * 2.0 / 3.0) / 11.0
+            ));
+        }
+        assert_eq!(voc07.map, voc07.voc07.map);
+        assert_eq!(scores.map, scores.voc2010.map);
+        assert_eq!(voc07.voc2010, scores.voc2010);
     }
 
     #[test]
@@ -442,6 +496,17 @@ mod tests {
         let mean = (0.875 + 2.0 / 3.0 + 1.0) / 3.0;
         assert!(close(scores.one_vs_all_mean.unwrap(), mean));
         assert!(close(scores.top1_accuracy.unwrap(), 3.0 / 5.0));
+        // Top-1 recall is the TPR alone: a 1, b 1/3, c 1.
+        let recall = &scores.top1_recall;
+        assert_eq!(recall["a"], Some(1.0));
+        assert!(close(recall["b"].unwrap(), 1.0 / 3.0));
+        assert_eq!((recall["c"], recall["d"]), (Some(1.0), None));
+        assert!(close(scores.top1_recall_min.unwrap(), 1.0 / 3.0));
+        assert_eq!(scores.top1_recall_max, Some(1.0));
+        assert!(close(
+            scores.top1_recall_mean.unwrap(),
+            (2.0 + 1.0 / 3.0) / 3.0
+        ));
 
         // A product never answered scores exactly one half, as published minima do.
         let queries = [query("a", &[("b", 1.0)]), query("b", &[("b", 1.0)])];
@@ -511,6 +576,8 @@ mod tests {
                     .enumerate()
                     .map(|(k, p)| (p.clone(), ((i * 7919 + k * 104_729) % 1000) as f64 / 1000.0))
                     .collect(),
+                confidence: None,
+                abstained: false,
             })
             .collect();
         let start = std::time::Instant::now();

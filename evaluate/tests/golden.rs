@@ -10,8 +10,11 @@ use std::path::Path;
 use std::process::Command;
 
 use curator_evaluate::rsm::{SplitMix64, score_rsm};
+use curator_evaluate::selective::{rsm_risk_coverage, short_risk_coverage};
 use curator_evaluate::short::score_short;
-use curator_evaluate::{ApRule, Bootstrap, RsmQuery, ShortQuery, ShortScores};
+use curator_evaluate::{
+    ApFigures, ApRule, Bootstrap, RiskCoverage, RsmQuery, ShortQuery, ShortScores,
+};
 use serde_json::{Value, json};
 
 const TOLERANCE: f64 = 1e-9;
@@ -71,6 +74,51 @@ struct RsmSpec {
     bootstrap: Bootstrap,
 }
 
+/// How often the method abstains or gives no confidence. These draws come from a generator of
+/// their own, so that the queries, scores and estimates are those of the scenarios without them.
+#[derive(Clone, Copy)]
+struct SelectionSpec {
+    abstain: f64,
+    no_confidence: f64,
+}
+
+/// Turns some queries into abstentions (their estimate or scores dropped, as `evaluate` does)
+/// and gives the others a confidence with one decimal (many ties), higher where the method did
+/// better, or none.
+fn rsm_selection(data: &mut Data, spec: SelectionSpec, queries: &mut [RsmQuery]) {
+    for query in queries {
+        if data.chance(spec.abstain) {
+            query.abstained = true;
+            query.estimate_m = None;
+        }
+        if !data.chance(spec.no_confidence) {
+            let error = query
+                .estimate_m
+                .map_or(10.0, |estimate| (estimate - query.truth_m).abs());
+            let raw = 1.0 / (1.0 + error) + (data.unit() - 0.5) * 0.4;
+            query.confidence = Some((raw * 10.0).round() / 10.0);
+        }
+    }
+}
+
+fn short_selection(data: &mut Data, spec: SelectionSpec, queries: &mut [ShortQuery]) {
+    for query in queries {
+        if data.chance(spec.abstain) {
+            query.abstained = true;
+            query.scores.clear();
+        }
+        if !data.chance(spec.no_confidence) {
+            let best = query
+                .scores
+                .values()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let raw = best.max(-1.0) + (data.unit() - 0.5) * 0.3;
+            query.confidence = Some((raw * 10.0).round() / 10.0);
+        }
+    }
+}
+
 fn rsm_queries(data: &mut Data, spec: &RsmSpec) -> Vec<RsmQuery> {
     // Two surveyed corridors and one whose L is the largest ground truth of its frames.
     let corridors = [("C1", 57.9), ("C2", 31.0), ("C6", 55.4)];
@@ -98,6 +146,8 @@ fn rsm_queries(data: &mut Data, spec: &RsmSpec) -> Vec<RsmQuery> {
                 truth_m,
                 estimate_m,
                 corridor_length_m: length_m,
+                confidence: None,
+                abstained: false,
             }
         })
         .collect()
@@ -165,6 +215,8 @@ fn short_queries(data: &mut Data, spec: &ShortSpec) -> (Vec<ShortQuery>, Vec<Str
             product_id: truth,
             video: video_id,
             scores,
+            confidence: None,
+            abstained: false,
         });
     }
     (queries, catalogue)
@@ -175,6 +227,18 @@ struct Scenario {
     seed: u64,
     rsm: RsmSpec,
     short: ShortSpec,
+    selection: SelectionSpec,
+}
+
+/// The queries of a scenario, with their abstentions and confidences.
+fn scenario_queries(scenario: &Scenario) -> (Vec<RsmQuery>, Vec<ShortQuery>, Vec<String>) {
+    let mut data = Data::new(scenario.seed);
+    let mut rsm = rsm_queries(&mut data, &scenario.rsm);
+    let (mut short, products) = short_queries(&mut data, &scenario.short);
+    let mut selection = Data::new(scenario.seed ^ 0x5e1e_c7ed);
+    rsm_selection(&mut selection, scenario.selection, &mut rsm);
+    short_selection(&mut selection, scenario.selection, &mut short);
+    (rsm, short, products)
 }
 
 fn scenarios() -> Vec<Scenario> {
@@ -197,6 +261,10 @@ fn scenarios() -> Vec<Scenario> {
                 bootstrap: bootstrap(40, 1000, 0x5eed),
             },
             short: short(900, 14, 10, 0.2, 0.05, true),
+            selection: SelectionSpec {
+                abstain: 0.1,
+                no_confidence: 0.1,
+            },
         },
         Scenario {
             name: "medium",
@@ -207,6 +275,10 @@ fn scenarios() -> Vec<Scenario> {
                 bootstrap: bootstrap(60, 501, 3),
             },
             short: short(300, 8, 8, 0.5, 0.1, true),
+            selection: SelectionSpec {
+                abstain: 0.02,
+                no_confidence: 0.0,
+            },
         },
         Scenario {
             name: "sparse",
@@ -217,6 +289,10 @@ fn scenarios() -> Vec<Scenario> {
                 bootstrap: bootstrap(200, 3, 4),
             },
             short: short(60, 12, 4, 0.85, 0.3, true),
+            selection: SelectionSpec {
+                abstain: 0.2,
+                no_confidence: 1.0,
+            },
         },
         Scenario {
             name: "small",
@@ -227,6 +303,10 @@ fn scenarios() -> Vec<Scenario> {
                 bootstrap: bootstrap(5, 2, 5),
             },
             short: short(7, 3, 2, 0.3, 0.0, false),
+            selection: SelectionSpec {
+                abstain: 0.0,
+                no_confidence: 0.5,
+            },
         },
         Scenario {
             name: "one product",
@@ -238,6 +318,10 @@ fn scenarios() -> Vec<Scenario> {
             },
             // Every query is a positive: one against all has no negative.
             short: short(9, 2, 1, 0.3, 0.1, true),
+            selection: SelectionSpec {
+                abstain: 0.2,
+                no_confidence: 0.3,
+            },
         },
     ]
 }
@@ -248,6 +332,8 @@ fn rsm_json(queries: &[RsmQuery], bootstrap: Bootstrap) -> Value {
             "truth_m": q.truth_m,
             "estimate_m": q.estimate_m,
             "corridor_length_m": q.corridor_length_m,
+            "confidence": q.confidence,
+            "abstained": q.abstained,
         })).collect::<Vec<_>>(),
         "bootstrap": { "runs": bootstrap.runs, "size": bootstrap.size, "seed": bootstrap.seed },
     })
@@ -260,6 +346,8 @@ fn short_json(queries: &[ShortQuery], products: &[String]) -> Value {
             "product_id": q.product_id,
             "video": q.video,
             "scores": q.scores,
+            "confidence": q.confidence,
+            "abstained": q.abstained,
         })).collect::<Vec<_>>(),
     })
 }
@@ -322,6 +410,12 @@ fn compare_rsm(
     reference: &Value,
 ) {
     let scores = score_rsm(queries, bootstrap);
+    compare_risk_coverage(
+        comparison,
+        &format!("{name} rsm"),
+        &rsm_risk_coverage(queries),
+        &reference["risk_coverage"],
+    );
     let label = |figure: &str| format!("{name} rsm {figure}");
     comparison.count(&label("failures"), scores.failures, &reference["failures"]);
     comparison.optional(&label("mean"), scores.mean_abs_error_m, &reference["mean"]);
@@ -366,6 +460,122 @@ fn compare_rsm(
             &label(&format!("band P(|e| <= {x})")),
             Some([*min, *max]),
             &reference["cdf"][k],
+        );
+    }
+    comparison.count(
+        &label("bootstrap cdf average points"),
+        bands.cdf_average.len(),
+        &json!(reference["cdf_average"].as_array().map_or(0, Vec::len)),
+    );
+    for (k, [x, average]) in bands.cdf_average.iter().enumerate() {
+        comparison.number(
+            &label(&format!("bootstrap average P(|e| <= {x})")),
+            *average,
+            &reference["cdf_average"][k],
+        );
+    }
+    comparison.optional(
+        &label("bootstrap average of the mean"),
+        bands.mean_abs_error_average_m,
+        &reference["mean_average"],
+    );
+    comparison.optional(
+        &label("bootstrap std of the mean"),
+        bands.mean_abs_error_std_m,
+        &reference["mean_std"],
+    );
+}
+
+fn compare_risk_coverage(
+    comparison: &mut Comparison,
+    label: &str,
+    ours: &RiskCoverage,
+    reference: &Value,
+) {
+    let label = |figure: &str| format!("{label} risk-coverage {figure}");
+    comparison.count(&label("queries"), ours.queries, &reference["queries"]);
+    comparison.count(&label("abstained"), ours.abstained, &reference["abstained"]);
+    comparison.count(
+        &label("without prediction"),
+        ours.without_prediction,
+        &reference["without_prediction"],
+    );
+    comparison.count(
+        &label("without confidence"),
+        ours.without_confidence,
+        &reference["without_confidence"],
+    );
+    comparison.number(
+        &label("max coverage"),
+        ours.max_coverage,
+        &reference["max_coverage"],
+    );
+    comparison.optional(&label("AURC"), ours.aurc, &reference["aurc"]);
+    let points = reference["points"].as_array().expect("points");
+    comparison.count(&label("points"), ours.points.len(), &json!(points.len()));
+    let point = |comparison: &mut Comparison,
+                 label: &str,
+                 ours: &curator_evaluate::RiskPoint,
+                 reference: &Value| {
+        comparison.count(
+            &format!("{label} accepted"),
+            ours.accepted,
+            &reference["accepted"],
+        );
+        comparison.number(
+            &format!("{label} coverage"),
+            ours.coverage,
+            &reference["coverage"],
+        );
+        comparison.optional(
+            &format!("{label} confidence"),
+            ours.confidence,
+            &reference["confidence"],
+        );
+        comparison.number(&format!("{label} risk"), ours.risk, &reference["risk"]);
+        comparison.optional(
+            &format!("{label} accuracy"),
+            ours.accuracy,
+            &reference["accuracy"],
+        );
+    };
+    if ours.points.len() == points.len() {
+        for (k, (ours, reference)) in ours.points.iter().zip(points).enumerate() {
+            point(comparison, &label(&format!("point {k}")), ours, reference);
+        }
+    }
+    for (name, ours) in [("at 90 %", &ours.at_90), ("at 80 %", &ours.at_80)] {
+        let key = if name == "at 90 %" { "at_90" } else { "at_80" };
+        match ours {
+            Some(ours) => point(comparison, &label(name), ours, &reference[key]),
+            None => comparison.optional(&label(name), None, &reference[key]),
+        }
+    }
+}
+
+/// Both rules' figures of one scoring, against the reference's of each rule.
+fn compare_ap_figures(
+    comparison: &mut Comparison,
+    label: &str,
+    figures: &ApFigures,
+    reference: &Value,
+) {
+    comparison.optional(&format!("{label} mAP"), figures.map, &reference["map"]);
+    comparison.optional(
+        &format!("{label} mAP min"),
+        figures.map_min,
+        &reference["map_min"],
+    );
+    comparison.optional(
+        &format!("{label} mAP max"),
+        figures.map_max,
+        &reference["map_max"],
+    );
+    for (product, ap) in &figures.ap {
+        comparison.optional(
+            &format!("{label} AP {product}"),
+            *ap,
+            &reference["ap"][product],
         );
     }
 }
@@ -480,6 +690,49 @@ fn compare_short(
         &reference["video_vote"],
     );
     comparison.count(&label("videos"), voc2010.videos, &reference["videos"]);
+    // Both rules in every result, whichever rule was asked for.
+    for (asked, scores) in [("voc2010", &voc2010), ("voc07", &voc07)] {
+        compare_ap_figures(
+            comparison,
+            &label(&format!("asked {asked}, voc2010 figures")),
+            &scores.voc2010,
+            &reference["voc2010"],
+        );
+        compare_ap_figures(
+            comparison,
+            &label(&format!("asked {asked}, voc07 figures")),
+            &scores.voc07,
+            &reference["voc07"],
+        );
+    }
+    for (product, recall) in &voc2010.top1_recall {
+        comparison.optional(
+            &label(&format!("top-1 recall {product}")),
+            *recall,
+            &reference["top1_recall"][product],
+        );
+    }
+    comparison.optional(
+        &label("top-1 recall min"),
+        voc2010.top1_recall_min,
+        &reference["top1_recall_min"],
+    );
+    comparison.optional(
+        &label("top-1 recall max"),
+        voc2010.top1_recall_max,
+        &reference["top1_recall_max"],
+    );
+    comparison.optional(
+        &label("top-1 recall mean"),
+        voc2010.top1_recall_mean,
+        &reference["top1_recall_mean"],
+    );
+    compare_risk_coverage(
+        comparison,
+        &format!("{name} short"),
+        &short_risk_coverage(queries),
+        &reference["risk_coverage"],
+    );
     // The rule changes the APs only.
     assert_eq!(voc07.top1_accuracy, voc2010.top1_accuracy);
     assert_eq!(voc07.one_vs_all_accuracy, voc2010.one_vs_all_accuracy);
@@ -511,9 +764,7 @@ fn figures_match_an_independent_implementation() {
     let mut cases = Vec::new();
     let mut input = Vec::new();
     for scenario in scenarios() {
-        let mut data = Data::new(scenario.seed);
-        let rsm = rsm_queries(&mut data, &scenario.rsm);
-        let (short, products) = short_queries(&mut data, &scenario.short);
+        let (rsm, short, products) = scenario_queries(&scenario);
         input.push(json!({
             "name": scenario.name,
             "rsm": rsm_json(&rsm, scenario.rsm.bootstrap),
@@ -571,10 +822,27 @@ fn scenarios_exercise_the_hard_cases() {
     let mut on_grid = 0;
     let mut beyond_length = 0;
     let mut videos = 0;
+    let (mut abstained, mut without_confidence, mut confidence_ties) = (0, 0, 0);
+    let (mut at_90, mut beyond_90) = (0, 0);
     for scenario in scenarios() {
-        let mut data = Data::new(scenario.seed);
-        let rsm = rsm_queries(&mut data, &scenario.rsm);
-        let (short, products) = short_queries(&mut data, &scenario.short);
+        let (rsm, short, products) = scenario_queries(&scenario);
+        let curves = [rsm_risk_coverage(&rsm), short_risk_coverage(&short)];
+        for curve in &curves {
+            abstained += curve.abstained;
+            without_confidence += curve.without_confidence;
+            at_90 += usize::from(curve.at_90.is_some());
+            // A step of tied confidences that jumps past 90 %.
+            beyond_90 += usize::from(
+                curve
+                    .at_90
+                    .is_some_and(|p| p.accepted * 100 > 90 * curve.queries),
+            );
+            let mut previous = 0;
+            for point in &curve.points {
+                confidence_ties += usize::from(point.accepted - previous > 1);
+                previous = point.accepted;
+            }
+        }
         for query in &rsm {
             match query.estimate_m {
                 None => failures += 1,
@@ -608,4 +876,10 @@ fn scenarios_exercise_the_hard_cases() {
     assert!(ties > 100 && missing > 100 && unscored > 10);
     assert!(without_positive >= 5 && failures > 50 && on_grid > 50 && beyond_length > 10);
     assert!(videos > 100);
+    eprintln!(
+        "abstained {abstained}, without confidence {without_confidence}, tied steps \
+         {confidence_ties}, curves reaching 90 % {at_90} (past it {beyond_90})"
+    );
+    assert!(abstained > 100 && without_confidence > 100 && confidence_ties > 20);
+    assert!(at_90 >= 2 && beyond_90 >= 1);
 }

@@ -3,7 +3,7 @@ use std::process::{Command, Stdio};
 use super::cdf::{CDF_HEIGHT, CDF_WIDTH};
 use super::pr::{PR_HEIGHT, PR_LEGEND_ROW, PR_WIDTH, interpolated};
 use super::*;
-use crate::types::{ApRule, Band, PrCurve, RsmBands, RsmScores, ShortScores, cdf_grid};
+use crate::types::{ApFigures, ApRule, Band, PrCurve, RsmBands, RsmScores, ShortScores, cdf_grid};
 
 /// Checks that `svg` is one well-formed element tree: tags balance, attributes are quoted,
 /// and text holds no bare `<` or `&` outside an entity.
@@ -209,6 +209,9 @@ fn rsm_scores(errors: &[Option<f64>], spread: Option<f64>) -> RsmScores {
             min: auc - s / 10.0,
             max: auc + s / 10.0,
         },
+        cdf_average: cdf.clone(),
+        mean_abs_error_average_m: None,
+        mean_abs_error_std_m: None,
     });
     RsmScores {
         queries: n,
@@ -220,6 +223,7 @@ fn rsm_scores(errors: &[Option<f64>], spread: Option<f64>) -> RsmScores {
         cdf,
         auc,
         bootstrap,
+        risk_coverage: None,
     }
 }
 
@@ -234,9 +238,8 @@ fn curve(product: &str, ap: f64, points: &[[f64; 2]]) -> PrCurve {
 fn short_scores(curves: Vec<PrCurve>) -> ShortScores {
     let aps: Vec<f64> = curves.iter().map(|c| c.ap).collect();
     let map = (!aps.is_empty()).then(|| aps.iter().sum::<f64>() / aps.len() as f64);
-    ShortScores {
-        queries: 40,
-        ap_rule: ApRule::Voc2010,
+    let figures = ApFigures {
+        rule: ApRule::Voc2010,
         map,
         map_min: aps.iter().copied().reduce(f64::min),
         map_max: aps.iter().copied().reduce(f64::max),
@@ -244,13 +247,31 @@ fn short_scores(curves: Vec<PrCurve>) -> ShortScores {
             .iter()
             .map(|c| (c.product_id.clone(), Some(c.ap)))
             .collect(),
+    };
+    ShortScores {
+        queries: 40,
+        ap_rule: ApRule::Voc2010,
+        map: figures.map,
+        map_min: figures.map_min,
+        map_max: figures.map_max,
+        ap: figures.ap.clone(),
+        voc2010: figures.clone(),
+        voc07: ApFigures {
+            rule: ApRule::Voc07,
+            ..figures
+        },
         top1_accuracy: None,
         one_vs_all_accuracy: Default::default(),
         one_vs_all_min: None,
         one_vs_all_max: None,
         one_vs_all_mean: None,
+        top1_recall: Default::default(),
+        top1_recall_min: None,
+        top1_recall_max: None,
+        top1_recall_mean: None,
         video_vote_accuracy: None,
         videos: 0,
+        risk_coverage: None,
         curves,
     }
 }

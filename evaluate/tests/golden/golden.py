@@ -16,7 +16,12 @@ import warnings
 from collections import Counter, defaultdict
 
 import numpy as np
-from sklearn.metrics import balanced_accuracy_score, precision_recall_curve
+from sklearn.metrics import (
+    average_precision_score,
+    balanced_accuracy_score,
+    precision_recall_curve,
+    recall_score,
+)
 
 MASK64 = (1 << 64) - 1
 CDF_GRID = np.arange(1, 11) * 0.25
@@ -89,7 +94,71 @@ def rsm(scenario):
         key: band([run[key] for run in runs]) for key in ("mean", "std", "median", "max", "auc")
     }
     result["bands"]["cdf"] = [band([run["cdf"][k] for run in runs]) for k in range(len(CDF_GRID))]
+    # Table 9's form: the average over runs of each CDF point; Table 8's sigma as the spread
+    # (population std) of the runs' means, over the runs that have a mean.
+    result["bands"]["cdf_average"] = [
+        float(np.mean([run["cdf"][k] for run in runs])) for k in range(len(CDF_GRID))
+    ]
+    means = np.array([run["mean"] for run in runs if run["mean"] is not None], dtype=float)
+    result["bands"]["mean_average"] = float(np.mean(means)) if means.size else None
+    result["bands"]["mean_std"] = float(np.std(means, ddof=0)) if means.size else None
+
+    answered = ~failed & ~np.array([q["abstained"] for q in queries], dtype=bool)
+    confidence = confidences(queries)
+    result["risk_coverage"] = risk_coverage(
+        np.where(answered, abs_error, 0.0), answered, confidence, queries, accuracy=False
+    )
     return result
+
+
+def confidences(queries):
+    """The queries' confidences, -inf where none is given: such queries are accepted last."""
+    return np.array(
+        [-np.inf if q["confidence"] is None else q["confidence"] for q in queries], dtype=float
+    )
+
+
+def risk_coverage(loss, answered, confidence, queries, accuracy):
+    """Accept the answered queries whose confidence is at least t, for each distinct t from the
+    highest down; abstentions and unanswered queries are never accepted."""
+    n = len(queries)
+    abstained = np.array([q["abstained"] for q in queries], dtype=bool)
+    points = []
+    # np.unique merges -0.0 and +0.0 (they compare equal).
+    for threshold in np.unique(confidence[answered])[::-1]:
+        accepted = answered & (confidence >= threshold)
+        k = int(accepted.sum())
+        risk = float(np.mean(loss[accepted]))
+        points.append(
+            {
+                "accepted": k,
+                "coverage": k / n,
+                "confidence": None if np.isneginf(threshold) else float(threshold),
+                "risk": risk,
+                "accuracy": float(np.mean(loss[accepted] == 0.0)) if accuracy else None,
+            }
+        )
+    accepted_counts = np.array([0] + [p["accepted"] for p in points])
+    risks = np.array([p["risk"] for p in points])
+    aurc = float(np.sum(np.diff(accepted_counts) / n * risks)) if points else None
+
+    def first_reaching(percent):
+        for p in points:
+            if p["accepted"] * 100 >= percent * n:
+                return p
+        return None
+
+    return {
+        "queries": n,
+        "abstained": int(abstained.sum()),
+        "without_prediction": int((~answered & ~abstained).sum()),
+        "without_confidence": int((answered & np.isneginf(confidence)).sum()),
+        "max_coverage": float(answered.sum() / n) if n else 0.0,
+        "points": points,
+        "aurc": aurc,
+        "at_90": first_reaching(90),
+        "at_80": first_reaching(80),
+    }
 
 
 def pr_points(positive, score):
@@ -102,6 +171,20 @@ def pr_points(positive, score):
     # scikit-learn lists the lowest threshold first and appends the point (recall 0,
     # precision 1), which is no threshold: drop it and put the highest threshold first.
     return recall[:-1][::-1], precision[:-1][::-1]
+
+
+def check_points_against_sklearn(positive, score, recall, precision):
+    """The points must give scikit-learn's (uninterpolated) average precision, and the VOC
+    rules, which interpolate, can only be above it."""
+    finite = score[np.isfinite(score)]
+    floor = (finite.min() if finite.size else 0.0) - 1.0
+    expected = average_precision_score(positive, np.where(np.isfinite(score), score, floor))
+    steps = np.diff(np.concatenate(([0.0], recall)))
+    uninterpolated = float(np.sum(steps * precision))
+    if abs(uninterpolated - expected) > 1e-9:
+        raise AssertionError(f"PR points give AP {uninterpolated}, scikit-learn {expected}")
+    if ap_voc2010(recall, precision) < expected - 1e-12:
+        raise AssertionError("interpolated AP below the uninterpolated one")
 
 
 def ap_voc2010(recall, precision):
@@ -147,6 +230,7 @@ def short(scenario):
                 [q["scores"].get(product, -np.inf) for q in queries], dtype=float
             )
             recall, precision = pr_points(positive, score)
+            check_points_against_sklearn(positive, score, recall, precision)
             aps[product] = ap_of(recall, precision)
             curves[product] = [[float(r), float(p)] for r, p in zip(recall, precision)]
         present = [v for v in aps.values() if v is not None]
@@ -172,6 +256,17 @@ def short(scenario):
             warnings.simplefilter("ignore")
             one_vs_all[product] = float(balanced_accuracy_score(positive, answers == product))
     present = [v for v in one_vs_all.values() if v is not None]
+    top1_recall = {
+        product: float(recall_score(truth == product, answers == product))
+        if (truth == product).any()
+        else None
+        for product in products
+    }
+    recalls = [v for v in top1_recall.values() if v is not None]
+    result["top1_recall"] = top1_recall
+    result["top1_recall_min"] = float(np.min(recalls)) if recalls else None
+    result["top1_recall_max"] = float(np.max(recalls)) if recalls else None
+    result["top1_recall_mean"] = float(np.mean(recalls)) if recalls else None
     result["one_vs_all"] = one_vs_all
     result["one_vs_all_min"] = float(np.min(present)) if present else None
     result["one_vs_all_max"] = float(np.max(present)) if present else None
@@ -191,6 +286,13 @@ def short(scenario):
         right += winner in truths
     result["videos"] = len(frames)
     result["video_vote"] = right / len(frames) if frames else None
+
+    abstained = np.array([q["abstained"] for q in queries], dtype=bool)
+    answered = np.array([a is not None for a in answers], dtype=bool) & ~abstained
+    wrong = np.array([0.0 if a == t else 1.0 for a, t in zip(answers, truth)])
+    result["risk_coverage"] = risk_coverage(
+        wrong, answered, confidences(queries), queries, accuracy=True
+    )
     return result
 
 
