@@ -8,7 +8,7 @@ use curator_evaluate::picture::{cdf_svg, pr_svg};
 use curator_evaluate::predictions::read_predictions;
 
 pub use curator_evaluate::run::{Evaluation, Options, Scores};
-pub use curator_evaluate::{ApRule, Bootstrap};
+pub use curator_evaluate::{ApRule, Bootstrap, RiskCoverage, RiskPoint, RsmScores, ShortScores};
 
 /// Why predictions could not be scored.
 #[derive(Debug, thiserror::Error)]

@@ -12,7 +12,8 @@ pub struct EvaluateArgs {
     /// An export folder (`curator export`): it says which benchmark and release it is.
     pub dir: PathBuf,
     /// The method's predictions: RSM `record_id,position_m` or `record_id,matched_record_id`;
-    /// SHORT `record_id,product_id,score` (optionally with a `fold` column).
+    /// SHORT `record_id,product_id,score` (optionally with a `fold` column, and with
+    /// `confidence` and `abstain` columns for risk–coverage).
     #[arg(long)]
     pub predictions: PathBuf,
     #[command(flatten)]
@@ -21,14 +22,15 @@ pub struct EvaluateArgs {
     /// curves of the best and worst products (SHORT), as SVG.
     #[arg(long)]
     pub picture: Option<PathBuf>,
-    /// Print one JSON object: benchmark, pooled, folds, by (corridor or group).
+    /// Print one JSON object: benchmark, pooled, folds, by (corridor or group), by_device.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Debug, Clone, Args)]
 pub struct ScoringArgs {
-    /// SHORT: the AP rule, voc2010 (every recall point, the default) or voc07 (11 points).
+    /// SHORT: the AP rule of `map`, `ap` and the pictures, voc2010 (every recall point, the
+    /// default) or voc07 (11 points); both rules are always reported too.
     #[arg(long, default_value = "voc2010")]
     ap: String,
     /// RSM: bootstrap runs and queries per run, RUNS,SIZE (0,0 turns it off).

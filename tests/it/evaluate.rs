@@ -145,6 +145,34 @@ fn rsm_appearance_baseline_localises_and_random_does_not() {
     ));
     assert_eq!(evaluated["pooled"], *pooled(&appearance));
     assert!(dir.path().join("pictures/cdf.svg").is_file());
+    // Per query device: passes 1 and 3 were filmed on a nexus4, pass 2 on glass.
+    let by_device = evaluated["by_device"].as_object().unwrap();
+    assert_eq!(by_device.keys().collect::<Vec<_>>(), ["glass", "nexus4"]);
+    let per_device: u64 = by_device
+        .values()
+        .map(|s| s["queries"].as_u64().unwrap())
+        .sum();
+    assert_eq!(per_device, evaluated["pooled"]["queries"].as_u64().unwrap());
+    // Beside the per-query std, the std of the mean over bootstrap runs (far smaller) and the
+    // runs' average of every CDF point.
+    let bootstrap = &evaluated["pooled"]["bootstrap"];
+    let std_of_mean = bootstrap["mean_abs_error_std_m"].as_f64().unwrap();
+    let per_query = evaluated["pooled"]["std_abs_error_m"].as_f64().unwrap();
+    assert!(
+        std_of_mean > 0.0 && std_of_mean < per_query / 10.0,
+        "{std_of_mean} vs {per_query}"
+    );
+    let averages = bootstrap["cdf_average"].as_array().unwrap();
+    assert_eq!(averages.len(), 10);
+    for (k, average) in averages.iter().enumerate() {
+        let [min, max] = [1, 2].map(|i| bootstrap["cdf"][k][i].as_f64().unwrap());
+        let average = average[1].as_f64().unwrap();
+        assert!(min <= average && average <= max, "{min} {average} {max}");
+    }
+    assert_eq!(evaluated["selective"], false);
+    assert!(evaluated["pooled"]["risk_coverage"].is_null());
+
+    selective_rsm_predictions(&store, &out, &predictions, dir.path());
     // The export lists both stored baselines under `computed`, beside the published ones.
     let baselines: Value = read_json(&out.join("baselines.json"));
     let methods: Vec<&str> = baselines["computed"]
@@ -187,6 +215,92 @@ fn rsm_appearance_baseline_localises_and_random_does_not() {
         stderr(&refused).contains("line 2") && stderr(&refused).contains("C9-P01/000001"),
         "{}",
         stderr(&refused)
+    );
+}
+
+/// The appearance predictions again with abstentions and confidences, in a CRLF file with a
+/// blank line: scored with risk–coverage, abstentions counted as failures; a bad confidence
+/// refused with its file and line.
+fn selective_rsm_predictions(store: &Path, export: &Path, predictions: &Path, dir: &Path) {
+    let text = fs::read_to_string(predictions).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, "fold,record_id,matched_record_id");
+    let mut out = vec![format!("{header},confidence,abstain"), String::new()];
+    let mut abstained = 0;
+    for (i, line) in lines.enumerate() {
+        if i % 7 == 0 {
+            let (fold_and_record, _) = line.rsplit_once(',').unwrap();
+            out.push(format!("{fold_and_record},,,1"));
+            abstained += 1;
+        } else {
+            out.push(format!("{line},{},0", (i % 5) as f64 / 4.0));
+        }
+    }
+    let selective = dir.join("selective.csv");
+    fs::write(&selective, out.join("\r\n") + "\r\n").unwrap();
+    let evaluate = |predictions: &Path, json: bool| {
+        let mut command = curator(store);
+        command
+            .arg("evaluate")
+            .arg(export)
+            .arg("--predictions")
+            .arg(predictions)
+            .args(["--bootstrap", "50,500"]);
+        if json {
+            command.arg("--json");
+        }
+        command
+    };
+    let scored = json_of(&run_expecting(&mut evaluate(&selective, true), 0));
+    assert_eq!(scored["selective"], true);
+    assert_eq!(scored["abstentions"], abstained);
+    let pooled = &scored["pooled"];
+    assert_eq!(pooled["failures"], abstained);
+    let queries = pooled["queries"].as_u64().unwrap();
+    let rc = &pooled["risk_coverage"];
+    assert_eq!(rc["abstained"], abstained);
+    assert_eq!(rc["without_prediction"], 0);
+    let max_coverage = rc["max_coverage"].as_f64().unwrap();
+    assert!((max_coverage - (queries - abstained) as f64 / queries as f64).abs() < 1e-12);
+    // Five distinct confidences: five steps, the last at the largest coverage.
+    let points = rc["points"].as_array().unwrap();
+    assert_eq!(points.len(), 5, "{points:?}");
+    assert_eq!(points[4]["coverage"], rc["max_coverage"]);
+    assert!(rc["aurc"].as_f64().unwrap() > 0.0);
+    assert!(rc["at_80"]["coverage"].as_f64().unwrap() >= 0.8);
+    // 1 in 7 abstained: 90 % coverage is out of reach.
+    assert!(rc["at_90"].is_null());
+    for result in scored["by_device"].as_object().unwrap().values() {
+        assert!(result["risk_coverage"].is_object());
+    }
+
+    let human = stdout(&run_expecting(&mut evaluate(&selective, false), 0));
+    for expected in [
+        "risk–coverage (risk: mean |ε| of the accepted queries, metres)",
+        "AURC",
+        "at 90 % coverage: not reached",
+        "at 80 % coverage: risk",
+        "std of the mean |ε| over the bootstrap runs",
+        "P average",
+        "device glass",
+        "abstentions: counted as failures",
+    ] {
+        assert!(human.contains(expected), "{expected:?} not in:\n{human}");
+    }
+
+    let bad = dir.join("bad.csv");
+    let mut lines: Vec<&str> = out.iter().map(String::as_str).collect();
+    let broken = lines[3].replace(",0.25,0", ",high,0");
+    lines[3] = &broken;
+    fs::write(&bad, lines.join("\r\n")).unwrap();
+    let refused = run_expecting(&mut evaluate(&bad, true), 1);
+    let message = stderr(&refused);
+    assert!(
+        message.contains("bad.csv:4")
+            && message.contains("confidence")
+            && message.contains("\"high\""),
+        "{message}"
     );
 }
 
@@ -285,6 +399,60 @@ fn short_appearance_baseline_beats_random() {
         pooled(&result)["map"].as_f64().unwrap()
     };
     let (appearance, random) = (map("appearance"), map("random"));
+    // Both AP rules, top-1 recall and the per-device results are in every SHORT result.
+    let result = json_of(&run_expecting(
+        curator(&store).args([
+            "baseline",
+            "short-1.0.0",
+            "--benchmark",
+            "short30-st-sg",
+            "--method",
+            "appearance",
+            "--json",
+        ]),
+        0,
+    ));
+    let scores = pooled(&result);
+    assert_eq!(scores["voc2010"]["rule"], "voc2010");
+    assert_eq!(scores["voc2010"]["map"], scores["map"]);
+    assert_eq!(scores["voc07"]["rule"], "voc07");
+    assert!(scores["voc07"]["map"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        scores["top1_recall"].as_object().unwrap().len(),
+        products.len()
+    );
+    assert!(scores["top1_recall_mean"].as_f64().is_some());
+    let by_device = result["scores"]["by_device"].as_object().unwrap();
+    assert_eq!(
+        by_device.keys().collect::<Vec<_>>(),
+        ["acme-phone-0", "acme-phone-1"]
+    );
+    for device in by_device.values() {
+        assert_eq!(device["queries"], 30);
+        assert!(device["voc07"]["map"].is_number());
+    }
+    let human = stdout(&run_expecting(
+        curator(&store).args([
+            "baseline",
+            "short-1.0.0",
+            "--benchmark",
+            "short30-st-sg",
+            "--method",
+            "appearance",
+        ]),
+        0,
+    ));
+    for expected in [
+        "mAP 10+",
+        "mAP 07",
+        "mAP 07: VOC 2007, 11 points",
+        "recall: top-1 recall",
+        "device acme-phone-1",
+        "per product, pooled (%)",
+    ] {
+        assert!(human.contains(expected), "{expected:?} not in:\n{human}");
+    }
+    assert!(!human.contains("risk–coverage"), "{human}");
     eprintln!("mAP appearance {appearance:.3}, random {random:.3}");
     assert!(
         appearance > random + 0.3,
