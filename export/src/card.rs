@@ -187,7 +187,14 @@ fn protocol(card: &mut String, d: &ExportDescription) {
              (or, where the release has none, the largest ground-truth position of that \
              corridor's frames); a query without an estimate scores 0.\n\
              - Bootstrap bands: 1,000 runs of 10,000 queries drawn with replacement, fixed \
-             seed; the minimum and maximum of each figure.\n\
+             seed; the minimum and maximum of each figure, the average over runs of each \
+             P(|ε| ≤ x) (the form of averages over Monte-Carlo runs), and the standard \
+             deviation over runs of the mean |ε| (the std of the mean, beside the per-query \
+             std).\n\
+             - Results per query device as well as per corridor; with a confidence or \
+             abstentions in the predictions, risk–coverage (mean |ε| of the accepted queries \
+             against coverage), its area and the figures at 90 % and 80 % coverage, an \
+             abstention counting as a failure everywhere else.\n\
              - Published protocol: leave one journey out; nothing learnt (dictionary, \
              codebook) may see the held-out journey.\n\n"
         }
@@ -198,11 +205,16 @@ fn protocol(card: &mut String, d: &ExportDescription) {
              enter together as one threshold, and AP = Σ_k (R_k − R_{k−1}) · max_{j ≥ k} P_j.\n\
              - A query with no score for a product ranks last for it (all such queries tied). \
              A product with no positive query has no AP and is left out of the mean.\n\
-             - mAP = mean AP over products, reported with the minimum and maximum. The VOC \
-             2007 11-point variant is available on request and labelled as such.\n\
+             - mAP = mean AP over products, reported with the minimum and maximum, by both \
+             rules, each labelled: VOC 2010+ and the VOC 2007 11-point variant.\n\
              - Top-1: the product with the highest score, ties broken by the lowest product \
-             id; a query with no scores counts as wrong. Accuracy as published is per-product \
-             one-against-all; top-1 accuracy over queries is reported as well.\n\n"
+             id; a query with no scores counts as wrong. Per product, both readings of the \
+             published accuracy: balanced one-against-all ((TPR + TNR) / 2 over top-1 \
+             answers) and top-1 recall; top-1 accuracy over queries is reported as well.\n\
+             - Results per query device as well as per query group; with a confidence or \
+             abstentions in the predictions, risk–coverage (top-1 accuracy of the accepted \
+             queries against coverage), its area and the figures at 90 % and 80 % coverage, \
+             an abstention counting as a failure everywhere else.\n\n"
         }
     });
     published(card, d);
