@@ -1,20 +1,31 @@
 //! Golden tests of the pinned metrics: fixed pseudo-random predictions are scored here and by an
 //! independent implementation in Python (`tests/golden/golden.py`, numpy and scikit-learn),
-//! and every figure must agree to 1e-9.
+//! and every figure must agree to 1e-9: the RSM figures, bands, bootstrap averages and std of
+//! the mean; both AP rules, top-1, balanced one-against-all, top-1 recall and video votes;
+//! risk–coverage with abstentions, ties and missing confidences. The same queries also go
+//! through `evaluate` as an export and a predictions file, whose pooled and per-device results
+//! must agree with the reference's figures of all queries and of each device's.
 //!
 //! Without python3, numpy or scikit-learn the test is skipped with a message, except under CI
 //! (the `CI` variable set), where it fails: `python3 -m pip install numpy scikit-learn`.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::Arc;
 
+use curator_evaluate::export_dir::{ExportSet, Fold, Row};
+use curator_evaluate::predictions::{
+    Estimate, Predictions, ProductScore, RsmPrediction, ShortPrediction,
+};
 use curator_evaluate::rsm::{SplitMix64, score_rsm};
+use curator_evaluate::run::{Evaluation, Options, Scores, evaluate};
 use curator_evaluate::selective::{rsm_risk_coverage, short_risk_coverage};
 use curator_evaluate::short::score_short;
 use curator_evaluate::{
-    ApFigures, ApRule, Bootstrap, RiskCoverage, RsmQuery, ShortQuery, ShortScores,
+    ApFigures, ApRule, Bootstrap, RiskCoverage, RsmQuery, RsmScores, ShortQuery, ShortScores,
 };
+use curator_schema::Dataset;
 use serde_json::{Value, json};
 
 const TOLERANCE: f64 = 1e-9;
@@ -241,6 +252,151 @@ fn scenario_queries(scenario: &Scenario) -> (Vec<RsmQuery>, Vec<ShortQuery>, Vec
     (rsm, short, products)
 }
 
+/// The camera of query `i`, as an export's `device` column gives it: two named, and one left
+/// empty (`unknown` in `by_device`).
+fn device_of(i: usize) -> &'static str {
+    ["LG Nexus 4", "Google Glass (Explorer)", ""][(i / 2) % 3]
+}
+
+fn row(record_id: &str) -> Row {
+    Row {
+        record_id: record_id.to_owned(),
+        file: String::new(),
+        corridor: None,
+        position_m: None,
+        product_id: None,
+        group: None,
+        kind: None,
+        mask_file: None,
+        video: None,
+        device: None,
+    }
+}
+
+fn one_fold(dataset: Dataset, queries: Vec<Row>, references: Vec<Row>) -> ExportSet {
+    let (query_role, reference_role) = match dataset {
+        Dataset::Rsm => ("query", "database"),
+        Dataset::Short => ("test", "train"),
+    };
+    ExportSet {
+        dir: PathBuf::new(),
+        benchmark: "golden".into(),
+        dataset,
+        release: "golden".into(),
+        manifest_sha256: String::new(),
+        folds: vec![Fold {
+            name: "all".into(),
+            query_role: query_role.into(),
+            queries: queries.into_iter().map(Arc::new).collect(),
+            reference_role: reference_role.into(),
+            references: references.into_iter().map(Arc::new).collect(),
+        }],
+        corridor_lengths: [("C1", 57.9), ("C2", 31.0), ("C6", 55.4)]
+            .map(|(c, l)| (c.to_owned(), l))
+            .into(),
+        products: Vec::new(),
+    }
+}
+
+/// The RSM queries as an export and a predictions file would give them to `evaluate`: an
+/// abstention as a row without an estimate, a failure as no row.
+fn rsm_export(queries: &[RsmQuery]) -> (ExportSet, Predictions) {
+    let rows = queries
+        .iter()
+        .enumerate()
+        .map(|(i, q)| Row {
+            corridor: Some(q.corridor.clone()),
+            position_m: Some(q.truth_m),
+            device: Some(device_of(i).to_owned()).filter(|d| !d.is_empty()),
+            ..row(&q.record_id)
+        })
+        .collect();
+    let predictions = queries
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| q.abstained || q.estimate_m.is_some())
+        .map(|(i, q)| RsmPrediction {
+            line: i as u64 + 2,
+            fold: None,
+            record_id: q.record_id.clone(),
+            estimate: q.estimate_m.map(Estimate::Position),
+            confidence: q.confidence,
+            abstain: Some(q.abstained),
+        })
+        .collect();
+    (
+        one_fold(Dataset::Rsm, rows, Vec::new()),
+        Predictions::Rsm(predictions),
+    )
+}
+
+/// The SHORT queries as an export (a model view per product of the catalogue) and a long-form
+/// predictions file: a query's confidence on its first row only, an abstention as one row
+/// without a product.
+fn short_export(queries: &[ShortQuery], products: &[String]) -> (ExportSet, Predictions) {
+    let rows = queries
+        .iter()
+        .enumerate()
+        .map(|(i, q)| Row {
+            product_id: Some(q.product_id.clone()),
+            group: Some("ST-SG".into()),
+            kind: Some(
+                if q.video.is_some() {
+                    "video_frame"
+                } else {
+                    "query_still"
+                }
+                .into(),
+            ),
+            video: q.video.clone(),
+            device: Some(device_of(i).to_owned()).filter(|d| !d.is_empty()),
+            ..row(&q.record_id)
+        })
+        .collect();
+    let views = products
+        .iter()
+        .map(|p| Row {
+            product_id: Some(p.clone()),
+            kind: Some("model_view".into()),
+            ..row(&format!("{p}_e1_r00"))
+        })
+        .collect();
+    let mut predictions = Vec::new();
+    for q in queries {
+        let prediction = |score: Option<ProductScore>, first: bool| ShortPrediction {
+            line: predictions.len() as u64 + 2,
+            fold: None,
+            record_id: q.record_id.clone(),
+            score,
+            confidence: q.confidence.filter(|_| first),
+            abstain: q.abstained.then_some(true),
+        };
+        if q.abstained {
+            predictions.push(prediction(None, true));
+            continue;
+        }
+        let rows: Vec<ShortPrediction> = q
+            .scores
+            .iter()
+            .enumerate()
+            .map(|(k, (product_id, score))| {
+                prediction(
+                    Some(ProductScore {
+                        product_id: product_id.clone(),
+                        score: *score,
+                    }),
+                    k == 0,
+                )
+            })
+            .collect();
+        predictions.extend(rows);
+    }
+    (
+        one_fold(Dataset::Short, rows, views),
+        Predictions::Short(predictions),
+    )
+}
+
 fn scenarios() -> Vec<Scenario> {
     let bootstrap = |runs, size, seed| Bootstrap { runs, size, seed };
     let short = |queries, catalogue, truths, missing, unscored, videos| ShortSpec {
@@ -335,6 +491,7 @@ fn rsm_json(queries: &[RsmQuery], bootstrap: Bootstrap) -> Value {
             "confidence": q.confidence,
             "abstained": q.abstained,
         })).collect::<Vec<_>>(),
+        "devices": (0..queries.len()).map(device_of).collect::<Vec<_>>(),
         "bootstrap": { "runs": bootstrap.runs, "size": bootstrap.size, "seed": bootstrap.seed },
     })
 }
@@ -349,6 +506,7 @@ fn short_json(queries: &[ShortQuery], products: &[String]) -> Value {
             "confidence": q.confidence,
             "abstained": q.abstained,
         })).collect::<Vec<_>>(),
+        "devices": (0..queries.len()).map(device_of).collect::<Vec<_>>(),
     })
 }
 
@@ -416,6 +574,16 @@ fn compare_rsm(
         &rsm_risk_coverage(queries),
         &reference["risk_coverage"],
     );
+    compare_rsm_scores(comparison, name, &scores, reference);
+}
+
+/// Every figure of `scores` but risk–coverage.
+fn compare_rsm_scores(
+    comparison: &mut Comparison,
+    name: &str,
+    scores: &RsmScores,
+    reference: &Value,
+) {
     let label = |figure: &str| format!("{name} rsm {figure}");
     comparison.count(&label("failures"), scores.failures, &reference["failures"]);
     comparison.optional(&label("mean"), scores.mean_abs_error_m, &reference["mean"]);
@@ -431,7 +599,7 @@ fn compare_rsm(
         comparison.number(&label(&format!("P(|e| <= {x})")), *p, &reference["cdf"][k]);
     }
 
-    let bands = scores.bootstrap.expect("bootstrap bands");
+    let bands = scores.bootstrap.as_ref().expect("bootstrap bands");
     let reference = &reference["bands"];
     let pair = |band: Option<curator_evaluate::Band>| band.map(|band| [band.min, band.max]);
     comparison.band(
@@ -648,17 +816,49 @@ fn compare_short(
     let voc07 = score_short(queries, products, ApRule::Voc07);
     compare_ap(
         comparison,
-        &format!("{name} short voc2010"),
-        &voc2010,
-        &reference["voc2010"],
-    );
-    compare_ap(
-        comparison,
         &format!("{name} short voc07"),
         &voc07,
         &reference["voc07"],
     );
+    compare_short_scores(comparison, name, &voc2010, reference);
+    compare_ap_figures(
+        comparison,
+        &format!("{name} short asked voc07, voc2010 figures"),
+        &voc07.voc2010,
+        &reference["voc2010"],
+    );
+    compare_ap_figures(
+        comparison,
+        &format!("{name} short asked voc07, voc07 figures"),
+        &voc07.voc07,
+        &reference["voc07"],
+    );
+    compare_risk_coverage(
+        comparison,
+        &format!("{name} short"),
+        &short_risk_coverage(queries),
+        &reference["risk_coverage"],
+    );
+    // The rule changes the APs only.
+    assert_eq!(voc07.top1_accuracy, voc2010.top1_accuracy);
+    assert_eq!(voc07.one_vs_all_accuracy, voc2010.one_vs_all_accuracy);
+    assert_eq!(voc07.top1_recall, voc2010.top1_recall);
+}
 
+/// Every figure of SHORT scores asked by the VOC 2010+ rule, but risk–coverage.
+fn compare_short_scores(
+    comparison: &mut Comparison,
+    name: &str,
+    voc2010: &ShortScores,
+    reference: &Value,
+) {
+    assert_eq!(voc2010.ap_rule, ApRule::Voc2010);
+    compare_ap(
+        comparison,
+        &format!("{name} short voc2010"),
+        voc2010,
+        &reference["voc2010"],
+    );
     let label = |figure: &str| format!("{name} short {figure}");
     comparison.count(&label("queries"), voc2010.queries, &reference["queries"]);
     comparison.optional(&label("top-1"), voc2010.top1_accuracy, &reference["top1"]);
@@ -691,20 +891,18 @@ fn compare_short(
     );
     comparison.count(&label("videos"), voc2010.videos, &reference["videos"]);
     // Both rules in every result, whichever rule was asked for.
-    for (asked, scores) in [("voc2010", &voc2010), ("voc07", &voc07)] {
-        compare_ap_figures(
-            comparison,
-            &label(&format!("asked {asked}, voc2010 figures")),
-            &scores.voc2010,
-            &reference["voc2010"],
-        );
-        compare_ap_figures(
-            comparison,
-            &label(&format!("asked {asked}, voc07 figures")),
-            &scores.voc07,
-            &reference["voc07"],
-        );
-    }
+    compare_ap_figures(
+        comparison,
+        &label("asked voc2010, voc2010 figures"),
+        &voc2010.voc2010,
+        &reference["voc2010"],
+    );
+    compare_ap_figures(
+        comparison,
+        &label("asked voc2010, voc07 figures"),
+        &voc2010.voc07,
+        &reference["voc07"],
+    );
     for (product, recall) in &voc2010.top1_recall {
         comparison.optional(
             &label(&format!("top-1 recall {product}")),
@@ -727,15 +925,62 @@ fn compare_short(
         voc2010.top1_recall_mean,
         &reference["top1_recall_mean"],
     );
-    compare_risk_coverage(
-        comparison,
-        &format!("{name} short"),
-        &short_risk_coverage(queries),
-        &reference["risk_coverage"],
+}
+
+/// `evaluate`'s pooled and per-device results against the reference's figures of all the
+/// queries and of each device's.
+fn compare_evaluation(
+    comparison: &mut Comparison,
+    name: &str,
+    evaluation: &Evaluation,
+    selective: bool,
+    reference: &Value,
+) {
+    let by_device = reference["by_device"].as_object().expect("by_device");
+    comparison.count(
+        &format!("{name} devices"),
+        evaluation.by_device.len(),
+        &json!(by_device.len()),
     );
-    // The rule changes the APs only.
-    assert_eq!(voc07.top1_accuracy, voc2010.top1_accuracy);
-    assert_eq!(voc07.one_vs_all_accuracy, voc2010.one_vs_all_accuracy);
+    let results = std::iter::once(("pooled".to_owned(), &evaluation.pooled, reference)).chain(
+        evaluation.by_device.iter().map(|(device, scores)| {
+            (
+                format!("device {device}"),
+                scores,
+                &reference["by_device"][device],
+            )
+        }),
+    );
+    for (group, scores, reference) in results {
+        let label = format!("{name} evaluate {group}");
+        if !reference.is_object() {
+            comparison.compared += 1;
+            comparison
+                .mismatches
+                .push(format!("{label}: the reference has no such device"));
+            continue;
+        }
+        let risk_coverage = match scores {
+            Scores::Rsm(scores) => {
+                compare_rsm_scores(comparison, &format!("{label} rsm"), scores, reference);
+                &scores.risk_coverage
+            }
+            Scores::Short(scores) => {
+                compare_short_scores(comparison, &format!("{label} short"), scores, reference);
+                &scores.risk_coverage
+            }
+        };
+        match risk_coverage {
+            Some(ours) => {
+                assert!(
+                    selective,
+                    "{label}: risk–coverage of unselective predictions"
+                );
+                compare_risk_coverage(comparison, &label, ours, &reference["risk_coverage"]);
+            }
+            None => assert!(!selective, "{label}: no risk–coverage"),
+        }
+    }
 }
 
 fn run_reference(input: &Path, output: &Path) -> Value {
@@ -794,6 +1039,31 @@ fn figures_match_an_independent_implementation() {
             scenario.name,
             short,
             products,
+            &expected["short"],
+        );
+
+        // The same queries through `evaluate`, from an export and predictions: abstentions as
+        // failures, confidences given once per query, results per device.
+        let (set, predictions) = rsm_export(rsm);
+        let options = Options {
+            rule: ApRule::Voc2010,
+            bootstrap: scenario.rsm.bootstrap,
+        };
+        let evaluation = evaluate(&set, &predictions, options).expect("evaluate RSM");
+        compare_evaluation(
+            &mut comparison,
+            scenario.name,
+            &evaluation,
+            predictions.is_selective(),
+            &expected["rsm"],
+        );
+        let (set, predictions) = short_export(short, products);
+        let evaluation = evaluate(&set, &predictions, options).expect("evaluate SHORT");
+        compare_evaluation(
+            &mut comparison,
+            scenario.name,
+            &evaluation,
+            predictions.is_selective(),
             &expected["short"],
         );
     }

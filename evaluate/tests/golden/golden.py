@@ -11,6 +11,7 @@ bands are defined by its draws.
 """
 
 import json
+import re
 import sys
 import warnings
 from collections import Counter, defaultdict
@@ -296,6 +297,25 @@ def short(scenario):
     return result
 
 
+def device_key(device):
+    """A device's fold name: lower-case ASCII letters and digits, every other run of characters
+    one hyphen, none at the ends; "unknown" when nothing is left."""
+    return re.sub(r"[^a-z0-9]+", "-", device.strip().lower()).strip("-") or "unknown"
+
+
+def with_devices(scenario, figures_of):
+    """The figures of all the queries, and under "by_device" those of each device's queries
+    (in their order), every other input kept."""
+    result = figures_of(scenario)
+    groups = defaultdict(list)
+    for query, device in zip(scenario["queries"], scenario["devices"]):
+        groups[device_key(device)].append(query)
+    result["by_device"] = {
+        key: figures_of({**scenario, "queries": queries}) for key, queries in groups.items()
+    }
+    return result
+
+
 def main():
     with open(sys.argv[1], encoding="utf-8") as source:
         scenarios = json.load(source)
@@ -304,8 +324,8 @@ def main():
         output.append(
             {
                 "name": scenario["name"],
-                "rsm": rsm(scenario["rsm"]),
-                "short": short(scenario["short"]),
+                "rsm": with_devices(scenario["rsm"], rsm),
+                "short": with_devices(scenario["short"], short),
             }
         )
     with open(sys.argv[2], "w", encoding="utf-8") as sink:
