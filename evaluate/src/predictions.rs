@@ -174,15 +174,21 @@ pub fn parse_predictions(
         Some(Err(e)) => return Err(bad(lines.of(e.position()), e.to_string())),
         Some(Ok(headers)) => headers,
     };
+    // Blank lines may come before the header.
+    let header_line = lines.of(headers.position());
     let column = |name: &str| headers.iter().position(|h| h == name);
     let fold = column("fold");
-    let record = column("record_id")
-        .ok_or_else(|| bad(1, format!("expected a record_id column, found {headers:?}")))?;
+    let record = column("record_id").ok_or_else(|| {
+        bad(
+            header_line,
+            format!("expected a record_id column, found {headers:?}"),
+        )
+    })?;
     let selection = Selection {
         confidence: column("confidence"),
         abstain: column("abstain"),
     };
-    // Each row read, with its line and a reader of its fields by column index.
+    // Each row after the header with its line, refused when it has not the header's fields.
     let mut rows = records.map(|result| {
         let row = result.map_err(|e| bad(lines.of(e.position()), e.to_string()))?;
         let line = lines.of(row.position());
@@ -204,7 +210,7 @@ pub fn parse_predictions(
             let (position, matched) = (column("position_m"), column("matched_record_id"));
             if position.is_some() == matched.is_some() {
                 return Err(bad(
-                    1,
+                    header_line,
                     "expected either a position_m or a matched_record_id column (RSM \
                      predictions: record_id,position_m or record_id,matched_record_id)"
                         .into(),
@@ -270,7 +276,7 @@ pub fn parse_predictions(
         Dataset::Short => {
             let (Some(product), Some(score)) = (column("product_id"), column("score")) else {
                 return Err(bad(
-                    1,
+                    header_line,
                     "expected the columns record_id,product_id,score (one row per query and \
                      product scored)"
                         .into(),
@@ -671,5 +677,10 @@ mod tests {
         assert!(e.starts_with("p.csv:3:") && e.contains("UTF-8"), "{e}");
         let e = parse("", "rsm").unwrap_err().to_string();
         assert!(e.starts_with("p.csv:1:"), "{e}");
+        // A header after blank lines is named on its own line too.
+        let e = parse("\n\nrecord_id,estimate\na,1\n", "rsm")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:3:") && e.contains("position_m"), "{e}");
     }
 }

@@ -31,7 +31,7 @@ pub struct ScoringRequest<'a> {
     pub options: Options,
 }
 
-/// Scores the predictions: per fold, per corridor or group, and pooled.
+/// Scores the predictions: per fold, per corridor or group, per query device, and pooled.
 pub fn evaluate(request: &ScoringRequest<'_>) -> Result<Evaluation, ScoringError> {
     let set = load_export(request.export)?;
     let predictions = read_predictions(request.predictions, set.dataset)?;
