@@ -683,4 +683,27 @@ mod tests {
             .to_string();
         assert!(e.starts_with("p.csv:3:") && e.contains("position_m"), "{e}");
     }
+
+    #[test]
+    fn the_fuzzers_selective_seeds_read_and_round_trip() {
+        let seeds = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/seeds/predictions");
+        for (name, dataset) in [
+            ("rsm-selective.csv", Dataset::Rsm),
+            ("short-selective.csv", Dataset::Short),
+        ] {
+            let path = seeds.join(name);
+            let parsed = read_predictions(&path, dataset).unwrap();
+            assert!(parsed.is_selective(), "{name}");
+            let written = write_predictions(&parsed);
+            let mut again = parse_predictions(&path, &written, dataset).unwrap();
+            let mut parsed = parsed;
+            for predictions in [&mut parsed, &mut again] {
+                match predictions {
+                    Predictions::Rsm(rows) => rows.iter_mut().for_each(|r| r.line = 0),
+                    Predictions::Short(rows) => rows.iter_mut().for_each(|r| r.line = 0),
+                }
+            }
+            assert_eq!(again, parsed, "{name}");
+        }
+    }
 }
