@@ -8,7 +8,7 @@ use curator_evaluate::picture::{cdf_svg, pr_svg};
 use curator_evaluate::predictions::read_predictions;
 
 pub use curator_evaluate::run::{Evaluation, Options, Scores};
-pub use curator_evaluate::{ApRule, Bootstrap};
+pub use curator_evaluate::{ApRule, Bootstrap, RiskCoverage, RiskPoint, RsmScores, ShortScores};
 
 /// Why predictions could not be scored.
 #[derive(Debug, thiserror::Error)]
@@ -31,7 +31,7 @@ pub struct ScoringRequest<'a> {
     pub options: Options,
 }
 
-/// Scores the predictions: per fold, per corridor or group, and pooled.
+/// Scores the predictions: per fold, per corridor or group, per query device, and pooled.
 pub fn evaluate(request: &ScoringRequest<'_>) -> Result<Evaluation, ScoringError> {
     let set = load_export(request.export)?;
     let predictions = read_predictions(request.predictions, set.dataset)?;
