@@ -16,6 +16,7 @@ pub mod evidence;
 pub mod export;
 pub mod journey;
 pub mod people;
+pub mod queue;
 pub mod records;
 pub mod release;
 pub mod releases;

@@ -35,8 +35,8 @@ pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
 };
 pub use review::{
-    BaselineResult, Contribution, ContributionCounts, ContributionKind, NewRelease, ReleaseRow,
-    ReviewError, ReviewState,
+    BaselineResult, Contribution, ContributionCounts, ContributionKind, Decision, NewRelease,
+    ReleaseRow, ReviewError, ReviewState,
 };
 pub use sessions::{Session, SessionLifetime, SessionRow};
 pub use settings::StoredSetting;

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sqlx::Row;
 
 use crate::media::MediaMetadata;
-use crate::records::{BlobRow, now_unix_ns};
+use crate::records::{BlobRow, ROWS_PER_STATEMENT, now_unix_ns};
 use crate::sha256::Sha256;
 use crate::store::{Store, StoreError};
 
@@ -95,6 +95,15 @@ pub struct ContributionCounts {
     pub masks: u64,
     pub products: u64,
     pub frames: u64,
+}
+
+/// One decision on a contribution, as its history keeps it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Decision {
+    pub state: ReviewState,
+    pub reason: Option<String>,
+    pub decided_by: String,
+    pub decided_unix_ns: i64,
 }
 
 /// One contribution as `review list` shows it.
@@ -339,6 +348,57 @@ impl Store {
             };
             contribution.summary = summary(&contribution);
             out.push(contribution);
+        }
+        Ok(out)
+    }
+
+    /// Every decision taken on contribution `id`, oldest first.
+    pub async fn decisions_of(&self, id: i64) -> Result<Vec<Decision>, StoreError> {
+        let rows: Vec<(String, Option<String>, String, i64)> = sqlx::query_as(
+            "SELECT state, reason, decided_by, decided_unix_ns FROM review_events
+             WHERE contribution_id = ? ORDER BY event_id",
+        )
+        .bind(id)
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        rows.into_iter()
+            .map(|(state, reason, decided_by, decided_unix_ns)| {
+                Ok(Decision {
+                    state: ReviewState::parse(&state).ok_or_else(|| {
+                        self.inconsistent(format!("review event state {state:?}"))
+                    })?,
+                    reason,
+                    decided_by,
+                    decided_unix_ns,
+                })
+            })
+            .collect()
+    }
+
+    /// The contributions the records at `paths` arrived in, as (path, contribution) pairs; a
+    /// path several records share gives several.
+    pub async fn contributions_of_paths(
+        &self,
+        paths: &[&str],
+    ) -> Result<Vec<(String, i64)>, StoreError> {
+        let mut out = Vec::new();
+        for chunk in paths.chunks(ROWS_PER_STATEMENT * 4) {
+            let mut query = sqlx::QueryBuilder::<sqlx::Sqlite>::new(
+                "SELECT source_path, contribution_id FROM assets
+                 WHERE contribution_id IS NOT NULL AND source_path IN (",
+            );
+            let mut list = query.separated(", ");
+            for path in chunk {
+                list.push_bind(*path);
+            }
+            query.push(")");
+            let rows = query
+                .build()
+                .fetch_all(self.pool())
+                .await
+                .map_err(|e| self.database_error(e))?;
+            out.extend(rows.iter().map(|row| (row.get(0), row.get(1))));
         }
         Ok(out)
     }

@@ -666,7 +666,7 @@ async fn access_rules_and_the_review_flow_over_http() {
     )
     .await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
-    assert_eq!(location(&response), format!("/review/{id}"));
+    assert_eq!(location(&response), format!("/review/{id}?decided=1"));
     let html = page_text(&client, &review, m).await;
     assert!(html.contains("<strong>accepted</strong> by mia"), "{html}");
 
@@ -1061,6 +1061,101 @@ async fn reviews_show_each_file_with_its_preview_and_findings() {
         "{html}"
     );
     assert!(html.contains("<h2>Alignment</h2>"), "{html}");
+
+    drop(client);
+    service.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_queue_filters_and_each_decision_leads_to_the_next() {
+    let service = Service::start().await;
+    let client = client();
+    let origin = service.base.clone();
+    let m = &sign_in(&client, &service.base, &service.maintainer).await;
+    let v = &sign_in(&client, &service.base, &service.volunteer).await;
+    let shown = |html: &str| html.matches("<a href=\"/review/").count();
+
+    let all = page_text(&client, &service.url("/contributions"), m).await;
+    // The sample: three products' views, two volunteers' queries, one journey.
+    assert!(all.contains("6 contributions match."), "{all}");
+    assert_eq!(shown(&all), 6, "{all}");
+    let html = page_text(&client, &service.url("/contributions?volunteer=v01"), m).await;
+    assert!(html.contains("1 contribution matches."), "{html}");
+    assert!(
+        html.contains("<option value=\"v01\" selected>v01</option>"),
+        "{html}"
+    );
+    let html = page_text(&client, &service.url("/contributions?errors=1"), m).await;
+    assert!(
+        html.contains("1 contribution matches."),
+        "prd002's grid lacks a view: {html}"
+    );
+    assert!(html.contains("model views of prd002"), "{html}");
+    assert!(
+        html.contains("<span class=\"error\">1 error</span>"),
+        "{html}"
+    );
+    let html = page_text(
+        &client,
+        &service.url("/contributions?kind=journey&state=accepted"),
+        m,
+    )
+    .await;
+    assert!(html.contains("0 contributions match."), "{html}");
+    assert_eq!(
+        get(&client, &service.url("/contributions"), Some(v))
+            .await
+            .status(),
+        StatusCode::FORBIDDEN
+    );
+
+    // A decision: its status offers the next pending contribution, the oldest waiting.
+    let oldest = contribution_of(&client, &service, "model_views", "prd001").await;
+    let second = contribution_of(&client, &service, "model_views", "prd002").await;
+    let response = post(
+        &client,
+        &service.url(&format!("/review/{oldest}/decide")),
+        Some(m),
+        Some(&origin),
+        &[("action", "accept"), ("reason", "all 36 views")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let html = page_text(&client, &service.url(location(&response)), m).await;
+    assert!(
+        html.contains(&format!(
+            "<a href=\"/review/{second}\" id=\"next-pending\">"
+        )),
+        "{html}"
+    );
+    assert!(html.contains("<h2>History</h2>"), "{html}");
+    // Decided again: the history keeps both.
+    let response = post(
+        &client,
+        &service.url(&format!("/review/{oldest}/decide")),
+        Some(m),
+        Some(&origin),
+        &[
+            ("action", "reject"),
+            ("reason", "mask of the back view is off"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let html = page_text(&client, &service.url(&format!("/review/{oldest}")), m).await;
+    let history = html.split("<h2>History</h2>").nth(1).unwrap();
+    let history = history.split("</ol>").next().unwrap();
+    assert_eq!(history.matches("<li>").count(), 2, "{history}");
+    assert!(
+        history.contains("<strong>accepted</strong> by mia"),
+        "{history}"
+    );
+    assert!(
+        history.contains(": mask of the back view is off"),
+        "{history}"
+    );
+    let html = page_text(&client, &service.url("/contributions?state=rejected"), m).await;
+    assert!(html.contains("1 contribution matches."), "{html}");
 
     drop(client);
     service.stop().await;
@@ -1835,10 +1930,19 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
     browser
         .click("form[action$=\"/decide\"] button[type=submit]")
         .await;
-    browser.wait_for_url(&review).await;
-    let notice = browser.text("p.notice").await;
+    browser.wait_for_url(&format!("{review}?decided=1")).await;
+    let notice = browser.text("#status").await;
     assert!(
         notice.contains("accepted by mia") && notice.contains("wheel and frames agree"),
+        "{notice}"
+    );
+    // The status has the focus, and offers the next pending contribution.
+    assert_eq!(
+        browser.execute("return document.activeElement.id;").await,
+        "status"
+    );
+    assert!(
+        notice.contains("Review the next pending contribution"),
         "{notice}"
     );
 

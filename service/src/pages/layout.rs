@@ -10,6 +10,7 @@ use maud::{DOCTYPE, Markup, PreEscaped, html};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Nav {
     Dashboard,
+    Contributions,
     Coverage,
     Releases,
     People,
@@ -87,6 +88,14 @@ li.tile.has-error { border: 3px solid #a0001c; }
 li.tile img { display: block; width: 100%; height: auto; background: #e8e8e8; }
 li.tile p { margin: 0.25rem 0; }
 ul.findings { padding-left: 1rem; margin: 0.25rem 0; font-size: 0.9rem; }
+form.filters { display: flex; flex-wrap: wrap; gap: 0.5rem 1rem; align-items: end; margin: 0.5rem 0 1rem; }
+form.filters label { display: block; font-weight: bold; }
+form.filters select { font: inherit; padding: 0.3rem; min-height: 2.75rem; border: 2px solid #5c5c5c; }
+form.filters .check { display: flex; align-items: center; gap: 0.5rem; min-height: 2.75rem; }
+form.filters .check label { font-weight: normal; }
+form.filters input[type=checkbox] { width: 1.5rem; height: 1.5rem; }
+ul.pager { list-style: none; padding: 0; display: flex; gap: 1.5rem; }
+ul.pager a { display: inline-block; padding: 0.6rem 0; }
 img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
 .sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
   clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }
@@ -113,6 +122,7 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                         ul {
                             @if maintainer {
                                 li { a href="/" aria-current=[here(Nav::Dashboard)] { "Dashboard" } }
+                                li { a href="/contributions" aria-current=[here(Nav::Contributions)] { "Contributions" } }
                                 li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
                                 li { a href="/people" aria-current=[here(Nav::People)] { "People" } }
                             }

@@ -14,6 +14,7 @@ mod journeys;
 mod layout;
 mod login;
 mod people;
+mod queue;
 mod releases;
 mod review;
 
@@ -41,6 +42,7 @@ pub fn router() -> Router<AppState> {
         .route("/thumbs/{sha256}", get(coverage::thumbnail))
         .route("/journeys/{id}", get(journeys::page))
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
+        .route("/contributions", get(queue::page))
         .route("/people", get(people::page))
         .route("/people/tokens", post(people::create))
         .route("/people/tokens/revoke", post(people::revoke))

@@ -2,13 +2,14 @@
 //! then the decision, recorded under the maintainer's name.
 
 use axum::Form;
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Redirect};
 use curator_ops::evidence::{self, Evidence, Tile};
+use curator_ops::queue;
 use curator_ops::review::{self, DecisionRequest, ReviewError};
 use curator_schema::{
-    AssetRecord, AssetRole, Contribution, ContributionKind, ReviewState, TokenInfo,
+    AssetRecord, AssetRole, Contribution, ContributionKind, Decision, ReviewState, TokenInfo,
 };
 use curator_validate::short::Severity;
 use maud::{Markup, html};
@@ -274,6 +275,25 @@ async fn render(
     problem: Option<&FormProblem>,
     reason: &str,
 ) -> Result<Markup, PageError> {
+    render_after(state, viewer, c, problem, reason, false).await
+}
+
+/// [`render`], saying when the page comes right after a decision, with the next pending
+/// contribution.
+async fn render_after(
+    state: &AppState,
+    viewer: &TokenInfo,
+    c: &Contribution,
+    problem: Option<&FormProblem>,
+    reason: &str,
+    decided: bool,
+) -> Result<Markup, PageError> {
+    let history = queue::history(state.curation(), c.contribution_id).await?;
+    let next = if decided {
+        Some(queue::next_pending(state.curation(), c.contribution_id).await?)
+    } else {
+        None
+    };
     let shown = match c.kind {
         ContributionKind::Journey => {
             match review::journey_view(state.curation(), &viewer.into(), &c.subject).await? {
@@ -285,13 +305,22 @@ async fn render(
             Shown::Short(evidence::evidence(state.curation(), c).await?)
         }
     };
-    Ok(review_page(viewer, c, &shown, problem, reason))
+    let after = After { history, next };
+    Ok(review_page(viewer, c, &shown, &after, problem, reason))
+}
+
+/// The history of decisions, and after a decision the next pending contribution (`Some(None)`:
+/// none is left).
+struct After {
+    history: Vec<Decision>,
+    next: Option<Option<i64>>,
 }
 
 fn review_page(
     viewer: &TokenInfo,
     c: &Contribution,
     shown: &Shown,
+    after: &After,
     problem: Option<&FormProblem>,
     reason: &str,
 ) -> Markup {
@@ -306,12 +335,21 @@ fn review_page(
             p.alert role="alert" { (p.message) }
         }
         @if c.state != ReviewState::Pending {
-            p.notice role="status" {
-                "This contribution is " strong { (c.state.as_str()) }
-                @if let Some(by) = &c.decided_by { " by " (by) }
-                @if let Some(at) = c.decided_unix_ns { " on " (format_time(at)) }
-                @if let Some(reason) = &c.reason { ": " (reason) }
-                "."
+            div.notice role="status" id="status" tabindex="-1" autofocus[after.next.is_some()] {
+                p {
+                    "This contribution is " strong { (c.state.as_str()) }
+                    @if let Some(by) = &c.decided_by { " by " (by) }
+                    @if let Some(at) = c.decided_unix_ns { " on " (format_time(at)) }
+                    @if let Some(reason) = &c.reason { ": " (reason) }
+                    "."
+                }
+                @match after.next {
+                    Some(Some(next)) => {
+                        p { a href={ "/review/" (next) } id="next-pending" { "Review the next pending contribution (" (next) ")" } }
+                    }
+                    Some(None) => { p { "No other contribution waits for review. " a href="/contributions" { "All contributions" } } }
+                    None => {}
+                }
             }
         }
         @if let Shown::Short(evidence) = shown {
@@ -374,6 +412,18 @@ fn review_page(
             Shown::Nothing => {}
         }
 
+        @if !after.history.is_empty() {
+            h2 { "History" }
+            ol {
+                @for d in &after.history {
+                    li {
+                        strong { (d.state.as_str()) } " by " (d.decided_by) " on " (format_time(d.decided_unix_ns))
+                        @if let Some(reason) = &d.reason { ": " (reason) }
+                    }
+                }
+            }
+        }
+
         h2 id="decide" { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
         p.hint { "Each button leads to a confirmation page; nothing changes before you confirm." }
         form.stacked method="post" action={ "/review/" (id) "/confirm" } {
@@ -407,15 +457,24 @@ fn review_page(
     layout::page(Some(viewer), Nav::None, &format!("Contribution {id}"), body)
 }
 
+/// `?decided=1`: the page comes right after a decision.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default)]
+pub(super) struct PageQuery {
+    decided: Option<String>,
+}
+
 /// `GET /review/{id}`.
 pub(super) async fn page(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
     Path(id): Path<String>,
+    Query(query): Query<PageQuery>,
 ) -> PageResult {
     let contribution = load(&state, &viewer, &id).await?;
+    let decided = query.decided.is_some() && contribution.state != ReviewState::Pending;
     Ok(layout::ok(
-        render(&state, &viewer, &contribution, None, "").await?,
+        render_after(&state, &viewer, &contribution, None, "", decided).await?,
     ))
 }
 
@@ -521,7 +580,7 @@ pub(super) async fn decide(
     let decided = review::decide(state.curation(), &request)
         .await
         .map_err(|error| review_error(&viewer, &id, error))?;
-    Ok(Redirect::to(&format!("/review/{}", decided.contribution_id)).into_response())
+    Ok(Redirect::to(&format!("/review/{}?decided=1", decided.contribution_id)).into_response())
 }
 
 #[cfg(test)]
