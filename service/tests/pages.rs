@@ -1157,6 +1157,28 @@ async fn the_queue_filters_and_each_decision_leads_to_the_next() {
     let html = page_text(&client, &service.url("/contributions?state=rejected"), m).await;
     assert!(html.contains("1 contribution matches."), "{html}");
 
+    // Journeys: the list links each, and the dashboard links the list; a volunteer sees theirs.
+    let html = page_text(&client, &service.url("/journeys"), m).await;
+    assert!(html.contains("1 journey."), "{html}");
+    assert!(
+        html.contains(&format!(
+            "<a href=\"/journeys/{}\"><strong>C7 pass 1</strong></a>",
+            service.journey_id
+        )),
+        "{html}"
+    );
+    assert!(html.contains("aligned, offset "), "{html}");
+    let dashboard = page_text(&client, &service.url("/"), m).await;
+    assert!(
+        dashboard.contains("<a href=\"/journeys\">1 journey stored</a>"),
+        "{dashboard}"
+    );
+    let html = page_text(&client, &service.url("/journeys"), v).await;
+    assert!(html.contains("1 journey of yours."), "{html}");
+    let s = &sign_in(&client, &service.base, &service.stranger).await;
+    let html = page_text(&client, &service.url("/journeys"), s).await;
+    assert!(html.contains("0 journeys of yours."), "{html}");
+
     drop(client);
     service.stop().await;
 }

@@ -93,10 +93,18 @@ fn file_links(what: &str, files: &[&AssetRecord], cell: &str) -> Markup {
     }
 }
 
+/// What a finding is about: its cell, else its file, else the volunteer's queries.
 fn finding_cell(finding: &Finding) -> String {
-    match (finding.elevation_cm, finding.rotation_deg) {
-        (Some(cm), Some(deg)) => format!("{cm} cm {deg}°"),
-        _ => "—".to_owned(),
+    match (
+        finding.elevation_cm,
+        finding.rotation_deg,
+        &finding.path,
+        &finding.volunteer,
+    ) {
+        (Some(cm), Some(deg), _, _) => format!("{cm} cm {deg}°"),
+        (_, _, Some(path), _) => path.clone(),
+        (_, _, None, Some(volunteer)) => format!("queries of {volunteer}"),
+        _ => "the product".to_owned(),
     }
 }
 
@@ -162,7 +170,7 @@ fn product_section(
                         tr {
                             th scope="col" { "Severity" }
                             th scope="col" { "Code" }
-                            th scope="col" { "Cell" }
+                            th scope="col" { "Cell or file" }
                             th scope="col" { "Message" }
                         }
                     }

@@ -166,7 +166,7 @@ fn findings_section(
         }
         h3 { "Journeys" }
         p {
-            (counted(journeys, "journey", "journeys")) " stored"
+            a href="/journeys" { (counted(journeys, "journey", "journeys")) " stored" }
             @if unaligned > 0 { ", " (unaligned) " not aligned yet" }
             "."
         }

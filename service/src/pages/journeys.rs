@@ -9,7 +9,7 @@ use curator_schema::{Role, StoredAlignment, StoredJourney, TokenInfo};
 use curator_validate::journey_plot;
 use maud::{Markup, html};
 
-use super::layout::{self, Nav};
+use super::layout::{self, Nav, counted};
 use super::{PageError, PageResult, Viewer};
 use crate::AppState;
 
@@ -158,6 +158,52 @@ pub(super) fn alignment_section(
             }
         }
     }
+}
+
+/// `GET /journeys`: every journey a maintainer may see (a volunteer: their own), with its
+/// corridor, pass, device, alignment and findings.
+pub(super) async fn list(Viewer(viewer): Viewer, State(state): State<AppState>) -> PageResult {
+    let maintainer = viewer.role == Role::Maintainer;
+    let journeys: Vec<_> = state
+        .curation()
+        .reader()
+        .list_journeys()
+        .await?
+        .into_iter()
+        .filter(|j| maintainer || j.volunteer == viewer.name)
+        .collect();
+    let body = html! {
+        p { (counted(journeys.len(), "journey", "journeys")) @if !maintainer { " of yours" } "." }
+        @if !journeys.is_empty() {
+            ul.cards {
+                @for j in &journeys {
+                    li {
+                        a href={ "/journeys/" (j.journey_id) } { strong { (j.corridor) " pass " (j.pass) } }
+                        " · " (j.device) " · " (j.volunteer)
+                        p {
+                            (counted(j.frame_count, "frame", "frames")) "; "
+                            @match (j.offset_s, &j.offset_source) {
+                                (Some(offset), Some(source)) => { "aligned, offset " (format!("{offset:.2}")) " s (" (source) ")" }
+                                _ => { strong { "not aligned yet" } }
+                            }
+                            "; " (counted(j.findings, "finding", "findings"))
+                        }
+                        @if maintainer {
+                            @if let Some(c) = j.contribution_id {
+                                p.hint { a href={ "/review/" (c) } { "Review contribution " (c) } }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    Ok(layout::ok(layout::page(
+        Some(&viewer),
+        Nav::Journeys,
+        "Journeys",
+        body,
+    )))
 }
 
 /// `GET /journeys/{id}`.

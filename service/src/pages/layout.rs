@@ -12,6 +12,7 @@ pub(super) enum Nav {
     Dashboard,
     Contributions,
     Coverage,
+    Journeys,
     Releases,
     People,
     Mine,
@@ -125,6 +126,9 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                                 li { a href="/contributions" aria-current=[here(Nav::Contributions)] { "Contributions" } }
                                 li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
                                 li { a href="/people" aria-current=[here(Nav::People)] { "People" } }
+                            }
+                            @if viewer.is_some() {
+                                li { a href="/journeys" aria-current=[here(Nav::Journeys)] { "Journeys" } }
                             }
                             li { a href="/releases" aria-current=[here(Nav::Releases)] { "Releases" } }
                             @if let Some(viewer) = viewer {

@@ -40,6 +40,7 @@ pub fn router() -> Router<AppState> {
         .route("/coverage.svg", get(coverage::picture))
         .route("/files/{sha256}", get(coverage::file))
         .route("/thumbs/{sha256}", get(coverage::thumbnail))
+        .route("/journeys", get(journeys::list))
         .route("/journeys/{id}", get(journeys::page))
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
         .route("/contributions", get(queue::page))
