@@ -466,6 +466,7 @@ mod tests {
             volunteer: volunteer.map(str::to_string),
             consent: None,
             consent_required: true,
+            withdrawn: false,
             reason: None,
             decided_by: None,
             decided_unix_ns: None,

@@ -271,6 +271,18 @@ impl Store {
         .await
         .map_err(|e| self.database_error(e))?;
         let journey_id = result.last_insert_rowid();
+        if let Some(consent) = &f.consent {
+            crate::consent::record_declared(
+                &mut tx,
+                &f.volunteer,
+                consent,
+                "journey.toml",
+                Some(journey_id),
+                now,
+            )
+            .await
+            .map_err(|e| self.database_error(e))?;
+        }
         let contribution = sqlx::query(
             "INSERT INTO contributions (kind, subject, created_unix_ns) VALUES ('journey', ?, ?)",
         )

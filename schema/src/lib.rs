@@ -5,7 +5,9 @@
 
 mod analysis;
 mod blobs;
+mod consent;
 pub mod durable;
+mod invitations;
 mod journeys;
 pub mod jpeg;
 pub mod layout;
@@ -23,6 +25,11 @@ mod vocabulary;
 
 pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
+pub use consent::{
+    ConsentChannel, ConsentError, ConsentForm, ConsentRecord, WITHDRAWN_REASON, WithdrawOutcome,
+    Withdrawal, valid_version,
+};
+pub use invitations::{Enrolled, Enrolment, Invitation, InvitationError, InvitationState};
 pub use journeys::{
     BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,
     StoredFrame, StoredJourney, StoredPosition, StoredWheelSample, WheelExtent,

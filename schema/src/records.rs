@@ -225,20 +225,43 @@ impl Store {
         }))
     }
 
-    /// Records or updates a volunteer's declarations.
+    /// Records or updates a volunteer's declarations. A declared consent becomes a consent
+    /// record (channel `declared`) in the same transaction; a declaration that names no
+    /// consent leaves the one recorded before in place, since only a withdrawal ends it.
     pub async fn upsert_volunteer(&self, volunteer: &Volunteer) -> Result<(), StoreError> {
+        let error = |e| self.database_error(e);
+        let mut tx = self.pool().begin().await.map_err(error)?;
+        let consent = volunteer
+            .consent
+            .as_deref()
+            .map(str::trim)
+            .filter(|c| !c.is_empty());
         sqlx::query(
             "INSERT INTO volunteers (volunteer, consent, phone_make, phone_model) VALUES (?, ?, ?, ?)
-             ON CONFLICT (volunteer) DO UPDATE SET consent = excluded.consent,
+             ON CONFLICT (volunteer) DO UPDATE SET
+                 consent = COALESCE(excluded.consent, volunteers.consent),
                  phone_make = excluded.phone_make, phone_model = excluded.phone_model",
         )
         .bind(&volunteer.volunteer)
-        .bind(&volunteer.consent)
+        .bind(consent)
         .bind(&volunteer.phone_make)
         .bind(&volunteer.phone_model)
-        .execute(self.pool())
+        .execute(&mut *tx)
         .await
-        .map_err(|e| self.database_error(e))?;
+        .map_err(error)?;
+        if let Some(consent) = consent {
+            crate::consent::record_declared(
+                &mut tx,
+                &volunteer.volunteer,
+                consent,
+                "volunteer.toml",
+                None,
+                now_unix_ns(),
+            )
+            .await
+            .map_err(error)?;
+        }
+        tx.commit().await.map_err(error)?;
         Ok(())
     }
 

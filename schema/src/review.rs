@@ -111,6 +111,8 @@ pub struct Contribution {
     /// manifest; `None` when none was recorded (and for model views, which need none).
     pub consent: Option<String>,
     pub consent_required: bool,
+    /// Whether the volunteer withdrew their consent: no new release holds it then.
+    pub withdrawn: bool,
     pub reason: Option<String>,
     pub decided_by: Option<String>,
     pub decided_unix_ns: Option<i64>,
@@ -125,13 +127,13 @@ pub struct Contribution {
 }
 
 impl Contribution {
-    /// Whether its consent is recorded (or not needed).
+    /// Whether its consent is recorded (or not needed), and not withdrawn.
     pub fn consented(&self) -> bool {
-        !self.consent_required
-            || self
-                .consent
-                .as_deref()
-                .is_some_and(|c| !c.trim().is_empty())
+        let recorded = self
+            .consent
+            .as_deref()
+            .is_some_and(|c| !c.trim().is_empty());
+        !self.withdrawn && (!self.consent_required || recorded)
     }
 }
 
@@ -242,6 +244,9 @@ impl Store {
                     j.corridor, j.pass, j.device, j.volunteer AS journey_volunteer,
                     j.consent AS journey_consent, COALESCE(j.frame_count, 0) AS frames,
                     v.consent AS volunteer_consent,
+                    EXISTS (SELECT 1 FROM withdrawals w WHERE w.volunteer =
+                        CASE c.kind WHEN 'queries' THEN c.subject
+                                    WHEN 'journey' THEN j.volunteer END) AS withdrawn,
                     (SELECT COUNT(*) FROM assets a WHERE a.contribution_id = c.contribution_id
                         AND a.role = 'query_still') AS stills,
                     (SELECT COUNT(*) FROM assets a WHERE a.contribution_id = c.contribution_id
@@ -295,6 +300,7 @@ impl Store {
                 volunteer,
                 consent,
                 consent_required: kind.needs_consent(),
+                withdrawn: row.get::<i64, _>("withdrawn") != 0,
                 reason: row.get("reason"),
                 decided_by: row.get("decided_by"),
                 decided_unix_ns: row.get("decided_unix_ns"),

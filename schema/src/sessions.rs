@@ -30,6 +30,11 @@ impl SessionLifetime {
             max_ns: ns(max),
         }
     }
+
+    /// The absolute lifetime in nanoseconds.
+    pub(crate) fn max_ns(self) -> i64 {
+        self.max_ns
+    }
 }
 
 /// A session's last-seen time is written at most this often, so that reading pages does not

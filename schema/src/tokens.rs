@@ -80,7 +80,7 @@ pub(crate) fn random_hex() -> Result<String, TokenError> {
     Ok(secret.iter().map(|b| format!("{b:02x}")).collect())
 }
 
-fn valid_name(name: &str) -> bool {
+pub(crate) fn valid_name(name: &str) -> bool {
     (1..=64).contains(&name.len())
         && name
             .bytes()
@@ -180,6 +180,23 @@ impl Store {
             .ok_or_else(|| TokenError::NotFound(name.into()))
     }
 
+    /// Gives the live token `token_id` a new secret and returns it, the only time it can be
+    /// read: the token keeps its name, role and sessions, and its earlier secret stops
+    /// working. `None` when the token is unknown or revoked.
+    pub async fn reissue_token(&self, token_id: i64) -> Result<Option<String>, TokenError> {
+        let token = format!("{TOKEN_PREFIX}{}", random_hex()?);
+        let hash = Sha256::of_bytes(token.as_bytes()).to_hex();
+        let updated = sqlx::query(
+            "UPDATE tokens SET token_sha256 = ? WHERE token_id = ? AND revoked_unix_ns IS NULL",
+        )
+        .bind(&hash)
+        .bind(token_id)
+        .execute(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok((updated.rows_affected() == 1).then_some(token))
+    }
+
     /// The live token that `presented` is, if any. The stored hash is compared in constant
     /// time with the presented token's.
     pub async fn authenticate(&self, presented: &str) -> Result<Option<TokenInfo>, StoreError> {
@@ -243,8 +260,13 @@ mod tests {
         let needle = token.as_bytes();
         assert!(!db.windows(needle.len()).any(|w| w == needle));
         assert!(!wal.windows(needle.len()).any(|w| w == needle));
-        store.revoke_token("v07").await.unwrap();
+        let reissued = store.reissue_token(info.token_id).await.unwrap().unwrap();
         assert!(store.authenticate(&token).await.unwrap().is_none());
+        let found = store.authenticate(&reissued).await.unwrap().unwrap();
+        assert_eq!(found.token_id, info.token_id);
+        store.revoke_token("v07").await.unwrap();
+        assert!(store.authenticate(&reissued).await.unwrap().is_none());
+        assert!(store.reissue_token(info.token_id).await.unwrap().is_none());
         assert!(matches!(
             store.revoke_token("nobody").await,
             Err(TokenError::NotFound(_))
