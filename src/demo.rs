@@ -289,6 +289,7 @@ async fn release_and_export(
             seed: 0,
             link: false,
             with_baselines: true,
+            include_withdrawn: false,
             jobs,
         };
         let exported = export(store, &request)

@@ -27,6 +27,7 @@ mod serve;
 mod submit;
 mod token;
 mod validate;
+mod volunteers;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -101,6 +102,9 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             json,
         } => check::run(store_path, blobs, repair, from.as_deref(), json, jobs).await,
         Command::Token(command) => token::token(store_path, command).await,
+        Command::Invite(command) => volunteers::invite(store_path, command).await,
+        Command::Consent(command) => volunteers::consent(store_path, command).await,
+        Command::Volunteer(command) => volunteers::volunteer(store_path, command).await,
         Command::Submit(command) => submit::run(command, jobs).await,
         Command::Demo { sample } => demo::run(store_path, sample.as_deref(), jobs).await,
         Command::Align(args) => journeys::align(store_path, &args).await,

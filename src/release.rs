@@ -155,12 +155,31 @@ pub async fn release(store_path: &Path, command: ReleaseCommand, jobs: usize) ->
         ReleaseCommand::Show { release, json } => {
             let store = open(store_path, Access::Read).await?;
             let loaded = load(&store, &release).await;
+            let withdrawn = match &loaded {
+                Ok((_, manifest)) => {
+                    curator_ops::consent::withdrawn_records(&store, manifest).await
+                }
+                Err(_) => Ok(Vec::new()),
+            };
             store.close().await;
             let (row, manifest) = loaded?;
+            let withdrawn = withdrawn?;
             if json {
-                println!("{}", serde_json::to_string(&facts(&row, &manifest))?);
+                let mut facts = facts(&row, &manifest);
+                facts["withdrawn"] = serde_json::json!(withdrawn);
+                println!("{}", serde_json::to_string(&facts)?);
             } else {
                 print_show(&row, &manifest);
+                if !withdrawn.is_empty() {
+                    println!(
+                        "  withdrawn since: {} record(s) whose volunteers withdrew their consent \
+                         (exports leave them out):",
+                        withdrawn.len()
+                    );
+                    for id in &withdrawn {
+                        println!("    {id}");
+                    }
+                }
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -372,16 +391,35 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         seed: args.seed,
         link: args.link,
         with_baselines: args.with_baselines,
+        include_withdrawn: args.include_withdrawn,
         jobs,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;
     store.close().await;
-    let summary = exported?.summary;
+    let outcome = exported?;
+    let summary = &outcome.summary;
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        let mut value = serde_json::to_value(summary)?;
+        value["withdrawn"] = serde_json::json!({
+            "records": outcome.withdrawn,
+            "included": outcome.withdrawn_included,
+        });
+        println!("{}", serde_json::to_string(&value)?);
     } else {
-        print_export(&summary);
+        print_export(summary);
+        if !outcome.withdrawn.is_empty() {
+            let what = if outcome.withdrawn_included {
+                "included (--include-withdrawn)"
+            } else {
+                "left out"
+            };
+            println!(
+                "{} record(s) whose volunteers withdrew their consent are {what}: {}",
+                outcome.withdrawn.len(),
+                outcome.withdrawn.join(" ")
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

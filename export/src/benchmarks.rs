@@ -732,6 +732,7 @@ mod tests {
             product_id: "prd001".into(),
             group: QueryGroup::StSg,
             volunteer: volunteer.into(),
+            consent: None,
             condition: Condition::Sighted,
             device_make: None,
             device_model: Some(format!("phone of {volunteer}")),
@@ -761,6 +762,7 @@ mod tests {
             },
             contributions: Vec::new(),
             left_out: Vec::new(),
+            withdrawn: Vec::new(),
             rsm: None,
             short: Some(ShortRelease {
                 products: ["prd001", "prd002"]

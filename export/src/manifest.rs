@@ -5,6 +5,8 @@
 //! re-aligning a journey or reviewing again later cannot change what a release holds.
 
 use curator_schema::{Condition, FirstRelease, QueryGroup, Sha256};
+use std::collections::BTreeSet;
+
 use serde::{Deserialize, Serialize};
 
 use crate::description::Dataset;
@@ -40,8 +42,14 @@ pub struct Manifest {
     pub validation: ValidationSummary,
     /// The contributions in the release, in id order.
     pub contributions: Vec<ReleasedContribution>,
-    /// Accepted contributions that were left out, and why (no recorded consent).
+    /// Accepted contributions that were left out, and why (no recorded consent, or consent
+    /// withdrawn).
     pub left_out: Vec<LeftOut>,
+    /// The volunteers of this dataset who had withdrawn their consent when the release was
+    /// made: none of their records is in it. (Absent from manifests made before withdrawal
+    /// existed.)
+    #[serde(default)]
+    pub withdrawn: Vec<String>,
     pub rsm: Option<RsmRelease>,
     pub short: Option<ShortRelease>,
     /// What release exports strip from each published file (SPEC §8), by blob.
@@ -89,6 +97,9 @@ pub struct ReleasedContribution {
     pub subject: String,
     pub volunteer: Option<String>,
     pub consent: Option<String>,
+    /// The SHA-256 of that consent form, when the store holds it.
+    #[serde(default)]
+    pub consent_sha256: Option<Sha256>,
     pub decided_by: String,
     pub reason: Option<String>,
 }
@@ -216,6 +227,9 @@ pub struct ReleasedQuery {
     /// `ST-SG`, `VF-SG`, `ST-BF` or `VF-BF`.
     pub group: QueryGroup,
     pub volunteer: String,
+    /// The consent form version the volunteer gave their consent under.
+    #[serde(default)]
+    pub consent: Option<String>,
     pub condition: Condition,
     pub device_make: Option<String>,
     pub device_model: Option<String>,
@@ -246,6 +260,43 @@ impl ReleasedQuery {
 }
 
 impl Manifest {
+    /// The record ids (journeys and query files; their frames go with them) of the given
+    /// volunteers, in manifest order.
+    pub fn records_of(&self, volunteers: &BTreeSet<String>) -> Vec<String> {
+        let mut ids = Vec::new();
+        for journey in self.rsm.iter().flat_map(|r| &r.journeys) {
+            if volunteers.contains(&journey.volunteer) {
+                ids.push(journey.record_id.clone());
+            }
+        }
+        for query in self.short.iter().flat_map(|s| &s.queries) {
+            if volunteers.contains(&query.volunteer) {
+                ids.push(query.record_id.clone());
+            }
+        }
+        ids
+    }
+
+    /// The manifest without the records of the given volunteers (and without their
+    /// contributions), for exporting a release after they withdrew their consent; with the
+    /// record ids left out.
+    pub fn without_volunteers(&self, volunteers: &BTreeSet<String>) -> (Manifest, Vec<String>) {
+        let left_out = self.records_of(volunteers);
+        if left_out.is_empty() {
+            return (self.clone(), left_out);
+        }
+        let mut kept = self.clone();
+        if let Some(rsm) = &mut kept.rsm {
+            rsm.journeys.retain(|j| !volunteers.contains(&j.volunteer));
+        }
+        if let Some(short) = &mut kept.short {
+            short.queries.retain(|q| !volunteers.contains(&q.volunteer));
+        }
+        kept.contributions
+            .retain(|c| c.volunteer.as_ref().is_none_or(|v| !volunteers.contains(v)));
+        (kept, left_out)
+    }
+
     /// The manifest as stored: compact JSON and a newline. Field and record order are fixed, so
     /// the same release gives the same bytes.
     pub fn to_bytes(&self) -> Vec<u8> {

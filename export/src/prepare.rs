@@ -2,6 +2,8 @@
 //! manifest, the benchmark's folds checked for duplicates across sides, and the baseline scores
 //! the store already has for them. Shared by `curator export` and the service's downloads.
 
+use std::collections::BTreeSet;
+
 use curator_schema::{BenchmarkId, ReleaseRow, Store, StoreError};
 
 use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold};
@@ -19,6 +21,10 @@ pub struct PreparedExport {
     pub split_seed: u64,
     /// Stored baseline entries as `(method, entry)`, sorted by method.
     pub stored: Vec<(String, serde_json::Value)>,
+    /// Record ids of the release whose volunteers withdrew their consent since: left out of
+    /// `manifest` unless `withdrawn_included`.
+    pub withdrawn: Vec<String>,
+    pub withdrawn_included: bool,
 }
 
 /// Why an export cannot be prepared.
@@ -65,14 +71,42 @@ pub async fn find_release(
     Ok((row, manifest))
 }
 
-/// Prepares the export of `benchmark` from the release `release`.
+/// Prepares the export of `benchmark` from the release `release`. The records of volunteers
+/// who withdrew their consent are left out (and the export's notes say so), unless
+/// `include_withdrawn` (the maintainers' own audits).
 pub async fn prepare_export(
     store: &Store,
     release: &str,
     benchmark: BenchmarkId,
     seed: u64,
+    include_withdrawn: bool,
 ) -> Result<PreparedExport, PrepareError> {
-    let (row, manifest) = find_release(store, release).await?;
+    let (row, released) = find_release(store, release).await?;
+    let volunteers: BTreeSet<String> = store
+        .withdrawals()
+        .await?
+        .into_iter()
+        .map(|w| w.volunteer)
+        .collect();
+    let (manifest, withdrawn) = if include_withdrawn {
+        let withdrawn = released.records_of(&volunteers);
+        (released, withdrawn)
+    } else {
+        let (mut kept, withdrawn) = released.without_volunteers(&volunteers);
+        if !withdrawn.is_empty() {
+            let note = format!(
+                "{} record(s) of this release are left out of this export: their volunteers \
+                 withdrew their consent after the release was made.",
+                withdrawn.len()
+            );
+            kept.notes = if kept.notes.trim().is_empty() {
+                note
+            } else {
+                format!("{}\n\n{note}", kept.notes)
+            };
+        }
+        (kept, withdrawn)
+    };
     let folds = benchmarks::folds(&manifest, benchmark, seed)?;
     let analyses = if manifest.short.is_some() {
         store.analyses().await?
@@ -103,5 +137,7 @@ pub async fn prepare_export(
         folds,
         split_seed,
         stored,
+        withdrawn,
+        withdrawn_included: include_withdrawn,
     })
 }

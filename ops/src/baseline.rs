@@ -77,6 +77,7 @@ pub async fn compute_baseline(
             seed: request.seed,
             link: true,
             with_baselines: false,
+            include_withdrawn: false,
             jobs: request.jobs,
         },
     )

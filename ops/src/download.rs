@@ -48,16 +48,34 @@ pub async fn export_tar(
     name: &str,
     benchmark: BenchmarkId,
 ) -> Result<ExportTar, DownloadError> {
-    let (row, _) = find_release(curation.reader(), name).await?;
+    let (row, manifest) = find_release(curation.reader(), name).await?;
     let folder = format!("{}-{}", row.name, benchmark);
+    // The export leaves out the records of volunteers who withdrew their consent since the
+    // release, so a tar built before a withdrawal is not the one to send after it: the cached
+    // tar's name carries the set of records left out.
+    let withdrawn: std::collections::BTreeSet<String> = curation
+        .reader()
+        .withdrawals()
+        .await
+        .map_err(|e| DownloadError::Prepare(PrepareError::Store(e)))?
+        .into_iter()
+        .map(|w| w.volunteer)
+        .collect();
+    let left_out = manifest.records_of(&withdrawn);
+    let cached = if left_out.is_empty() {
+        folder.clone()
+    } else {
+        let digest = curator_schema::Sha256::of_bytes(left_out.join("\n").as_bytes()).to_hex();
+        format!("{folder}.without-{}", &digest[..16])
+    };
     let root = curation.store().root();
-    let tar_path = layout::export_tar(root, &folder);
+    let tar_path = layout::export_tar(root, &cached);
     if !tar_path.is_file() {
         // Exports read only the release's manifest and blobs, which never change: no need to
         // wait for ingests, only for another download building the same file.
         let _guard = curation.export_guard().await;
         if !tar_path.is_file() {
-            build_export_tar(curation, name, benchmark, &folder).await?;
+            build_export_tar(curation, name, benchmark, &folder, &cached).await?;
         }
     }
     let file = File::open(&tar_path).map_err(io_error("opening", &folder))?;
@@ -80,6 +98,7 @@ async fn build_export_tar(
     name: &str,
     benchmark: BenchmarkId,
     folder: &str,
+    cached: &str,
 ) -> Result<(), DownloadError> {
     let io_error = |action| io_error(action, folder);
     let root = curation.store().root().to_path_buf();
@@ -97,6 +116,7 @@ async fn build_export_tar(
         seed: 0,
         link: true,
         with_baselines: false,
+        include_withdrawn: false,
         jobs: 2,
     };
     export(curation.reader(), &request)
@@ -109,7 +129,8 @@ async fn build_export_tar(
             },
         })?;
     let folder = folder.to_string();
-    tokio::task::spawn_blocking(move || tar_into_place(&scratch, &out, &root, &folder))
+    let cached = cached.to_string();
+    tokio::task::spawn_blocking(move || tar_into_place(&scratch, &out, &root, &folder, &cached))
         .await
         .map_err(|e| io_error("building")(io::Error::other(e)))?
 }
@@ -130,6 +151,7 @@ fn tar_into_place(
     out: &Path,
     root: &Path,
     folder: &str,
+    cached: &str,
 ) -> Result<(), DownloadError> {
     let io_error = |action| io_error(action, folder);
     let tar_temp = scratch.path().join("export.tar");
@@ -145,6 +167,6 @@ fn tar_into_place(
         .into_inner()
         .map_err(|e| io_error("writing")(e.into_error()))?;
     file.sync_all().map_err(io_error("syncing"))?;
-    curator_schema::durable::rename_into_place(&tar_temp, &layout::export_tar(root, folder))
+    curator_schema::durable::rename_into_place(&tar_temp, &layout::export_tar(root, cached))
         .map_err(io_error("renaming"))
 }

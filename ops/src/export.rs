@@ -41,6 +41,8 @@ pub struct ExportRequest<'a> {
     /// Compute the reference baselines that the store has no scores of for this release and
     /// benchmark (stored ones are always included).
     pub with_baselines: bool,
+    /// Keep the records of volunteers who withdrew their consent (maintainers' audits).
+    pub include_withdrawn: bool,
     pub jobs: usize,
 }
 
@@ -69,6 +71,10 @@ pub struct ExportOutcome {
     pub release_date: String,
     /// The seed the splits depend on (0 unless the benchmark's splits are seeded).
     pub split_seed: u64,
+    /// Records of the release whose volunteers withdrew their consent since: left out of the
+    /// export unless `withdrawn_included`.
+    pub withdrawn: Vec<String>,
+    pub withdrawn_included: bool,
 }
 
 /// The reference methods a full set of computed baselines holds.
@@ -80,7 +86,14 @@ pub async fn export(
     store: &Store,
     request: &ExportRequest<'_>,
 ) -> Result<ExportOutcome, ExportError> {
-    let prepared = prepare_export(store, request.release, request.benchmark, request.seed).await?;
+    let prepared = prepare_export(
+        store,
+        request.release,
+        request.benchmark,
+        request.seed,
+        request.include_withdrawn,
+    )
+    .await?;
     let PreparedExport {
         row,
         manifest,
@@ -151,5 +164,7 @@ pub async fn export(
         release_id: row.release_id,
         release_date,
         split_seed: *split_seed,
+        withdrawn: prepared.withdrawn.clone(),
+        withdrawn_included: prepared.withdrawn_included,
     })
 }

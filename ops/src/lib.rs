@@ -9,10 +9,12 @@
 
 pub mod baseline;
 pub mod check;
+pub mod consent;
 pub mod curation;
 pub mod download;
 pub mod evaluate;
 pub mod export;
+pub mod invitations;
 pub mod journey;
 pub mod records;
 pub mod release;

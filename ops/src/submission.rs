@@ -52,6 +52,8 @@ pub enum SubmissionError {
         "journey.toml names volunteer {volunteer:?}; a volunteer submits only their own journeys ({caller})"
     )]
     OthersJourney { volunteer: String, caller: String },
+    #[error("{0:?} withdrew their consent: no contribution is taken under that name any more")]
+    Withdrawn(String),
     #[error("the uploads of {0} are not complete: finish them (HEAD gives the offset) first")]
     UploadIncomplete(String),
     #[error("the server has no content with the SHA-256 given for {0}: upload it first")]
@@ -345,6 +347,9 @@ pub async fn submit(
 ) -> Result<SubmissionOutcome, SubmissionError> {
     let (kind, files) = checked_files(&request)?;
     let who = &request.submitter;
+    if !who.maintainer && curation.reader().withdrawal(&who.name).await?.is_some() {
+        return Err(SubmissionError::Withdrawn(who.name.clone()));
+    }
 
     // From here on one submission at a time: what is located stays there until it is stored
     // (another submission of the same caller could otherwise use up the same uploads).

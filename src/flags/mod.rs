@@ -12,6 +12,7 @@ pub mod release;
 pub mod store;
 pub mod submit;
 pub mod validate;
+pub mod volunteers;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -103,6 +104,16 @@ pub enum Command {
     /// Run a reference method (random or appearance) on every fold of a release's benchmark,
     /// score it, and keep the scores for the release's exports.
     Baseline(evaluate::BaselineArgs),
+    /// Invitations to join a dataset as a volunteer: create (prints the /join link), list,
+    /// revoke.
+    #[command(subcommand)]
+    Invite(volunteers::InviteCommand),
+    /// Consent forms: add a version, list them, show a volunteer's consent records.
+    #[command(subcommand)]
+    Consent(volunteers::ConsentCommand),
+    /// Volunteers: record a withdrawal of consent on their request.
+    #[command(subcommand)]
+    Volunteer(volunteers::VolunteerCommand),
     /// Access tokens for the curation service: create, list, revoke.
     #[command(subcommand)]
     Token(store::TokenCommand),

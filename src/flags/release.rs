@@ -61,7 +61,7 @@ pub enum ReleaseCommand {
     Diff {
         from: String,
         to: String,
-        /// One JSON object: records, ground_truth, counts, benchmarks, notes.
+        /// One JSON object: records, ground_truth, counts, benchmarks, withdrawn, notes.
         #[arg(long)]
         json: bool,
     },
@@ -120,6 +120,10 @@ pub struct ExportArgs {
     /// this release and benchmark are reused (and are included even without this flag).
     #[arg(long)]
     pub with_baselines: bool,
+    /// Keep the records of volunteers who withdrew their consent after the release (for the
+    /// maintainers' own audits; never for publication). Without it they are left out.
+    #[arg(long)]
+    pub include_withdrawn: bool,
     /// Print the export's summary as one JSON object.
     #[arg(long)]
     pub json: bool,

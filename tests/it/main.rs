@@ -1,6 +1,7 @@
 //! End-to-end tests of the `curator` binary, one test binary with a module per capability.
 
 mod check;
+mod consent;
 mod demo;
 mod evaluate;
 mod ingest;

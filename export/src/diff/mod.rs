@@ -87,6 +87,9 @@ pub struct ReleaseDiff {
     /// release and query group (SHORT).
     pub counts: Vec<CountRow>,
     pub benchmarks: BenchmarkChanges,
+    /// Records of `from` (journeys and query files) left out of `to` because their
+    /// volunteers withdrew their consent, in id order. They count as removed too.
+    pub withdrawn: Vec<String>,
     pub notes: Vec<String>,
 }
 
@@ -233,6 +236,7 @@ pub fn diff(a: &Manifest, b: &Manifest) -> Result<ReleaseDiff, DiffError> {
         ground_truth: GroundTruthChanges::default(),
         counts: Vec::new(),
         benchmarks: BenchmarkChanges::default(),
+        withdrawn: withdrawn_between(a, b),
         notes: lineage_notes(a, b),
     };
     match a.dataset {
@@ -241,6 +245,19 @@ pub fn diff(a: &Manifest, b: &Manifest) -> Result<ReleaseDiff, DiffError> {
     }
     diff.notes.extend(settings_notes(a, b));
     Ok(diff)
+}
+
+/// The records of `a` missing from `b` whose volunteers `b` names as withdrawn.
+fn withdrawn_between(a: &Manifest, b: &Manifest) -> Vec<String> {
+    let volunteers: BTreeSet<String> = b.withdrawn.iter().cloned().collect();
+    let kept: BTreeSet<String> = b.records_of(&volunteers).into_iter().collect();
+    let mut ids: Vec<String> = a
+        .records_of(&volunteers)
+        .into_iter()
+        .filter(|id| !kept.contains(id))
+        .collect();
+    ids.sort();
+    ids
 }
 
 mod matcher;

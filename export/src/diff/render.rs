@@ -21,6 +21,14 @@ pub(super) fn write_report(d: &ReleaseDiff, out: &mut String) -> std::fmt::Resul
     for note in &d.notes {
         writeln!(out, "note: {note}")?;
     }
+    if !d.withdrawn.is_empty() {
+        writeln!(
+            out,
+            "withdrawn: {} record(s) left out because their volunteers withdrew their consent: {}",
+            d.withdrawn.len(),
+            id_list(&d.withdrawn, d.withdrawn.len() as u64)
+        )?;
+    }
 
     writeln!(out)?;
     let kinds: &[&str] = match d.dataset {

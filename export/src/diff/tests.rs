@@ -32,6 +32,7 @@ fn manifest(dataset: Dataset, version: &str, settings: serde_json::Value) -> Man
         },
         contributions: Vec::new(),
         left_out: Vec::new(),
+        withdrawn: Vec::new(),
         rsm: None,
         short: None,
         privacy: Vec::new(),
@@ -145,6 +146,7 @@ fn query(record_id: &str, product: &str, group: &str, frames: usize) -> Released
         product_id: product.to_owned(),
         group: group.parse().unwrap(),
         volunteer: volunteer.to_owned(),
+        consent: None,
         condition: group.parse::<QueryGroup>().unwrap().condition(),
         device_make: Some("LGE".to_owned()),
         device_model: Some("Nexus 4".to_owned()),
@@ -730,7 +732,8 @@ fn json_has_one_object_with_the_documented_fields() {
             "ground_truth",
             "notes",
             "records",
-            "to"
+            "to",
+            "withdrawn"
         ])
     );
     assert_eq!(value["dataset"], "rsm");

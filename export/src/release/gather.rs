@@ -236,6 +236,8 @@ pub(super) async fn gather_short(
                     product_id: record.product_id.to_string(),
                     group,
                     volunteer: record.volunteer.clone().unwrap_or_default(),
+                    // Filled from the contribution once the manifest is whole.
+                    consent: None,
                     condition,
                     device_make: record.device_make.clone(),
                     device_model: record.device_model.clone(),

@@ -171,6 +171,7 @@ pub async fn create_release(
 
     let mut findings = Vec::new();
     let mut manifest = new_manifest(request, &name, parent.as_ref(), &included, left_out);
+    manifest.withdrawn = withdrawn_volunteers(&all, dataset);
     match dataset {
         Dataset::Rsm => {
             manifest.rsm = Some(gather_rsm(store, &ids, &mut findings).await?);
@@ -191,6 +192,13 @@ pub async fn create_release(
                 serde_json::to_value(&request.short_config).unwrap_or(serde_json::Value::Null);
         }
     }
+    let forms: BTreeMap<String, Sha256> = store
+        .consent_forms(None)
+        .await?
+        .into_iter()
+        .map(|f| (f.version, f.sha256))
+        .collect();
+    fill_consent(&mut manifest, &forms);
     let unused_allowances = judge_findings(&mut manifest, findings, &name)?;
     let row = store_release(
         store,
@@ -209,7 +217,7 @@ pub async fn create_release(
 }
 
 /// The dataset's accepted contributions with consent, and the accepted ones left out for want
-/// of it; refused when there is nothing to release.
+/// of it (or because the volunteer withdrew it); refused when there is nothing to release.
 fn select_contributions(
     all: &[Contribution],
     dataset: Dataset,
@@ -228,7 +236,11 @@ fn select_contributions(
             id: c.contribution_id,
             kind: c.kind.as_str().into(),
             subject: c.subject.clone(),
-            reason: "no consent recorded for the volunteer".into(),
+            reason: if c.withdrawn {
+                curator_schema::WITHDRAWN_REASON.into()
+            } else {
+                "no consent recorded for the volunteer".into()
+            },
         })
         .collect();
     if included.is_empty() {
@@ -242,6 +254,30 @@ fn select_contributions(
         });
     }
     Ok((included, left_out))
+}
+
+/// The volunteers among the dataset's contributions who withdrew their consent, in name order.
+fn withdrawn_volunteers(all: &[Contribution], dataset: Dataset) -> Vec<String> {
+    let kinds = kinds_of(dataset);
+    all.iter()
+        .filter(|c| kinds.contains(&c.kind) && c.withdrawn)
+        .filter_map(|c| c.volunteer.clone())
+        .collect::<BTreeSet<String>>()
+        .into_iter()
+        .collect()
+}
+
+/// Each record's consent form version and each contribution's form hash, from the
+/// contributions and the stored forms.
+fn fill_consent(manifest: &mut Manifest, forms: &BTreeMap<String, Sha256>) {
+    let mut by_contribution = BTreeMap::new();
+    for c in &mut manifest.contributions {
+        c.consent_sha256 = c.consent.as_ref().and_then(|v| forms.get(v)).copied();
+        by_contribution.insert(c.id, c.consent.clone());
+    }
+    for q in manifest.short.iter_mut().flat_map(|s| &mut s.queries) {
+        q.consent = by_contribution.get(&q.contribution_id).cloned().flatten();
+    }
 }
 
 /// The manifest before the records are gathered and validated: no records, no findings, and
@@ -287,11 +323,13 @@ fn new_manifest(
                 subject: c.subject.clone(),
                 volunteer: c.volunteer.clone(),
                 consent: c.consent.clone(),
+                consent_sha256: None,
                 decided_by: c.decided_by.clone().unwrap_or_default(),
                 reason: c.reason.clone(),
             })
             .collect(),
         left_out,
+        withdrawn: Vec::new(),
         rsm: None,
         short: None,
         privacy: Vec::new(),

@@ -31,6 +31,7 @@ pub(super) fn submission_error(error: SubmissionError) -> ApiError {
         E::StudioWork | E::OthersQueries { .. } | E::OthersJourney { .. } => {
             ApiError::forbidden(message)
         }
+        E::Withdrawn(_) => ApiError::new(StatusCode::FORBIDDEN, "consent-withdrawn", message),
         E::UploadIncomplete(_) => ApiError::unprocessable("upload-incomplete", message),
         E::BlobMissing(_) => ApiError::unprocessable("blob-missing", message),
         E::NoManifest | E::ManifestNotText | E::InvalidManifest(_) => {
