@@ -45,6 +45,107 @@ pub struct Me {
     pub role: String,
 }
 
+/// `POST /api/v1/invitations`: the dataset, and optionally the uses (default 1) and how long
+/// it stays open (`7d`, `12h`, `30m`; default 7 days).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewInvitation {
+    pub dataset: String,
+    #[serde(default)]
+    pub uses: Option<u64>,
+    #[serde(default)]
+    pub expires: Option<String>,
+}
+
+/// An invitation as listed: never its code.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Invitation {
+    pub invitation_id: i64,
+    pub dataset: String,
+    pub max_uses: u32,
+    pub uses: u32,
+    /// `open`, `expired`, `used-up` or `revoked`.
+    pub state: String,
+    pub created_by: String,
+    pub created_unix_ns: i64,
+    pub expires_unix_ns: i64,
+    #[serde(deserialize_with = "required")]
+    pub revoked_unix_ns: Option<i64>,
+}
+
+impl Invitation {
+    /// The invitation as listed at `now_unix_ns`.
+    pub fn at(invitation: &curator_schema::Invitation, now_unix_ns: i64) -> Self {
+        Self {
+            invitation_id: invitation.invitation_id,
+            dataset: invitation.dataset.as_str().to_owned(),
+            max_uses: invitation.max_uses,
+            uses: invitation.uses,
+            state: invitation.state(now_unix_ns).as_str().to_owned(),
+            created_by: invitation.created_by.clone(),
+            created_unix_ns: invitation.created_unix_ns,
+            expires_unix_ns: invitation.expires_unix_ns,
+            revoked_unix_ns: invitation.revoked_unix_ns,
+        }
+    }
+}
+
+/// The answer to `POST /api/v1/invitations`: the invitation and its link's path
+/// (`/join/<code>`), shown this once.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CreatedInvitation {
+    pub invitation: Invitation,
+    pub link: String,
+}
+
+/// `GET /api/v1/invitations`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Invitations {
+    pub invitations: Vec<Invitation>,
+}
+
+/// `POST /api/v1/consent-forms`: a consent form's version and Markdown.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewConsentForm {
+    pub dataset: String,
+    pub version: String,
+    pub body: String,
+}
+
+/// A consent form as listed (without its text).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConsentForm {
+    pub dataset: String,
+    pub version: String,
+    pub sha256: String,
+    pub added_by: String,
+    pub added_unix_ns: i64,
+}
+
+impl From<&curator_schema::ConsentForm> for ConsentForm {
+    fn from(form: &curator_schema::ConsentForm) -> Self {
+        Self {
+            dataset: form.dataset.as_str().to_owned(),
+            version: form.version.clone(),
+            sha256: form.sha256.to_hex(),
+            added_by: form.added_by.clone(),
+            added_unix_ns: form.added_unix_ns,
+        }
+    }
+}
+
+/// `GET /api/v1/consent-forms`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConsentForms {
+    pub forms: Vec<ConsentForm>,
+}
+
 /// `POST /api/v1/tokens`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -58,6 +58,8 @@ struct Inner {
     clock: Clock,
     /// Submissions per token in the last hour (`max_submissions_per_hour`).
     submissions: curator_ops::submission::SubmissionQuota,
+    /// Failed invitation codes per client address.
+    join_attempts: curator_ops::invitations::JoinAttempts,
     /// The last scheduled check of the stored blobs.
     blob_check: std::sync::Mutex<Option<BlobCheck>>,
 }
@@ -70,6 +72,16 @@ struct BlobCheck {
     missing: usize,
     damaged: usize,
 }
+
+/// Invitation codes that did not work, per client address and window, before the join page
+/// stops answering that address for a while: enough for a mistyped link or two, far too few
+/// to guess a 256-bit code.
+const JOIN_FAILURES: usize = 10;
+const JOIN_WINDOW: Duration = Duration::from_secs(15 * 60);
+
+/// The address a request's connection came from, put in its extensions by [`serve`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClientAddress(pub std::net::IpAddr);
 
 /// The wall clock the service reads for sign-in sessions, in nanoseconds since 1970. The
 /// system's clock, except in tests that need time to pass without waiting for it.
@@ -130,9 +142,18 @@ impl AppState {
                 config,
                 clock,
                 submissions,
+                join_attempts: curator_ops::invitations::JoinAttempts::new(
+                    JOIN_FAILURES,
+                    JOIN_WINDOW,
+                ),
                 blob_check: std::sync::Mutex::new(None),
             }),
         })
+    }
+
+    /// Failed invitation codes per client address, for the join page.
+    pub fn join_attempts(&self) -> &curator_ops::invitations::JoinAttempts {
+        &self.inner.join_attempts
     }
 
     /// The store, its uploads and locks, for the use cases.
@@ -504,7 +525,14 @@ async fn serve_connections(
             drop(stream);
             continue;
         };
-        let service = TowerToHyperService::new(app.clone());
+        let service = tower::ServiceExt::map_request(
+            app.clone(),
+            move |mut request: Request<hyper::body::Incoming>| {
+                request.extensions_mut().insert(ClientAddress(peer.ip()));
+                request
+            },
+        );
+        let service = TowerToHyperService::new(service);
         let connection = builder.serve_connection_with_upgrades(TokioIo::new(stream), service);
         let connection = graceful.watch(connection.into_owned());
         tokio::spawn(async move {

@@ -56,6 +56,33 @@ fn release_name() -> Value {
 /// The bodies the paths refer to.
 fn schemas() -> Value {
     json!({
+        "ConsentForm": {
+            "type": "object",
+            "required": ["dataset", "version", "sha256", "added_by", "added_unix_ns"],
+            "properties": {
+                "dataset": {"enum": datasets()},
+                "version": {"type": "string"},
+                "sha256": reference("Sha256"),
+                "added_by": {"type": "string"},
+                "added_unix_ns": {"type": "integer"}
+            }
+        },
+        "Invitation": {
+            "type": "object",
+            "required": ["invitation_id", "dataset", "max_uses", "uses", "state", "created_by",
+                         "created_unix_ns", "expires_unix_ns", "revoked_unix_ns"],
+            "properties": {
+                "invitation_id": {"type": "integer"},
+                "dataset": {"enum": datasets()},
+                "max_uses": {"type": "integer"},
+                "uses": {"type": "integer"},
+                "state": {"enum": ["open", "expired", "used-up", "revoked"]},
+                "created_by": {"type": "string"},
+                "created_unix_ns": {"type": "integer"},
+                "expires_unix_ns": {"type": "integer"},
+                "revoked_unix_ns": {"type": ["integer", "null"]}
+            }
+        },
         "Error": {
             "type": "object", "required": ["error"],
             "properties": {"error": {"type": "object", "required": ["code", "message"],
@@ -131,7 +158,7 @@ fn schemas() -> Value {
     })
 }
 
-/// Health, this document, the caller, tokens and missing contents.
+/// Health, this document, the caller, tokens, consent forms, invitations and missing contents.
 fn account_paths() -> Value {
     json!({
         "/healthz": {"get": {"summary": "Liveness", "security": [],
@@ -162,6 +189,44 @@ fn account_paths() -> Value {
             "delete": {"summary": "Revoke a token at once (maintainers)",
                 "responses": {"200": json_response("the revoked token's record", json!({"type": "object"})),
                     "401": unauthorized(), "403": forbidden(), "404": not_found()}}},
+        "/api/v1/consent-forms": {
+            "get": {"summary": "Consent forms' datasets, versions and SHA-256 (maintainers)",
+                "responses": {"200": json_response("the forms", json!({"type": "object",
+                    "properties": {"forms": {"type": "array", "items": reference("ConsentForm")}}})),
+                    "401": unauthorized(), "403": forbidden()}},
+            "post": {"summary": "Add a version of a dataset's consent form, in Markdown (maintainers); the join page shows the newest",
+                "requestBody": json_body(json!({"type": "object", "required": ["dataset", "version", "body"],
+                    "properties": {"dataset": {"enum": datasets()},
+                        "version": {"type": "string", "pattern": "^[A-Za-z0-9._-]{1,64}$"},
+                        "body": {"type": "string", "description": "the form in Markdown; raw HTML is shown as text"}}})),
+                "responses": {"201": json_response("the form", reference("ConsentForm")),
+                    "400": error_response("invalid-json, invalid-dataset, invalid-consent-form"),
+                    "401": unauthorized(), "403": forbidden(),
+                    "409": error_response("consent-version-taken")}}
+        },
+        "/api/v1/invitations": {
+            "get": {"summary": "Invitations with their uses and state, never a code (maintainers)",
+                "responses": {"200": json_response("the invitations", json!({"type": "object",
+                    "properties": {"invitations": {"type": "array", "items": reference("Invitation")}}})),
+                    "401": unauthorized(), "403": forbidden()}},
+            "post": {"summary": "Invite volunteers to a dataset (maintainers); the link /join/<code> is in this answer only",
+                "requestBody": json_body(json!({"type": "object", "required": ["dataset"],
+                    "properties": {"dataset": {"enum": datasets()},
+                        "uses": {"type": "integer", "minimum": 1, "maximum": curator_ops::invitations::MAX_USES, "default": 1},
+                        "expires": {"type": "string", "pattern": "^[0-9]+[mhd]$", "default": "7d",
+                            "description": "how long it stays open: minutes, hours or days, at most 365d"}}})),
+                "responses": {"201": json_response("the invitation and its link", json!({"type": "object",
+                    "required": ["invitation", "link"],
+                    "properties": {"invitation": reference("Invitation"),
+                        "link": {"type": "string", "description": "/join/<code>, relative to the service"}}})),
+                    "400": error_response("invalid-json, invalid-dataset, invalid-uses, invalid-expiry"),
+                    "401": unauthorized(), "403": forbidden()}}
+        },
+        "/api/v1/invitations/{id}": {"parameters": [path_param("id", "the invitation's id")],
+            "delete": {"summary": "Revoke an invitation at once (maintainers)",
+                "responses": {"200": json_response("the revoked invitation", reference("Invitation")),
+                    "401": unauthorized(), "403": forbidden(),
+                    "404": error_response("invitation-not-found")}}},
         "/api/v1/blobs/missing": {"post": {
             "summary": "Which contents the server lacks (and unfinished uploads of them to resume)",
             "requestBody": json_body(json!({"type": "object", "required": ["sha256"],

@@ -1366,3 +1366,467 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
     drop(browser);
     service.stop().await;
 }
+
+/// The value of the `<input>` whose `name` is given, on a page.
+fn input_value(html: &str, name: &str) -> String {
+    let needle = format!(" name=\"{name}\"");
+    tags(html, "input")
+        .into_iter()
+        .find(|t| t.contains(&needle))
+        .and_then(|t| attribute(t, "value"))
+        .unwrap_or_else(|| panic!("no input {name} on the page"))
+        .replace("&amp;", "&")
+}
+
+/// Invitations, consent and withdrawal through the pages: a maintainer adds a consent form
+/// and makes invitations over the API; a fresh browser opens the link, reads the form, is told
+/// what to correct, is shown the current form when it changed meanwhile, joins, lands signed in
+/// on `/me`, makes a token for `curator submit` and later withdraws their consent in two steps.
+/// Used-up, expired, revoked and unknown links and a dataset without a form each get their
+/// page, and nothing is created by them; failed links are limited per address.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn joining_by_invitation_and_withdrawing_consent() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicI64, Ordering};
+    const MINUTE: i64 = 60_000_000_000;
+
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let (store, _) = Store::init(&root).await.unwrap();
+    let (mia, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+    let (v07, _) = store.create_token("v07", Role::Volunteer).await.unwrap();
+    store.close().await;
+    let now = Arc::new(AtomicI64::new(1_800_000_000_000_000_000));
+    let clock = {
+        let now = Arc::clone(&now);
+        curator_service::Clock::from_fn(move || now.load(Ordering::SeqCst))
+    };
+    let state = AppState::open_with_clock(&root, ServiceConfig::default(), clock)
+        .await
+        .unwrap();
+    let (base, shutdown, server) = serve_on_loopback(state).await;
+    let api = client();
+    let bearer = |token: &str| format!("Bearer {token}");
+    let call = |method: reqwest::Method, path: &str, token: &str, body: Option<Value>| {
+        let mut request = api
+            .request(method, format!("{base}{path}"))
+            .header("authorization", bearer(token));
+        if let Some(body) = body {
+            request = request.json(&body);
+        }
+        request.send()
+    };
+
+    let form_v3 = "# Consent to take part\n\nI agree that my photos are **published**.\n\n\
+                   <script>alert('x')</script>\n";
+    let added = call(
+        reqwest::Method::POST,
+        "/api/v1/consent-forms",
+        &mia,
+        Some(json!({"dataset": "short", "version": "short-consent-v3", "body": form_v3})),
+    )
+    .await
+    .unwrap();
+    assert_eq!(added.status(), StatusCode::CREATED);
+    let refused = call(
+        reqwest::Method::POST,
+        "/api/v1/invitations",
+        &v07,
+        Some(json!({"dataset": "short"})),
+    )
+    .await
+    .unwrap();
+    assert_eq!(
+        refused.status(),
+        StatusCode::FORBIDDEN,
+        "volunteers invite no one"
+    );
+    let bad = call(
+        reqwest::Method::POST,
+        "/api/v1/invitations",
+        &mia,
+        Some(json!({"dataset": "short", "expires": "forever"})),
+    )
+    .await
+    .unwrap();
+    assert_eq!(bad.status(), StatusCode::BAD_REQUEST);
+    assert_eq!(
+        bad.json::<Value>().await.unwrap()["error"]["code"],
+        "invalid-expiry"
+    );
+
+    let invite = |dataset: &'static str, expires: &'static str| {
+        let call = &call;
+        let mia = &mia;
+        async move {
+            let response = call(
+                reqwest::Method::POST,
+                "/api/v1/invitations",
+                mia,
+                Some(json!({"dataset": dataset, "uses": 1, "expires": expires})),
+            )
+            .await
+            .unwrap();
+            assert_eq!(response.status(), StatusCode::CREATED);
+            assert_eq!(response.headers()["cache-control"], "no-store");
+            let body: Value = response.json().await.unwrap();
+            (
+                body["link"].as_str().unwrap().to_owned(),
+                body["invitation"]["invitation_id"].as_i64().unwrap(),
+            )
+        }
+    };
+    let (link, invitation_id) = invite("short", "7d").await;
+    assert!(link.starts_with("/join/") && link.len() == 6 + 64, "{link}");
+
+    // A fresh browser opens the link: the form rendered, nothing of its HTML kept.
+    let browser = client();
+    let url = format!("{base}{link}");
+    let html = page_text(&browser, &url, "").await;
+    assert!(html.contains("short-consent-v3"), "{html}");
+    assert!(html.contains("<strong>published</strong>"), "{html}");
+    assert!(
+        !html.contains("<script>") && html.contains("&lt;script&gt;"),
+        "{html}"
+    );
+    let proposed = input_value(&html, "pseudonym");
+    assert!(proposed.len() >= 3 && !proposed.contains(' '), "{proposed}");
+    let v3_sha = input_value(&html, "form_sha256");
+    assert!(
+        html.contains("name=\"condition\""),
+        "SHORT asks the condition"
+    );
+
+    let uses = || {
+        let call = &call;
+        let mia = &mia;
+        async move {
+            let listed: Value = call(reqwest::Method::GET, "/api/v1/invitations", mia, None)
+                .await
+                .unwrap()
+                .json()
+                .await
+                .unwrap();
+            listed["invitations"][0]["uses"].as_u64().unwrap()
+        }
+    };
+
+    // Fields to correct: each named; nothing stored.
+    let response = post(
+        &browser,
+        &url,
+        None,
+        Some(&base),
+        &[
+            ("pseudonym", "Jane Doe"),
+            ("email", "jane at home"),
+            ("form_sha256", &v3_sha),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "join with errors");
+    for words in [
+        "no spaces",
+        "e-mail address",
+        "sighted or blindfolded",
+        "Tick the box",
+    ] {
+        assert!(html.contains(words), "{words}: {html}");
+    }
+    assert!(html.contains("aria-invalid=\"true\""));
+    assert_eq!(uses().await, 0);
+    // Another site's form is refused.
+    let response = post(
+        &browser,
+        &url,
+        None,
+        Some("http://evil.example"),
+        &[("pseudonym", "calm-wren-01")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+
+    // The form changes while the page is open: the current one is shown, to accept again.
+    let added = call(
+        reqwest::Method::POST,
+        "/api/v1/consent-forms",
+        &mia,
+        Some(json!({"dataset": "short", "version": "short-consent-v4",
+                    "body": "# Consent, fourth version\n\nI agree.\n"})),
+    )
+    .await
+    .unwrap();
+    assert_eq!(added.status(), StatusCode::CREATED);
+    let join_fields = |sha: &str| -> Vec<(&'static str, String)> {
+        vec![
+            ("pseudonym", "calm-wren-01".to_owned()),
+            ("email", String::new()),
+            ("phone_make", "Apple".to_owned()),
+            ("phone_model", "iPhone 12".to_owned()),
+            ("condition", "blindfolded".to_owned()),
+            ("consent", "yes".to_owned()),
+            ("form_sha256", sha.to_owned()),
+        ]
+    };
+    let fields = join_fields(&v3_sha);
+    let borrowed: Vec<(&str, &str)> = fields.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    let response = post(&browser, &url, None, Some(&base), &borrowed).await;
+    assert_eq!(response.status(), StatusCode::CONFLICT);
+    let html = response.text().await.unwrap();
+    assert!(
+        html.contains("short-consent-v4") && html.contains("changed"),
+        "{html}"
+    );
+    let consent_box = tags(&html, "input")
+        .into_iter()
+        .find(|t| t.contains("id=\"consent\""))
+        .unwrap();
+    assert!(
+        !consent_box.contains("checked"),
+        "the consent box is asked again: {consent_box}"
+    );
+    let v4_sha = input_value(&html, "form_sha256");
+    assert_ne!(v3_sha, v4_sha);
+    assert_eq!(uses().await, 0);
+
+    // Accepting: enrolled, signed in with a session (never a token), on /me.
+    let fields = join_fields(&v4_sha);
+    let borrowed: Vec<(&str, &str)> = fields.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    let response = post(&browser, &url, None, Some(&base), &borrowed).await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(location(&response), "/me");
+    let set = response.headers()[SET_COOKIE].to_str().unwrap().to_owned();
+    assert!(
+        set.contains("HttpOnly") && set.contains("SameSite=Lax"),
+        "{set}"
+    );
+    let session_id = session_set(&response);
+    assert!(!session_id.starts_with("cur_") && session_id.len() == 64);
+    assert_eq!(uses().await, 1);
+    let me = page_text(&browser, &format!("{base}/me"), &session_id).await;
+    assert!(
+        me.contains("calm-wren-01") && me.contains("short-consent-v4"),
+        "{me}"
+    );
+    assert!(
+        me.contains("Create a new token") && me.contains("/me/withdraw"),
+        "{me}"
+    );
+
+    // A token of their own for `curator submit`, shown once; the session goes on.
+    let response = post(
+        &browser,
+        &format!("{base}/me/token"),
+        Some(&session_id),
+        Some(&base),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    assert!(
+        response.headers().get(SET_COOKIE).is_none(),
+        "no token is a cookie"
+    );
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "new token");
+    let token = input_value(&html, "token");
+    assert!(token.starts_with("cur_") && token.len() == 68, "{token}");
+    let who: Value = call(reqwest::Method::GET, "/api/v1/me", &token, None)
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(who["name"], "calm-wren-01");
+    assert_eq!(who["role"], "volunteer");
+    page_text(&browser, &format!("{base}/me"), &session_id).await;
+    // The page of a maintainer's own account offers no token.
+    let maintainer_session = sign_in(&client(), &base, &mia).await;
+    let response = post(
+        &client(),
+        &format!("{base}/me/token"),
+        Some(&maintainer_session),
+        Some(&base),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::FORBIDDEN);
+
+    // The link is used up now; a second browser is told so, and nothing is created.
+    let other = client();
+    let response = get(&other, &url, None).await;
+    assert_eq!(response.status(), StatusCode::GONE);
+    assert!(
+        response
+            .text()
+            .await
+            .unwrap()
+            .contains("used as many times")
+    );
+    let fields = join_fields(&v4_sha);
+    let mut fields: Vec<(&str, &str)> = fields.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    fields[0] = ("pseudonym", "brisk-heron-02");
+    let response = post(&other, &url, None, Some(&base), &fields).await;
+    assert_eq!(response.status(), StatusCode::GONE);
+    assert!(response.headers().get(SET_COOKIE).is_none());
+
+    // Expired, revoked, unknown, and a dataset without a form.
+    let (expiring, _) = invite("short", "1m").await;
+    now.fetch_add(2 * MINUTE, Ordering::SeqCst);
+    let response = get(&other, &format!("{base}{expiring}"), None).await;
+    assert_eq!(response.status(), StatusCode::GONE);
+    assert!(response.text().await.unwrap().contains("expired"));
+    let (revoked, revoked_id) = invite("short", "7d").await;
+    let response = call(
+        reqwest::Method::DELETE,
+        &format!("/api/v1/invitations/{revoked_id}"),
+        &mia,
+        None,
+    )
+    .await
+    .unwrap();
+    assert_eq!(response.json::<Value>().await.unwrap()["state"], "revoked");
+    let response = get(&other, &format!("{base}{revoked}"), None).await;
+    assert_eq!(response.status(), StatusCode::GONE);
+    assert!(
+        response
+            .text()
+            .await
+            .unwrap()
+            .contains("withdrawn by the maintainers")
+    );
+    let response = get(&other, &format!("{base}/join/{}", "0".repeat(64)), None).await;
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+    let (rsm, _) = invite("rsm", "7d").await;
+    let response = get(&other, &format!("{base}{rsm}"), None).await;
+    assert_eq!(response.status(), StatusCode::CONFLICT);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "no consent form");
+    assert!(html.contains("no consent form for RSM"), "{html}");
+    let listed: Value = call(reqwest::Method::GET, "/api/v1/invitations", &mia, None)
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let states: Vec<(&str, u64)> = listed["invitations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| (i["state"].as_str().unwrap(), i["uses"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        states,
+        [("used-up", 1), ("expired", 0), ("revoked", 0), ("open", 0)]
+    );
+    assert!(
+        !listed.to_string().contains(&link[6..]),
+        "no code is listed"
+    );
+    let _ = invitation_id;
+
+    // Withdrawal, confirmed twice.
+    let withdraw = format!("{base}/me/withdraw");
+    let html = page_text(&browser, &withdraw, &session_id).await;
+    assert!(html.contains("cannot be undone"), "{html}");
+    let response = post(
+        &browser,
+        &withdraw,
+        Some(&session_id),
+        Some(&base),
+        &[("step", "confirm")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let response = post(
+        &browser,
+        &withdraw,
+        Some(&session_id),
+        Some(&base),
+        &[
+            ("step", "confirm"),
+            ("understood", "yes"),
+            ("reason", "moving"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "withdraw, second step");
+    assert!(html.contains("Yes, withdraw my consent"), "{html}");
+    assert!(html.contains("value=\"final\""), "{html}");
+    let me = page_text(&browser, &format!("{base}/me"), &session_id).await;
+    assert!(
+        !me.contains("You withdrew"),
+        "one step withdraws nothing: {me}"
+    );
+    let response = post(
+        &browser,
+        &withdraw,
+        Some(&session_id),
+        Some(&base),
+        &[
+            ("step", "final"),
+            ("understood", "yes"),
+            ("reason", "moving"),
+        ],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    assert!(
+        response
+            .text()
+            .await
+            .unwrap()
+            .contains("Your consent is withdrawn")
+    );
+    let me = page_text(&browser, &format!("{base}/me"), &session_id).await;
+    assert!(me.contains("You withdrew your consent"), "{me}");
+    assert!(!me.contains("/me/withdraw\""), "{me}");
+    // Submissions under that name are refused from now on.
+    let refused = call(
+        reqwest::Method::POST,
+        "/api/v1/contributions",
+        &token,
+        Some(json!({"kind": "queries", "files": [{
+            "path": "calm-wren-01/blindfolded/prd001/a.jpg", "sha256": "0".repeat(64)}]})),
+    )
+    .await
+    .unwrap();
+    assert_eq!(refused.status(), StatusCode::FORBIDDEN);
+    assert_eq!(
+        refused.json::<Value>().await.unwrap()["error"]["code"],
+        "consent-withdrawn"
+    );
+
+    // Links that do not work are limited per address.
+    let mut limited = false;
+    for n in 0..12 {
+        let response = get(&other, &format!("{base}/join/{n:064}"), None).await;
+        if response.status() == StatusCode::TOO_MANY_REQUESTS {
+            assert!(response.headers().contains_key("retry-after"));
+            limited = true;
+            break;
+        }
+        assert_eq!(response.status(), StatusCode::NOT_FOUND);
+    }
+    assert!(limited, "ten failed links from one address are enough");
+
+    let _ = shutdown.send(());
+    server.await.unwrap().unwrap();
+    let store = Store::open(&root, Access::Read).await.unwrap();
+    let volunteer = store.volunteer("calm-wren-01").await.unwrap().unwrap();
+    assert_eq!(volunteer.consent.as_deref(), Some("short-consent-v4"));
+    assert_eq!(volunteer.phone_model.as_deref(), Some("iPhone 12"));
+    assert!(store.volunteer("brisk-heron-02").await.unwrap().is_none());
+    let records = store.consent_records(Some("calm-wren-01")).await.unwrap();
+    assert_eq!(records.len(), 1);
+    assert_eq!(records[0].form_version, "short-consent-v4");
+    assert_eq!(records[0].form_sha256.unwrap().to_hex(), v4_sha);
+    let withdrawal = store.withdrawal("calm-wren-01").await.unwrap().unwrap();
+    assert_eq!(withdrawal.recorded_by, "calm-wren-01");
+    assert_eq!(withdrawal.reason.as_deref(), Some("moving"));
+    store.close().await;
+}

@@ -1,11 +1,13 @@
-//! The JSON API under `/api/v1/`: who the token is, tokens, which contents the server lacks,
+//! The JSON API under `/api/v1/`: who the token is, tokens, consent forms, invitations, which contents the server lacks,
 //! contributions (submit, list, show, accept, reject), releases (list, show, create, diff) and
 //! export downloads. One module per resource; each handler parses its request, calls a use
 //! case of `curator-ops` and renders the outcome as the bodies of [`curator_ops::wire`].
 
 mod blobs;
+mod consent_forms;
 mod contributions;
 mod exports;
+mod invitations;
 mod me;
 mod releases;
 mod tokens;
@@ -33,6 +35,18 @@ pub fn router() -> Router<AppState> {
         .route(
             "/api/v1/tokens/{name}",
             axum::routing::delete(tokens::revoke_token),
+        )
+        .route(
+            "/api/v1/consent-forms",
+            get(consent_forms::list_forms).post(consent_forms::add_form),
+        )
+        .route(
+            "/api/v1/invitations",
+            get(invitations::list_invitations).post(invitations::create_invitation),
+        )
+        .route(
+            "/api/v1/invitations/{id}",
+            axum::routing::delete(invitations::revoke_invitation),
         )
         .route("/api/v1/blobs/missing", post(blobs::missing))
         .route(

@@ -206,6 +206,7 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
     let maintainer = viewer.is_maintainer();
     let Viewer(viewer) = viewer;
     let mine = review::own_contributions(state.curation(), &viewer.name).await?;
+    let account = super::account::sections(&state, &viewer).await?;
     let body = html! {
         p {
             "Contributions recorded under the name " strong { (viewer.name) } "."
@@ -252,6 +253,7 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
                 }
             }
         }
+        (account)
     };
     Ok(layout::ok(layout::page(
         Some(&viewer),

@@ -61,9 +61,16 @@ dl.facts dt { font-weight: bold; }
 dl.facts dd { margin: 0; }
 form.stacked { margin: 1rem 0; max-width: 40rem; }
 form.stacked label { display: block; font-weight: bold; margin: 0.75rem 0 0.25rem; }
-form.stacked input[type=text], form.stacked input[type=password], form.stacked textarea {
+form.stacked input[type=text], form.stacked input[type=password], form.stacked input[type=email],
+form.stacked textarea {
   width: 100%; font: inherit; padding: 0.4rem; border: 2px solid #5c5c5c; border-radius: 3px; }
 form.inline { display: inline; }
+form.stacked label.inline { display: inline; font-weight: normal; margin: 0 0 0 0.4rem; }
+form.stacked fieldset { margin: 1rem 0; border: 1px solid #8a8a8a; }
+form.stacked fieldset div, form.stacked > div { margin: 0.5rem 0; min-height: 44px; }
+input[type=radio], input[type=checkbox] { width: 1.4rem; height: 1.4rem; vertical-align: middle; }
+.consent-form { border: 1px solid #8a8a8a; padding: 0 1rem; max-width: 48rem; }
+pre { white-space: pre-wrap; word-break: break-all; }
 button { font: inherit; padding: 0.35rem 1rem; border: 2px solid #14325c; border-radius: 3px;
   background: #14325c; color: #ffffff; cursor: pointer; }
 button.secondary { background: #ffffff; color: #14325c; }
@@ -181,6 +188,7 @@ pub(super) fn kind_words(kind: curator_schema::ContributionKind) -> &'static str
 pub(super) fn consent_words(contribution: &curator_schema::Contribution) -> String {
     match (&contribution.consent, contribution.consent_required) {
         (_, false) => "not needed".to_owned(),
+        _ if contribution.withdrawn => "withdrawn".to_owned(),
         (Some(version), true) if !version.trim().is_empty() => format!("recorded ({version})"),
         _ => "missing".to_owned(),
     }

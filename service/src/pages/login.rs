@@ -82,7 +82,7 @@ fn secure_attribute(headers: &HeaderMap) -> &'static str {
 /// The session cookie's `Set-Cookie` value. SameSite=Lax, so that a link to a review sent by
 /// mail or chat opens signed in; another site's form POST does not carry it, and the pages'
 /// forms check their origin besides.
-fn session_cookie(value: &str, max_age_s: u64, headers: &HeaderMap) -> String {
+pub(super) fn session_cookie(value: &str, max_age_s: u64, headers: &HeaderMap) -> String {
     format!(
         "{SESSION_COOKIE}={value}; HttpOnly; SameSite=Lax; Path=/; Max-Age={max_age_s}{}",
         secure_attribute(headers)

@@ -8,11 +8,14 @@
 //! header is honoured too. Lax lets a link from mail or chat open a page signed in; every form
 //! POST is refused when its `Origin` names another site than the one it was sent to.
 
+mod account;
 mod coverage;
 mod dashboard;
+mod join;
 mod journeys;
 mod layout;
 mod login;
+mod markdown;
 mod review;
 
 use axum::Router;
@@ -33,6 +36,12 @@ pub fn router() -> Router<AppState> {
         .route("/logout", post(login::logout))
         .route("/", get(dashboard::dashboard))
         .route("/me", get(dashboard::mine))
+        .route("/me/token", post(account::new_token))
+        .route(
+            "/me/withdraw",
+            get(account::withdraw_form).post(account::withdraw),
+        )
+        .route("/join/{code}", get(join::page).post(join::accept))
         .route("/coverage", get(coverage::page))
         .route("/coverage.svg", get(coverage::picture))
         .route("/files/{sha256}", get(coverage::file))
@@ -208,6 +217,24 @@ impl FromRequestParts<AppState> for MaintainerViewer {
                 "Only a maintainer may see this page; you are signed in as a volunteer.",
             ))
         }
+    }
+}
+
+/// The client's address as the connection gave it (a proxy's, behind one), for the limits
+/// kept per address; `unknown` when the service is called without a connection (in tests).
+#[derive(Debug, Clone)]
+struct ClientAddress(String);
+
+impl<S: Send + Sync> FromRequestParts<S> for ClientAddress {
+    type Rejection = std::convert::Infallible;
+
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, Self::Rejection> {
+        Ok(Self(
+            parts
+                .extensions
+                .get::<crate::ClientAddress>()
+                .map_or_else(|| "unknown".to_owned(), |a| a.0.to_string()),
+        ))
     }
 }
 
