@@ -584,4 +584,85 @@ mod tests {
         );
         store.close().await;
     }
+
+    #[tokio::test]
+    async fn the_upgrade_turns_stored_declarations_into_consent_records() {
+        use std::borrow::Cow;
+
+        use sqlx::migrate::Migrator;
+
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("s");
+        let (store, _) = Store::init(&root).await.unwrap();
+        store.close().await;
+        // The same store as the previous schema left it, with declarations in it.
+        for name in ["curator.db", "curator.db-wal", "curator.db-shm"] {
+            let _ = std::fs::remove_file(root.join(name));
+        }
+        let options = sqlx::sqlite::SqliteConnectOptions::new()
+            .filename(root.join("curator.db"))
+            .create_if_missing(true);
+        let pool = sqlx::SqlitePool::connect_with(options).await.unwrap();
+        let previous = Migrator {
+            migrations: Cow::Owned(
+                crate::MIGRATOR
+                    .iter()
+                    .filter(|m| m.version < 8)
+                    .cloned()
+                    .collect(),
+            ),
+            ..Migrator::DEFAULT
+        };
+        previous.run(&pool).await.unwrap();
+        let sha = "ab".repeat(32);
+        for statement in [
+            "INSERT INTO volunteers (volunteer, consent) VALUES ('v01', ' short-v1 '), ('v02', NULL)"
+                .to_owned(),
+            format!(
+                "INSERT INTO blobs (sha256, bytes, first_stored_unix_ns) VALUES ('{sha}', 1, 5)"
+            ),
+            format!(
+                "INSERT INTO journeys (content_key, corridor, pass, device, volunteer, consent,
+                     source_path, manifest_sha256, wheel_sha256, video_start_unix_ns, start_rule,
+                     start_uncertainty_s, frame_count, ingested_unix_ns)
+                 VALUES ('{sha}', 'C1', 1, 'glass', 'w01', 'rsm-v2', 'C1-P01', '{sha}', '{sha}',
+                         0, 'given', 0.0, 0, 77)"
+            ),
+        ] {
+            sqlx::query(sqlx::AssertSqlSafe(statement))
+                .execute(&pool)
+                .await
+                .unwrap();
+        }
+        pool.close().await;
+
+        let (store, created) = Store::init(&root).await.unwrap();
+        assert!(!created);
+        let records = store.consent_records(None).await.unwrap();
+        let seen: Vec<(&str, &str, Option<&str>, i64)> = records
+            .iter()
+            .map(|r| {
+                (
+                    r.volunteer.as_str(),
+                    r.form_version.as_str(),
+                    r.declared_in.as_deref(),
+                    r.recorded_unix_ns,
+                )
+            })
+            .collect();
+        assert_eq!(
+            seen,
+            [
+                ("v01", "short-v1", Some("volunteer.toml"), 0),
+                ("w01", "rsm-v2", Some("journey.toml"), 77)
+            ]
+        );
+        assert!(
+            records
+                .iter()
+                .all(|r| r.channel == ConsentChannel::Declared)
+        );
+        assert_eq!(records[1].journey_id, Some(1));
+        store.close().await;
+    }
 }

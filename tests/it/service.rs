@@ -391,6 +391,9 @@ fn bad_input_gets_its_4xx_and_leaves_no_trace() {
         "/api/v1/releases/{name}/exports/{benchmark}",
         "/api/v1/tokens",
         "/api/v1/tokens/{name}",
+        "/api/v1/invitations",
+        "/api/v1/invitations/{id}",
+        "/api/v1/consent-forms",
         "/api/v1/me",
     ] {
         assert!(
