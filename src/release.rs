@@ -46,6 +46,7 @@ pub async fn review(store_path: &Path, command: ReviewCommand) -> Result<ExitCod
                 );
                 for c in &contributions {
                     let consent = match (&c.consent, c.consent_required) {
+                        _ if c.withdrawn => "WITHDRAWN".into(),
                         (Some(form), _) => form.clone(),
                         (None, true) => "NONE RECORDED".into(),
                         (None, false) => "not needed".into(),
@@ -110,7 +111,13 @@ async fn decide(
             c.summary,
             c.state.as_str()
         );
-        if state == ReviewState::Accepted && !c.consented() {
+        if state == ReviewState::Accepted && c.withdrawn {
+            eprintln!(
+                "warning: the volunteer of contribution {} withdrew their consent, so no release \
+                 will include it",
+                c.contribution_id
+            );
+        } else if state == ReviewState::Accepted && !c.consented() {
             eprintln!(
                 "warning: contribution {} has no recorded consent, so no release will include \
                  it until the volunteer's consent is recorded",

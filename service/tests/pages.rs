@@ -1830,3 +1830,109 @@ async fn joining_by_invitation_and_withdrawing_consent() {
     assert_eq!(withdrawal.reason.as_deref(), Some("moving"));
     store.close().await;
 }
+
+/// The join flow in Chromium, as a volunteer meets it: the invitation link, the consent form,
+/// the proposed pseudonym, the questions, then `/me` signed in, a token of their own, and the
+/// withdrawal in two steps. The browser's cookies never hold a token.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn joining_in_chromium() {
+    if !browser_installed() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let (store, _) = Store::init(&root).await.unwrap();
+    let (mia, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+    store.close().await;
+    let state = AppState::open(&root, ServiceConfig::default())
+        .await
+        .unwrap();
+    let (base, shutdown, server) = serve_on_loopback(state).await;
+    let api = client();
+    let added = api
+        .post(format!("{base}/api/v1/consent-forms"))
+        .header("authorization", format!("Bearer {mia}"))
+        .json(&json!({"dataset": "short", "version": "short-consent-v3",
+                      "body": "# Taking part\n\nI agree that my photos are published.\n"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(added.status(), StatusCode::CREATED);
+    let created: Value = api
+        .post(format!("{base}/api/v1/invitations"))
+        .header("authorization", format!("Bearer {mia}"))
+        .json(&json!({"dataset": "short", "uses": 3}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let link = format!("{base}{}", created["link"].as_str().unwrap());
+
+    let browser = Browser::start().await;
+    browser.go(&link).await;
+    assert_eq!(browser.title().await, "Join SHORT · curator");
+    let form = browser.text("section.consent-form").await;
+    assert!(
+        form.contains("Taking part") && form.contains("short-consent-v3"),
+        "{form}"
+    );
+    let proposed = browser.property("#pseudonym", "value").await;
+    let proposed = proposed.as_str().unwrap().to_owned();
+    assert!(proposed.len() >= 3, "a pseudonym is proposed: {proposed}");
+    browser.type_into("#phone_make", "Google").await;
+    browser.type_into("#phone_model", "Pixel 7").await;
+    browser.click("#condition-blindfolded").await;
+    browser.click("#consent").await;
+    browser.screenshot("join").await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_url(&format!("{base}/me")).await;
+    let main = browser.text("main").await;
+    assert!(
+        main.contains(&proposed) && main.contains("short-consent-v3"),
+        "{main}"
+    );
+    browser.screenshot("me-after-joining").await;
+
+    browser.click("form[action=\"/me/token\"] button").await;
+    let token = browser.property("#token", "value").await;
+    let token = token.as_str().unwrap().to_owned();
+    assert!(token.starts_with("cur_"), "{token}");
+    let cookies = browser
+        .command("GET", &browser.session_path("/cookie"), None)
+        .await;
+    let cookies = cookies.to_string();
+    assert!(cookies.contains("curator_session"), "{cookies}");
+    assert!(
+        !cookies.contains(&token) && !cookies.contains("cur_"),
+        "{cookies}"
+    );
+    let who: Value = api
+        .get(format!("{base}/api/v1/me"))
+        .header("authorization", format!("Bearer {token}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(who["name"], proposed.as_str());
+
+    browser.go(&format!("{base}/me/withdraw")).await;
+    browser.click("#understood").await;
+    browser.click("main form button[type=submit]").await;
+    assert_eq!(browser.title().await, "Confirm the withdrawal · curator");
+    browser.click("main form button[type=submit]").await;
+    assert_eq!(browser.title().await, "Consent withdrawn · curator");
+    browser.go(&format!("{base}/me")).await;
+    assert!(
+        browser
+            .text("main")
+            .await
+            .contains("You withdrew your consent")
+    );
+    drop(browser);
+    let _ = shutdown.send(());
+    server.await.unwrap().unwrap();
+}
