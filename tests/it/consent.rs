@@ -49,6 +49,40 @@ fn release(store: &Path, version: &str) -> Value {
     ))
 }
 
+/// The folders of the service's download of rsm-1.0.0 as `rsm-loo`.
+fn downloaded_folds(store: &Path) -> Vec<String> {
+    let server = crate::server::Server::start(store, &[]);
+    let response = crate::server::client()
+        .get(format!(
+            "{}/api/v1/releases/rsm-1.0.0/exports/rsm-loo",
+            server.url
+        ))
+        .send()
+        .unwrap();
+    assert_eq!(response.status(), 200);
+    let dir = tempfile::tempdir().unwrap();
+    let tar = dir.path().join("export.tar");
+    fs::write(&tar, response.bytes().unwrap()).unwrap();
+    drop(server);
+    let listed = std::process::Command::new("tar")
+        .arg("-tf")
+        .arg(&tar)
+        .output()
+        .unwrap();
+    assert!(listed.status.success());
+    let mut folds: Vec<String> = String::from_utf8(listed.stdout)
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.strip_prefix("rsm-1.0.0-rsm-loo/splits/"))
+        .filter_map(|l| l.split('/').next())
+        .filter(|f| !f.is_empty())
+        .map(str::to_owned)
+        .collect();
+    folds.sort();
+    folds.dedup();
+    folds
+}
+
 fn export_of(store: &Path, out: &Path, extra: &[&str]) -> Value {
     json_of(&run_expecting(
         curator(store)
@@ -181,6 +215,9 @@ fn consent_forms_releases_and_withdrawal() {
     }
     assert_eq!(first["withdrawn"], serde_json::json!([]));
 
+    // The service's download of the first release, before anyone withdraws.
+    assert_eq!(downloaded_folds(&store), ["C1-P01", "C1-P02", "C1-P03"]);
+
     // A fourth journey by w02 waits for review when they withdraw.
     let late = journey(root, 70, 4, "w02");
     run_expecting(curator(&store).args(["ingest", "journey"]).arg(&late), 0);
@@ -275,6 +312,9 @@ fn consent_forms_releases_and_withdrawal() {
         0,
     ));
     assert_eq!(first["withdrawn"], serde_json::json!(["C1-P02"]));
+
+    // The download built before the withdrawal is not served after it.
+    assert_eq!(downloaded_folds(&store), ["C1-P01", "C1-P03"]);
 
     // An export of the first release leaves the withdrawn journey out, and says so; the
     // maintainers' audit keeps it.
