@@ -1177,6 +1177,23 @@ impl Browser {
         }
     }
 
+    /// Waits until the browser shows a page titled `title` (a form's answer at the same
+    /// address as the form).
+    async fn wait_for_title(&self, title: &str) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            let now = self.title().await;
+            if now == title {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "expected {title:?}, still at {now:?}"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
     async fn title(&self) -> String {
         let title = self
             .command("GET", &self.session_path("/title"), None)
@@ -1896,6 +1913,7 @@ async fn joining_in_chromium() {
     browser.screenshot("me-after-joining").await;
 
     browser.click("form[action=\"/me/token\"] button").await;
+    browser.wait_for_title("Your new token · curator").await;
     let token = browser.property("#token", "value").await;
     let token = token.as_str().unwrap().to_owned();
     assert!(token.starts_with("cur_"), "{token}");
@@ -1922,9 +1940,11 @@ async fn joining_in_chromium() {
     browser.go(&format!("{base}/me/withdraw")).await;
     browser.click("#understood").await;
     browser.click("main form button[type=submit]").await;
-    assert_eq!(browser.title().await, "Confirm the withdrawal · curator");
+    browser
+        .wait_for_title("Confirm the withdrawal · curator")
+        .await;
     browser.click("main form button[type=submit]").await;
-    assert_eq!(browser.title().await, "Consent withdrawn · curator");
+    browser.wait_for_title("Consent withdrawn · curator").await;
     browser.go(&format!("{base}/me")).await;
     assert!(
         browser
