@@ -1744,6 +1744,65 @@ async fn joining_by_invitation_and_withdrawing_consent() {
     );
     let _ = invitation_id;
 
+    // The maintainers' page makes, lists and revokes invitations too.
+    let page = page_text(&api, &format!("{base}/invitations"), &maintainer_session).await;
+    assert!(
+        page.contains("1 of 1") && page.contains("used-up"),
+        "{page}"
+    );
+    let response = get(&api, &format!("{base}/invitations"), Some(&session_id)).await;
+    assert_eq!(
+        response.status(),
+        StatusCode::FORBIDDEN,
+        "volunteers see no invitations"
+    );
+    let response = post(
+        &api,
+        &format!("{base}/invitations"),
+        Some(&maintainer_session),
+        Some(&base),
+        &[("dataset", "short"), ("uses", "0"), ("expires", "7d")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        response
+            .text()
+            .await
+            .unwrap()
+            .contains("expected 1 to 1000")
+    );
+    let response = post(
+        &api,
+        &format!("{base}/invitations"),
+        Some(&maintainer_session),
+        Some(&base),
+        &[("dataset", "short"), ("uses", "2"), ("expires", "3d")],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "invitation made");
+    let made = input_value(&html, "link");
+    assert!(made.starts_with(&format!("{base}/join/")), "{made}");
+    assert_eq!(get(&other, &made, None).await.status(), StatusCode::OK);
+    let revoke_action = tags(&html, "form")
+        .into_iter()
+        .filter_map(|t| attribute(t, "action"))
+        .rfind(|a| a.ends_with("/revoke"))
+        .unwrap()
+        .to_owned();
+    let response = post(
+        &api,
+        &format!("{base}{revoke_action}"),
+        Some(&maintainer_session),
+        Some(&base),
+        &[],
+    )
+    .await;
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(get(&other, &made, None).await.status(), StatusCode::GONE);
+
     // Withdrawal, confirmed twice.
     let withdraw = format!("{base}/me/withdraw");
     let html = page_text(&browser, &withdraw, &session_id).await;

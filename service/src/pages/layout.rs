@@ -11,6 +11,7 @@ use maud::{DOCTYPE, Markup, PreEscaped, html};
 pub(super) enum Nav {
     Dashboard,
     Coverage,
+    Invitations,
     Mine,
     /// A page that is no entry of the navigation.
     None,
@@ -62,7 +63,7 @@ dl.facts dd { margin: 0; }
 form.stacked { margin: 1rem 0; max-width: 40rem; }
 form.stacked label { display: block; font-weight: bold; margin: 0.75rem 0 0.25rem; }
 form.stacked input[type=text], form.stacked input[type=password], form.stacked input[type=email],
-form.stacked textarea {
+form.stacked textarea, form.stacked select {
   width: 100%; font: inherit; padding: 0.4rem; border: 2px solid #5c5c5c; border-radius: 3px; }
 form.inline { display: inline; }
 form.stacked label.inline { display: inline; font-weight: normal; margin: 0 0 0 0.4rem; }
@@ -102,6 +103,7 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                             @if maintainer {
                                 li { a href="/" aria-current=[here(Nav::Dashboard)] { "Dashboard" } }
                                 li { a href="/coverage" aria-current=[here(Nav::Coverage)] { "Coverage" } }
+                                li { a href="/invitations" aria-current=[here(Nav::Invitations)] { "Invitations" } }
                             }
                             @if let Some(viewer) = viewer {
                                 li { a href="/me" aria-current=[here(Nav::Mine)] { "My contributions" } }

@@ -12,6 +12,7 @@
 mod account;
 mod coverage;
 mod dashboard;
+mod invitations;
 mod join;
 mod journeys;
 mod layout;
@@ -43,6 +44,11 @@ pub fn router() -> Router<AppState> {
             get(account::withdraw_form).post(account::withdraw),
         )
         .route("/join/{code}", get(join::page).post(join::accept))
+        .route(
+            "/invitations",
+            get(invitations::page).post(invitations::create),
+        )
+        .route("/invitations/{id}/revoke", post(invitations::revoke))
         .route("/coverage", get(coverage::page))
         .route("/coverage.svg", get(coverage::picture))
         .route("/files/{sha256}", get(coverage::file))
