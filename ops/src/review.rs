@@ -444,12 +444,14 @@ pub async fn release_answer(
         .filter(|b| b.dataset.as_str() == row.dataset)
         .map(|b| b.name())
         .collect();
+    let withdrawn = crate::consent::withdrawn_records(curation.reader(), &manifest).await?;
     Ok(wire::ReleaseAnswer {
         release: row,
         created: manifest.created,
         tool_version: manifest.tool_version,
         contributions: manifest.contributions.len(),
         benchmarks,
+        withdrawn,
     })
 }
 

@@ -512,6 +512,8 @@ pub struct ReleaseAnswer {
     pub contributions: usize,
     /// The benchmarks it can be exported as.
     pub benchmarks: Vec<String>,
+    /// Its records whose volunteers withdrew their consent since: downloads leave them out.
+    pub withdrawn: Vec<String>,
 }
 
 /// `POST /api/v1/releases`.

@@ -310,7 +310,7 @@ fn contribution_paths() -> Value {
                     "200": json_response("nothing new (all duplicate or rejected); a verdict per file", reference("SubmissionResult")),
                     "400": error_response("invalid-json, invalid-kind, invalid-path, invalid-sha256, no-files"),
                     "401": unauthorized(),
-                    "403": forbidden(),
+                    "403": error_response("the token's role may not submit this, or consent-withdrawn: the volunteer withdrew their consent"),
                     "409": error_response("no-catalogue"),
                     "422": error_response("blob-missing, upload-incomplete, invalid-manifest"),
                     "429": error_response("submission-quota: over max_submissions_per_hour for this token; Retry-After says when to send again")

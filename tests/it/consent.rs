@@ -49,9 +49,16 @@ fn release(store: &Path, version: &str) -> Value {
     ))
 }
 
-/// The folders of the service's download of rsm-1.0.0 as `rsm-loo`.
-fn downloaded_folds(store: &Path) -> Vec<String> {
+/// The folders of the service's download of rsm-1.0.0 as `rsm-loo`, and the records the
+/// service says have been withdrawn from it.
+fn downloaded_folds(store: &Path) -> (Vec<String>, Value) {
     let server = crate::server::Server::start(store, &[]);
+    let shown: Value = crate::server::client()
+        .get(format!("{}/api/v1/releases/rsm-1.0.0", server.url))
+        .send()
+        .unwrap()
+        .json()
+        .unwrap();
     let response = crate::server::client()
         .get(format!(
             "{}/api/v1/releases/rsm-1.0.0/exports/rsm-loo",
@@ -80,7 +87,7 @@ fn downloaded_folds(store: &Path) -> Vec<String> {
         .collect();
     folds.sort();
     folds.dedup();
-    folds
+    (folds, shown["withdrawn"].clone())
 }
 
 fn export_of(store: &Path, out: &Path, extra: &[&str]) -> Value {
@@ -216,7 +223,9 @@ fn consent_forms_releases_and_withdrawal() {
     assert_eq!(first["withdrawn"], serde_json::json!([]));
 
     // The service's download of the first release, before anyone withdraws.
-    assert_eq!(downloaded_folds(&store), ["C1-P01", "C1-P02", "C1-P03"]);
+    let (folds, withdrawn) = downloaded_folds(&store);
+    assert_eq!(folds, ["C1-P01", "C1-P02", "C1-P03"]);
+    assert_eq!(withdrawn, serde_json::json!([]));
 
     // A fourth journey by w02 waits for review when they withdraw.
     let late = journey(root, 70, 4, "w02");
@@ -314,7 +323,9 @@ fn consent_forms_releases_and_withdrawal() {
     assert_eq!(first["withdrawn"], serde_json::json!(["C1-P02"]));
 
     // The download built before the withdrawal is not served after it.
-    assert_eq!(downloaded_folds(&store), ["C1-P01", "C1-P03"]);
+    let (folds, withdrawn) = downloaded_folds(&store);
+    assert_eq!(folds, ["C1-P01", "C1-P03"]);
+    assert_eq!(withdrawn, serde_json::json!(["C1-P02"]));
 
     // An export of the first release leaves the withdrawn journey out, and says so; the
     // maintainers' audit keeps it.
