@@ -191,6 +191,38 @@ pub(crate) async fn record_declared(
     Ok(())
 }
 
+/// Rejects, inside a transaction, the pending contributions of volunteers who withdrew their
+/// consent (records stored for them later, by a maintainer's ingest, join a contribution that
+/// no release will take): with [`WITHDRAWN_REASON`], and the decision in the history.
+pub(crate) async fn reject_withdrawn_pending(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    now_unix_ns: i64,
+) -> Result<(), sqlx::Error> {
+    const WITHDRAWN_PENDING: &str = "SELECT c.contribution_id FROM contributions c
+         LEFT JOIN journeys j ON j.contribution_id = c.contribution_id
+         WHERE c.state = 'pending'
+           AND ((c.kind = 'queries' AND c.subject IN (SELECT volunteer FROM withdrawals))
+                OR (c.kind = 'journey' AND j.volunteer IN (SELECT volunteer FROM withdrawals)))";
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "INSERT INTO review_events (contribution_id, state, reason, decided_by, decided_unix_ns)
+         SELECT contribution_id, 'rejected', ?, 'curator', ? FROM ({WITHDRAWN_PENDING})"
+    )))
+    .bind(WITHDRAWN_REASON)
+    .bind(now_unix_ns)
+    .execute(&mut **tx)
+    .await?;
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE contributions SET state = 'rejected', reason = ?, decided_by = 'curator',
+             decided_unix_ns = ?
+         WHERE contribution_id IN ({WITHDRAWN_PENDING})"
+    )))
+    .bind(WITHDRAWN_REASON)
+    .bind(now_unix_ns)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
+
 impl Store {
     /// Adds a consent form of `dataset` under `version`; a version is never reused.
     pub async fn add_consent_form(

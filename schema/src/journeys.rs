@@ -297,6 +297,9 @@ impl Store {
             .execute(&mut *tx)
             .await
             .map_err(|e| self.database_error(e))?;
+        crate::consent::reject_withdrawn_pending(&mut tx, now)
+            .await
+            .map_err(|e| self.database_error(e))?;
 
         for chunk in journey.frames.chunks(ROWS_PER_STATEMENT) {
             let mut insert = sqlx::QueryBuilder::<sqlx::Sqlite>::new(

@@ -571,7 +571,8 @@ impl Store {
 }
 
 /// Puts every record without a contribution into its subject's pending contribution (a
-/// volunteer's queries, a product's model views), opening one where none is pending.
+/// volunteer's queries, a product's model views), opening one where none is pending; a
+/// withdrawn volunteer's is rejected at once with that reason.
 async fn assign_contributions(
     tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
     now: i64,
@@ -596,5 +597,6 @@ async fn assign_contributions(
     )))
     .execute(&mut **tx)
     .await?;
+    crate::consent::reject_withdrawn_pending(tx, now).await?;
     Ok(())
 }

@@ -280,6 +280,24 @@ fn consent_forms_releases_and_withdrawal() {
         "nothing is deleted"
     );
 
+    // Records a maintainer ingests for w02 afterwards are kept, in a rejected contribution.
+    let later = journey(root, 71, 5, "w02");
+    run_expecting(curator(&store).args(["ingest", "journey"]).arg(&later), 0);
+    let later: Vec<Value> = json_lines(&stdout(&run_expecting(
+        curator(&store).args(["review", "list", "--json"]),
+        0,
+    )))
+    .into_iter()
+    .filter(|c| {
+        c["summary"]
+            .as_str()
+            .unwrap()
+            .starts_with("journey C1 pass 5 ")
+    })
+    .collect();
+    assert_eq!(later[0]["state"], "rejected");
+    assert_eq!(later[0]["reason"], "the volunteer withdrew their consent");
+
     // The next release leaves w02 out, and says why.
     release(&store, "1.1.0");
     let second = json_of(&run_expecting(

@@ -12,7 +12,7 @@ use axum::extract::{Path as UrlPath, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Redirect, Response};
 use curator_ops::invitations::{self, FieldError, JoinError, JoinForm, JoinView};
-use curator_schema::{InvitationError, InvitationState};
+use curator_schema::{Condition, InvitationError, InvitationState};
 use maud::{Markup, PreEscaped, html};
 use serde::Deserialize;
 
@@ -220,8 +220,9 @@ fn join_page(
                     @if let Some(error) = condition_error {
                         p.error id=(error_id("condition")) { (error) }
                     }
-                    @for (value, words) in [("sighted", "Sighted"),
-                                            ("blindfolded", "Blindfolded (or blind or partially sighted)")] {
+                    @for (condition, words) in [(Condition::Sighted, "Sighted"),
+                                                (Condition::Blindfolded, "Blindfolded (or blind or partially sighted)")] {
+                        @let value = condition.as_str();
                         div {
                             input type="radio" id={ "condition-" (value) } name="condition"
                                 value=(value) checked[values.condition == value];
