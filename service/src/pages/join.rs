@@ -79,8 +79,8 @@ fn refusal(error: &InvitationError, viewer: Option<&curator_schema::TokenInfo>) 
             StatusCode::CONFLICT,
             "No consent form yet",
             format!(
-                "There is no consent form for {} yet, so no one can join. The maintainers \
-                 have been told nothing; please let the person who invited you know.",
+                "There is no consent form for {} yet, so no one can join yet. Please let the \
+                 person who invited you know.",
                 dataset.title()
             ),
         ),
