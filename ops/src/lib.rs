@@ -9,11 +9,13 @@
 
 pub mod baseline;
 pub mod check;
+pub mod consent;
 pub mod curation;
 pub mod download;
 pub mod evaluate;
 pub mod evidence;
 pub mod export;
+pub mod invitations;
 pub mod journey;
 pub mod people;
 pub mod queue;

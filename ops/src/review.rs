@@ -454,12 +454,14 @@ pub async fn release_answer(
         .filter(|b| b.dataset.as_str() == row.dataset)
         .map(|b| b.name())
         .collect();
+    let withdrawn = crate::consent::withdrawn_records(curation.reader(), &manifest).await?;
     Ok(wire::ReleaseAnswer {
         release: row,
         created: manifest.created,
         tool_version: manifest.tool_version,
         contributions: manifest.contributions.len(),
         benchmarks,
+        withdrawn,
     })
 }
 
@@ -476,6 +478,7 @@ mod tests {
             volunteer: volunteer.map(str::to_string),
             consent: None,
             consent_required: true,
+            withdrawn: false,
             reason: None,
             decided_by: None,
             decided_unix_ns: None,

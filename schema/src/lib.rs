@@ -5,8 +5,10 @@
 
 mod analysis;
 mod blobs;
+mod consent;
 pub mod csv_lines;
 pub mod durable;
+mod invitations;
 mod journeys;
 pub mod jpeg;
 pub mod layout;
@@ -26,6 +28,11 @@ mod vocabulary;
 
 pub use analysis::{AnalysisKind, BlobAnalysis, MaskStats};
 pub use blobs::{BlobStore, Staged, StagingFile};
+pub use consent::{
+    ConsentChannel, ConsentError, ConsentForm, ConsentRecord, WITHDRAWN_REASON, WithdrawOutcome,
+    Withdrawal, valid_version,
+};
+pub use invitations::{Enrolled, Enrolment, Invitation, InvitationError, InvitationState};
 pub use journeys::{
     BlobRef, JourneyFields, JourneySummary, NewFrame, NewJourney, StoredAlignment, StoredFinding,
     StoredFrame, StoredJourney, StoredPosition, StoredWheelSample, WheelExtent,

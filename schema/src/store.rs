@@ -32,9 +32,10 @@ pub enum Access {
     /// Holds the writer lock; an older schema is upgraded in place.
     Write,
     /// No lock, but writes: only what every other process reads afresh from the database on
-    /// each use and keeps no copy of (tokens and the sessions they end), so that `curator
-    /// token create` and `revoke` work beside a running service, whose ingests SQLite
-    /// serialises with them. The schema must be exactly the one this binary knows.
+    /// each use and keeps no copy of (tokens and the sessions they end, invitations, consent
+    /// forms), so that `curator token`, `invite` and `consent add` work beside a running
+    /// service, whose writes SQLite serialises with them. The schema must be exactly the one
+    /// this binary knows.
     Accounts,
 }
 

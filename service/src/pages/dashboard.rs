@@ -214,6 +214,7 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
     let maintainer = viewer.is_maintainer();
     let Viewer(viewer) = viewer;
     let mine = review::own_contributions(state.curation(), &viewer.name).await?;
+    let account = super::account::sections(&state, &viewer).await?;
     let body = html! {
         p {
             "Contributions recorded under the name " strong { (viewer.name) } "."
@@ -260,6 +261,7 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
                 }
             }
         }
+        (account)
     };
     Ok(layout::ok(layout::page(
         Some(&viewer),
