@@ -27,8 +27,12 @@ pub struct Contributor {
     pub pending: usize,
     pub accepted: usize,
     pub rejected: usize,
-    /// When their latest contribution arrived.
+    /// When their latest contribution arrived (0: none yet).
     pub latest_unix_ns: i64,
+    /// The form version of their latest consent record, if any.
+    pub consent: Option<String>,
+    /// When they withdrew their consent, if they did.
+    pub withdrawn_unix_ns: Option<i64>,
 }
 
 /// What the people page shows.
@@ -36,11 +40,11 @@ pub struct Contributor {
 pub struct People {
     /// Every token, live ones first, then by name.
     pub tokens: Vec<TokenInfo>,
-    /// Everyone with a contribution, by name.
+    /// Everyone with a contribution or a consent record, by name.
     pub contributors: Vec<Contributor>,
 }
 
-/// The tokens and the contributors of `store`.
+/// The tokens, the contributors and their consent of `store`.
 pub async fn people(store: &Store) -> Result<People, StoreError> {
     let mut tokens = store.tokens().await?;
     tokens.sort_by(|a, b| {
@@ -61,6 +65,24 @@ pub async fn people(store: &Store) -> Result<People, StoreError> {
             ReviewState::Rejected => entry.rejected += 1,
         }
         entry.latest_unix_ns = entry.latest_unix_ns.max(c.created_unix_ns);
+    }
+    fn entry<'a>(
+        by_name: &'a mut BTreeMap<String, Contributor>,
+        name: &str,
+    ) -> &'a mut Contributor {
+        by_name
+            .entry(name.to_owned())
+            .or_insert_with(|| Contributor {
+                name: name.to_owned(),
+                ..Contributor::default()
+            })
+    }
+    for record in store.consent_records(None).await? {
+        entry(&mut by_name, &record.volunteer).consent = Some(record.form_version);
+    }
+    for withdrawal in store.withdrawals().await? {
+        entry(&mut by_name, &withdrawal.volunteer).withdrawn_unix_ns =
+            Some(withdrawal.withdrawn_unix_ns);
     }
     Ok(People {
         tokens,

@@ -1197,6 +1197,11 @@ async fn tokens_are_created_once_and_revoked_on_the_people_page() {
         html.contains("<strong>v01</strong>: "),
         "contributors are listed: {html}"
     );
+    assert!(
+        html.contains("consent short-consent-2014-v1"),
+        "with their consent: {html}"
+    );
+    assert!(html.contains("href=\"/invitations\""), "{html}");
     assert_eq!(
         get(&client, &people, Some(v)).await.status(),
         StatusCode::FORBIDDEN

@@ -124,6 +124,7 @@ fn render(
             }
             p { button type="submit" { "Create the token" } }
         }
+        p { "Volunteers join through " a href="/invitations" { "invitations" } ", which give them a token of their own." }
         h2 { "Contributors" }
         @if people.contributors.is_empty() {
             p { "Nobody has contributed yet." }
@@ -132,8 +133,15 @@ fn render(
                 @for c in &people.contributors {
                     li {
                         strong { (c.name) } ": "
-                        (c.pending) " pending, " (c.accepted) " accepted, " (c.rejected) " rejected; "
-                        "latest " (format_time(c.latest_unix_ns))
+                        (c.pending) " pending, " (c.accepted) " accepted, " (c.rejected) " rejected"
+                        @if c.latest_unix_ns > 0 { "; latest " (format_time(c.latest_unix_ns)) }
+                        p.hint {
+                            @match (&c.consent, c.withdrawn_unix_ns) {
+                                (_, Some(at)) => { strong { "consent withdrawn " (format_time(at)) } }
+                                (Some(version), None) => { "consent " (version) }
+                                (None, None) => { "no consent recorded" }
+                            }
+                        }
                     }
                 }
             }
