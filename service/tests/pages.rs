@@ -1537,6 +1537,9 @@ async fn sessions_end_at_sign_out_at_revocation_and_when_idle_or_old() {
 
 // --- WebDriver ---------------------------------------------------------------------------
 
+/// axe-core, the accessibility engine injected into the pages (test only; see its SOURCE.md).
+const AXE: &str = include_str!("vendor/axe-core-4.14.1/axe.min.js");
+
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 /// The W3C key of an element reference.
@@ -1706,6 +1709,25 @@ impl Browser {
             .unwrap_or(i64::MAX)
     }
 
+    /// The serious and critical violations axe-core finds on the page under the WCAG 2.2 A
+    /// and AA rules, one line each (rule, help, the first elements).
+    async fn axe(&self) -> Vec<String> {
+        let script = format!(
+            "{AXE}\n;return axe.run(document, {{ runOnly: {{ type: 'tag', values: \
+             ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa', 'wcag22aa'] }} }}).then(r => \
+             r.violations.filter(v => v.impact === 'serious' || v.impact === 'critical')\
+             .map(v => v.id + ': ' + v.help + ' at ' + v.nodes.slice(0, 3)\
+             .map(n => n.target.join(' ')).join('; ')));"
+        );
+        let found = self.execute(&script).await;
+        found
+            .as_array()
+            .unwrap_or_else(|| panic!("axe gave {found}"))
+            .iter()
+            .map(|v| v.as_str().unwrap_or_default().to_owned())
+            .collect()
+    }
+
     async fn find_all(&self, css: &str) -> Vec<String> {
         let found = self
             .command(
@@ -1798,6 +1820,15 @@ impl Browser {
                 Instant::now() < deadline,
                 "expected {title:?}, still at {now:?}"
             );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    /// Waits until the page's title is no longer `title` (a form was sent and answered).
+    async fn wait_for_title_change(&self, title: &str) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while self.title().await == title {
+            assert!(Instant::now() < deadline, "still at {title:?}");
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
@@ -2690,4 +2721,100 @@ async fn joining_in_chromium() {
     drop(browser);
     let _ = shutdown.send(());
     server.await.unwrap().unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_page_passes_axe_at_phone_and_desktop_size() {
+    if !browser_installed() {
+        return;
+    }
+    let service = Service::start().await;
+    let http = client();
+    // Something on every page: the journey accepted and released.
+    accept_all(&http, &service, "journey").await;
+    let response = http
+        .post(service.url("/api/v1/releases"))
+        .bearer_auth(&service.maintainer)
+        .json(&json!({"dataset": "rsm", "version": "1.0.0", "notes": "for the pages"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::CREATED);
+    let browser = Browser::start().await;
+    let maintainer_pages = [
+        "/".to_owned(),
+        "/contributions".to_owned(),
+        "/coverage".to_owned(),
+        "/people".to_owned(),
+        "/invitations".to_owned(),
+        "/journeys".to_owned(),
+        format!("/journeys/{}", service.journey_id),
+        format!("/review/{}", service.queries_contribution),
+        format!("/review/{}", service.journey_contribution),
+        "/releases".to_owned(),
+        "/releases/rsm-1.0.0".to_owned(),
+        "/me".to_owned(),
+    ];
+    let volunteer_pages = ["/me", "/journeys", "/releases", "/releases/rsm-1.0.0"];
+    let mut problems = Vec::new();
+    for (token, pages) in [
+        (&service.maintainer, maintainer_pages.to_vec()),
+        (
+            &service.volunteer,
+            volunteer_pages.map(str::to_owned).to_vec(),
+        ),
+    ] {
+        browser.viewport(1366, 900).await;
+        browser.go(&service.url("/login")).await;
+        problems.extend(
+            browser
+                .axe()
+                .await
+                .into_iter()
+                .map(|v| format!("/login: {v}")),
+        );
+        browser.type_into("#token", token).await;
+        browser.click("main form button[type=submit]").await;
+        browser.wait_for_title_change("Sign in · curator").await;
+        for (width, height) in [(1366, 900), (390, 844)] {
+            browser.viewport(width, height).await;
+            for page in &pages {
+                browser.go(&service.url(page)).await;
+                let at = format!("{page} at {width}×{height}");
+                problems.extend(
+                    browser
+                        .axe()
+                        .await
+                        .into_iter()
+                        .map(|v| format!("{at}: {v}")),
+                );
+                // Kept as test artefacts: every page, each role, each size.
+                let slug: String = page
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+                    .collect();
+                let role = if token == &service.maintainer {
+                    "maintainer"
+                } else {
+                    "volunteer"
+                };
+                browser
+                    .screenshot(&format!("axe-{role}-{width}{slug}"))
+                    .await;
+                if width == 390 {
+                    let wider = browser.overflow_x().await;
+                    if wider > 0 {
+                        problems.push(format!("{at}: {wider} px wider than the screen"));
+                    }
+                }
+            }
+        }
+        browser
+            .click("header form[action=\"/logout\"] button")
+            .await;
+        browser.wait_for_title("Sign in · curator").await;
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    drop(browser);
+    service.stop().await;
 }

@@ -138,6 +138,7 @@ fn product_section(
                 }
                 "."
             }
+            div.scroll role="region" aria-label={ "Grid of " (id) " (scrolls sideways)" } tabindex="0" {
             table.grid {
                 caption { "Model views of " (id) ": elevations in rows, rotations in columns" }
                 thead {
@@ -162,6 +163,7 @@ fn product_section(
                         }
                     }
                 }
+            }
             }
             @if !findings.is_empty() {
                 table {

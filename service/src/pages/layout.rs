@@ -39,7 +39,7 @@ header a, header a:visited { color: #ffffff; }
 header a[aria-current="page"] { font-weight: bold; text-decoration-thickness: 3px; }
 header .who { margin-left: auto; }
 header button { font: inherit; }
-main { padding: 1rem 1.5rem 3rem; max-width: 90rem; }
+main { padding: 1rem 1.5rem 3rem; max-width: 90rem; overflow-wrap: anywhere; }
 h1 { font-size: 1.75rem; margin: 0.5rem 0 1rem; }
 h2 { font-size: 1.35rem; margin: 2rem 0 0.5rem; }
 h3 { font-size: 1.1rem; margin: 1.25rem 0 0.5rem; }
@@ -49,7 +49,9 @@ th, td { border: 1px solid #8a8a8a; padding: 0.25rem 0.5rem; text-align: left; v
 thead th { background: #e8edf4; }
 .num { text-align: right; font-variant-numeric: tabular-nums; }
 .grid td { font-size: 0.8rem; min-width: 5.25rem; }
-.grid td a { display: inline-block; margin-right: 0.3rem; }
+.grid td a { display: inline-block; margin-right: 0.3rem; min-width: 24px; min-height: 24px;
+  line-height: 24px; }
+.scroll { overflow-x: auto; max-width: 100%; position: relative; }
 .cell-sound { background: #dff3e4; }
 .cell-missing { background: #f2f2f2; outline: 2px dashed #6b6b6b; outline-offset: -4px; }
 .cell-duplicate { background: #fde2c7; }
@@ -61,7 +63,7 @@ thead th { background: #e8edf4; }
 .warning { color: #7a4a00; }
 .notice { border-left: 4px solid #0b4f9c; background: #eef4fb; padding: 0.5rem 1rem; }
 .alert { border-left: 4px solid #a0001c; background: #fbeeee; padding: 0.5rem 1rem; }
-dl.facts { display: grid; grid-template-columns: max-content 1fr; gap: 0.25rem 1.5rem; }
+dl.facts { display: grid; grid-template-columns: max-content minmax(0, 1fr); gap: 0.25rem 1.5rem; }
 dl.facts dt { font-weight: bold; }
 dl.facts dd { margin: 0; }
 form.stacked { margin: 1rem 0; max-width: 40rem; }
@@ -108,6 +110,18 @@ ul.pager a { display: inline-block; padding: 0.6rem 0; }
 img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
 .sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
   clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }
+/* On a phone a table reads as a list: one block per row, its cells one under another. */
+@media (max-width: 600px) {
+  main { padding: 0.75rem 0.75rem 2rem; }
+  table:not(.grid), table:not(.grid) caption, table:not(.grid) tbody, table:not(.grid) tr,
+  table:not(.grid) th, table:not(.grid) td { display: block; }
+  table:not(.grid) thead { position: absolute; width: 1px; height: 1px; overflow: hidden;
+    clip: rect(0, 0, 0, 0); }
+  table:not(.grid) tr { border: 1px solid #8a8a8a; margin: 0 0 0.5rem; padding: 0.25rem 0.5rem; }
+  table:not(.grid) th, table:not(.grid) td { border: 0; padding: 0.1rem 0; }
+  dl.facts { grid-template-columns: minmax(0, 1fr); }
+  dl.facts dd { margin-bottom: 0.4rem; }
+}
 "#;
 
 /// A whole page: `title` is both the document's title and its one `<h1>`; `body` goes into
