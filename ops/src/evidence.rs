@@ -98,6 +98,36 @@ pub async fn evidence(curation: &Curation, c: &Contribution) -> Result<Evidence,
         }
     }
 
+    let (tiles, stored) = tiles_of(curation, &records, by_path).await?;
+
+    let mut turned_away = Vec::new();
+    for submission in reader.submissions_of(c.contribution_id).await? {
+        for file in submission.files {
+            if file.verdict != "accepted" {
+                turned_away.push(TurnedAway {
+                    file,
+                    submitted_unix_ns: submission.created_unix_ns,
+                });
+            }
+        }
+    }
+    Ok(Evidence {
+        findings,
+        consequences,
+        tiles,
+        stored,
+        turned_away,
+    })
+}
+
+/// A tile per stored file of `records` (masks go on their views' tiles), with each file's
+/// findings taken from `by_path`; and how many files there are.
+async fn tiles_of(
+    curation: &Curation,
+    records: &[AssetRecord],
+    mut by_path: HashMap<&str, Vec<Finding>>,
+) -> Result<(Vec<Tile>, usize), StoreError> {
+    let reader = curation.reader();
     let mut frames: HashMap<i64, Vec<(usize, f64, curator_schema::Sha256)>> = HashMap::new();
     for video in records
         .iter()
@@ -109,7 +139,7 @@ pub async fn evidence(curation: &Curation, c: &Contribution) -> Result<Evidence,
             reader.video_frames_of(video.asset_id).await?,
         );
     }
-    let cells = cell_files(&records);
+    let cells = cell_files(records);
     let mask_of: HashMap<i64, &AssetRecord> = cells
         .values()
         .filter_map(|cell| Some((cell.views.first()?.asset_id, *cell.masks.first()?)))
@@ -152,24 +182,7 @@ pub async fn evidence(curation: &Curation, c: &Contribution) -> Result<Evidence,
         });
     }
 
-    let mut turned_away = Vec::new();
-    for submission in reader.submissions_of(c.contribution_id).await? {
-        for file in submission.files {
-            if file.verdict != "accepted" {
-                turned_away.push(TurnedAway {
-                    file,
-                    submitted_unix_ns: submission.created_unix_ns,
-                });
-            }
-        }
-    }
-    Ok(Evidence {
-        findings,
-        consequences,
-        tiles,
-        stored,
-        turned_away,
-    })
+    Ok((tiles, stored))
 }
 
 /// What accepting a contribution with an error finding of `code` means.
