@@ -302,6 +302,8 @@ async fn release_and_export(
             link: false,
             with_baselines: true,
             jobs,
+            rendition: None,
+            views: None,
         };
         let exported = export(store, &request)
             .await

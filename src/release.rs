@@ -379,6 +379,8 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         link: args.link,
         with_baselines: args.with_baselines,
         jobs,
+        rendition: args.rendition,
+        views: args.views,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;

@@ -30,7 +30,7 @@ impl Benchmark {
         Self {
             id,
             dataset: id.dataset(),
-            protocol: protocol(id),
+            protocol: format!("{} {}", protocol(id), renditions_text(id.dataset())),
         }
     }
 
@@ -112,6 +112,30 @@ pub fn exported_rendition(dataset: Dataset) -> Rendition {
 /// Every benchmark curator knows, in the fixed order of [`BenchmarkId::all`].
 pub fn benchmarks() -> Vec<Benchmark> {
     BenchmarkId::all().into_iter().map(Benchmark::of).collect()
+}
+
+/// The sizes a benchmark's pictures can be exported at (SPEC §7, "Renditions").
+fn renditions_text(dataset: Dataset) -> String {
+    let published: Vec<String> = Rendition::published(dataset)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    match dataset {
+        Dataset::Rsm => format!(
+            "Frames are exported at the 208x117 stored at ingest, or (--rendition) made from \
+             each journey's video at its own size (native) or any WxH, with the same frames \
+             and indices; the published renditions are {}. A journey ingested as a frames \
+             folder has its 208x117 frames only. Published figures attach only to the \
+             rendition they were measured on.",
+            published.join(" ")
+        ),
+        Dataset::Short => format!(
+            "Model views are exported at 986x653 (larger views resized), or (--views original) \
+             as the stored originals at 4928x3264; the published renditions are {}. Published \
+             figures attach only to the rendition they were measured on.",
+            published.join(" ")
+        ),
+    }
 }
 
 /// What a benchmark's folds are, for `curator benchmarks`, the card and `benchmark.json`.

@@ -8,9 +8,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use crate::benchmarks::exported_rendition;
 use crate::description::{ColumnType, Dataset, ExportDescription};
-use crate::published::{missing_note, published_for};
+use crate::published::{missing_note, published_elsewhere, published_for_export};
 
 /// The dataset card of the export `d`, in Markdown, ending with a newline.
 pub fn dataset_card(d: &ExportDescription) -> String {
@@ -223,7 +222,16 @@ fn protocol(card: &mut String, d: &ExportDescription) {
 /// What `baselines.json` holds of the published figures: one line per entry with its source
 /// and the rendition it was measured on, or why there are none.
 fn published(card: &mut String, d: &ExportDescription) {
-    let entries = published_for(d.benchmark);
+    let pictures = match d.dataset {
+        Dataset::Rsm => "frames",
+        Dataset::Short => "model views",
+    };
+    let _ = writeln!(
+        card,
+        "This export's {pictures} are at the {} rendition; published figures attach only to \
+         the rendition they were measured on.\n",
+        d.rendition
+    );
     if let Some(why) = missing_note(d.benchmark) {
         let _ = writeln!(
             card,
@@ -232,21 +240,17 @@ fn published(card: &mut String, d: &ExportDescription) {
         );
         return;
     }
+    let entries = published_for_export(d.benchmark, &d.rendition);
     let figures: usize = entries.iter().map(|e| e.figures.len()).sum();
     let _ = writeln!(
         card,
         "`baselines.json` lists {figures} published figures for this benchmark in {} \
          entries, each with its source, the protocol as the source states it, the rendition \
          it was measured on and notes on what the source leaves ambiguous, apart from the \
-         scores computed by `curator` (under `computed`). This export's {} are {}.\n",
+         scores computed by `curator` (under `computed`).\n",
         entries.len(),
-        match d.dataset {
-            Dataset::Rsm => "frames",
-            Dataset::Short => "model views",
-        },
-        exported_rendition(d.dataset)
     );
-    for entry in &entries {
+    let line = |card: &mut String, entry: &crate::published::PublishedEntry| {
         let rendition = entry.rendition.map_or_else(
             || "rendition not stated".to_owned(),
             |r| format!("measured on {r}"),
@@ -258,8 +262,23 @@ fn published(card: &mut String, d: &ExportDescription) {
             "- {}: {} ({count} {figures}, {rendition})",
             entry.source, entry.title
         );
+    };
+    for entry in &entries {
+        line(card, entry);
     }
     card.push('\n');
+    let elsewhere = published_elsewhere(d.benchmark, &d.rendition);
+    if !elsewhere.is_empty() {
+        let _ = writeln!(
+            card,
+            "Left out, for being measured on another rendition (`other_renditions` in \
+             `baselines.json`; export at that rendition to have them):\n"
+        );
+        for entry in &elsewhere {
+            line(card, entry);
+        }
+        card.push('\n');
+    }
 }
 
 fn licence_and_consent(card: &mut String, d: &ExportDescription) {
@@ -427,7 +446,9 @@ mod tests {
         assert!(card.contains("| `position_m` | float | Metres from the corridor's start"));
         assert!(card.contains("Leave one journey out."));
         assert!(card.contains("surveyor's wheel"));
-        assert!(card.contains("published figures for this benchmark in 5 entries"));
+        assert!(card.contains("frames are at the 208x117 rendition"));
+        assert!(card.contains("published figures for this benchmark in 3 entries"));
+        assert!(card.contains("Left out, for being measured on another rendition"));
         assert!(card.contains("- Table 8: RSM best-match localisation"));
         assert!(card.contains(
             "- §4.7 text: RSM LSD-SLAM localisation error and AUC (4 figures, measured on 1024x576)"

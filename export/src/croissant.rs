@@ -74,7 +74,7 @@ pub fn metadata_json(d: &ExportDescription) -> String {
 
     let mut distribution: Vec<Value> = tables.iter().map(|t| table_object(t)).collect();
     distribution.extend(roles.iter().map(|role| role_file_set(role)));
-    distribution.extend(media_file_sets(&d.files));
+    distribution.extend(media_file_sets(&d.files, d));
 
     let mut record_sets = vec![splits_record_set(&roles)];
     record_sets.extend(roles.iter().map(|role| role_record_set(d, role)));
@@ -95,6 +95,7 @@ pub fn metadata_json(d: &ExportDescription) -> String {
     );
     dataset.insert("description".into(), description(d).into());
     dataset.insert("version".into(), d.version.clone().into());
+
     dataset.insert("datePublished".into(), d.release_date.clone().into());
     dataset.insert("license".into(), license(d.license.as_deref()));
     dataset.insert("citeAs".into(), cite_as(d).into());
@@ -132,9 +133,14 @@ fn description(d: &ExportDescription) -> String {
              with their own phones, sighted and blindfolded (the queries)."
         }
     };
+    let pictures = match d.dataset {
+        Dataset::Rsm => "frames",
+        Dataset::Short => "model views",
+    };
     format!(
-        "{what} This export holds the {} benchmark of release {}: {}",
-        d.benchmark, d.release, d.protocol
+        "{what} This export holds the {} benchmark of release {}: {} Its {pictures} are at \
+         the {} rendition.",
+        d.benchmark, d.release, d.protocol, d.rendition
     )
 }
 
@@ -285,7 +291,7 @@ fn role_file_set(role: &str) -> Value {
 /// One file set per media type. Globs name the extensions present, with `files/*.ext` for
 /// files directly under `files/` and `files/**/*.ext` for deeper ones, so that both
 /// fnmatch-style matchers (mlcroissant, where `*` crosses `/`) and path globs find them.
-fn media_file_sets(files: &[ExportFile]) -> Vec<Value> {
+fn media_file_sets(files: &[ExportFile], d: &ExportDescription) -> Vec<Value> {
     struct Group {
         includes: BTreeSet<String>,
         count: u64,
@@ -319,13 +325,30 @@ fn media_file_sets(files: &[ExportFile]) -> Vec<Value> {
         .map(|(media_type, group)| {
             let id = format!("files-{}", media_type.replace('/', "-"));
             let includes: Vec<String> = group.includes.into_iter().collect();
+            // The pictures whose size the export's rendition fixes: RSM frames, SHORT views.
+            let sized = match d.dataset {
+                Dataset::Rsm => media_type == "image/jpeg",
+                Dataset::Short => media_type.starts_with("image/"),
+            };
+            let rendition = if sized {
+                let what = match d.dataset {
+                    Dataset::Rsm => "frames",
+                    Dataset::Short => "model views",
+                };
+                format!(
+                    " The {what} among them are at the {} rendition.",
+                    d.rendition
+                )
+            } else {
+                String::new()
+            };
             json!({
                 "@type": "cr:FileSet",
                 "@id": id,
                 "name": id,
                 "description": format!(
                     "{} files of type {media_type} under files/ ({} bytes in all); their \
-                     SHA-256 checksums are in SHA256SUMS.",
+                     SHA-256 checksums are in SHA256SUMS.{rendition}",
                     group.count, group.bytes
                 ),
                 "encodingFormat": media_type,
@@ -561,6 +584,7 @@ pub(crate) mod tests {
                 files: export_files,
                 counts: BTreeMap::from([("journeys".to_owned(), 2), ("corridor C3".to_owned(), 3)]),
                 consent_forms: vec!["consent-v1".to_owned()],
+                rendition: crate::description::ExportRendition::default_for(dataset),
             },
             contents,
         }

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 pub use curator_schema::Dataset;
-use curator_schema::{BenchmarkId, Sha256};
+use curator_schema::{BenchmarkId, Rendition, Sha256, ViewRendition};
 use serde::Serialize;
 
 /// The type of a CSV column.
@@ -48,6 +48,62 @@ pub struct SplitTable {
     pub rows: usize,
 }
 
+/// The size of an export's pictures (SPEC §7, "Renditions"): RSM frames, SHORT model views.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ExportRendition {
+    /// As asked: `208x117`, `1024x576`, `native` (RSM frames); `986x653`, `original` (SHORT
+    /// model views).
+    pub asked: String,
+    /// The sizes of the pictures it holds: one, or for `native` each journey video's own.
+    pub sizes: Vec<Rendition>,
+}
+
+impl ExportRendition {
+    /// What an export holds when no rendition is asked for: RSM frames at the stored 208×117,
+    /// SHORT model views at 986×653.
+    pub fn default_for(dataset: Dataset) -> Self {
+        match dataset {
+            Dataset::Rsm => Self::of_size(Rendition::new(208, 117)),
+            Dataset::Short => Self::of_views(ViewRendition::Published),
+        }
+    }
+
+    /// Pictures of one size, asked for by that size.
+    pub fn of_size(size: Rendition) -> Self {
+        Self {
+            asked: size.to_string(),
+            sizes: vec![size],
+        }
+    }
+
+    /// SHORT model views as `--views` asks for them.
+    pub fn of_views(views: ViewRendition) -> Self {
+        Self {
+            asked: views.to_string(),
+            sizes: vec![views.size()],
+        }
+    }
+
+    /// The one size of every picture, if they share one.
+    pub fn single(&self) -> Option<Rendition> {
+        match self.sizes[..] {
+            [size] => Some(size),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for ExportRendition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sizes: Vec<String> = self.sizes.iter().map(ToString::to_string).collect();
+        if self.sizes.len() == 1 && sizes[0] == self.asked {
+            f.write_str(&self.asked)
+        } else {
+            write!(f, "{} ({})", self.asked, sizes.join(", "))
+        }
+    }
+}
+
 /// Everything the documents of an export say about it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExportDescription {
@@ -85,4 +141,6 @@ pub struct ExportDescription {
     pub counts: BTreeMap<String, u64>,
     /// The consent form versions the released contributions were given under.
     pub consent_forms: Vec<String>,
+    /// The size of its pictures.
+    pub rendition: ExportRendition,
 }

@@ -16,4 +16,6 @@ pub mod sums;
 pub mod verify;
 pub mod write;
 
-pub use description::{Column, ColumnType, Dataset, ExportDescription, ExportFile, SplitTable};
+pub use description::{
+    Column, ColumnType, Dataset, ExportDescription, ExportFile, ExportRendition, SplitTable,
+};

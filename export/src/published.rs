@@ -15,8 +15,8 @@
 use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Rendition};
 use serde::Serialize;
 
-use crate::benchmarks::{Arrangement, Benchmark, ProtocolKey, exported_rendition};
-use crate::description::Dataset;
+use crate::benchmarks::{Arrangement, ProtocolKey};
+use crate::description::{Dataset, ExportRendition};
 
 mod rsm;
 mod short;
@@ -191,9 +191,45 @@ pub fn published_for(benchmark: BenchmarkId) -> Vec<PublishedEntry> {
         .collect()
 }
 
-/// How many published figures apply to `benchmark`, over all its entries.
-pub fn published_figure_count(benchmark: BenchmarkId) -> usize {
+impl PublishedEntry {
+    /// Whether the entry's figures were measured on the pictures of `rendition`: an entry of
+    /// a stated size only on an export whose every picture is that size (LSD-SLAM's 1024×576
+    /// figures only beside 1024×576 frames); an entry of no stated size on any.
+    pub fn measured_on(&self, rendition: &ExportRendition) -> bool {
+        match self.rendition {
+            None => true,
+            Some(size) => rendition.single() == Some(size),
+        }
+    }
+}
+
+/// The published entries that apply to an export of `benchmark` at `rendition`: those of
+/// [`published_for`] measured on that rendition.
+pub fn published_for_export(
+    benchmark: BenchmarkId,
+    rendition: &ExportRendition,
+) -> Vec<PublishedEntry> {
     published_for(benchmark)
+        .into_iter()
+        .filter(|e| e.measured_on(rendition))
+        .collect()
+}
+
+/// The entries that apply to `benchmark` but were measured on another rendition than
+/// `rendition`, so that an export can say what it leaves out and why.
+pub fn published_elsewhere(
+    benchmark: BenchmarkId,
+    rendition: &ExportRendition,
+) -> Vec<PublishedEntry> {
+    published_for(benchmark)
+        .into_iter()
+        .filter(|e| !e.measured_on(rendition))
+        .collect()
+}
+
+/// How many published figures apply to an export of `benchmark` at `rendition`.
+pub fn published_figure_count(benchmark: BenchmarkId, rendition: &ExportRendition) -> usize {
+    published_for_export(benchmark, rendition)
         .iter()
         .map(|e| e.figures.len())
         .sum()
@@ -228,22 +264,47 @@ pub fn missing_note(benchmark: BenchmarkId) -> Option<&'static str> {
 /// `baselines.json`: the published entries for `benchmark` and the scores curator computed,
 /// kept apart, as pretty JSON with a trailing newline. A benchmark without published figures
 /// carries a `note` saying why. `rendition` is the size of the export's own pictures, beside
-/// the one each entry was measured on.
-pub fn baselines_json(benchmark: BenchmarkId, computed: &[serde_json::Value]) -> String {
+/// the one each entry was measured on: only entries measured on it are listed, and
+/// `other_renditions` names the ones left out for being measured on another.
+pub fn baselines_json(
+    benchmark: BenchmarkId,
+    rendition: &ExportRendition,
+    computed: &[serde_json::Value],
+) -> String {
+    #[derive(Serialize)]
+    struct Elsewhere {
+        source: &'static str,
+        title: &'static str,
+        rendition: Option<Rendition>,
+        figures: usize,
+    }
     #[derive(Serialize)]
     struct Baselines<'a> {
         benchmark: BenchmarkId,
-        rendition: Rendition,
+        rendition: String,
+        rendition_sizes: &'a [Rendition],
         #[serde(skip_serializing_if = "Option::is_none")]
         note: Option<&'static str>,
         published: Vec<PublishedEntry>,
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        other_renditions: Vec<Elsewhere>,
         computed: &'a [serde_json::Value],
     }
     let baselines = Baselines {
         benchmark,
-        rendition: exported_rendition(Benchmark::of(benchmark).dataset),
+        rendition: rendition.asked.clone(),
+        rendition_sizes: &rendition.sizes,
         note: missing_note(benchmark),
-        published: published_for(benchmark),
+        published: published_for_export(benchmark, rendition),
+        other_renditions: published_elsewhere(benchmark, rendition)
+            .into_iter()
+            .map(|e| Elsewhere {
+                source: e.source,
+                title: e.title,
+                rendition: e.rendition,
+                figures: e.figures.len(),
+            })
+            .collect(),
         computed,
     };
     let mut text = serde_json::to_string_pretty(&baselines).expect("baselines serialise to JSON");

@@ -12,6 +12,7 @@ pub mod journey;
 pub mod layout;
 pub mod metadata;
 mod pipeline;
+pub mod renditions;
 pub mod video;
 pub mod wheel;
 

@@ -78,6 +78,8 @@ pub async fn compute_baseline(
             link: true,
             with_baselines: false,
             jobs: request.jobs,
+            rendition: None,
+            views: None,
         },
     )
     .await?;

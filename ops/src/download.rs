@@ -98,6 +98,8 @@ async fn build_export_tar(
         link: true,
         with_baselines: false,
         jobs: 2,
+        rendition: None,
+        views: None,
     };
     export(curation.reader(), &request)
         .await

@@ -3,15 +3,23 @@
 //! listed in `baselines.json`; freshly computed ones are stored so that the next export reuses
 //! them. Used by `curator export`, `curator baseline` (on a scratch export) and the demo.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::sync::Mutex;
 
 use curator_evaluate::export_dir::load_export;
 use curator_evaluate::run::Method;
+use curator_export::manifest::Manifest;
 use curator_export::prepare::{PrepareError, PreparedExport, prepare_export};
 use curator_export::write::BaselineFailure;
-use curator_export::write::{ExportOptions, ExportSummary, write_export};
-use curator_schema::{Access, BenchmarkId, Store, StoreError};
+use curator_export::write::{
+    ExportOptions, ExportSummary, Pictures, RenderedJourney, write_export,
+};
+use curator_export::{Dataset, benchmarks::Fold};
+use curator_ingest::renditions::{self, RenditionError};
+use curator_schema::{
+    Access, BenchmarkId, FrameRendition, Rendition, Store, StoreError, ViewRendition,
+};
 
 use crate::scores::{self, EntryKey};
 
@@ -24,6 +32,48 @@ pub enum ExportError {
     Write(#[from] curator_export::write::ExportError),
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// `--rendition` for a SHORT benchmark, or `--views` for an RSM one.
+    #[error("{flag} applies to {dataset} benchmarks only; {benchmark} is not one ({other})")]
+    FlagNotForBenchmark {
+        flag: &'static str,
+        dataset: &'static str,
+        benchmark: BenchmarkId,
+        other: &'static str,
+    },
+    /// Baseline scores are computed and kept for the default renditions only.
+    #[error(
+        "--with-baselines computes the scores kept with the release, which are measured on \
+         the default {default} pictures: export without --rendition/--views to compute them"
+    )]
+    BaselinesAtRendition { default: Rendition },
+    /// Journeys that cannot give frames at the asked rendition.
+    #[error(
+        "--rendition {rendition}: {} journey(s) cannot give frames at this rendition, so no \
+         export was written:\n  {}",
+        .journeys.len(),
+        .journeys.join("\n  ")
+    )]
+    RenditionUnavailable {
+        rendition: FrameRendition,
+        /// `C3-P04: ingested from a frames/ folder, …`, one per journey.
+        journeys: Vec<String>,
+    },
+    #[error("journey {journey}: making its frames at {size}: {source}")]
+    Rendition {
+        journey: String,
+        size: Rendition,
+        source: RenditionError,
+    },
+    #[error(
+        "journey {journey}: frame {index} is at {release_pts_s} s in the release but the \
+         video's frame {index} decodes at {video_pts_s} s; the frames cannot be matched"
+    )]
+    FrameMismatch {
+        journey: String,
+        index: usize,
+        release_pts_s: f64,
+        video_pts_s: f64,
+    },
 }
 
 /// What to export, and how.
@@ -42,6 +92,10 @@ pub struct ExportRequest<'a> {
     /// benchmark (stored ones are always included).
     pub with_baselines: bool,
     pub jobs: usize,
+    /// RSM: the frames' rendition (`--rendition`); `None` for the stored 208×117.
+    pub rendition: Option<FrameRendition>,
+    /// SHORT: the model views' rendition (`--views`); `None` for 986×653.
+    pub views: Option<ViewRendition>,
 }
 
 impl ExportRequest<'_> {
@@ -80,6 +134,32 @@ pub async fn export(
     store: &Store,
     request: &ExportRequest<'_>,
 ) -> Result<ExportOutcome, ExportError> {
+    let dataset = request.benchmark.dataset();
+    let (flag, other) = match (dataset, request.rendition, request.views) {
+        (Dataset::Short, Some(_), _) => (Some(("--rendition", "rsm")), "SHORT takes --views"),
+        (Dataset::Rsm, _, Some(_)) => (Some(("--views", "short")), "RSM takes --rendition"),
+        _ => (None, ""),
+    };
+    if let Some((flag, dataset)) = flag {
+        return Err(ExportError::FlagNotForBenchmark {
+            flag,
+            dataset,
+            benchmark: request.benchmark,
+            other,
+        });
+    }
+    let frame_rendition = request.rendition.unwrap_or_default();
+    let views = request.views.unwrap_or_default();
+    let default_pictures =
+        frame_rendition == FrameRendition::STORED && views == ViewRendition::Published;
+    if request.with_baselines && !default_pictures {
+        return Err(ExportError::BaselinesAtRendition {
+            default: match dataset {
+                Dataset::Rsm => Rendition::new(208, 117),
+                Dataset::Short => ViewRendition::Published.size(),
+            },
+        });
+    }
     let prepared = prepare_export(store, request.release, request.benchmark, request.seed).await?;
     let PreparedExport {
         row,
@@ -88,6 +168,32 @@ pub async fn export(
         stored,
         ..
     } = &prepared;
+    // The scores kept with the release were measured on the default pictures: an export at
+    // another rendition lists none of them.
+    let stored = if default_pictures {
+        stored.clone()
+    } else {
+        Vec::new()
+    };
+    let mut pictures = Pictures {
+        frame_rendition,
+        frames: BTreeMap::new(),
+        views,
+    };
+    let (mut videos_decoded, mut videos_cached) = (0, 0);
+    if dataset == Dataset::Rsm && frame_rendition != FrameRendition::STORED {
+        let rendered = tokio::task::block_in_place(|| {
+            render_journeys(store, manifest, &prepared.folds, frame_rendition)
+        })?;
+        for (journey, (frames, decoded)) in rendered {
+            if decoded {
+                videos_decoded += 1;
+            } else {
+                videos_cached += 1;
+            }
+            pictures.frames.insert(journey, frames);
+        }
+    }
     let missing: Vec<Method> = if request.with_baselines {
         REFERENCE_METHODS
             .into_iter()
@@ -101,8 +207,10 @@ pub async fn export(
         jobs: request.jobs,
         link: request.link,
         seed: request.seed,
+        pictures,
     };
     let release_date = manifest.created.clone();
+    let prepared_rendition = options.pictures.rendition(dataset);
     let jobs = request.jobs;
     let fresh = Mutex::new(Vec::<(String, serde_json::Value)>::new());
     let all = Mutex::new(Vec::<serde_json::Value>::new());
@@ -125,7 +233,7 @@ pub async fn export(
         *all.lock().expect("no panic while holding it") = entries.clone();
         Ok(entries)
     };
-    let summary = tokio::task::block_in_place(|| {
+    let mut summary = tokio::task::block_in_place(|| {
         write_export(
             store.blobs(),
             manifest,
@@ -136,6 +244,8 @@ pub async fn export(
             &computed,
         )
     })?;
+    summary.videos_decoded = videos_decoded;
+    summary.videos_cached = videos_cached;
     let key = EntryKey {
         release_id: row.release_id,
         benchmark: request.benchmark,
@@ -147,9 +257,110 @@ pub async fn export(
     Ok(ExportOutcome {
         summary,
         computed: all.into_inner().expect("no panic while holding it"),
-        published: curator_export::published::published_figure_count(request.benchmark),
+        published: curator_export::published::published_figure_count(
+            request.benchmark,
+            &prepared_rendition,
+        ),
         release_id: row.release_id,
         release_date,
         split_seed: *split_seed,
     })
+}
+
+/// The frames of every journey the folds list, at `rendition`, made from each journey's stored
+/// video (or found in the store's renditions cache): by journey record id, with whether its
+/// video was decoded now. Every journey that cannot give them is named before any is decoded.
+fn render_journeys(
+    store: &Store,
+    manifest: &Manifest,
+    folds: &[Fold],
+    rendition: FrameRendition,
+) -> Result<BTreeMap<String, (RenderedJourney, bool)>, ExportError> {
+    let rsm = manifest.rsm.as_ref().expect("an RSM release");
+    let listed: BTreeSet<usize> = folds
+        .iter()
+        .flat_map(|f| f.sides.iter())
+        .flat_map(|s| s.rows.iter())
+        .filter_map(|row| match row {
+            curator_export::benchmarks::Row::Frame(j, _) => Some(*j),
+            _ => None,
+        })
+        .collect();
+    let blobs = store.blobs();
+    // First the sizes, from the containers alone, so that a journey that cannot be exported
+    // at this rendition stops the export before any video is decoded.
+    let mut sizes = Vec::new();
+    let mut unavailable = Vec::new();
+    for &j in &listed {
+        let journey = &rsm.journeys[j];
+        let Some(video) = journey.video_sha256 else {
+            unavailable.push(format!(
+                "{}: ingested from a frames/ folder, without a video, so it has only its \
+                 208x117 frames (no upscaling is done)",
+                journey.record_id
+            ));
+            continue;
+        };
+        let native =
+            renditions::video_size(blobs, &video).map_err(|source| ExportError::Rendition {
+                journey: journey.record_id.clone(),
+                size: match rendition {
+                    FrameRendition::Size(size) => size,
+                    FrameRendition::Native => Rendition::new(0, 0),
+                },
+                source,
+            })?;
+        let size = match rendition {
+            FrameRendition::Native => native,
+            FrameRendition::Size(size) => size,
+        };
+        if size.width_px > native.width_px || size.height_px > native.height_px {
+            unavailable.push(format!(
+                "{}: its video is {native}, smaller than {size} (no upscaling is done)",
+                journey.record_id
+            ));
+            continue;
+        }
+        sizes.push((j, video, size));
+    }
+    if !unavailable.is_empty() {
+        return Err(ExportError::RenditionUnavailable {
+            rendition,
+            journeys: unavailable,
+        });
+    }
+    let mut out = BTreeMap::new();
+    for (j, video, size) in sizes {
+        let journey = &rsm.journeys[j];
+        let made = renditions::render(store.root(), blobs, &video, size).map_err(|source| {
+            ExportError::Rendition {
+                journey: journey.record_id.clone(),
+                size,
+                source,
+            }
+        })?;
+        let mut frames = BTreeMap::new();
+        for frame in &journey.frames {
+            // The same frames and indices as the stored 208×117 ones, each matched by its
+            // presentation time from the container's sample tables.
+            let matched = made
+                .frames
+                .get(frame.index)
+                .filter(|f| f.index == frame.index && (f.pts_s - frame.pts_s).abs() <= 1e-6);
+            let Some(matched) = matched else {
+                return Err(ExportError::FrameMismatch {
+                    journey: journey.record_id.clone(),
+                    index: frame.index,
+                    release_pts_s: frame.pts_s,
+                    video_pts_s: made.frames.get(frame.index).map_or(f64::NAN, |f| f.pts_s),
+                });
+            };
+            frames.insert(frame.index, (made.frame_path(frame.index), matched.sha256));
+        }
+        out.insert(
+            journey.record_id.clone(),
+            (RenderedJourney { size, frames }, made.decoded),
+        );
+    }
+    Ok(out)
 }

@@ -131,7 +131,7 @@ impl BlobStore {
     /// Puts a staged copy in place of a stored blob that is damaged or missing: the staged
     /// bytes are synced, renamed over the old file, and the name synced.
     pub fn replace(&self, staged: Staged) -> io::Result<()> {
-        sync_filesystem(&self.tmp, std::iter::once(staged.temp.as_ref()))?;
+        crate::durable::sync_filesystem(&self.tmp, std::iter::once(staged.temp.as_ref()))?;
         let destination = self.path_for(&staged.sha256);
         let parent = destination.parent().expect("blob paths have a parent");
         fs::create_dir_all(parent)?;
@@ -139,7 +139,7 @@ impl BlobStore {
             .temp
             .persist(&destination)
             .map_err(|error| error.error)?;
-        sync_filesystem(&self.blobs, std::iter::once(parent))
+        crate::durable::sync_filesystem(&self.blobs, std::iter::once(parent))
     }
 
     /// Removes blobs that were published for rows which then failed to commit (the database
@@ -185,7 +185,7 @@ impl BlobStore {
         if staged.is_empty() {
             return Ok(Vec::new());
         }
-        sync_filesystem(&self.tmp, staged.iter().map(|s| s.temp.as_ref()))?;
+        crate::durable::sync_filesystem(&self.tmp, staged.iter().map(|s| s.temp.as_ref()))?;
         let mut fresh = Vec::with_capacity(staged.len());
         let mut parents = Vec::new();
         for item in staged {
@@ -206,7 +206,7 @@ impl BlobStore {
         }
         parents.sort();
         parents.dedup();
-        sync_filesystem(&self.blobs, parents.iter().map(PathBuf::as_path))?;
+        crate::durable::sync_filesystem(&self.blobs, parents.iter().map(PathBuf::as_path))?;
         Ok(fresh)
     }
 
@@ -282,7 +282,7 @@ impl Write for StagingFile {
 /// the batch's sync later finds little left to do and the disk works while files are read.
 /// On Linux `POSIX_FADV_DONTNEED` starts writeback of dirty pages (and drops the clean ones
 /// from the page cache, which a copy nobody reads soon does not need). Only an optimisation:
-/// durability still comes from [`sync_filesystem`].
+/// durability still comes from [`crate::durable::sync_filesystem`].
 fn start_writeback(file: &File) {
     #[cfg(target_os = "linux")]
     {
@@ -290,24 +290,6 @@ fn start_writeback(file: &File) {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = file;
-}
-
-/// Makes all written data and metadata of the filesystem holding `folder` durable.
-///
-/// On Linux one `syncfs` covers every file at once, which is what lets a batch of thousands of
-/// blobs become durable for the price of one sync. Elsewhere each listed path is synced.
-#[cfg(target_os = "linux")]
-fn sync_filesystem<'a>(folder: &Path, _paths: impl Iterator<Item = &'a Path>) -> io::Result<()> {
-    let handle = File::open(folder)?;
-    rustix::fs::syncfs(&handle).map_err(io::Error::from)
-}
-
-#[cfg(not(target_os = "linux"))]
-fn sync_filesystem<'a>(folder: &Path, paths: impl Iterator<Item = &'a Path>) -> io::Result<()> {
-    for path in paths {
-        File::open(path)?.sync_all()?;
-    }
-    File::open(folder)?.sync_all()
 }
 
 #[cfg(test)]

@@ -50,6 +50,27 @@ pub fn rename_into_place(from: &Path, to: &Path) -> io::Result<()> {
     sync_folder(folder_of(to))
 }
 
+/// Makes all written data and metadata of the filesystem holding `folder` durable.
+///
+/// On Linux one `syncfs` covers every file at once, which is what lets a batch of thousands of
+/// blobs become durable for the price of one sync. Elsewhere each listed path is synced.
+#[cfg(target_os = "linux")]
+pub fn sync_filesystem<'a>(
+    folder: &Path,
+    _paths: impl Iterator<Item = &'a Path>,
+) -> io::Result<()> {
+    let handle = File::open(folder)?;
+    rustix::fs::syncfs(&handle).map_err(io::Error::from)
+}
+
+#[cfg(not(target_os = "linux"))]
+pub fn sync_filesystem<'a>(folder: &Path, paths: impl Iterator<Item = &'a Path>) -> io::Result<()> {
+    for path in paths {
+        File::open(path)?.sync_all()?;
+    }
+    File::open(folder)?.sync_all()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

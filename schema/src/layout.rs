@@ -1,6 +1,7 @@
 //! The folders of a store that hold files beside the database and the blobs: the uploads that
 //! have not become blobs yet (`uploads/`), the export tars built for download
-//! (`exports-cache/`) and the previews of stored pictures for the pages (`thumbnails/`). The blob folder and its staging folder are [`crate::BlobStore`]'s.
+//! (`exports-cache/`), the previews of stored pictures for the pages (`thumbnails/`) and the
+//! RSM frames decoded again from a stored video at another size (`renditions/`). The blob folder and its staging folder are [`crate::BlobStore`]'s.
 //!
 //! Only the names and the path builders live here; what goes into each folder is decided by
 //! the code that writes it.
@@ -15,6 +16,28 @@ pub const EXPORTS_CACHE_DIR: &str = "exports-cache";
 
 /// Small previews of stored pictures, made once per blob (blobs never change).
 pub const THUMBNAILS_DIR: &str = "thumbnails";
+
+/// RSM frames at renditions other than the stored 208×117, decoded once per video blob and
+/// size: `renditions/<video sha256>/<WxH>/` holds `frames.json` (every frame's index,
+/// presentation time and SHA-256) and the frames `000000.jpg`…; a folder under its name is
+/// always complete (built in `renditions/.partial-…`, synced, renamed into place).
+pub const RENDITIONS_DIR: &str = "renditions";
+
+/// The name of a rendition folder's index.
+pub const RENDITION_INDEX: &str = "frames.json";
+
+/// The prefix of a rendition folder still being built (a leftover when its run was killed).
+pub const RENDITION_PARTIAL_PREFIX: &str = ".partial-";
+
+/// The renditions folder of the store at `root`.
+pub fn renditions_dir(root: &Path) -> PathBuf {
+    root.join(RENDITIONS_DIR)
+}
+
+/// The folder of the frames of video `video_sha256` (hex) at `size` (`1024x576`).
+pub fn rendition_dir(root: &Path, video_sha256: &str, size: &str) -> PathBuf {
+    renditions_dir(root).join(video_sha256).join(size)
+}
 
 /// The uploads folder of the store at `root`.
 pub fn uploads_dir(root: &Path) -> PathBuf {
@@ -84,6 +107,10 @@ mod tests {
         assert_eq!(
             export_tar(root, "rsm-1.0.0-rsm-cross-device"),
             Path::new("/store/exports-cache/rsm-1.0.0-rsm-cross-device.tar")
+        );
+        assert_eq!(
+            rendition_dir(root, "ab12", "1024x576"),
+            Path::new("/store/renditions/ab12/1024x576")
         );
     }
 }

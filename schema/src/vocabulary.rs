@@ -211,6 +211,133 @@ impl Rendition {
     }
 }
 
+/// The largest side a rendition may have: well above the published 4928×3264 originals,
+/// and small enough that a mistyped size cannot ask for gigabytes of frames.
+pub const MAX_RENDITION_SIDE_PX: u32 = 8192;
+
+/// A size that is not `WxH` with two whole numbers from 1 to [`MAX_RENDITION_SIDE_PX`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "expected a size WxH such as 1024x576 (width and height 1 to {MAX_RENDITION_SIDE_PX}){also}, found {found:?}"
+)]
+pub struct ParseRenditionError {
+    found: String,
+    /// The other words the flag takes, as `, or native`.
+    also: &'static str,
+}
+
+impl Rendition {
+    /// Parses `WxH`; `also` names the other words of the flag for the error message.
+    fn parse_size(text: &str, also: &'static str) -> Result<Self, ParseRenditionError> {
+        let error = || ParseRenditionError {
+            found: text.chars().take(40).collect(),
+            also,
+        };
+        let (width, height) = text.split_once('x').ok_or_else(error)?;
+        let side = |t: &str| {
+            t.parse::<u32>()
+                .ok()
+                .filter(|_| t.bytes().all(|b| b.is_ascii_digit()))
+                .filter(|v| (1..=MAX_RENDITION_SIDE_PX).contains(v))
+        };
+        match (side(width), side(height)) {
+            (Some(width_px), Some(height_px)) => Ok(Self::new(width_px, height_px)),
+            _ => Err(error()),
+        }
+    }
+}
+
+impl FromStr for Rendition {
+    type Err = ParseRenditionError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::parse_size(text, "")
+    }
+}
+
+/// The frames an RSM export holds (`--rendition`): a size made from each journey's video, or
+/// the video's own size. `208x117` is the size stored at ingest, which needs no video.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FrameRendition {
+    Size(Rendition),
+    /// The coded size of each journey's video (journeys may differ).
+    Native,
+}
+
+impl FrameRendition {
+    /// The size of the frames stored at ingest, and the default of an export.
+    pub const STORED: FrameRendition = FrameRendition::Size(Rendition::new(208, 117));
+}
+
+impl Default for FrameRendition {
+    fn default() -> Self {
+        Self::STORED
+    }
+}
+
+impl FromStr for FrameRendition {
+    type Err = ParseRenditionError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        if text == "native" {
+            return Ok(Self::Native);
+        }
+        Rendition::parse_size(text, ", or native").map(Self::Size)
+    }
+}
+
+impl fmt::Display for FrameRendition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Size(size) => size.fmt(f),
+            Self::Native => f.write_str("native"),
+        }
+    }
+}
+
+/// The model views a SHORT export holds (`--views`): the published 986×653 rendition (larger
+/// views resized to it), or the originals as stored, which must be at the camera's 4928×3264.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum ViewRendition {
+    #[default]
+    Published,
+    Original,
+}
+
+impl ViewRendition {
+    /// The size of the views it holds.
+    pub const fn size(self) -> Rendition {
+        match self {
+            Self::Published => Rendition::new(986, 653),
+            Self::Original => Rendition::new(4928, 3264),
+        }
+    }
+}
+
+impl FromStr for ViewRendition {
+    type Err = ParseRenditionError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        match text {
+            "986x653" => Ok(Self::Published),
+            "original" | "4928x3264" => Ok(Self::Original),
+            _ => Err(ParseRenditionError {
+                found: text.chars().take(40).collect(),
+                also: ": 986x653 or original (4928x3264)",
+            }),
+        }
+    }
+}
+
+impl fmt::Display for ViewRendition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Published => f.write_str("986x653"),
+            Self::Original => f.write_str("original"),
+        }
+    }
+}
+
 impl fmt::Display for Rendition {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}x{}", self.width_px, self.height_px)
@@ -308,6 +435,47 @@ mod tests {
         assert!(Rendition::published(Dataset::Short).contains(&Rendition::new(986, 653)));
         let json = serde_json::to_string(&Rendition::new(4928, 3264)).unwrap();
         assert_eq!(json, "\"4928x3264\"");
+    }
+
+    #[test]
+    fn renditions_parse_strictly() {
+        assert_eq!(
+            "1024x576".parse::<Rendition>(),
+            Ok(Rendition::new(1024, 576))
+        );
+        for bad in [
+            "1024",
+            "1024x",
+            "x576",
+            "0x576",
+            "1024x576x1",
+            "+1024x576",
+            "99999x1",
+        ] {
+            assert!(bad.parse::<Rendition>().is_err(), "{bad}");
+            assert!(bad.parse::<FrameRendition>().is_err(), "{bad}");
+        }
+        assert_eq!(
+            "native".parse::<FrameRendition>(),
+            Ok(FrameRendition::Native)
+        );
+        assert_eq!(FrameRendition::default().to_string(), "208x117");
+        let error = "1024".parse::<FrameRendition>().unwrap_err().to_string();
+        assert_eq!(
+            error,
+            "expected a size WxH such as 1024x576 (width and height 1 to 8192), or native, \
+             found \"1024\""
+        );
+        assert_eq!(
+            "original".parse::<ViewRendition>(),
+            Ok(ViewRendition::Original)
+        );
+        assert_eq!(
+            "986x653".parse::<ViewRendition>(),
+            Ok(ViewRendition::Published)
+        );
+        assert!("640x480".parse::<ViewRendition>().is_err());
+        assert_eq!(ViewRendition::Original.size(), Rendition::new(4928, 3264));
     }
 
     #[test]

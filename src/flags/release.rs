@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use curator_schema::{BenchmarkId, Dataset};
+use curator_schema::{BenchmarkId, Dataset, FrameRendition, ViewRendition};
 
 #[derive(Debug, Subcommand)]
 pub enum ReviewCommand {
@@ -120,6 +120,17 @@ pub struct ExportArgs {
     /// this release and benchmark are reused (and are included even without this flag).
     #[arg(long)]
     pub with_baselines: bool,
+    /// RSM: the frames' size. 208x117 (the default) is the frames stored at ingest; native
+    /// (each journey video's own size) or any WxH is decoded from the journey's stored video,
+    /// once per video and size (kept in the store), with the same frames and indices. The
+    /// published renditions: 1920x1080 1280x720 1024x576 640x360 416x234 208x117. A journey
+    /// ingested as a frames folder has 208x117 only.
+    #[arg(long, value_name = "WxH|native")]
+    pub rendition: Option<FrameRendition>,
+    /// SHORT: the model views' size: 986x653 (the default; larger views resized) or original
+    /// (the stored originals, which must be at 4928x3264).
+    #[arg(long, value_name = "986x653|original")]
+    pub views: Option<ViewRendition>,
     /// Print the export's summary as one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -7,6 +7,7 @@ mod ingest;
 mod inspect;
 mod journey;
 mod release;
+mod renditions;
 mod server;
 mod service;
 mod soak;

@@ -106,8 +106,12 @@ fn short100_benchmarks_have_no_figure_and_say_why() {
     assert_eq!(short100.len(), 4);
     for benchmark in short100 {
         assert!(published_for(benchmark).is_empty(), "{benchmark}");
-        let value: serde_json::Value =
-            serde_json::from_str(&baselines_json(benchmark, &[])).unwrap();
+        let value: serde_json::Value = serde_json::from_str(&baselines_json(
+            benchmark,
+            &ExportRendition::default_for(Dataset::Short),
+            &[],
+        ))
+        .unwrap();
         assert_eq!(value["published"].as_array().unwrap().len(), 0);
         let note = value["note"].as_str().unwrap();
         assert!(note.contains("never evaluated SHORT-100"), "{note}");
@@ -394,7 +398,8 @@ fn figures_are_copied_as_spec_prints_them() {
 #[test]
 fn baselines_json_keeps_published_and_computed_apart() {
     let computed = [serde_json::json!({"method": "mine", "mAP": 50.0})];
-    let text = baselines_json(id("short30-vf-sg"), &computed);
+    let views = ExportRendition::default_for(Dataset::Short);
+    let text = baselines_json(id("short30-vf-sg"), &views, &computed);
     assert!(text.ends_with("}\n"));
     let value: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(value["benchmark"], "short30-vf-sg");
@@ -413,19 +418,56 @@ fn baselines_json_keeps_published_and_computed_apart() {
     assert_eq!(published[1]["figures"].as_array().unwrap().len(), 13);
     assert_eq!(value["computed"][0]["method"], "mine");
     assert!(value.get("note").is_none());
-    assert_eq!(published_figure_count(id("short30-vf-sg")), 1 + 13);
+    assert_eq!(published_figure_count(id("short30-vf-sg"), &views), 1 + 13);
 
-    let loo: serde_json::Value = serde_json::from_str(&baselines_json(id("rsm-loo"), &[])).unwrap();
+    let frames = ExportRendition::default_for(Dataset::Rsm);
+    let loo: serde_json::Value =
+        serde_json::from_str(&baselines_json(id("rsm-loo"), &frames, &[])).unwrap();
     assert_eq!(loo["rendition"], "208x117");
-    assert_eq!(loo["published"][1]["source"], "§4.7 text");
-    assert_eq!(loo["published"][1]["rendition"], "1024x576");
+    let listed = |value: &serde_json::Value, key: &str| -> Vec<String> {
+        value[key]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|e| e["source"].as_str().unwrap().to_owned())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    // Figures measured on 208×117 frames, and those of no stated size; LSD-SLAM's 1024×576
+    // ones are named as left out.
+    assert!(listed(&loo, "published").contains(&"Table 8".to_owned()));
+    assert!(!listed(&loo, "published").contains(&"§4.7 text".to_owned()));
+    assert_eq!(listed(&loo, "other_renditions")[0], "§4.7 text");
+    assert_eq!(loo["other_renditions"][0]["rendition"], "1024x576");
     let figure = &loo["published"][0]["figures"][0];
     assert!(
         figure.get("average").is_none(),
         "absent figures are left out, not null"
     );
     assert_eq!(
-        baselines_json(id("rsm-loo"), &[]),
-        baselines_json(id("rsm-loo"), &[])
+        baselines_json(id("rsm-loo"), &frames, &[]),
+        baselines_json(id("rsm-loo"), &frames, &[])
     );
+
+    let lsd = ExportRendition::of_size(Rendition::new(1024, 576));
+    let loo: serde_json::Value =
+        serde_json::from_str(&baselines_json(id("rsm-loo"), &lsd, &[])).unwrap();
+    assert_eq!(loo["rendition"], "1024x576");
+    let published = listed(&loo, "published");
+    assert!(published.contains(&"§4.7 text".to_owned()), "{published:?}");
+    assert!(!published.contains(&"Table 8".to_owned()), "{published:?}");
+    for entry in loo["published"].as_array().unwrap() {
+        assert!(entry["rendition"].is_null() || entry["rendition"] == "1024x576");
+    }
+    assert!(listed(&loo, "other_renditions").contains(&"Table 8".to_owned()));
+
+    // Journeys of several native sizes share no size: only entries of no stated size attach.
+    let mixed = ExportRendition {
+        asked: "native".into(),
+        sizes: vec![Rendition::new(1280, 720), Rendition::new(1920, 1080)],
+    };
+    for entry in published_for_export(id("rsm-loo"), &mixed) {
+        assert!(entry.rendition.is_none(), "{}", entry.source);
+    }
 }

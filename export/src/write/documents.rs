@@ -47,6 +47,10 @@ struct BenchmarkFile<'a> {
     release: &'a str,
     manifest_sha256: Sha256,
     protocol: &'a str,
+    /// The size of the pictures: as asked (`1024x576`, `native`, `original`), and the sizes
+    /// they are at.
+    rendition: &'a str,
+    rendition_sizes: &'a [curator_schema::Rendition],
     seed: Option<u64>,
     folds: Vec<BenchmarkFold>,
     /// RSM: the length L of each corridor that the AUC divides by.
@@ -59,6 +63,8 @@ struct BenchmarkFile<'a> {
 #[derive(Serialize)]
 pub(super) struct BenchmarkFold {
     pub(super) name: String,
+    /// The size of the fold's pictures (the export's rendition).
+    pub(super) rendition: String,
     pub(super) splits: BTreeMap<&'static str, String>,
     pub(super) rows: BTreeMap<&'static str, usize>,
 }
@@ -180,6 +186,7 @@ fn describe(
         files: made.iter().map(|m| m.file.clone()).collect(),
         counts,
         consent_forms,
+        rendition: crate::description::ExportRendition::default_for(manifest.dataset),
     }
 }
 
@@ -215,6 +222,7 @@ pub(super) fn write_documents(
         made,
     } = built;
     let mut documents = Vec::new();
+    let rendition = options.pictures.rendition(manifest.dataset);
     let benchmark_file = BenchmarkFile {
         format: "curator-export/1",
         benchmark: benchmark.id,
@@ -222,6 +230,8 @@ pub(super) fn write_documents(
         release: &manifest.name,
         manifest_sha256,
         protocol: &benchmark.protocol,
+        rendition: &rendition.asked,
+        rendition_sizes: &rendition.sizes,
         seed: benchmark.id.is_seeded().then_some(options.seed),
         folds: fold_entries.into_values().collect(),
         corridors: corridor_lengths(manifest),
@@ -270,10 +280,11 @@ pub(super) fn write_documents(
     documents.push(write_document(
         root,
         "baselines.json",
-        crate::published::baselines_json(benchmark.id, &computed).as_bytes(),
+        crate::published::baselines_json(benchmark.id, &rendition, &computed).as_bytes(),
     )?);
 
-    let description = describe(manifest, manifest_sha256, benchmark, columns, tables, made);
+    let mut description = describe(manifest, manifest_sha256, benchmark, columns, tables, made);
+    description.rendition = rendition;
     documents.push(write_document(
         root,
         "metadata.json",

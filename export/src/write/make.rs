@@ -32,7 +32,10 @@ fn make_file(
     planned: &Planned,
     link: bool,
 ) -> Result<Made, ExportError> {
-    let source = blobs.path_for(&planned.sha256);
+    let source = planned
+        .path
+        .clone()
+        .unwrap_or_else(|| blobs.path_for(&planned.sha256));
     let bytes = fs::read(&source).map_err(|e| {
         io_error(
             &source,

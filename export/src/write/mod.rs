@@ -8,11 +8,11 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use curator_schema::{BenchmarkId, BlobStore, Sha256};
+use curator_schema::{BenchmarkId, BlobStore, FrameRendition, Rendition, Sha256, ViewRendition};
 use serde::Serialize;
 
 use crate::benchmarks::{Benchmark, Fold};
-use crate::description::Dataset;
+use crate::description::{Dataset, ExportRendition};
 use crate::manifest::Manifest;
 
 mod documents;
@@ -49,6 +49,56 @@ pub struct ExportOptions {
     pub link: bool,
     /// The seed of seeded splits (recorded in `benchmark.json`).
     pub seed: u64,
+    /// The size of the pictures (SPEC §7, "Renditions").
+    pub pictures: Pictures,
+}
+
+/// The pictures an export holds (SPEC §7, "Renditions"): RSM frames at the stored 208×117 or
+/// made from each journey's video at another size, SHORT model views at 986×653 or as the
+/// stored originals.
+#[derive(Debug, Clone, Default)]
+pub struct Pictures {
+    /// RSM: what `--rendition` asked for.
+    pub frame_rendition: FrameRendition,
+    /// RSM: the frames made at that rendition, by journey record id (`C3-P04`); empty for the
+    /// stored 208×117 frames. Every journey of the folds must be here when it is not.
+    pub frames: BTreeMap<String, RenderedJourney>,
+    /// SHORT: what `--views` asked for.
+    pub views: ViewRendition,
+}
+
+/// A journey's frames at a rendition other than the stored one.
+#[derive(Debug, Clone)]
+pub struct RenderedJourney {
+    pub size: Rendition,
+    /// Each frame's file (outside the blob folder) and SHA-256, by frame index.
+    pub frames: BTreeMap<usize, (PathBuf, Sha256)>,
+}
+
+impl Pictures {
+    /// The rendition of an export of `dataset` with these pictures, as the documents name it.
+    pub fn rendition(&self, dataset: Dataset) -> ExportRendition {
+        match dataset {
+            Dataset::Short => ExportRendition::of_views(self.views),
+            Dataset::Rsm => match self.frame_rendition {
+                FrameRendition::Size(size) => ExportRendition::of_size(size),
+                FrameRendition::Native => {
+                    let mut sizes: Vec<Rendition> = self.frames.values().map(|j| j.size).collect();
+                    sizes.sort();
+                    sizes.dedup();
+                    ExportRendition {
+                        asked: self.frame_rendition.to_string(),
+                        sizes,
+                    }
+                }
+            },
+        }
+    }
+
+    /// Whether RSM frames come from [`Pictures::frames`] rather than the stored blobs.
+    pub(crate) fn rendered_frames(&self) -> bool {
+        self.frame_rendition != FrameRendition::STORED
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -64,6 +114,13 @@ pub struct ExportSummary {
     /// Files that had something removed (see `privacy.json`).
     pub stripped: usize,
     pub linked: usize,
+    /// The size of its pictures: as asked (`1024x576`, `native`, `original`), and the sizes.
+    pub rendition: String,
+    pub rendition_sizes: Vec<Rendition>,
+    /// RSM at another rendition than the stored one: journey videos decoded for this export,
+    /// and those whose frames the store's renditions cache already had.
+    pub videos_decoded: usize,
+    pub videos_cached: usize,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -88,6 +145,18 @@ pub enum ExportError {
     Rendition {
         record: String,
         source: image::ImageError,
+    },
+    #[error(
+        "--views {views}: {} model view(s) are not stored at {}, so no export was written \
+         (the store holds each view at one size; export them with --views 986x653):\n  {}",
+        .records.len(),
+        .views.size(),
+        .records.join("\n  ")
+    )]
+    ViewsMissing {
+        views: ViewRendition,
+        /// `prd001_e1_r00 (986×653)`, one per view that lacks the size.
+        records: Vec<String>,
     },
     #[error("{path}: computing the baselines: {source}")]
     Baselines {
@@ -134,7 +203,7 @@ pub fn write_export(
         .map_err(|e| io_error(&parent, e))?;
     let root = building.path().to_path_buf();
 
-    let files = plan_files(manifest, folds)?;
+    let files = plan_files(manifest, folds, &options.pictures)?;
     let columns = match manifest.dataset {
         Dataset::Rsm => rsm_columns(),
         Dataset::Short => short_columns(),
@@ -146,7 +215,7 @@ pub fn write_export(
         tables,
         rows_per_role,
         fold_entries,
-    } = write_tables(manifest, folds, &columns, &root)?;
+    } = write_tables(manifest, folds, &columns, &options.pictures, &root)?;
 
     documents::write_documents(
         &root,
@@ -164,6 +233,7 @@ pub fn write_export(
     )?;
 
     move_into_place(building, out, &parent)?;
+    let rendition = options.pictures.rendition(manifest.dataset);
     Ok(ExportSummary {
         out: out.clone(),
         benchmark: benchmark.id,
@@ -174,5 +244,9 @@ pub fn write_export(
         bytes: made.iter().map(|m| m.file.bytes).sum(),
         stripped: made.iter().filter(|m| !m.removed.is_empty()).count(),
         linked: made.iter().filter(|m| m.linked).count(),
+        rendition: rendition.asked,
+        rendition_sizes: rendition.sizes,
+        videos_decoded: 0,
+        videos_cached: 0,
     })
 }

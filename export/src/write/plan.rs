@@ -2,11 +2,11 @@
 //! gives in the split tables.
 
 use std::collections::BTreeMap;
-use std::path::{Component, Path};
+use std::path::{Component, Path, PathBuf};
 
-use curator_schema::Sha256;
+use curator_schema::{Sha256, ViewRendition};
 
-use super::{ExportError, VIEW_RENDITION};
+use super::{ExportError, Pictures, VIEW_RENDITION};
 use crate::benchmarks::{Fold, Row};
 use crate::description::{Column, ColumnType};
 use crate::manifest::Manifest;
@@ -27,7 +27,11 @@ pub(super) enum Make {
 /// One file of `files/`: the blob it is made from, and how.
 #[derive(Debug, Clone)]
 pub(super) struct Planned {
+    /// The SHA-256 of what it is made from.
     pub(super) sha256: Sha256,
+    /// Where those bytes are when they are not a blob (RSM frames of another rendition, in
+    /// the store's renditions cache).
+    pub(super) path: Option<PathBuf>,
     pub(super) media_type: String,
     pub(super) make: Make,
     pub(super) record: String,
@@ -79,7 +83,8 @@ pub fn rsm_columns() -> Vec<Column> {
         c(
             "file",
             ColumnType::Text,
-            "the 208×117 JPEG frame, relative to the export folder",
+            "the JPEG frame at the export's rendition (benchmark.json: rendition), relative to \
+             the export folder",
         ),
         c("corridor", ColumnType::Text, "corridor, C1 to C6"),
         c(
@@ -232,30 +237,62 @@ fn fmt_f64(v: f64) -> String {
 pub(super) fn plan_files(
     manifest: &Manifest,
     folds: &[Fold],
+    pictures: &Pictures,
 ) -> Result<BTreeMap<String, Planned>, ExportError> {
     let mut files: BTreeMap<String, Planned> = BTreeMap::new();
     let mut add = |path: String, planned: Planned| {
         files.entry(path).or_insert(planned);
     };
+    let mut lacking = Vec::new();
     for fold in folds {
         for side in &fold.sides {
             for &row in &side.rows {
-                plan_row(manifest, row, &mut add)?;
+                if let Row::View(v) = row
+                    && let Some(why) = view_lacks(manifest, v, pictures.views)
+                {
+                    lacking.push(why);
+                    continue;
+                }
+                plan_row(manifest, row, pictures, &mut add)?;
             }
         }
     }
+    if !lacking.is_empty() {
+        lacking.sort();
+        lacking.dedup();
+        return Err(ExportError::ViewsMissing {
+            views: pictures.views,
+            records: lacking,
+        });
+    }
     Ok(files)
+}
+
+/// Why model view `v` cannot be exported as `views` asks, if it cannot: the originals are
+/// exported as stored, so each must be at the camera's size.
+fn view_lacks(manifest: &Manifest, v: usize, views: ViewRendition) -> Option<String> {
+    let view = &manifest.short.as_ref().expect("SHORT release").views[v];
+    let wanted = views.size();
+    match views {
+        ViewRendition::Published => None,
+        ViewRendition::Original => match (view.width, view.height) {
+            (Some(w), Some(h)) if (w, h) == (wanted.width_px, wanted.height_px) => None,
+            (Some(w), Some(h)) => Some(format!("{} ({w}×{h})", view.record_id)),
+            _ => Some(format!("{} (size unknown)", view.record_id)),
+        },
+    }
 }
 
 /// The row `row` gives in its split table; `add` is told of every file the row names.
 pub(super) fn plan_row(
     manifest: &Manifest,
     row: Row,
+    pictures: &Pictures,
     add: &mut impl FnMut(String, Planned),
 ) -> Result<Vec<String>, ExportError> {
     Ok(match row {
-        Row::Frame(j, f) => frame_row(manifest, j, f, add),
-        Row::View(v) => view_row(manifest, v, add),
+        Row::Frame(j, f) => frame_row(manifest, j, f, pictures, add)?,
+        Row::View(v) => view_row(manifest, v, pictures.views, add),
         Row::Still(q) => query_row(manifest, q, None, add)?,
         Row::VideoFrame(q, f) => query_row(manifest, q, Some(f), add)?,
     })
@@ -266,22 +303,40 @@ fn frame_row(
     manifest: &Manifest,
     j: usize,
     f: usize,
+    pictures: &Pictures,
     add: &mut impl FnMut(String, Planned),
-) -> Vec<String> {
+) -> Result<Vec<String>, ExportError> {
     let opt = |v: Option<f64>| v.map(fmt_f64).unwrap_or_default();
     let journey = &manifest.rsm.as_ref().expect("RSM release").journeys[j];
     let frame = &journey.frames[f];
     let file = format!("files/frames/{}/{:06}.jpg", journey.record_id, frame.index);
+    let (sha256, path) = if pictures.rendered_frames() {
+        let rendered = pictures
+            .frames
+            .get(&journey.record_id)
+            .and_then(|r| r.frames.get(&frame.index))
+            .ok_or_else(|| ExportError::File {
+                record: journey.frame_record_id(frame),
+                message: format!(
+                    "no frame at the {} rendition was made for it",
+                    pictures.frame_rendition
+                ),
+            })?;
+        (rendered.1, Some(rendered.0.clone()))
+    } else {
+        (frame.sha256, None)
+    };
     add(
         file.clone(),
         Planned {
-            sha256: frame.sha256,
+            sha256,
+            path,
             media_type: "image/jpeg".into(),
             make: Make::Copy,
             record: journey.frame_record_id(frame),
         },
     );
-    vec![
+    Ok(vec![
         journey.frame_record_id(frame),
         file,
         journey.corridor.clone(),
@@ -293,13 +348,19 @@ fn frame_row(
         fmt_f64(frame.pts_s),
         opt(frame.position_m),
         opt(frame.uncertainty_m),
-    ]
+    ])
 }
 
 /// The row of model view `v` of a SHORT release, with its rendition and mask.
-fn view_row(manifest: &Manifest, v: usize, add: &mut impl FnMut(String, Planned)) -> Vec<String> {
+fn view_row(
+    manifest: &Manifest,
+    v: usize,
+    views: ViewRendition,
+    add: &mut impl FnMut(String, Planned),
+) -> Vec<String> {
     let view = &manifest.short.as_ref().expect("SHORT release").views[v];
-    let resize = view.width.is_some_and(|w| w > VIEW_RENDITION.0);
+    let resize =
+        views == ViewRendition::Published && view.width.is_some_and(|w| w > VIEW_RENDITION.0);
     let file = format!(
         "files/views/{}/{}.{}",
         view.product_id,
@@ -314,6 +375,7 @@ fn view_row(manifest: &Manifest, v: usize, add: &mut impl FnMut(String, Planned)
         file.clone(),
         Planned {
             sha256: view.sha256,
+            path: None,
             media_type: if resize {
                 "image/jpeg".into()
             } else {
@@ -337,6 +399,7 @@ fn view_row(manifest: &Manifest, v: usize, add: &mut impl FnMut(String, Planned)
                 path.clone(),
                 Planned {
                     sha256: mask,
+                    path: None,
                     media_type: "image/png".into(),
                     make: if resize {
                         Make::ResizeMask
@@ -386,6 +449,7 @@ fn query_row(
         original.clone(),
         Planned {
             sha256: query.sha256,
+            path: None,
             media_type: query.media_type.clone(),
             make: Make::Strip,
             record: query.record_id.clone(),
@@ -423,6 +487,7 @@ fn query_row(
             file.clone(),
             Planned {
                 sha256: frame.sha256,
+                path: None,
                 media_type: "image/jpeg".into(),
                 make: Make::Copy,
                 record: query.frame_record_id(frame),

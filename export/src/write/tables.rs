@@ -3,10 +3,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::ExportError;
 use super::documents::{BenchmarkFold, write_document};
 use super::io_error;
 use super::plan::plan_row;
+use super::{ExportError, Pictures};
 use crate::benchmarks::Fold;
 use crate::description::{Column, SplitTable};
 use crate::manifest::Manifest;
@@ -37,8 +37,10 @@ pub(super) fn write_tables(
     manifest: &Manifest,
     folds: &[Fold],
     columns: &[Column],
+    pictures: &Pictures,
     root: &Path,
 ) -> Result<Tables, ExportError> {
+    let rendition = pictures.rendition(manifest.dataset).to_string();
     let mut tables = Vec::new();
     let mut rows_per_role: BTreeMap<String, usize> = BTreeMap::new();
     let mut fold_entries: BTreeMap<String, BenchmarkFold> = BTreeMap::new();
@@ -50,7 +52,7 @@ pub(super) fn write_tables(
         let mut rows = side
             .rows
             .iter()
-            .map(|&row| plan_row(manifest, row, &mut |_, _| {}))
+            .map(|&row| plan_row(manifest, row, pictures, &mut |_, _| {}))
             .collect::<Result<Vec<_>, _>>()?;
         rows.sort();
         let name = format!("splits/{fold}/{role}.csv");
@@ -61,6 +63,7 @@ pub(super) fn write_tables(
             .entry(fold.clone())
             .or_insert_with(|| BenchmarkFold {
                 name: fold.clone(),
+                rendition: rendition.clone(),
                 splits: BTreeMap::new(),
                 rows: BTreeMap::new(),
             });
