@@ -53,6 +53,12 @@ fn print_report(report: &CheckReport, blobs: bool) {
     for path in &report.staging {
         println!("left in staging: {path}");
     }
+    for problem in &report.renditions_damaged {
+        println!("bad rendition {problem}");
+    }
+    for path in &report.renditions_partial {
+        println!("half-built rendition {path}: its run is gone");
+    }
     if report.repair {
         for sha in &report.repaired {
             println!("put back {sha}");
@@ -68,11 +74,14 @@ fn print_report(report: &CheckReport, blobs: bool) {
         "blobs not hashed (add --blobs)".to_owned()
     };
     println!(
-        "check: {}; {} missing, {} damaged, {} orphans, {} left in staging",
+        "check: {}; {} missing, {} damaged, {} orphans, {} left in staging; {} renditions, {} bad, {} half-built",
         hashed,
         report.missing.len(),
         report.damaged.len(),
         report.orphans.len(),
-        report.staging.len()
+        report.staging.len(),
+        report.renditions,
+        report.renditions_damaged.len(),
+        report.renditions_partial.len()
     );
 }

@@ -1,8 +1,12 @@
 //! `curator check`: the store's fsck. SQLite's own checks of the database; every blob row's
 //! file present (and with `blobs`, hashed again: a flipped byte is found here, not at export
 //! time); files in the blob folder that no row names (orphans); and what unfinished runs left
-//! in the staging folder. With `repair`, a missing or damaged blob is put back from a file of
-//! the same content found under `from`, orphans and staging leftovers are removed.
+//! in the staging folder. The RSM renditions cache (`renditions/`) is known too: each folder
+//! must be the frames of a stored video at a size with its index (with `blobs`, every frame
+//! hashed against it), and a half-built one whose process is gone is a leftover. With
+//! `repair`, a missing or damaged blob is put back from a file of the same content found under
+//! `from`; orphans, staging leftovers and bad rendition folders (a cache: the next export
+//! makes them again) are removed.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io;
@@ -11,8 +15,9 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use curator_ingest::inspect::open_regular;
+use curator_ingest::renditions;
 pub use curator_ingest::{NoProgress, Progress};
-use curator_schema::{Access, BlobStore, Sha256, Store, StoreError};
+use curator_schema::{Access, BlobStore, Sha256, Store, StoreError, layout};
 use serde::Serialize;
 
 /// Why the check could not run.
@@ -61,6 +66,12 @@ pub struct CheckReport {
     /// What unfinished runs left in `tmp/`, relative to the store; not listed while a writer
     /// runs, since its staging is then its work in progress.
     pub staging: Vec<String>,
+    /// Complete rendition folders (`renditions/<video>/<WxH>/`) found.
+    pub renditions: usize,
+    /// Rendition folders that are wrong, each with what is wrong (relative to the store).
+    pub renditions_damaged: Vec<String>,
+    /// Half-built rendition folders of runs that are gone, relative to the store.
+    pub renditions_partial: Vec<String>,
     /// Blobs put back from `from`.
     pub repaired: Vec<Sha256>,
     /// Missing or damaged blobs that `from` held no copy of.
@@ -84,6 +95,8 @@ impl CheckReport {
             && self.damaged.is_empty()
             && self.orphans.is_empty()
             && self.staging.is_empty()
+            && self.renditions_damaged.is_empty()
+            && self.renditions_partial.is_empty()
     }
 }
 
@@ -145,10 +158,57 @@ pub async fn check(
         report.damaged =
             tokio::task::block_in_place(|| damaged_blobs(&blobs, &present, request.jobs, progress));
     }
+    let bad_renditions =
+        tokio::task::block_in_place(|| check_renditions(request, &named, &mut report, &relative))
+            .map_err(io_error("listing", &layout::renditions_dir(request.store)))?;
     if request.repair {
         repair(request, &mut report, &files).await?;
+        for path in bad_renditions {
+            std::fs::remove_dir_all(&path).map_err(io_error("removing", &path))?;
+            report.removed += 1;
+        }
     }
     Ok(report)
+}
+
+/// Checks the renditions cache: every folder the frames of a stored video at a size, with an
+/// index that reads (and with `blobs`, frames that hash to it); half-built folders of runs
+/// that are gone are leftovers. Returns the folders a repair removes.
+fn check_renditions(
+    request: &CheckRequest<'_>,
+    named: &BTreeSet<Sha256>,
+    report: &mut CheckReport,
+    relative: &dyn Fn(&Path) -> String,
+) -> io::Result<Vec<PathBuf>> {
+    let mut remove = Vec::new();
+    for entry in renditions::stored_renditions(request.store)? {
+        let problem = match &entry {
+            Err(path) => Some((
+                path.clone(),
+                "expected renditions/<video sha256>/<WxH>/".to_owned(),
+            )),
+            Ok(stored) if !named.contains(&stored.video) => Some((
+                stored.dir.clone(),
+                format!("frames of {}, which is not a stored blob", stored.video),
+            )),
+            Ok(stored) => {
+                report.renditions += 1;
+                renditions::check_rendition(&stored.dir, &stored.video, stored.size, request.blobs)
+                    .map(|why| (stored.dir.clone(), why))
+            }
+        };
+        if let Some((path, why)) = problem {
+            report
+                .renditions_damaged
+                .push(format!("{}: {why}", relative(&path)));
+            remove.push(path);
+        }
+    }
+    for path in renditions::stale_partials(&layout::renditions_dir(request.store)) {
+        report.renditions_partial.push(relative(&path));
+        remove.push(path);
+    }
+    Ok(remove)
 }
 
 /// The blobs of `present` that no longer hash to their name, hashed on `jobs` threads.

@@ -3,13 +3,15 @@
 //! the next download: a release never changes, so neither does its export.
 //!
 //! The export itself is `curator_export`'s, with the baseline scores stored with the release.
+//! An RSM export at another rendition than the stored 208×117 (`?rendition=`) is its own tar,
+//! `<release>-<benchmark>-<WxH|native>/`.
 
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::Path;
 
 use curator_export::prepare::{PrepareError, find_release};
-use curator_schema::{BenchmarkId, layout};
+use curator_schema::{BenchmarkId, FrameRendition, layout};
 
 use crate::curation::Curation;
 use crate::export::{ExportError, ExportRequest, export};
@@ -20,6 +22,10 @@ pub enum DownloadError {
     /// No such release, or the benchmark does not apply to the release.
     #[error(transparent)]
     Prepare(#[from] PrepareError),
+    /// The export cannot be had at the asked rendition (a SHORT benchmark, a journey without
+    /// a video, a size above a video's own).
+    #[error("{0}")]
+    RenditionUnavailable(String),
     #[error("writing the export {folder}: {source}")]
     Export {
         folder: String,
@@ -47,9 +53,15 @@ pub async fn export_tar(
     curation: &Curation,
     name: &str,
     benchmark: BenchmarkId,
+    rendition: Option<FrameRendition>,
 ) -> Result<ExportTar, DownloadError> {
     let (row, _) = find_release(curation.reader(), name).await?;
-    let folder = format!("{}-{}", row.name, benchmark);
+    // The default rendition keeps the tar's name it always had.
+    let rendition = rendition.filter(|r| *r != FrameRendition::STORED);
+    let folder = match rendition {
+        None => format!("{}-{}", row.name, benchmark),
+        Some(rendition) => format!("{}-{}-{rendition}", row.name, benchmark),
+    };
     let root = curation.store().root();
     let tar_path = layout::export_tar(root, &folder);
     if !tar_path.is_file() {
@@ -57,7 +69,7 @@ pub async fn export_tar(
         // wait for ingests, only for another download building the same file.
         let _guard = curation.export_guard().await;
         if !tar_path.is_file() {
-            build_export_tar(curation, name, benchmark, &folder).await?;
+            build_export_tar(curation, name, benchmark, rendition, &folder).await?;
         }
     }
     let file = File::open(&tar_path).map_err(io_error("opening", &folder))?;
@@ -79,6 +91,7 @@ async fn build_export_tar(
     curation: &Curation,
     name: &str,
     benchmark: BenchmarkId,
+    rendition: Option<FrameRendition>,
     folder: &str,
 ) -> Result<(), DownloadError> {
     let io_error = |action| io_error(action, folder);
@@ -98,13 +111,17 @@ async fn build_export_tar(
         link: true,
         with_baselines: false,
         jobs: 2,
-        rendition: None,
+        rendition,
         views: None,
     };
     export(curation.reader(), &request)
         .await
         .map_err(|source| match source {
             ExportError::Prepare(error) => DownloadError::Prepare(error),
+            error @ (ExportError::FlagNotForBenchmark { .. }
+            | ExportError::RenditionUnavailable { .. }) => {
+                DownloadError::RenditionUnavailable(error.to_string())
+            }
             source => DownloadError::Export {
                 folder: folder.to_string(),
                 source: Box::new(source),

@@ -299,9 +299,15 @@ fn release_paths() -> Value {
                 "responses": {"200": json_response("the diff", json!({"type": "object"})),
                     "404": not_found(), "422": error_response("not-comparable")}}},
         "/api/v1/releases/{name}/exports/{benchmark}": {"parameters": [release_name(),
-                path_param("benchmark", &format!("a benchmark name such as {}", BenchmarkId::RsmLoo))],
+                path_param("benchmark", &format!("a benchmark name such as {}", BenchmarkId::RsmLoo)),
+                {"name": "rendition", "in": "query", "required": false,
+                 "description": "RSM: the frames' size, WxH or native (default 208x117, the \
+                     stored frames); published renditions 1920x1080 1280x720 1024x576 640x360 \
+                     416x234 208x117",
+                 "schema": {"type": "string"}}],
             "get": {"summary": "Download an export as a tar of one folder (public)", "security": [],
                 "responses": {"200": {"description": "the export", "content": {"application/x-tar": {"schema": {"type": "string", "format": "binary"}}}},
+                    "400": error_response("bad-rendition"),
                     "404": not_found(), "422": error_response("benchmark-not-available")}}}
     })
 }

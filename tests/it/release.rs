@@ -435,9 +435,10 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
     }
 
     // Published figures: leave-one-journey-out has Tables 8 and 9 and LSD-SLAM's own entry
-    // (§4.7 text, 1024×576 frames); the place cells (Table 11) are cross-device.
-    let sources = |baselines: &Value| -> Vec<String> {
-        baselines["published"]
+    // (§4.7 text, 1024×576 frames); the place cells (Table 11) are cross-device. A 208×117
+    // export lists those measured on 208×117 (or on no stated size) and names the others.
+    let listed = |baselines: &Value, key: &str| -> Vec<String> {
+        baselines[key]
             .as_array()
             .unwrap()
             .iter()
@@ -446,19 +447,18 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
     };
     let loo: Value = serde_json::from_slice(&everything["baselines.json"]).unwrap();
     assert_eq!(
-        sources(&loo),
-        [
-            "Table 8 \"208x117\"",
-            "§4.7 text \"1024x576\"",
-            "Table 9 \"208x117\"",
-            "Table 9 \"1024x576\"",
-            "Fig. 26 null"
-        ]
+        listed(&loo, "published"),
+        ["Table 8 \"208x117\"", "Table 9 \"208x117\"", "Fig. 26 null"]
+    );
+    assert_eq!(
+        listed(&loo, "other_renditions"),
+        ["§4.7 text \"1024x576\"", "Table 9 \"1024x576\""]
     );
     let cross: Value = read_json(&out.join("baselines.json"));
+    assert_eq!(listed(&cross, "published"), ["Table 11 \"208x117\""]);
     assert_eq!(
-        sources(&cross),
-        ["Table 11 \"208x117\"", "Table 11 \"1024x576\""]
+        listed(&cross, "other_renditions"),
+        ["Table 11 \"1024x576\""]
     );
 
     // The same release and benchmark export the same bytes.
@@ -650,6 +650,52 @@ fn short_benchmarks_hold_exactly_the_protocols_records() {
     let again = w.root.join("exports/short-by-volunteer-again");
     export(w, "short-1.0.0", "short-by-volunteer", &again);
     assert!(tree_bytes(&again) == tree_bytes(&out), "two exports differ");
+}
+
+#[test]
+fn short_views_at_a_size_the_store_lacks_are_refused_by_name() {
+    let (w, _) = released();
+    let out = w.root.join("exports/originals");
+    // The world's views are 99×65: none is an original at 4928×3264.
+    let output = run_expecting(
+        curator(&w.store)
+            .args(["export", "short-1.0.0", "--benchmark", "short30-st-sg"])
+            .args(["--views", "original", "--out"])
+            .arg(&out),
+        1,
+    );
+    let message = stderr(&output);
+    assert!(
+        message.contains("--views original: 108 model view(s) are not stored at 4928x3264"),
+        "{message}"
+    );
+    assert!(message.contains("prd001_e1_r00 (99×65)"), "{message}");
+    assert!(!out.exists());
+    // --rendition is RSM's; a bad --views is a usage error.
+    let output = run_expecting(
+        curator(&w.store)
+            .args(["export", "short-1.0.0", "--benchmark", "short30-st-sg"])
+            .args(["--rendition", "1024x576", "--out"])
+            .arg(&out),
+        1,
+    );
+    assert!(stderr(&output).contains("--rendition applies to rsm benchmarks only"));
+    let output = run_expecting(
+        curator(&w.store)
+            .args(["export", "short-1.0.0", "--benchmark", "short30-st-sg"])
+            .args(["--views", "640x480", "--out"])
+            .arg(&out),
+        2,
+    );
+    assert!(stderr(&output).contains("986x653 or original"));
+    assert!(!out.exists());
+    // The default is the published 986×653 rendition, said so in every document.
+    let summary = export(w, "short-1.0.0", "short30-st-sg", &out);
+    assert_eq!(summary["rendition"], "986x653");
+    assert_eq!(
+        read_json(&out.join("benchmark.json"))["rendition"],
+        "986x653"
+    );
 }
 
 #[test]

@@ -345,4 +345,31 @@ fn exports_at_another_rendition_decode_the_stored_videos_once() {
     // The default export of the new release still works.
     let summary = export(&store, "rsm-1.1.0", &exports.join("1.1.0"), None);
     assert_eq!(summary["rendition"], "208x117");
+
+    // A damaged cached frame is found by check --blobs, and the repair drops that rendition
+    // (a cache), which the next export makes again.
+    let frame = files_under(&store.join("renditions"))
+        .into_iter()
+        .find(|p| p.to_string_lossy().contains("1024x576") && p.ends_with("000010.jpg"))
+        .unwrap();
+    let mut bytes = fs::read(&frame).unwrap();
+    let last = bytes.len() - 3;
+    bytes[last] ^= 0xFF;
+    fs::write(&frame, &bytes).unwrap();
+    run_expecting(curator(&store).arg("check"), 0);
+    let output = run_expecting(curator(&store).args(["check", "--blobs"]), 3);
+    let text = stdout(&output);
+    assert!(text.contains("bad rendition renditions/"), "{text}");
+    assert!(text.contains("000010.jpg: expected SHA-256"), "{text}");
+    run_expecting(curator(&store).args(["check", "--blobs", "--repair"]), 0);
+    run_expecting(curator(&store).args(["check", "--blobs"]), 0);
+    let remade = export(
+        &store,
+        "rsm-1.0.0",
+        &exports.join("1024-remade"),
+        Some("1024x576"),
+    );
+    assert_eq!(remade["videos_decoded"], 1, "{remade}");
+    assert_eq!(remade["videos_cached"], 1);
+    verify(&exports.join("1024-remade"));
 }
