@@ -416,6 +416,13 @@ pub fn print_export(summary: &ExportSummary) {
             String::new()
         }
     );
+    let decoded = summary.videos_decoded + summary.videos_cached;
+    if decoded > 0 {
+        println!(
+            "pictures at {}: {} journey videos decoded, {} from the store's renditions",
+            summary.rendition, summary.videos_decoded, summary.videos_cached
+        );
+    }
     println!("check it with `curator verify {}`", summary.out.display());
 }
 

@@ -164,6 +164,31 @@ fn served_releases_match_the_cli(store: &std::path::Path) {
         response.headers()["content-type"].to_str().unwrap(),
         "application/x-tar"
     );
+    // Another rendition: the sample's journeys are frames folders, so only 208x117 exists;
+    // a malformed size is a bad request.
+    let refused = |query: &str| {
+        let answer = http
+            .get(format!(
+                "{}/api/v1/releases/rsm-1.0.0/exports/rsm-loo?rendition={query}",
+                server.url
+            ))
+            .send()
+            .unwrap();
+        let status = answer.status().as_u16();
+        let body: serde_json::Value = answer.json().unwrap();
+        (status, body)
+    };
+    let (status, body) = refused("1024x576");
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["error"]["code"], "rendition-not-available");
+    let message = body["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("C7-P01: ingested from a frames/ folder"),
+        "{message}"
+    );
+    let (status, body) = refused("1024");
+    assert_eq!(status, 400, "{body}");
+    assert_eq!(body["error"]["code"], "bad-rendition");
     let dir = tempfile::tempdir().unwrap();
     let tar = dir.path().join("rsm-loo.tar");
     std::fs::write(&tar, response.bytes().unwrap()).unwrap();
