@@ -231,7 +231,11 @@ pub fn render(
     text.push(b'\n');
     let index_path = building.path().join(layout::RENDITION_INDEX);
     fs::write(&index_path, &text).map_err(io_error("writing", &index_path))?;
-    curator_schema::durable::sync_filesystem(building.path(), std::iter::empty())
+    let written = extracted
+        .iter()
+        .map(|f| f.path.as_path())
+        .chain(std::iter::once(index_path.as_path()));
+    curator_schema::durable::sync_filesystem(building.path(), written)
         .map_err(io_error("syncing", building.path()))?;
 
     let dir = layout::rendition_dir(root, &video.to_string(), &size.to_string());
@@ -377,4 +381,91 @@ pub fn check_rendition(dir: &Path, video: &Sha256, size: Rendition, hash: bool) 
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn index(video: Sha256, size: &str, indices: &[usize]) -> Vec<u8> {
+        serde_json::to_vec(&Index {
+            format: INDEX_FORMAT.into(),
+            video_sha256: video,
+            size: size.into(),
+            frames: indices
+                .iter()
+                .map(|&index| RenditionFrame {
+                    index,
+                    pts_s: index as f64 / 30.0,
+                    sha256: Sha256::of_bytes(&[index as u8]),
+                    bytes: 1,
+                })
+                .collect(),
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn an_index_is_of_its_video_and_size_with_every_frame() {
+        let video = Sha256::of_bytes(b"video");
+        let other = Sha256::of_bytes(b"other");
+        let size = Rendition::new(1024, 576);
+        let path = Path::new("frames.json");
+        let read = |text: &[u8]| read_index(path, text, &video, size).map_err(|e| e.to_string());
+        assert_eq!(
+            read(&index(video, "1024x576", &[0, 1, 2])).unwrap().len(),
+            3
+        );
+        assert!(
+            read(&index(other, "1024x576", &[0]))
+                .unwrap_err()
+                .contains("expected the frames of")
+        );
+        assert!(read(&index(video, "640x360", &[0])).is_err());
+        assert_eq!(
+            read(&index(video, "1024x576", &[0, 2])).unwrap_err(),
+            "frames.json: entry 1: expected frame 1, found 2"
+        );
+        assert!(read(b"{}").unwrap_err().contains("not a rendition index"));
+    }
+
+    #[test]
+    fn a_cached_rendition_is_read_and_checked_against_its_hashes() {
+        let root = tempfile::tempdir().unwrap();
+        let video = Sha256::of_bytes(b"video");
+        let size = Rendition::new(416, 234);
+        assert!(cached(root.path(), &video, size).unwrap().is_none());
+        let dir = layout::rendition_dir(root.path(), &video.to_string(), &size.to_string());
+        fs::create_dir_all(&dir).unwrap();
+        for i in 0..2u8 {
+            fs::write(dir.join(frame_name(usize::from(i))), [i]).unwrap();
+        }
+        fs::write(
+            dir.join(layout::RENDITION_INDEX),
+            index(video, "416x234", &[0, 1]),
+        )
+        .unwrap();
+        let found = cached(root.path(), &video, size).unwrap().unwrap();
+        assert!(!found.decoded);
+        assert_eq!(found.frame_path(1), dir.join("000001.jpg"));
+        assert_eq!(check_rendition(&dir, &video, size, true), None);
+        fs::write(dir.join("000001.jpg"), [9]).unwrap();
+        assert!(check_rendition(&dir, &video, size, false).is_none());
+        let problem = check_rendition(&dir, &video, size, true).unwrap();
+        assert!(
+            problem.contains("000001.jpg: expected SHA-256"),
+            "{problem}"
+        );
+        let listed = stored_renditions(root.path()).unwrap();
+        assert_eq!(listed.len(), 1);
+        assert_eq!(listed[0].as_ref().unwrap().size, size);
+        // A killed run's half-built folder is a leftover; a live one is not.
+        let renditions = layout::renditions_dir(root.path());
+        let gone = renditions.join(".partial-4000000000-x");
+        let live = renditions.join(format!(".partial-{}-y", std::process::id()));
+        fs::create_dir_all(&gone).unwrap();
+        fs::create_dir_all(&live).unwrap();
+        assert_eq!(stale_partials(&renditions), vec![gone]);
+        assert_eq!(stored_renditions(root.path()).unwrap().len(), 1);
+    }
 }

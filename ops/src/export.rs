@@ -58,10 +58,11 @@ pub enum ExportError {
         /// `C3-P04: ingested from a frames/ folder, …`, one per journey.
         journeys: Vec<String>,
     },
-    #[error("journey {journey}: making its frames at {size}: {source}")]
+    #[error("journey {journey}: making its frames at {rendition}: {source}")]
     Rendition {
         journey: String,
-        size: Rendition,
+        /// The size, or `native`.
+        rendition: String,
         source: RenditionError,
     },
     #[error(
@@ -304,10 +305,7 @@ fn render_journeys(
         let native =
             renditions::video_size(blobs, &video).map_err(|source| ExportError::Rendition {
                 journey: journey.record_id.clone(),
-                size: match rendition {
-                    FrameRendition::Size(size) => size,
-                    FrameRendition::Native => Rendition::new(0, 0),
-                },
+                rendition: rendition.to_string(),
                 source,
             })?;
         let size = match rendition {
@@ -335,7 +333,7 @@ fn render_journeys(
         let made = renditions::render(store.root(), blobs, &video, size).map_err(|source| {
             ExportError::Rendition {
                 journey: journey.record_id.clone(),
-                size,
+                rendition: size.to_string(),
                 source,
             }
         })?;
