@@ -357,6 +357,24 @@ fn exports_at_another_rendition_decode_the_stored_videos_once() {
     bytes[last] ^= 0xFF;
     fs::write(&frame, &bytes).unwrap();
     run_expecting(curator(&store).arg("check"), 0);
+    // An export reading it stops, naming the frame and what to do.
+    let output = run_expecting(
+        curator(&store)
+            .args(["export", "rsm-1.0.0", "--benchmark", "rsm-loo"])
+            .args(["--rendition", "1024x576", "--out"])
+            .arg(&bad),
+        1,
+    );
+    let message = stderr(&output);
+    assert!(
+        message.contains("/000010: its frame in the store's renditions"),
+        "{message}"
+    );
+    assert!(
+        message.contains("curator check --blobs --repair"),
+        "{message}"
+    );
+    assert!(!bad.exists());
     let output = run_expecting(curator(&store).args(["check", "--blobs"]), 3);
     let text = stdout(&output);
     assert!(text.contains("bad rendition renditions/"), "{text}");

@@ -43,6 +43,20 @@ fn make_file(
         )
     })?;
     let found = Sha256::of_bytes(&bytes);
+    if found != planned.sha256
+        && let Some(path) = &planned.path
+    {
+        return Err(ExportError::File {
+            record: planned.record.clone(),
+            message: format!(
+                "its frame in the store's renditions ({}) is damaged: expected SHA-256 {}, \
+                 found {found}; `curator check --blobs --repair` removes it, and the next \
+                 export makes it again",
+                path.display(),
+                planned.sha256
+            ),
+        });
+    }
     if found != planned.sha256 {
         return Err(ExportError::Damaged {
             sha256: planned.sha256,
