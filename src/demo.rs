@@ -303,6 +303,8 @@ async fn release_and_export(
             with_baselines: true,
             include_withdrawn: false,
             jobs,
+            rendition: None,
+            views: None,
         };
         let exported = export(store, &request)
             .await

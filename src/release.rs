@@ -406,6 +406,8 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         with_baselines: args.with_baselines,
         include_withdrawn: args.include_withdrawn,
         jobs,
+        rendition: args.rendition,
+        views: args.views,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;
@@ -459,6 +461,13 @@ pub fn print_export(summary: &ExportSummary) {
             String::new()
         }
     );
+    let decoded = summary.videos_decoded + summary.videos_cached;
+    if decoded > 0 {
+        println!(
+            "pictures at {}: {} journey videos decoded, {} from the store's renditions",
+            summary.rendition, summary.videos_decoded, summary.videos_cached
+        );
+    }
     println!("check it with `curator verify {}`", summary.out.display());
 }
 

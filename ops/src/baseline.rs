@@ -79,6 +79,8 @@ pub async fn compute_baseline(
             with_baselines: false,
             include_withdrawn: false,
             jobs: request.jobs,
+            rendition: None,
+            views: None,
         },
     )
     .await?;
