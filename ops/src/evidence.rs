@@ -185,6 +185,76 @@ async fn tiles_of(
     Ok((tiles, stored))
 }
 
+/// One product as its page shows it: its grid, its findings, and its queries by group with
+/// a tile each.
+#[derive(Debug, Clone)]
+pub struct ProductView {
+    pub product: curator_schema::Product,
+    pub coverage: Option<curator_validate::short::ProductCoverage>,
+    /// Every finding about the product or one of its files, errors first.
+    pub findings: Vec<Finding>,
+    /// Query images per group (a video counts its extracted frames), with the published
+    /// smallest number per SHORT-30 product.
+    pub groups: Vec<(curator_schema::QueryGroup, u64, u64)>,
+    pub tiles: Vec<Tile>,
+    pub queries: usize,
+}
+
+/// Product `id` as its page shows it; `None` when the catalogue has no such product.
+pub async fn product(curation: &Curation, id: &str) -> Result<Option<ProductView>, StoreError> {
+    let Ok(product_id) = id.parse::<curator_schema::ProductId>() else {
+        return Ok(None);
+    };
+    let reader = curation.reader();
+    let Some(product) = reader.products().await?.remove(&product_id) else {
+        return Ok(None);
+    };
+    let snapshot = curation.short_snapshot().await?;
+    let name = product_id.to_string();
+    let coverage = snapshot
+        .report
+        .coverage
+        .iter()
+        .find(|c| c.product_id == name)
+        .cloned();
+    let mut findings: Vec<Finding> = snapshot
+        .report
+        .findings
+        .iter()
+        .filter(|f| f.product_id.as_deref() == Some(name.as_str()))
+        .cloned()
+        .collect();
+    findings.sort_by_key(|f| (f.severity != Severity::Error, f.code));
+    let (counts, _) = reader.query_image_counts().await?;
+    let groups = curator_validate::short_stats::PUBLISHED_PER_PRODUCT_MIN
+        .iter()
+        .map(|&(group, published)| {
+            let images = counts
+                .iter()
+                .filter(|(p, g, _)| *p == name && *g == group)
+                .map(|(_, _, n)| n)
+                .sum();
+            (group, images, published)
+        })
+        .collect();
+    let records = reader.queries_of_product(product_id).await?;
+    let mut by_path: HashMap<&str, Vec<Finding>> = HashMap::new();
+    for f in &findings {
+        if let Some(path) = &f.path {
+            by_path.entry(path.as_str()).or_default().push(f.clone());
+        }
+    }
+    let (tiles, queries) = tiles_of(curation, &records, by_path).await?;
+    Ok(Some(ProductView {
+        product,
+        coverage,
+        findings,
+        groups,
+        tiles,
+        queries,
+    }))
+}
+
 /// What accepting a contribution with an error finding of `code` means.
 pub fn consequence(code: &str) -> String {
     let specific = match code {

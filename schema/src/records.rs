@@ -479,6 +479,24 @@ impl Store {
         Ok(Self::records_of_rows(rows))
     }
 
+    /// The query records (stills and videos) of product `product`, by path.
+    pub async fn queries_of_product(
+        &self,
+        product: ProductId,
+    ) -> Result<Vec<AssetRecord>, StoreError> {
+        // A fixed text: the columns above and a condition on a bound value.
+        let sql = sqlx::AssertSqlSafe(format!(
+            "{RECORD_COLUMNS} WHERE a.product_id = ? AND a.role IN ('query_still', 'query_video')
+             ORDER BY a.source_path, a.asset_id"
+        ));
+        let rows = sqlx::query(sql)
+            .bind(product.to_string())
+            .fetch_all(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
+        Ok(Self::records_of_rows(rows))
+    }
+
     fn records_of_rows(rows: Vec<sqlx::sqlite::SqliteRow>) -> Vec<AssetRecord> {
         let mut records = Vec::with_capacity(rows.len());
         for row in rows {

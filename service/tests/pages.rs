@@ -1052,6 +1052,23 @@ async fn reviews_show_each_file_with_its_preview_and_findings() {
         "{html}"
     );
 
+    // A product's page: its grid, its queries by group against the published minimum, and a
+    // tile per query file with its findings.
+    let html = page_text(&client, &service.url("/products/prd001"), m).await;
+    assert!(html.contains("<h1>Product prd001</h1>"), "{html}");
+    assert!(html.contains("<table class=\"grid\">"), "{html}");
+    assert!(
+        html.contains("<li><strong>ST-SG</strong>: 2 images (the published SHORT-30 products have at least 75)</li>"),
+        "{html}"
+    );
+    assert!(html.contains("<strong>VF-BF</strong>: 3 images"), "{html}");
+    assert_eq!(html.matches("<li class=\"tile").count(), 3, "{html}");
+    assert!(html.contains("query-resolution-out-of-range"), "{html}");
+    let coverage = page_text(&client, &service.url("/coverage"), m).await;
+    assert!(coverage.contains("href=\"/products/prd002\""), "{coverage}");
+    let response = get(&client, &service.url("/products/prd999"), Some(m)).await;
+    assert_eq!(response.status(), StatusCode::NOT_FOUND);
+
     // A journey's review shows its alignment: the plot, linked at full size, and the findings.
     let journey = service.url(&format!("/review/{}", service.journey_contribution));
     let html = page_text(&client, &journey, m).await;
@@ -2745,6 +2762,7 @@ async fn every_page_passes_axe_at_phone_and_desktop_size() {
         "/".to_owned(),
         "/contributions".to_owned(),
         "/coverage".to_owned(),
+        "/products/prd002".to_owned(),
         "/people".to_owned(),
         "/invitations".to_owned(),
         "/journeys".to_owned(),

@@ -27,6 +27,14 @@ pub struct ShortStats {
     pub videos_pending_frames: u64,
 }
 
+/// The published smallest number of query images per SHORT-30 product in each group (SPEC §2).
+pub const PUBLISHED_PER_PRODUCT_MIN: [(QueryGroup, u64); 4] = [
+    (QueryGroup::StSg, 75),
+    (QueryGroup::VfSg, 2_115),
+    (QueryGroup::StBf, 32),
+    (QueryGroup::VfBf, 832),
+];
+
 /// Builds the table from `(product_id, group, images)` counts. The per-product figures are
 /// over `products` (the query set's products, SHORT-30's 30 in the published table), a product
 /// without images counting as 0; products outside that list are still counted in `images`.

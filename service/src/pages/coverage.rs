@@ -108,7 +108,7 @@ fn finding_cell(finding: &Finding) -> String {
     }
 }
 
-fn product_section(
+pub(super) fn product_section(
     coverage: &short::ProductCoverage,
     name: Option<&str>,
     files: &HashMap<Cell, CellFiles<'_>>,
@@ -127,6 +127,7 @@ fn product_section(
             h2 id={ "h-" (id) } {
                 (id) @if let Some(name) = name { ": " (name) }
             }
+            p { a href={ "/products/" (id) } { "Everything about " (id) ", its queries included" } }
             p {
                 (coverage.first_release) ". " (sound) " of 36 cells sound; "
                 @if coverage.covered { "covered (TS1)." } @else { "not covered." }
@@ -334,6 +335,13 @@ pub(super) async fn file(
         header::CONTENT_DISPOSITION,
         HeaderValue::from_static("inline"),
     );
+    stored_content(headers);
+    Ok(response)
+}
+
+/// The headers of a stored file or its preview: never sniffed, never run, and kept by the
+/// signed-in browser only, unchanged for a day (a blob's bytes never change).
+fn stored_content(headers: &mut axum::http::HeaderMap) {
     headers.insert(
         header::X_CONTENT_TYPE_OPTIONS,
         HeaderValue::from_static("nosniff"),
@@ -342,12 +350,10 @@ pub(super) async fn file(
         header::CONTENT_SECURITY_POLICY,
         HeaderValue::from_static("default-src 'none'; sandbox"),
     );
-    // A blob's bytes never change; only the signed-in browser may keep them.
     headers.insert(
         header::CACHE_CONTROL,
         HeaderValue::from_static("private, max-age=86400, immutable"),
     );
-    Ok(response)
 }
 
 /// The optional mask of a preview.
@@ -407,13 +413,6 @@ pub(super) async fn thumbnail(
     let mut response = (StatusCode::OK, bytes).into_response();
     let headers = response.headers_mut();
     headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/jpeg"));
-    headers.insert(
-        header::X_CONTENT_TYPE_OPTIONS,
-        HeaderValue::from_static("nosniff"),
-    );
-    headers.insert(
-        header::CACHE_CONTROL,
-        HeaderValue::from_static("private, max-age=86400, immutable"),
-    );
+    stored_content(headers);
     Ok(response)
 }

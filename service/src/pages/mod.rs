@@ -19,6 +19,7 @@ mod layout;
 mod login;
 mod markdown;
 mod people;
+mod products;
 mod queue;
 mod releases;
 mod review;
@@ -61,6 +62,7 @@ pub fn router() -> Router<AppState> {
         .route("/journeys/{id}/plot.svg", get(journeys::plot))
         .route("/contributions", get(queue::page))
         .route("/people", get(people::page))
+        .route("/products/{id}", get(products::page))
         .route("/people/tokens", post(people::create))
         .route("/people/tokens/revoke", post(people::revoke))
         .route("/releases", get(releases::list).post(releases::create))

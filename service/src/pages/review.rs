@@ -222,7 +222,7 @@ fn files_section(id: i64, evidence: &Evidence) -> Markup {
     }
 }
 
-fn file_tile(tile: &Tile) -> Markup {
+pub(super) fn file_tile(tile: &Tile) -> Markup {
     let file = &tile.record;
     let size = match (file.metadata.width, file.metadata.height) {
         (Some(w), Some(h)) => format!("{w}×{h}"),
