@@ -391,7 +391,10 @@ pub async fn submit(
         // (outside the ingest lock: they take it to analyse the new blobs).
         stored.findings = short_findings(curation, kind, &files, &stored.subjects).await?;
     }
-    record(curation.store(), &who.name, kind, &stored).await?;
+    // The files are stored whatever happens here: the answer matters more than its copy.
+    if let Err(error) = record(curation.store(), &who.name, kind, &stored).await {
+        tracing::error!(%error, "the submission's files are stored, but its verdicts could not be kept");
+    }
     let named: Vec<Sha256> = files.iter().map(|(_, sha)| *sha).collect();
     curation.uploads().consume(&who.name, &named);
     Ok(SubmissionOutcome {
