@@ -142,6 +142,12 @@ fn invitation(row: &sqlx::sqlite::SqliteRow) -> Option<Invitation> {
 const COLUMNS: &str = "invitation_id, code_sha256, dataset, max_uses, uses, created_by, \
                        created_unix_ns, expires_unix_ns, revoked_unix_ns";
 
+/// Whether a volunteer, a token or a record already goes by the name `?1`.
+const PSEUDONYM_TAKEN: &str = "SELECT EXISTS (SELECT 1 FROM volunteers WHERE volunteer = ?1)
+     OR EXISTS (SELECT 1 FROM tokens WHERE name = ?1)
+     OR EXISTS (SELECT 1 FROM assets WHERE volunteer = ?1)
+     OR EXISTS (SELECT 1 FROM journeys WHERE volunteer = ?1)";
+
 impl Store {
     /// Makes an invitation and returns its code with its record; the code cannot be read
     /// back later.
@@ -243,16 +249,11 @@ impl Store {
 
     /// Whether a volunteer or a token already goes by `name`.
     pub async fn pseudonym_taken(&self, name: &str) -> Result<bool, StoreError> {
-        let (taken,): (i64,) = sqlx::query_as(
-            "SELECT EXISTS (SELECT 1 FROM volunteers WHERE volunteer = ?1)
-                 OR EXISTS (SELECT 1 FROM tokens WHERE name = ?1)
-                 OR EXISTS (SELECT 1 FROM assets WHERE volunteer = ?1)
-                 OR EXISTS (SELECT 1 FROM journeys WHERE volunteer = ?1)",
-        )
-        .bind(name)
-        .fetch_one(self.pool())
-        .await
-        .map_err(|e| self.database_error(e))?;
+        let (taken,): (i64,) = sqlx::query_as(PSEUDONYM_TAKEN)
+            .bind(name)
+            .fetch_one(self.pool())
+            .await
+            .map_err(|e| self.database_error(e))?;
         Ok(taken != 0)
     }
 
@@ -296,16 +297,11 @@ impl Store {
             return Err(InvitationError::FormChanged { current: version });
         }
         let name = enrolment.pseudonym;
-        let (taken,): (i64,) = sqlx::query_as(
-            "SELECT EXISTS (SELECT 1 FROM volunteers WHERE volunteer = ?1)
-                 OR EXISTS (SELECT 1 FROM tokens WHERE name = ?1)
-                 OR EXISTS (SELECT 1 FROM assets WHERE volunteer = ?1)
-                 OR EXISTS (SELECT 1 FROM journeys WHERE volunteer = ?1)",
-        )
-        .bind(name)
-        .fetch_one(&mut *tx)
-        .await
-        .map_err(error)?;
+        let (taken,): (i64,) = sqlx::query_as(PSEUDONYM_TAKEN)
+            .bind(name)
+            .fetch_one(&mut *tx)
+            .await
+            .map_err(error)?;
         if taken != 0 {
             return Err(InvitationError::PseudonymTaken(name.into()));
         }

@@ -8,7 +8,7 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use curator_ops::consent::{self, AddForm};
 use curator_ops::wire;
-use curator_schema::{ConsentError, Dataset};
+use curator_schema::ConsentError;
 use serde_json::Value;
 
 use super::{json_body, render};
@@ -23,12 +23,7 @@ pub(super) async fn add_form(
     body: Result<Json<wire::NewConsentForm>, JsonRejection>,
 ) -> ApiResult<Response> {
     let body = json_body(body)?;
-    let dataset: Dataset =
-        body.dataset
-            .parse()
-            .map_err(|e: curator_schema::ParseDatasetError| {
-                ApiError::bad_request("invalid-dataset", e.to_string())
-            })?;
+    let dataset = super::dataset(&body.dataset)?;
     let added = consent::add_form(
         state.store(),
         &AddForm {

@@ -9,7 +9,7 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use curator_ops::invitations::{self, InviteError, NewInvitation};
 use curator_ops::wire;
-use curator_schema::{Dataset, InvitationError};
+use curator_schema::InvitationError;
 use serde_json::Value;
 
 use super::{json_body, render};
@@ -36,12 +36,7 @@ pub(super) async fn create_invitation(
     body: Result<Json<wire::NewInvitation>, JsonRejection>,
 ) -> ApiResult<Response> {
     let body = json_body(body)?;
-    let dataset: Dataset =
-        body.dataset
-            .parse()
-            .map_err(|e: curator_schema::ParseDatasetError| {
-                ApiError::bad_request("invalid-dataset", e.to_string())
-            })?;
+    let dataset = super::dataset(&body.dataset)?;
     let expires_in = match body.expires.as_deref() {
         Some(text) => invitations::parse_expiry(text).map_err(invite_error)?,
         None => Duration::from_secs(7 * 24 * 3600),

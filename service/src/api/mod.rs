@@ -97,6 +97,14 @@ fn render<T: Serialize>(body: &T) -> ApiResult<Json<Value>> {
         .map_err(ApiError::internal)
 }
 
+/// A request's `dataset` field, or the answer to one that names no dataset.
+fn dataset(text: &str) -> ApiResult<curator_schema::Dataset> {
+    text.parse()
+        .map_err(|e: curator_schema::ParseDatasetError| {
+            ApiError::bad_request("invalid-dataset", e.to_string())
+        })
+}
+
 /// The caller as the use cases see it.
 fn who(caller: &Caller) -> curator_ops::curation::Caller {
     (&caller.0).into()

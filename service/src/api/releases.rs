@@ -7,7 +7,6 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use curator_export::prepare::PrepareError;
 use curator_ops::{review, wire};
-use curator_schema::{Dataset, ParseDatasetError};
 use serde_json::Value;
 
 use super::{json_body, render};
@@ -55,10 +54,7 @@ pub(super) async fn create_release(
     body: Result<Json<wire::NewRelease>, JsonRejection>,
 ) -> ApiResult<Response> {
     let body = json_body(body)?;
-    let dataset: Dataset = body
-        .dataset
-        .parse()
-        .map_err(|e: ParseDatasetError| ApiError::bad_request("invalid-dataset", e.to_string()))?;
+    let dataset = super::dataset(&body.dataset)?;
     let request = curator_ops::release::ReleaseRequest {
         dataset,
         version: body.version,
