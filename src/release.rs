@@ -64,22 +64,57 @@ pub async fn review(store_path: &Path, command: ReviewCommand) -> Result<ExitCod
             }
             Ok(ExitCode::SUCCESS)
         }
-        ReviewCommand::Accept { ids, reason, by } => {
-            decide(store_path, &ids, ReviewState::Accepted, reason, by).await
+        ReviewCommand::Accept {
+            ids,
+            reason,
+            leave_out,
+            by,
+        } => {
+            if !leave_out.is_empty() && ids.len() != 1 {
+                anyhow::bail!(
+                    "--leave-out names files of one contribution: give one contribution id"
+                );
+            }
+            let decision = Decision {
+                state: ReviewState::Accepted,
+                reason,
+                leave_out,
+            };
+            decide(store_path, &ids, decision, by).await
         }
         ReviewCommand::Reject { ids, reason, by } => {
-            decide(store_path, &ids, ReviewState::Rejected, Some(reason), by).await
+            let decision = Decision {
+                state: ReviewState::Rejected,
+                reason: Some(reason),
+                leave_out: Vec::new(),
+            };
+            decide(store_path, &ids, decision, by).await
         }
     }
+}
+
+fn plural_files(n: usize) -> String {
+    format!("{n} file{}", if n == 1 { "" } else { "s" })
+}
+
+/// What `review accept` or `review reject` asks.
+struct Decision {
+    state: ReviewState,
+    reason: Option<String>,
+    leave_out: Vec<String>,
 }
 
 async fn decide(
     store_path: &Path,
     ids: &[i64],
-    state: ReviewState,
-    reason: Option<String>,
+    decision: Decision,
     by: Option<String>,
 ) -> Result<ExitCode> {
+    let Decision {
+        state,
+        reason,
+        leave_out,
+    } = decision;
     let store = open(store_path, Access::Write).await?;
     let by = decided_by(by);
     let request = DecisionRequest {
@@ -87,8 +122,15 @@ async fn decide(
         state,
         reason: reason.as_deref(),
         decided_by: &by,
+        leave_out: &leave_out,
     };
     let decided = curator_ops::release::decide(&store, &request).await;
+    let mut kept = Vec::new();
+    if let Ok(decided) = &decided {
+        for c in decided {
+            kept.push(store.releases_holding(c.contribution_id).await?);
+        }
+    }
     store.close().await;
     let decided = match decided {
         Ok(decided) => decided,
@@ -104,13 +146,28 @@ async fn decide(
         ),
         Err(error) => return Err(error.into()),
     };
-    for c in &decided {
+    for (c, releases) in decided.iter().zip(&kept) {
         println!(
             "contribution {} ({}) {} by {by}",
             c.contribution_id,
             c.summary,
             c.state.as_str()
         );
+        if !leave_out.is_empty() {
+            println!(
+                "  without {}: {}",
+                plural_files(leave_out.len()),
+                leave_out.join(", ")
+            );
+        }
+        if !releases.is_empty() {
+            println!(
+                "  {} keep{} it as it was (a release never changes); the next release follows \
+                 this decision",
+                releases.join(", "),
+                if releases.len() == 1 { "s" } else { "" }
+            );
+        }
         if state == ReviewState::Accepted && c.withdrawn {
             eprintln!(
                 "warning: the volunteer of contribution {} withdrew their consent, so no release \

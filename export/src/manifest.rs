@@ -102,6 +102,9 @@ pub struct ReleasedContribution {
     pub consent_sha256: Option<Sha256>,
     pub decided_by: String,
     pub reason: Option<String>,
+    /// The files the acceptance left out: none of them is in the release.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out_files: Vec<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

@@ -19,6 +19,9 @@ pub enum DecisionError {
     /// A rejection must say why.
     #[error("a rejection needs a reason: say why the contribution is rejected")]
     NoReason,
+    /// A file to leave out is not one of the contribution's.
+    #[error(transparent)]
+    LeaveOut(#[from] crate::review::ReviewError),
     #[error(transparent)]
     Review(#[from] ReviewError),
     #[error(transparent)]
@@ -40,6 +43,8 @@ pub struct DecisionRequest<'a> {
     pub state: ReviewState,
     pub reason: Option<&'a str>,
     pub decided_by: &'a str,
+    /// Paths of files to accept the contribution without (one contribution, accepted).
+    pub leave_out: &'a [String],
 }
 
 /// Decides every contribution of the request, or none: every id must exist before any is
@@ -61,11 +66,24 @@ pub async fn decide(
     if !unknown.is_empty() {
         return Err(DecisionError::Unknown(unknown));
     }
-    let mut decided = Vec::with_capacity(request.ids.len());
+    if request.state == ReviewState::Rejected && !request.leave_out.is_empty() {
+        return Err(crate::review::ReviewError::LeaveOutOnReject.into());
+    }
+    let mut leave_out = Vec::new();
     for &id in request.ids {
+        leave_out.push(crate::review::records_at(store, id, request.leave_out).await?);
+    }
+    let mut decided = Vec::with_capacity(request.ids.len());
+    for (&id, leave_out) in request.ids.iter().zip(&leave_out) {
         decided.push(
             store
-                .decide(id, request.state, request.reason, request.decided_by)
+                .decide_leaving_out(
+                    id,
+                    request.state,
+                    request.reason,
+                    request.decided_by,
+                    leave_out,
+                )
                 .await?,
         );
     }
@@ -170,6 +188,7 @@ mod tests {
             state: ReviewState::Accepted,
             reason: None,
             decided_by: "maintainer",
+            leave_out: &[],
         };
         let error = decide(&store, &request).await.unwrap_err();
         assert!(matches!(&error, DecisionError::Unknown(ids) if ids == &[3, 5]));

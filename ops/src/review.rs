@@ -31,6 +31,10 @@ pub enum ReviewError {
     NotFound(i64),
     #[error("a rejection needs a reason, which the volunteer will read")]
     ReasonRequired,
+    #[error("only an acceptance leaves files out: a rejection turns down every file")]
+    LeaveOutOnReject,
+    #[error("contribution {contribution} has no file {path}: nothing was decided")]
+    NotAFile { contribution: i64, path: String },
     #[error("the reason is {0} characters; keep it under {MAX_REASON_CHARS}")]
     ReasonTooLong(usize),
     #[error(transparent)]
@@ -150,6 +154,8 @@ pub struct DecisionRequest {
     pub reason: Option<String>,
     /// The maintainer's name, recorded with the decision.
     pub by: String,
+    /// Paths of the contribution's files to accept it without (an acceptance only).
+    pub leave_out: Vec<String>,
 }
 
 /// Longest reason kept with a decision, in characters (the review form holds as much).
@@ -173,22 +179,80 @@ pub async fn decide(
     {
         return Err(ReviewError::ReasonTooLong(length));
     }
+    if request.to == ReviewState::Rejected && !request.leave_out.is_empty() {
+        return Err(ReviewError::LeaveOutOnReject);
+    }
     let _guard = curation.ingest_guard().await;
-    let decided = curation
-        .store()
-        .decide(request.contribution_id, request.to, reason, &request.by)
+    let store = curation.store();
+    let leave_out = records_at(store, request.contribution_id, &request.leave_out).await?;
+    let decided = store
+        .decide_leaving_out(
+            request.contribution_id,
+            request.to,
+            reason,
+            &request.by,
+            &leave_out,
+        )
         .await
         .map_err(|error| match error {
             curator_schema::ReviewError::NotFound(id) => ReviewError::NotFound(id),
+            curator_schema::ReviewError::NotInContribution {
+                contribution,
+                asset,
+            } => ReviewError::NotAFile {
+                contribution,
+                path: format!("(record {asset})"),
+            },
             curator_schema::ReviewError::Store(error) => ReviewError::Store(error),
         })?;
     tracing::info!(
         contribution = decided.contribution_id,
         state = decided.state.as_str(),
+        left_out = leave_out.len(),
         by = %request.by,
         "contribution decided"
     );
     Ok(decided)
+}
+
+/// The records of contribution `id` at `paths` (every record a path names), or the first path
+/// that names none of its files.
+pub async fn records_at(
+    store: &curator_schema::Store,
+    id: i64,
+    paths: &[String],
+) -> Result<Vec<i64>, ReviewError> {
+    if paths.is_empty() {
+        return Ok(Vec::new());
+    }
+    let files = store.assets_of_contribution(id).await?;
+    let mut records = Vec::new();
+    for path in paths {
+        let before = records.len();
+        records.extend(files.iter().filter(|f| &f.path == path).map(|f| f.asset_id));
+        if records.len() == before {
+            return Err(ReviewError::NotAFile {
+                contribution: id,
+                path: path.clone(),
+            });
+        }
+    }
+    Ok(records)
+}
+
+/// The releases that hold contribution `id` as it was when they were made: a release never
+/// changes, so a new decision on the contribution reaches only the releases made after it.
+pub async fn releases_keeping(curation: &Curation, id: i64) -> Result<Vec<String>, StoreError> {
+    curation.reader().releases_holding(id).await
+}
+
+/// The files the latest decision on contribution `id` left out, by path.
+pub async fn left_out_now(curation: &Curation, id: i64) -> Result<Vec<String>, StoreError> {
+    let history = curation.reader().decisions_of(id).await?;
+    Ok(history
+        .last()
+        .map(|d| d.left_out.clone())
+        .unwrap_or_default())
 }
 
 /// The records that arrived in contribution `id`, by path.
@@ -236,14 +300,14 @@ pub async fn dashboard(curation: &Curation) -> Result<Dashboard, StoreError> {
     releases.truncate(LATEST_RELEASES);
 
     let short = curation.short_snapshot().await?;
-    // A rejected file's findings no longer ask anything of anyone.
-    let rejected = reader.rejected_only_paths().await?;
+    // A turned-down file's findings (rejected, or left out) no longer ask anything of anyone.
+    let turned_down = reader.turned_down_paths().await?;
     let mut short_codes: BTreeMap<&'static str, (Severity, usize)> = BTreeMap::new();
     let standing = short
         .report
         .findings
         .iter()
-        .filter(|f| f.path.as_ref().is_none_or(|p| !rejected.contains(p)));
+        .filter(|f| f.path.as_ref().is_none_or(|p| !turned_down.contains(p)));
     for finding in standing {
         short_codes
             .entry(finding.code)

@@ -500,6 +500,9 @@ pub struct JourneyAlignment {
 pub struct Decision {
     #[serde(default)]
     pub reason: Option<String>,
+    /// Paths of the contribution's files to accept it without (`accept` only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub leave_out: Vec<String>,
 }
 
 /// A release as stored.

@@ -2,6 +2,8 @@
 //! releases cut from accepted ones. A release row and its list of contributions never change:
 //! triggers in the schema refuse updates and deletes.
 
+use std::collections::{HashMap, HashSet};
+
 use serde::{Deserialize, Serialize};
 use sqlx::Row;
 
@@ -104,6 +106,9 @@ pub struct Decision {
     pub reason: Option<String>,
     pub decided_by: String,
     pub decided_unix_ns: i64,
+    /// The paths of the files an acceptance left out, in path order (none for a rejection).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<String>,
 }
 
 /// One contribution as `review list` shows it.
@@ -182,6 +187,9 @@ fn summary(c: &Contribution) -> String {
 pub enum ReviewError {
     #[error("no contribution {0}: `curator review list` shows the contributions")]
     NotFound(i64),
+    /// A file to leave out is not one of the contribution's records; nothing was decided.
+    #[error("file {asset} is not a file of contribution {contribution}: nothing was decided")]
+    NotInContribution { contribution: i64, asset: i64 },
     #[error(transparent)]
     Store(#[from] StoreError),
 }
@@ -237,21 +245,25 @@ impl Store {
         self.contributions_where(state, None).await
     }
 
-    /// The ingest paths that only records of rejected contributions have: findings about
-    /// them are about files a maintainer turned down (a path some other record also has is
-    /// not among them).
-    pub async fn rejected_only_paths(
-        &self,
-    ) -> Result<std::collections::HashSet<String>, StoreError> {
+    /// The ingest paths that only turned-down records have: records of rejected contributions,
+    /// and files an acceptance left out. Findings about them are about files a maintainer
+    /// turned down (a path some other record also has is not among them).
+    pub async fn turned_down_paths(&self) -> Result<HashSet<String>, StoreError> {
         let rows = sqlx::query(
-            "SELECT DISTINCT a.source_path FROM assets a
-             JOIN contributions c ON c.contribution_id = a.contribution_id
-             WHERE c.state = 'rejected'
+            "WITH latest AS (
+                 SELECT MAX(event_id) AS event_id FROM review_events GROUP BY contribution_id),
+             turned_down AS (
+                 SELECT a.asset_id FROM assets a
+                 JOIN contributions c ON c.contribution_id = a.contribution_id
+                 WHERE c.state = 'rejected'
+                 UNION
+                 SELECT l.asset_id FROM review_left_out l
+                 JOIN latest ON latest.event_id = l.event_id)
+             SELECT DISTINCT a.source_path FROM assets a
+             WHERE a.asset_id IN turned_down
                AND NOT EXISTS (
                    SELECT 1 FROM assets b
-                   LEFT JOIN contributions d ON d.contribution_id = b.contribution_id
-                   WHERE b.source_path = a.source_path
-                     AND (d.state IS NULL OR d.state <> 'rejected'))",
+                   WHERE b.source_path = a.source_path AND b.asset_id NOT IN turned_down)",
         )
         .fetch_all(self.pool())
         .await
@@ -358,18 +370,32 @@ impl Store {
         Ok(out)
     }
 
-    /// Every decision taken on contribution `id`, oldest first.
+    /// Every decision taken on contribution `id`, oldest first, with the files each left out.
     pub async fn decisions_of(&self, id: i64) -> Result<Vec<Decision>, StoreError> {
-        let rows: Vec<(String, Option<String>, String, i64)> = sqlx::query_as(
-            "SELECT state, reason, decided_by, decided_unix_ns FROM review_events
+        let rows: Vec<(i64, String, Option<String>, String, i64)> = sqlx::query_as(
+            "SELECT event_id, state, reason, decided_by, decided_unix_ns FROM review_events
              WHERE contribution_id = ? ORDER BY event_id",
         )
         .bind(id)
         .fetch_all(self.pool())
         .await
         .map_err(|e| self.database_error(e))?;
+        let left_out: Vec<(i64, String)> = sqlx::query_as(
+            "SELECT l.event_id, a.source_path FROM review_left_out l
+             JOIN review_events e ON e.event_id = l.event_id
+             JOIN assets a ON a.asset_id = l.asset_id
+             WHERE e.contribution_id = ? ORDER BY l.event_id, a.source_path",
+        )
+        .bind(id)
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        let mut paths: HashMap<i64, Vec<String>> = HashMap::new();
+        for (event, path) in left_out {
+            paths.entry(event).or_default().push(path);
+        }
         rows.into_iter()
-            .map(|(state, reason, decided_by, decided_unix_ns)| {
+            .map(|(event, state, reason, decided_by, decided_unix_ns)| {
                 Ok(Decision {
                     state: ReviewState::parse(&state).ok_or_else(|| {
                         self.inconsistent(format!("review event state {state:?}"))
@@ -377,9 +403,42 @@ impl Store {
                     reason,
                     decided_by,
                     decided_unix_ns,
+                    left_out: paths.remove(&event).unwrap_or_default(),
                 })
             })
             .collect()
+    }
+
+    /// The records (asset ids) that the latest decision on each contribution left out: a
+    /// release of those contributions holds their other files only.
+    pub async fn left_out_records(&self) -> Result<HashSet<i64>, StoreError> {
+        let ids: Vec<i64> = sqlx::query_scalar(
+            "SELECT l.asset_id FROM review_left_out l
+             JOIN review_events e ON e.event_id = l.event_id
+             WHERE e.event_id = (SELECT MAX(event_id) FROM review_events
+                                 WHERE contribution_id = e.contribution_id)",
+        )
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(ids.into_iter().collect())
+    }
+
+    /// The names of the releases that hold contribution `id`, in release order.
+    pub async fn releases_holding(&self, id: i64) -> Result<Vec<String>, StoreError> {
+        let rows: Vec<(String, String)> = sqlx::query_as(
+            "SELECT r.dataset, r.version FROM release_contributions rc
+             JOIN releases r ON r.release_id = rc.release_id
+             WHERE rc.contribution_id = ? ORDER BY r.major, r.minor, r.patch",
+        )
+        .bind(id)
+        .fetch_all(self.pool())
+        .await
+        .map_err(|e| self.database_error(e))?;
+        Ok(rows
+            .into_iter()
+            .map(|(dataset, version)| format!("{dataset}-{version}"))
+            .collect())
     }
 
     /// The contributions the records at `paths` arrived in, as (path, contribution) pairs; a
@@ -417,6 +476,21 @@ impl Store {
         reason: Option<&str>,
         decided_by: &str,
     ) -> Result<Contribution, ReviewError> {
+        self.decide_leaving_out(id, state, reason, decided_by, &[])
+            .await
+    }
+
+    /// [`Store::decide`], leaving out the contribution's records `leave_out` (asset ids): a
+    /// release of it holds the others. Every id must be a record of the contribution, or
+    /// nothing is decided.
+    pub async fn decide_leaving_out(
+        &self,
+        id: i64,
+        state: ReviewState,
+        reason: Option<&str>,
+        decided_by: &str,
+        leave_out: &[i64],
+    ) -> Result<Contribution, ReviewError> {
         debug_assert!(
             state != ReviewState::Pending,
             "a decision accepts or rejects"
@@ -442,18 +516,40 @@ impl Store {
         if updated.rows_affected() == 0 {
             return Err(ReviewError::NotFound(id));
         }
-        sqlx::query(
+        let event: i64 = sqlx::query_scalar(
             "INSERT INTO review_events (contribution_id, state, reason, decided_by, decided_unix_ns)
-             VALUES (?, ?, ?, ?, ?)",
+             VALUES (?, ?, ?, ?, ?) RETURNING event_id",
         )
         .bind(id)
         .bind(state.as_str())
         .bind(reason)
         .bind(decided_by)
         .bind(now)
-        .execute(&mut *tx)
+        .fetch_one(&mut *tx)
         .await
         .map_err(|e| self.database_error(e))?;
+        let mut leave_out = leave_out.to_vec();
+        leave_out.sort_unstable();
+        leave_out.dedup();
+        for asset in leave_out {
+            let kept = sqlx::query(
+                "INSERT INTO review_left_out (event_id, asset_id)
+                 SELECT ?, asset_id FROM assets WHERE asset_id = ? AND contribution_id = ?",
+            )
+            .bind(event)
+            .bind(asset)
+            .bind(id)
+            .execute(&mut *tx)
+            .await
+            .map_err(|e| self.database_error(e))?;
+            if kept.rows_affected() == 0 {
+                // Dropping the transaction rolls the decision back.
+                return Err(ReviewError::NotInContribution {
+                    contribution: id,
+                    asset,
+                });
+            }
+        }
         tx.commit().await.map_err(|e| self.database_error(e))?;
         self.contribution(id)
             .await?

@@ -1078,7 +1078,6 @@ async fn reviews_show_each_file_with_its_preview_and_findings() {
         "{html}"
     );
     assert!(html.contains("<h2>Alignment</h2>"), "{html}");
-
     drop(client);
     service.stop().await;
 }
@@ -2833,6 +2832,387 @@ async fn every_page_passes_axe_at_phone_and_desktop_size() {
         browser.wait_for_title("Sign in · curator").await;
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+    drop(browser);
+    service.stop().await;
+}
+
+/// Uploads `bytes` over tus in one request, as the holder of `token`; gives their SHA-256.
+async fn upload(client: &reqwest::Client, service: &Service, token: &str, bytes: &[u8]) -> String {
+    let sha = curator_schema::Sha256::of_bytes(bytes).to_hex();
+    let metadata = format!(
+        "sha256 {}",
+        base64::engine::general_purpose::STANDARD.encode(&sha)
+    );
+    let response = client
+        .post(service.url("/api/v1/uploads"))
+        .bearer_auth(token)
+        .header("Tus-Resumable", "1.0.0")
+        .header("Upload-Length", bytes.len().to_string())
+        .header("Upload-Metadata", metadata)
+        .header(CONTENT_TYPE, "application/offset+octet-stream")
+        .body(bytes.to_vec())
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    assert_eq!(
+        status,
+        StatusCode::CREATED,
+        "{}",
+        response.text().await.unwrap()
+    );
+    sha
+}
+
+/// The maintainer's workbench in Chromium, as the scenario: a volunteer's queries
+/// contribution holding an error finding, with a file the submission rejected and a duplicate;
+/// found through the queue's filters, reviewed with its evidence, accepted without the file in
+/// error after a confirmation that names it, then "next pending"; a release made from the page
+/// with an allowed code; a new decision on the released contribution, which the release keeps;
+/// a second release and the diff between them; a token made on /people. Then the same pages at
+/// phone size, none wider than the screen.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_workbench_in_chromium_from_evidence_to_release() {
+    if !browser_installed() {
+        return;
+    }
+    let service = Service::start().await;
+    let client = client();
+
+    // v01 sends three more files: a phone photo of prd031 (not a SHORT-30 product: an error),
+    // a truncated JPEG (rejected) and a still the store has at the same place (a duplicate).
+    let created: Value = client
+        .post(service.url("/api/v1/tokens"))
+        .bearer_auth(&service.maintainer)
+        .json(&json!({"name": "v01", "role": "volunteer"}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let v01 = created["token"].as_str().unwrap().to_owned();
+    let fixtures = repo().join("tests/fixtures/third-party");
+    let phone =
+        std::fs::read(fixtures.join("drewnoakes-metadata-extractor-images/jpg/HTC_Desire.jpg"))
+            .unwrap();
+    let cut = std::fs::read(fixtures.join("python-pillow-Pillow/Tests/images/truncated_jpeg.jpg"))
+        .unwrap();
+    let again =
+        std::fs::read(repo().join("sample/short/queries/v01/sighted/prd001/IMG_0001.jpg")).unwrap();
+    let (photo, broken, copy) = (
+        "v01/sighted/prd031/htc.jpg",
+        "v01/sighted/prd001/cut.jpg",
+        "v01/sighted/prd001/IMG_0001.jpg",
+    );
+    let mut files = Vec::new();
+    for (path, bytes) in [(photo, &phone), (broken, &cut), (copy, &again)] {
+        let sha = upload(&client, &service, &v01, bytes).await;
+        files.push(json!({"path": path, "sha256": sha}));
+    }
+    let answer: Value = client
+        .post(service.url("/api/v1/contributions"))
+        .bearer_auth(&v01)
+        .json(&json!({"kind": "queries", "files": files}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let verdicts: Vec<(String, String)> = answer["files"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{answer}"))
+        .iter()
+        .map(|f| {
+            (
+                f["path"].as_str().unwrap().to_owned(),
+                f["verdict"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    for (path, verdict) in [
+        (photo, "accepted"),
+        (broken, "rejected"),
+        (copy, "duplicate"),
+    ] {
+        assert!(
+            verdicts.contains(&(path.to_owned(), verdict.to_owned())),
+            "{path} {verdict}: {answer}"
+        );
+    }
+    let id = service.queries_contribution;
+    let review = service.url(&format!("/review/{id}"));
+
+    let browser = Browser::start().await;
+    browser.go(&service.url("/login")).await;
+    browser.type_into("#token", &service.maintainer).await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_url(&service.url("/")).await;
+    let dashboard = browser.text("main").await;
+    assert!(
+        dashboard.contains("query-product-not-short30"),
+        "{dashboard}"
+    );
+
+    // The queue, filtered by volunteer and state through its form.
+    browser.go(&service.url("/contributions")).await;
+    browser.click("#volunteer option[value=\"v01\"]").await;
+    browser.click("#state option[value=\"pending\"]").await;
+    browser.click("form.filters button[type=submit]").await;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while !browser.current_url().await.contains("volunteer=v01") {
+        assert!(Instant::now() < deadline, "the filter was not applied");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let listed = browser.find_all("main a[href^=\"/review/\"]").await;
+    assert_eq!(listed.len(), 1, "v01 has one pending contribution");
+    browser
+        .click(&format!("main a[href=\"/review/{id}\"]"))
+        .await;
+    browser.wait_for_url(&review).await;
+
+    // The evidence: a tile per stored file with its preview, the finding with its file, and
+    // the files the submission turned away with their verdicts.
+    let findings = browser.text("main").await;
+    assert!(
+        findings.contains(&format!("query-product-not-short30 {photo}")),
+        "{findings}"
+    );
+    assert!(
+        findings.contains(&format!("rejected {broken}")) && findings.contains("truncated"),
+        "{findings}"
+    );
+    assert!(
+        findings.contains(&format!("duplicate {copy}")),
+        "{findings}"
+    );
+    browser
+        .execute("document.querySelectorAll('li.tile img').forEach(i => { i.loading = 'eager'; });")
+        .await;
+    let give_up = Instant::now() + Duration::from_secs(60);
+    loop {
+        let loaded = browser
+            .execute("return Array.from(document.querySelectorAll('li.tile img')).filter(i => i.complete && i.naturalWidth > 0).length;")
+            .await;
+        if loaded == 4 {
+            break;
+        }
+        assert!(
+            Instant::now() < give_up,
+            "{loaded} of 4 previews loaded (2 stills, a video's frame, the new photo)"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let evidence = browser.screenshot("workbench-evidence").await;
+
+    // Accepting asks for a confirmation that names the error and its file; cancel.
+    browser
+        .click("form[action$=\"/confirm\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}/confirm")).await;
+    let alert = browser.text("[role=alert]").await;
+    assert!(
+        alert.contains("query-product-not-short30") && alert.contains(photo),
+        "{alert}"
+    );
+    let confirm = browser.screenshot("workbench-confirm").await;
+    browser
+        .click(&format!("main a[href=\"/review/{id}\"]"))
+        .await;
+    browser.wait_for_url(&review).await;
+
+    // Accept without the photo in error: ticked in the accept form.
+    browser.click("details summary").await;
+    browser
+        .click(&format!("input[name=\"leave_out\"][value=\"{photo}\"]"))
+        .await;
+    browser
+        .click("form[action$=\"/confirm\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}/confirm")).await;
+    let main = browser.text("main").await;
+    assert!(main.contains("Without 1 file"), "{main}");
+    assert!(main.contains("about files left out"), "{main}");
+    assert!(!main.contains("query-product-not-short30"), "{main}");
+    browser
+        .click("form[action$=\"/decide\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}?decided=1")).await;
+    let status = browser.text("#status").await;
+    assert!(
+        status.contains("accepted by mia") && status.contains("accepted without 1 file"),
+        "{status}"
+    );
+    let tile = browser.text("li.tile.has-error").await;
+    assert!(tile.contains("Left out"), "{tile}");
+    let history = browser.text("main ol").await;
+    assert!(
+        history.contains(&format!("without 1 file: {photo}")),
+        "{history}"
+    );
+    let next = browser.property("#next-pending", "href").await;
+    // The file left out no longer counts on the dashboard.
+    browser.go(&service.url("/")).await;
+    let dashboard = browser.text("main").await;
+    assert!(
+        !dashboard.contains("query-product-not-short30"),
+        "{dashboard}"
+    );
+    browser.go(&format!("{review}?decided=1")).await;
+    // "Next pending" moves on.
+    let next = next.as_str().unwrap().to_owned();
+    assert_ne!(next, review);
+    browser.click("#next-pending").await;
+    browser.wait_for_url(&next).await;
+
+    // A release from the page, with the missing view of prd002 allowed by name.
+    accept_all(&client, &service, "model_views").await;
+    let release = |version: &'static str| {
+        let browser = &browser;
+        let service = &service;
+        async move {
+            browser.go(&service.url("/releases")).await;
+            browser.click("#dataset option[value=\"short\"]").await;
+            browser.type_into("#version", version).await;
+            browser.type_into("#allow_typed", "view-missing").await;
+            browser
+                .click("form[action=\"/releases\"] button[type=submit]")
+                .await;
+            browser
+                .wait_for_url(&service.url(&format!("/releases/short-{version}?created=1")))
+                .await;
+            browser.text("#status").await
+        }
+    };
+    let status = release("1.0.0").await;
+    assert!(status.contains("Created short-1.0.0 with"), "{status}");
+    let store = Store::open(&service.root, Access::Read).await.unwrap();
+    let row = store
+        .releases()
+        .await
+        .unwrap()
+        .into_iter()
+        .find(|r| r.name == "short-1.0.0")
+        .unwrap();
+    let manifest: Value = serde_json::from_slice(
+        &std::fs::read(store.blobs().path_for(&row.manifest_sha256)).unwrap(),
+    )
+    .unwrap();
+    store.close().await;
+    let released = manifest["contributions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("contribution {id} is released: {manifest}"));
+    assert_eq!(released["left_out_files"], json!([photo]), "{released}");
+    let paths: Vec<&str> = manifest["short"]["queries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|q| q["record_id"].as_str())
+        .collect();
+    assert!(!paths.contains(&photo), "{paths:?}");
+    assert!(
+        paths.contains(&"v01/sighted/prd001/IMG_0001.jpg"),
+        "{paths:?}"
+    );
+
+    // Deciding again on the released contribution says that the release keeps it.
+    browser.go(&review).await;
+    let decide = browser.text("main").await;
+    assert!(
+        decide.contains("Release short-1.0.0 keeps this contribution as it was"),
+        "{decide}"
+    );
+    browser
+        .type_into("#reject-reason", "the stills are of the wrong shelf")
+        .await;
+    browser
+        .click("form:has(#reject-reason) button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}/confirm")).await;
+    assert!(
+        browser
+            .text("main")
+            .await
+            .contains("Release short-1.0.0 keeps this contribution as it was"),
+    );
+    browser
+        .click("form[action$=\"/decide\"] button[type=submit]")
+        .await;
+    browser.wait_for_url(&format!("{review}?decided=1")).await;
+    let status = browser.text("#status").await;
+    assert!(
+        status.contains("rejected by mia") && status.contains("short-1.0.0 keeps"),
+        "{status}"
+    );
+
+    // The next release follows the decision; its page links the diff to its parent.
+    let status = release("1.1.0").await;
+    assert!(status.contains("Created short-1.1.0 with"), "{status}");
+    browser
+        .click("a[href=\"/releases/short-1.0.0/diff/short-1.1.0\"]")
+        .await;
+    browser
+        .wait_for_url(&service.url("/releases/short-1.0.0/diff/short-1.1.0"))
+        .await;
+    let diff = browser.text("main").await;
+    assert!(
+        diff.contains("IMG_0001.jpg"),
+        "the rejected stills left: {diff}"
+    );
+    let diff_shot = browser.screenshot("workbench-diff").await;
+
+    // A token on /people, shown once.
+    browser.go(&service.url("/people")).await;
+    browser.type_into("#name", "v42").await;
+    browser.click("#role option[value=\"volunteer\"]").await;
+    browser
+        .click("form[action=\"/people/tokens\"] button[type=submit]")
+        .await;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while browser.find_all("#new-token").await.is_empty() {
+        assert!(Instant::now() < deadline, "no token was shown");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let token = browser.text("#new-token").await;
+    assert!(token.starts_with(curator_schema::TOKEN_PREFIX), "{token}");
+    let me: Value = client
+        .get(service.url("/api/v1/me"))
+        .bearer_auth(&token)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(me["name"], "v42", "{me}");
+
+    // At phone size, the same pages fit the screen.
+    browser.viewport(390, 844).await;
+    for path in [
+        "/contributions?volunteer=v01".to_owned(),
+        format!("/review/{id}"),
+        "/releases/short-1.1.0".to_owned(),
+        "/releases/short-1.0.0/diff/short-1.1.0".to_owned(),
+        "/people".to_owned(),
+        format!("/review/{}", service.journey_contribution),
+    ] {
+        browser.go(&service.url(&path)).await;
+        assert_eq!(browser.overflow_x().await, 0, "{path} is wider than 390 px");
+    }
+    let journey_phone = browser.screenshot("workbench-journey-phone").await;
+    browser.go(&review).await;
+    let review_phone = browser.screenshot("workbench-review-phone").await;
+    for path in [evidence, confirm, diff_shot, journey_phone, review_phone] {
+        assert!(
+            std::fs::metadata(&path).unwrap().len() > 1000,
+            "{}",
+            path.display()
+        );
+    }
     drop(browser);
     service.stop().await;
 }

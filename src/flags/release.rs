@@ -22,6 +22,10 @@ pub enum ReviewCommand {
         ids: Vec<i64>,
         #[arg(long)]
         reason: Option<String>,
+        /// Accept the contribution without this file (its path, as `review list --json` and
+        /// the review page show it); repeat for more. With one contribution id only.
+        #[arg(long = "leave-out", value_name = "PATH")]
+        leave_out: Vec<String>,
         /// Who decides (default: $USER).
         #[arg(long)]
         by: Option<String>,
@@ -84,8 +88,9 @@ pub struct CreateArgs {
     /// How to cite the dataset.
     #[arg(long)]
     pub citation: Option<String>,
-    /// Error codes allowed to remain (each names a finding code).
-    #[arg(long = "allow-findings", num_args = 1..)]
+    /// Error codes allowed to remain (each names a finding code; several after one flag, or
+    /// separated by commas).
+    #[arg(long = "allow-findings", num_args = 1.., value_delimiter = ',')]
     pub allow_findings: Vec<String>,
     /// Who creates the release (default: $USER).
     #[arg(long)]

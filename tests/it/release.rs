@@ -995,3 +995,105 @@ fn release_diff_reports_moved_ground_truth_and_affected_benchmarks() {
     );
     assert!(stdout(&plain).contains("C1-P02"), "{}", stdout(&plain));
 }
+
+/// `review accept --leave-out`: a contribution accepted without one of its files is released
+/// without it (the manifest names it), a path that is no file of the contribution changes
+/// nothing, and a new decision on a released contribution says which releases keep it.
+#[test]
+fn a_contribution_accepted_without_a_file_is_released_without_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let queries = dir.path().join("queries");
+    let folder = queries.join("v01/sighted/prd001");
+    fs::create_dir_all(&folder).unwrap();
+    for (name, fixture) in [
+        ("tower.jpg", "image-rs-jpeg-decoder/benches/tower.jpg"),
+        (
+            "nokia.jpg",
+            "ianare-exif-samples/jpg/mobile/HMD_Nokia_8.3_5G.jpg",
+        ),
+    ] {
+        fs::copy(fixtures().join(fixture), folder.join(name)).unwrap();
+    }
+    fs::write(
+        queries.join("v01/volunteer.toml"),
+        "consent = \"short-consent-2014-v1\"\n",
+    )
+    .unwrap();
+    run_expecting(curator(&store).args(["ingest", "queries"]).arg(&queries), 0);
+    let nokia = "v01/sighted/prd001/nokia.jpg";
+
+    let wrong = run_expecting(
+        curator(&store).args(["review", "accept", "1", "--leave-out", "v01/nope.jpg"]),
+        1,
+    );
+    assert!(
+        stderr(&wrong).contains("contribution 1 has no file v01/nope.jpg: nothing was decided"),
+        "{}",
+        stderr(&wrong)
+    );
+    let two = run_expecting(
+        curator(&store).args(["review", "accept", "1", "2", "--leave-out", nokia]),
+        1,
+    );
+    assert!(
+        stderr(&two).contains("give one contribution id"),
+        "{}",
+        stderr(&two)
+    );
+    let pending = run_expecting(
+        curator(&store).args(["review", "list", "--state", "pending", "--json"]),
+        0,
+    );
+    assert_eq!(
+        json_lines(&stdout(&pending)).len(),
+        1,
+        "nothing was decided"
+    );
+
+    let accepted = run_expecting(
+        curator(&store).args(["review", "accept", "1", "--by", "mia", "--leave-out", nokia]),
+        0,
+    );
+    assert!(
+        stdout(&accepted).contains(&format!("without 1 file: {nokia}")),
+        "{}",
+        stdout(&accepted)
+    );
+    // The sample has no model views for prd001: the release allows what that finds.
+    let created = run(curator(&store).args([
+        "release",
+        "create",
+        "--dataset",
+        "short",
+        "--version",
+        "1.0.0",
+        "--notes",
+        "first",
+        "--allow-findings",
+        "view-missing,query-too-few-stills",
+    ]));
+    assert!(created.status.success(), "{}", stderr(&created));
+    let show = json_of(&run_expecting(
+        curator(&store).args(["release", "show", "short-1.0.0", "--json"]),
+        0,
+    ));
+    assert_eq!(show["queries"], 1, "{show}");
+    assert_eq!(
+        show["contributions"][0]["left_out_files"],
+        serde_json::json!([nokia]),
+        "{show}"
+    );
+
+    let rejected = run_expecting(
+        curator(&store).args([
+            "review", "reject", "1", "--reason", "blurred", "--by", "mia",
+        ]),
+        0,
+    );
+    assert!(
+        stdout(&rejected).contains("short-1.0.0 keeps it as it was"),
+        "{}",
+        stdout(&rejected)
+    );
+}

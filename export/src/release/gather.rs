@@ -153,12 +153,15 @@ fn released_finding(f: &short::Finding) -> ReleasedFinding {
 pub(super) async fn gather_short(
     store: &Store,
     ids: &HashSet<i64>,
+    left_out: &HashSet<i64>,
     config: &ShortConfig,
     jobs: usize,
     findings: &mut Vec<ReleasedFinding>,
 ) -> Result<(ShortRelease, Vec<PrivacyEntry>), ReleaseError> {
     let records = store
-        .assets_where(|r| r.contribution_id.is_some_and(|id| ids.contains(&id)))
+        .assets_where(|r| {
+            r.contribution_id.is_some_and(|id| ids.contains(&id)) && !left_out.contains(&r.asset_id)
+        })
         .await?;
     let mut products: Vec<_> = store.products().await?.into_values().collect();
     products.sort_by_key(|p| p.product_id);

@@ -178,9 +178,12 @@ pub async fn create_release(
             manifest.validation.settings = serde_json::json!({ "checks": "journey alignment" });
         }
         Dataset::Short => {
+            let left_out = store.left_out_records().await?;
+            record_left_out_files(store, &mut manifest, &ids, &left_out).await?;
             let (release, privacy) = gather_short(
                 store,
                 &ids,
+                &left_out,
                 &request.short_config,
                 request.jobs,
                 &mut findings,
@@ -256,6 +259,36 @@ fn select_contributions(
     Ok((included, left_out))
 }
 
+/// Names, per released contribution, the files its acceptance left out (none are released).
+async fn record_left_out_files(
+    store: &Store,
+    manifest: &mut Manifest,
+    ids: &HashSet<i64>,
+    left_out: &HashSet<i64>,
+) -> Result<(), ReleaseError> {
+    if left_out.is_empty() {
+        return Ok(());
+    }
+    let records = store
+        .assets_where(|r| {
+            left_out.contains(&r.asset_id) && r.contribution_id.is_some_and(|id| ids.contains(&id))
+        })
+        .await?;
+    let mut by_contribution: BTreeMap<i64, Vec<String>> = BTreeMap::new();
+    for r in records {
+        if let Some(id) = r.contribution_id {
+            by_contribution.entry(id).or_default().push(r.path);
+        }
+    }
+    for c in &mut manifest.contributions {
+        if let Some(mut paths) = by_contribution.remove(&c.id) {
+            paths.sort();
+            c.left_out_files = paths;
+        }
+    }
+    Ok(())
+}
+
 /// The volunteers among the dataset's contributions who withdrew their consent, in name order.
 fn withdrawn_volunteers(all: &[Contribution], dataset: Dataset) -> Vec<String> {
     let kinds = kinds_of(dataset);
@@ -326,6 +359,7 @@ fn new_manifest(
                 consent_sha256: None,
                 decided_by: c.decided_by.clone().unwrap_or_default(),
                 reason: c.reason.clone(),
+                left_out_files: Vec::new(),
             })
             .collect(),
         left_out,

@@ -71,6 +71,8 @@ fn review_error(error: ReviewError) -> ApiError {
             format!("{message}: send {{\"reason\": \"...\"}}"),
         ),
         E::ReasonTooLong(_) => ApiError::unprocessable("reason-too-long", message),
+        E::LeaveOutOnReject => ApiError::unprocessable("leave-out-on-reject", message),
+        E::NotAFile { .. } => ApiError::unprocessable("not-a-file", message),
         E::Store(error) => ApiError::internal(error),
     }
 }
@@ -160,11 +162,13 @@ async fn decide(
     body: &Bytes,
 ) -> ApiResult<Json<Value>> {
     let id = review::contribution_id(id).map_err(review_error)?;
+    let decision = decision(body)?;
     let request = DecisionRequest {
         contribution_id: id,
         to,
-        reason: decision(body)?.reason,
+        reason: decision.reason,
         by: maintainer.0.name.clone(),
+        leave_out: decision.leave_out,
     };
     let contribution = review::decide(state.curation(), &request)
         .await

@@ -180,10 +180,10 @@ pub(super) fn product_section(
                     tbody {
                         @for finding in findings {
                             tr {
-                                td class=(finding.severity.as_str()) { (finding.severity.as_str()) }
-                                td { code { (finding.code) } }
-                                td { (finding_cell(finding)) }
-                                td { (finding.message) }
+                                td class=(finding.severity.as_str()) data-label="Severity" { (finding.severity.as_str()) }
+                                td data-label="Code" { code { (finding.code) } }
+                                td data-label="Cell or file" { (finding_cell(finding)) }
+                                td data-label="Message" { (finding.message) }
                             }
                         }
                     }
@@ -244,14 +244,14 @@ pub(super) async fn page(
                         @let id = &product.product_id;
                         tr {
                             th scope="row" { a href={ "#h-" (id) } { (id) } }
-                            td { (product.first_release) }
-                            td.num {
+                            td data-label="Release" { (product.first_release) }
+                            td.num data-label="Sound cells" {
                                 (product.cells.iter().flatten().filter(|s| **s == CellState::Sound).count())
                                 " of 36"
                             }
-                            td { @if product.covered { "yes" } @else { "no" } }
-                            td { @if product.subsets.ts2 { "yes" } @else { "no" } }
-                            td.num { (by_product.get(id.as_str()).map_or(0, Vec::len)) }
+                            td data-label="Covered" { @if product.covered { "yes" } @else { "no" } }
+                            td data-label="TS2" { @if product.subsets.ts2 { "yes" } @else { "no" } }
+                            td.num data-label="Findings" { (by_product.get(id.as_str()).map_or(0, Vec::len)) }
                         }
                     }
                 }

@@ -77,10 +77,10 @@ fn pending_section(pending: &[Contribution]) -> Markup {
                                     span.sr-only { "Review contribution " } (c.contribution_id)
                                 }
                             }
-                            td { (kind_words(c.kind)) }
-                            td { (c.volunteer.as_deref().unwrap_or("—")) }
-                            td { (c.summary) }
-                            td { (consent_words(c)) }
+                            td data-label="Kind" { (kind_words(c.kind)) }
+                            td data-label="Volunteer" { (c.volunteer.as_deref().unwrap_or("—")) }
+                            td data-label="Summary" { (c.summary) }
+                            td data-label="Consent" { (consent_words(c)) }
                         }
                     }
                 }
@@ -114,9 +114,9 @@ fn releases_section(releases: &[ReleaseRow]) -> Markup {
                     @for r in releases {
                         tr {
                             th scope="row" { a href={ "/releases/" (r.name) } { (r.name) } }
-                            td.num { (r.records) }
-                            td { (format_time(r.created_unix_ns)) }
-                            td { (r.notes) }
+                            td.num data-label="Records" { (r.records) }
+                            td data-label="Created" { (format_time(r.created_unix_ns)) }
+                            td data-label="Notes" { (r.notes) }
                         }
                     }
                 }
@@ -157,8 +157,8 @@ fn findings_section(
                     @for (name, (severity, count)) in short_codes {
                         tr {
                             th scope="row" { code { (name) } }
-                            td class=(severity.as_str()) { (severity.as_str()) }
-                            td.num { (count) }
+                            td class=(severity.as_str()) data-label="Severity" { (severity.as_str()) }
+                            td.num data-label="Findings" { (count) }
                         }
                     }
                 }
@@ -192,10 +192,10 @@ fn findings_section(
                                     (j.corridor) " pass " (j.pass)
                                 }
                             }
-                            td { (j.volunteer) }
-                            td.num { (j.errors) }
-                            td.num { (j.warnings) }
-                            td {
+                            td data-label="Volunteer" { (j.volunteer) }
+                            td.num data-label="Errors" { (j.errors) }
+                            td.num data-label="Warnings" { (j.warnings) }
+                            td data-label="Codes" {
                                 @for (i, code) in j.codes.iter().enumerate() {
                                     @if i > 0 { ", " }
                                     code { (code) }

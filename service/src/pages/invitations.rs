@@ -90,12 +90,12 @@ async fn listing(
                     @for i in &all {
                         tr {
                             th scope="row" { (i.invitation_id) }
-                            td { (i.dataset.title()) }
-                            td { (i.uses) " of " (i.max_uses) }
-                            td { (i.state(now).as_str()) }
-                            td { (format_time(i.expires_unix_ns)) }
-                            td { (i.created_by) }
-                            td {
+                            td data-label="Dataset" { (i.dataset.title()) }
+                            td data-label="Used" { (i.uses) " of " (i.max_uses) }
+                            td data-label="State" { (i.state(now).as_str()) }
+                            td data-label="Open until" { (format_time(i.expires_unix_ns)) }
+                            td data-label="Made by" { (i.created_by) }
+                            td data-label="Action" {
                                 @if i.state(now) == InvitationState::Open {
                                     form.inline method="post" action={ "/invitations/" (i.invitation_id) "/revoke" } {
                                         button.secondary type="submit"

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use axum::extract::{Path, State};
 use curator_ops::review::{self, JourneyView};
-use curator_schema::{Role, StoredAlignment, StoredJourney, TokenInfo};
+use curator_schema::{Role, StoredAlignment, StoredFinding, StoredFrame, StoredJourney, TokenInfo};
 use curator_validate::journey_plot;
 use maud::{Markup, html};
 
@@ -84,11 +84,52 @@ fn frame_range(first: Option<usize>, last: Option<usize>) -> String {
     }
 }
 
-/// A journey's alignment in numbers, as a plot (linked at full size) and its findings: the
-/// journey page and the journey's review show the same.
+/// Frames shown per flagged span, at most.
+const FRAMES_PER_SPAN: usize = 4;
+
+/// A few frames of each finding's span (its first, its last and evenly between), for the
+/// findings that name frames.
+fn flagged_frames<'a>(
+    journey: &'a StoredJourney,
+    alignment: &'a StoredAlignment,
+) -> Vec<(&'a StoredFinding, Vec<&'a StoredFrame>)> {
+    alignment
+        .findings
+        .iter()
+        .filter(|f| f.first_frame.is_some() || f.last_frame.is_some())
+        .filter_map(|f| {
+            let first = f.first_frame.unwrap_or(0);
+            let last = f.last_frame.unwrap_or(usize::MAX);
+            let span: Vec<&StoredFrame> = journey
+                .frames
+                .iter()
+                .filter(|frame| (first..=last).contains(&frame.index))
+                .collect();
+            if span.is_empty() {
+                return None;
+            }
+            let shown = span.len().min(FRAMES_PER_SPAN);
+            let picked = (0..shown)
+                .map(|i| {
+                    span[if shown == 1 {
+                        0
+                    } else {
+                        i * (span.len() - 1) / (shown - 1)
+                    }]
+                })
+                .collect();
+            Some((f, picked))
+        })
+        .collect()
+}
+
+/// A journey's alignment in numbers, as a plot (linked at full size), its findings and (for
+/// maintainers, `frames`) the frames at the flagged spans: the journey page and the journey's
+/// review show the same.
 pub(super) fn alignment_section(
     journey: &StoredJourney,
     alignment: Option<&StoredAlignment>,
+    frames: bool,
 ) -> Markup {
     let mut by_status: BTreeMap<&str, usize> = BTreeMap::new();
     for (_, status) in alignment.iter().flat_map(|a| &a.frames) {
@@ -114,7 +155,7 @@ pub(super) fn alignment_section(
                     }
                     tbody {
                         @for (status, n) in &by_status {
-                            tr { th scope="row" { (status_words(status)) } td.num { (n) } }
+                            tr { th scope="row" { (status_words(status)) } td.num data-label="Frames" { (n) } }
                         }
                     }
                 }
@@ -146,10 +187,33 @@ pub(super) fn alignment_section(
                         tbody {
                             @for f in &alignment.findings {
                                 tr {
-                                    td class=(f.severity) { (f.severity) }
-                                    td { code { (f.code) } }
-                                    td { (frame_range(f.first_frame, f.last_frame)) }
-                                    td { (f.message) }
+                                    td class=(f.severity) data-label="Severity" { (f.severity) }
+                                    td data-label="Code" { code { (f.code) } }
+                                    td data-label="Frames" { (frame_range(f.first_frame, f.last_frame)) }
+                                    td data-label="Message" { (f.message) }
+                                }
+                            }
+                        }
+                    }
+                    @let spans = flagged_frames(journey, alignment);
+                    @if frames && !spans.is_empty() {
+                        h3 { "Frames at the flagged spans" }
+                        @for (f, picked) in &spans {
+                            figure {
+                                ul.tiles {
+                                    @for frame in picked {
+                                        li.tile {
+                                            a href={ "/files/" (frame.sha256.to_hex()) } {
+                                                img src={ "/thumbs/" (frame.sha256.to_hex()) } loading="lazy" width="160"
+                                                    alt={ "frame " (frame.index) " at " (format!("{:.2}", frame.pts_s)) " s" };
+                                            }
+                                            p.hint { "frame " (frame.index) " · " (format!("{:.2}", frame.pts_s)) " s" }
+                                        }
+                                    }
+                                }
+                                figcaption {
+                                    code { (f.code) } ", " (frame_range(f.first_frame, f.last_frame)) ": "
+                                    (counted(picked.len(), "frame", "frames")) " of the span"
                                 }
                             }
                         }
@@ -253,7 +317,7 @@ pub(super) async fn page(
             }
         }
 
-        (alignment_section(&journey, alignment.as_ref()))
+        (alignment_section(&journey, alignment.as_ref(), maintainer))
     };
     Ok(layout::ok(layout::page(
         Some(&viewer),
@@ -285,4 +349,119 @@ pub(super) async fn plot(
             .await
             .map_err(PageError::internal)?;
     Ok(layout::svg(svg))
+}
+
+#[cfg(test)]
+mod tests {
+    use curator_schema::{JourneyFields, Sha256, StoredPosition, WheelExtent};
+
+    use super::*;
+
+    fn journey(frames: usize) -> StoredJourney {
+        StoredJourney {
+            journey_id: 7,
+            fields: JourneyFields {
+                corridor: "C3".into(),
+                pass: 2,
+                device: "nexus4".into(),
+                volunteer: "v07".into(),
+                consent: None,
+                notes: None,
+                source_path: "C3-P02".into(),
+                video_start_unix_ns: 0,
+                start_rule: "creation-time-is-start".into(),
+                start_uncertainty_s: 1.0,
+                clock_offset_s: None,
+                sync_events: "[]".into(),
+            },
+            manifest_sha256: Sha256::of_bytes(b"manifest"),
+            video_sha256: None,
+            wheel_sha256: Sha256::of_bytes(b"wheel"),
+            wheel_metadata: Vec::new(),
+            wheel: WheelExtent {
+                samples: 0,
+                first: None,
+                last: None,
+            },
+            frames: (0..frames)
+                .map(|index| StoredFrame {
+                    index,
+                    pts_s: index as f64 / 10.0,
+                    sha256: Sha256::of_bytes(&index.to_le_bytes()),
+                    motion_energy: None,
+                })
+                .collect(),
+        }
+    }
+
+    fn finding(code: &str, first: Option<usize>, last: Option<usize>) -> StoredFinding {
+        StoredFinding {
+            code: code.into(),
+            severity: "warning".into(),
+            message: "m".into(),
+            first_frame: first,
+            last_frame: last,
+        }
+    }
+
+    #[test]
+    fn the_frames_of_each_flagged_span_are_shown_to_maintainers() {
+        let journey = journey(100);
+        let alignment = StoredAlignment {
+            offset_s: 0.0,
+            offset_source: "estimated".into(),
+            drift_ppm: 0.0,
+            confidence: 1.0,
+            scale: 1.0,
+            residuals_s: Vec::new(),
+            frames: journey
+                .frames
+                .iter()
+                .map(|f| {
+                    let position = StoredPosition {
+                        index: f.index,
+                        t_wheel_unix_s: f.pts_s,
+                        position_m: Some(f.pts_s),
+                        uncertainty_m: None,
+                    };
+                    (position, PLACED.to_owned())
+                })
+                .collect(),
+            findings: vec![
+                finding("speed-implausible", Some(10), Some(19)),
+                finding("frame-stalled", Some(42), Some(42)),
+                finding("offset-uncertain", None, None),
+            ],
+        };
+        let spans = flagged_frames(&journey, &alignment);
+        let shown: Vec<(&str, Vec<usize>)> = spans
+            .iter()
+            .map(|(f, frames)| (f.code.as_str(), frames.iter().map(|f| f.index).collect()))
+            .collect();
+        assert_eq!(
+            shown,
+            [
+                ("speed-implausible", vec![10, 13, 16, 19]),
+                ("frame-stalled", vec![42])
+            ],
+            "the first, the last and evenly between; a finding of the whole journey has none"
+        );
+
+        let html = alignment_section(&journey, Some(&alignment), true).into_string();
+        assert!(
+            html.contains("<h3>Frames at the flagged spans</h3>"),
+            "{html}"
+        );
+        let thumb = format!("src=\"/thumbs/{}\"", journey.frames[13].sha256.to_hex());
+        assert!(html.contains(&thumb), "{html}");
+        assert!(html.contains("alt=\"frame 13 at 1.30 s\""), "{html}");
+        assert!(
+            html.contains("frames 10–19: 4 frames of the span"),
+            "{html}"
+        );
+        // A volunteer's page shows the findings, not the maintainers' previews.
+        let html = alignment_section(&journey, Some(&alignment), false).into_string();
+        assert!(!html.contains("/thumbs/"), "{html}");
+        assert!(html.contains("speed-implausible"), "{html}");
+    }
 }

@@ -99,6 +99,10 @@ li.tile.has-error { border: 3px solid #a0001c; }
 li.tile img { display: block; width: 100%; height: auto; background: #e8e8e8; }
 li.tile p { margin: 0.25rem 0; }
 ul.findings { padding-left: 1rem; margin: 0.25rem 0; font-size: 0.9rem; }
+ul.choices { list-style: none; padding: 0; margin: 0.25rem 0; }
+ul.choices li { display: flex; align-items: center; gap: 0.5rem; min-height: 2.75rem; }
+ul.choices label { display: inline; margin: 0; font-weight: normal; overflow-wrap: anywhere; }
+details > summary { cursor: pointer; min-height: 1.5rem; padding: 0.4rem 0; }
 form.filters { display: flex; flex-wrap: wrap; gap: 0.5rem 1rem; align-items: end; margin: 0.5rem 0 1rem; }
 form.filters label { display: block; font-weight: bold; }
 form.filters select { font: inherit; padding: 0.3rem; min-height: 2.75rem; border: 2px solid #5c5c5c; }
@@ -119,6 +123,7 @@ img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
     clip: rect(0, 0, 0, 0); }
   table:not(.grid) tr { border: 1px solid #8a8a8a; margin: 0 0 0.5rem; padding: 0.25rem 0.5rem; }
   table:not(.grid) th, table:not(.grid) td { border: 0; padding: 0.1rem 0; }
+  table:not(.grid) td[data-label]::before { content: attr(data-label) ": "; font-weight: bold; }
   dl.facts { grid-template-columns: minmax(0, 1fr); }
   dl.facts dd { margin-bottom: 0.4rem; }
 }

@@ -22,11 +22,30 @@ use crate::AppState;
 use curator_ops::review::MAX_REASON_CHARS;
 
 /// The accept or reject form as posted, and the confirmation form that carries it on.
-#[derive(Debug, Default, Deserialize)]
-#[serde(default)]
+#[derive(Debug, Default)]
 pub(super) struct DecisionForm {
     action: String,
     reason: String,
+    /// The paths of the files ticked to be left out (repeated `leave_out` fields).
+    leave_out: Vec<String>,
+}
+
+impl DecisionForm {
+    /// The form from its fields as posted: `leave_out` may come many times.
+    fn from_fields(fields: Vec<(String, String)>) -> Self {
+        let mut form = Self::default();
+        for (name, value) in fields {
+            match name.as_str() {
+                "action" => form.action = value,
+                "reason" => form.reason = value,
+                "leave_out" if !value.is_empty() && !form.leave_out.contains(&value) => {
+                    form.leave_out.push(value);
+                }
+                _ => {}
+            }
+        }
+        form
+    }
 }
 
 /// A decision the forms asked for, checked.
@@ -90,6 +109,12 @@ fn check(form: &DecisionForm) -> Result<(Action, Option<&str>), FormProblem> {
             message: "A rejection needs a reason: say what the volunteer should change.",
         });
     }
+    if action == Action::Reject && !form.leave_out.is_empty() {
+        return Err(FormProblem {
+            action: Some(action),
+            message: "Only an acceptance leaves files out: a rejection turns down every file.",
+        });
+    }
     Ok((action, reason))
 }
 
@@ -104,7 +129,9 @@ fn review_error(viewer: &TokenInfo, id: &str, error: ReviewError) -> PageError {
         ReviewError::InvalidId(_) | ReviewError::NotFound(_) => no_contribution(viewer, id),
         ReviewError::InvalidState(_)
         | ReviewError::ReasonRequired
-        | ReviewError::ReasonTooLong(_) => PageError::bad_request(Some(viewer), error.to_string()),
+        | ReviewError::ReasonTooLong(_)
+        | ReviewError::LeaveOutOnReject
+        | ReviewError::NotAFile { .. } => PageError::bad_request(Some(viewer), error.to_string()),
     }
 }
 
@@ -183,8 +210,9 @@ fn findings_section(evidence: &Evidence) -> Markup {
     }
 }
 
-/// Every stored file with its preview and findings, then the files that were turned away.
-fn files_section(id: i64, evidence: &Evidence) -> Markup {
+/// Every stored file with its preview and findings (marked when the latest decision left it
+/// out), then the files that were turned away.
+fn files_section(id: i64, evidence: &Evidence, left_out: &[String]) -> Markup {
     html! {
         h2 { "Files" }
         @if evidence.tiles.is_empty() {
@@ -202,7 +230,7 @@ fn files_section(id: i64, evidence: &Evidence) -> Markup {
             }
             ul.tiles {
                 @for tile in &evidence.tiles {
-                    (file_tile(tile))
+                    (tile_of(tile, left_out.contains(&tile.record.path)))
                 }
             }
         }
@@ -223,6 +251,11 @@ fn files_section(id: i64, evidence: &Evidence) -> Markup {
 }
 
 pub(super) fn file_tile(tile: &Tile) -> Markup {
+    tile_of(tile, false)
+}
+
+/// A file's tile, saying when the contribution was accepted without it.
+fn tile_of(tile: &Tile, left_out: bool) -> Markup {
     let file = &tile.record;
     let size = match (file.metadata.width, file.metadata.height) {
         (Some(w), Some(h)) => format!("{w}×{h}"),
@@ -244,6 +277,9 @@ pub(super) fn file_tile(tile: &Tile) -> Markup {
                 p.hint { "No preview" }
             }
             p.name { a href={ "/files/" (file.sha256.to_hex()) } { (file.path) } }
+            @if left_out {
+                p { strong { "Left out" } ": the contribution was accepted without this file." }
+            }
             p.hint {
                 "stored · " (role_words(file.role)) " · " (placement(file)) " · " (size)
                 @if file.role == AssetRole::QueryVideo { " · " (counted(tile.frames, "frame", "frames")) }
@@ -267,15 +303,16 @@ enum Shown {
     Nothing,
 }
 
-/// The review page, with the contribution's evidence.
+/// The review page, with the contribution's evidence; `posted` is the form shown again with
+/// its `problem`.
 async fn render(
     state: &AppState,
     viewer: &TokenInfo,
     c: &Contribution,
     problem: Option<&FormProblem>,
-    reason: &str,
+    posted: &DecisionForm,
 ) -> Result<Markup, PageError> {
-    render_after(state, viewer, c, problem, reason, false).await
+    render_after(state, viewer, c, problem, posted, false).await
 }
 
 /// [`render`], saying when the page comes right after a decision, with the next pending
@@ -285,10 +322,11 @@ async fn render_after(
     viewer: &TokenInfo,
     c: &Contribution,
     problem: Option<&FormProblem>,
-    reason: &str,
+    posted: &DecisionForm,
     decided: bool,
 ) -> Result<Markup, PageError> {
     let history = queue::history(state.curation(), c.contribution_id).await?;
+    let releases = review::releases_keeping(state.curation(), c.contribution_id).await?;
     let next = if decided {
         Some(queue::next_pending(state.curation(), c.contribution_id).await?)
     } else {
@@ -305,15 +343,43 @@ async fn render_after(
             Shown::Short(evidence::evidence(state.curation(), c).await?)
         }
     };
-    let after = After { history, next };
-    Ok(review_page(viewer, c, &shown, &after, problem, reason))
+    let after = After {
+        history,
+        next,
+        releases,
+    };
+    Ok(review_page(viewer, c, &shown, &after, problem, posted))
 }
 
-/// The history of decisions, and after a decision the next pending contribution (`Some(None)`:
-/// none is left).
+/// The history of decisions, after a decision the next pending contribution (`Some(None)`:
+/// none is left), and the releases that hold the contribution.
 struct After {
     history: Vec<Decision>,
     next: Option<Option<i64>>,
+    releases: Vec<String>,
+}
+
+impl After {
+    /// The files the latest decision left out.
+    fn left_out(&self) -> &[String] {
+        self.history.last().map_or(&[], |d| d.left_out.as_slice())
+    }
+}
+
+/// "Releases a and b keep it as it was": a release never changes, whatever is decided now.
+fn releases_keep(releases: &[String]) -> Markup {
+    html! {
+        p {
+            @if releases.len() == 1 { "Release " } @else { "Releases " }
+            @for (i, name) in releases.iter().enumerate() {
+                @if i > 0 { @if i + 1 == releases.len() { " and " } @else { ", " } }
+                a href={ "/releases/" (name) } { (name) }
+            }
+            @if releases.len() == 1 { " keeps" } @else { " keep" }
+            " this contribution as it was when released: a release never changes. "
+            "A new decision reaches only the releases made after it."
+        }
+    }
 }
 
 fn review_page(
@@ -322,9 +388,11 @@ fn review_page(
     shown: &Shown,
     after: &After,
     problem: Option<&FormProblem>,
-    reason: &str,
+    posted: &DecisionForm,
 ) -> Markup {
+    let reason = posted.reason.as_str();
     let id = c.contribution_id;
+    let left_out = after.left_out();
     let problem_for = |action: Action| problem.filter(|p| p.action == Some(action));
     let accept_problem = problem_for(Action::Accept);
     let reject_problem = problem_for(Action::Reject);
@@ -342,6 +410,12 @@ fn review_page(
                     @if let Some(at) = c.decided_unix_ns { " on " (format_time(at)) }
                     @if let Some(reason) = &c.reason { ": " (reason) }
                     "."
+                    @if !left_out.is_empty() {
+                        " It was accepted without " (counted(left_out.len(), "file", "files")) "."
+                    }
+                }
+                @if after.next.is_some() && !after.releases.is_empty() {
+                    (releases_keep(&after.releases))
                 }
                 @match after.next {
                     Some(Some(next)) => {
@@ -407,8 +481,8 @@ fn review_page(
         }
 
         @match shown {
-            Shown::Short(evidence) => { (files_section(id, evidence)) }
-            Shown::Journey(view) => { (super::journeys::alignment_section(&view.journey, view.alignment.as_ref())) }
+            Shown::Short(evidence) => { (files_section(id, evidence, left_out)) }
+            Shown::Journey(view) => { (super::journeys::alignment_section(&view.journey, view.alignment.as_ref(), true)) }
             Shown::Nothing => {}
         }
 
@@ -419,6 +493,9 @@ fn review_page(
                     li {
                         strong { (d.state.as_str()) } " by " (d.decided_by) " on " (format_time(d.decided_unix_ns))
                         @if let Some(reason) = &d.reason { ": " (reason) }
+                        @if !d.left_out.is_empty() {
+                            " (without " (counted(d.left_out.len(), "file", "files")) ": " (d.left_out.join(", ")) ")"
+                        }
                     }
                 }
             }
@@ -426,6 +503,7 @@ fn review_page(
 
         h2 id="decide" { @if c.state == ReviewState::Pending { "Decide" } @else { "Decide again" } }
         p.hint { "Each button leads to a confirmation page; nothing changes before you confirm." }
+        @if !after.releases.is_empty() { (releases_keep(&after.releases)) }
         form.stacked method="post" action={ "/review/" (id) "/confirm" } {
             h3 { "Accept" }
             input type="hidden" name="action" value="accept";
@@ -436,6 +514,11 @@ fn review_page(
             input type="text" id="accept-reason" name="reason"
                 value=[accept_problem.map(|_| reason)]
                 aria-describedby=[accept_problem.map(|_| "accept-error")];
+            @if let Shown::Short(evidence) = shown {
+                @if evidence.tiles.len() > 1 {
+                    (leave_out_choice(evidence, if accept_problem.is_some() { &posted.leave_out } else { left_out }))
+                }
+            }
             p { button type="submit" { "Accept…" } }
         }
         form.stacked method="post" action={ "/review/" (id) "/confirm" } {
@@ -457,6 +540,35 @@ fn review_page(
     layout::page(Some(viewer), Nav::None, &format!("Contribution {id}"), body)
 }
 
+/// The accept form's choice of files to leave out, `ticked` ticked (the latest decision's, or
+/// what was posted), files with errors first.
+fn leave_out_choice(evidence: &Evidence, ticked: &[String]) -> Markup {
+    let mut tiles: Vec<&Tile> = evidence.tiles.iter().collect();
+    tiles.sort_by_key(|t| !t.findings.iter().any(|f| f.severity == Severity::Error));
+    html! {
+        details open[!ticked.is_empty()] {
+            summary { "Accept without some files" }
+            fieldset {
+                legend { "Leave these files out (no release will hold them)" }
+                ul.choices {
+                    @for (i, tile) in tiles.iter().enumerate() {
+                        @let errors = tile.findings.iter().filter(|f| f.severity == Severity::Error).count();
+                        li {
+                            input type="checkbox" id={ "leave-out-" (i) } name="leave_out"
+                                value=(tile.record.path) checked[ticked.contains(&tile.record.path)];
+                            " "
+                            label for={ "leave-out-" (i) } {
+                                (tile.record.path)
+                                @if errors > 0 { " (" (counted(errors, "error", "errors")) ")" }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// `?decided=1`: the page comes right after a decision.
 #[derive(Debug, Default, Deserialize)]
 #[serde(default)]
@@ -474,7 +586,15 @@ pub(super) async fn page(
     let contribution = load(&state, &viewer, &id).await?;
     let decided = query.decided.is_some() && contribution.state != ReviewState::Pending;
     Ok(layout::ok(
-        render_after(&state, &viewer, &contribution, None, "", decided).await?,
+        render_after(
+            &state,
+            &viewer,
+            &contribution,
+            None,
+            &DecisionForm::default(),
+            decided,
+        )
+        .await?,
     ))
 }
 
@@ -485,15 +605,16 @@ pub(super) async fn confirm(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
     Path(id): Path<String>,
-    Form(form): Form<DecisionForm>,
+    Form(fields): Form<Vec<(String, String)>>,
 ) -> PageResult {
+    let form = DecisionForm::from_fields(fields);
     let c = load(&state, &viewer, &id).await?;
     let (action, reason) = match check(&form) {
         Ok(checked) => checked,
         Err(problem) => {
             return Ok(layout::respond(
                 StatusCode::UNPROCESSABLE_ENTITY,
-                render(&state, &viewer, &c, Some(&problem), &form.reason).await?,
+                render(&state, &viewer, &c, Some(&problem), &form).await?,
             ));
         }
     };
@@ -503,31 +624,52 @@ pub(super) async fn confirm(
         c.contribution_id,
         c.summary
     );
-    // Accepting over an error is allowed, but never without saying so.
+    // Accepting over an error is allowed, but never without saying so; an error of a file
+    // left out no longer counts.
     let evidence = match (action, c.kind) {
         (Action::Accept, ContributionKind::Queries | ContributionKind::ModelViews) => {
             Some(evidence::evidence(state.curation(), &c).await?)
         }
         _ => None,
     };
-    let errors: Vec<_> = evidence.iter().flat_map(Evidence::errors).collect();
+    let kept = |f: &&curator_validate::short::Finding| {
+        f.path.as_ref().is_none_or(|p| !form.leave_out.contains(p))
+    };
+    let errors: Vec<_> = evidence
+        .iter()
+        .flat_map(Evidence::errors)
+        .filter(kept)
+        .collect();
+    let left_out_errors = evidence.iter().flat_map(Evidence::errors).count() - errors.len();
+    let mut codes: Vec<&str> = errors.iter().map(|f| f.code).collect();
+    codes.sort_unstable();
+    codes.dedup();
+    let releases = review::releases_keeping(state.curation(), c.contribution_id).await?;
     let body = html! {
-        @if let Some(evidence) = evidence.as_ref().filter(|_| !errors.is_empty()) {
+        @if !errors.is_empty() {
             div.alert role="alert" {
                 p {
                     "It has " (counted(errors.len(), "error finding", "error findings")) ": "
-                    @for (i, (code, _)) in evidence.consequences.iter().enumerate() {
+                    @for (i, code) in codes.iter().enumerate() {
                         @if i > 0 { ", " }
                         code { (code) }
                     }
                     "."
                 }
                 ul {
-                    @for (code, consequence) in &evidence.consequences {
-                        li { code { (code) } ": " (consequence) }
+                    @for code in &codes {
+                        li { code { (code) } ": " (evidence::consequence(code)) }
+                    }
+                    @for f in &errors {
+                        @if let Some(path) = &f.path {
+                            li { code { (f.code) } " " (path) ": " (f.message) }
+                        }
                     }
                 }
             }
+        }
+        @if left_out_errors > 0 {
+            p { (counted(left_out_errors, "error finding is", "error findings are")) " about files left out." }
         }
         p { (question) }
         @if let Some(reason) = reason {
@@ -535,9 +677,17 @@ pub(super) async fn confirm(
         } @else {
             p { "No reason given." }
         }
+        @if !form.leave_out.is_empty() {
+            p { "Without " (counted(form.leave_out.len(), "file", "files")) ", which no release will hold:" }
+            ul { @for path in &form.leave_out { li { (path) } } }
+        }
+        @if !releases.is_empty() { (releases_keep(&releases)) }
         form method="post" action={ "/review/" (c.contribution_id) "/decide" } {
             input type="hidden" name="action" value=(action.value());
             input type="hidden" name="reason" value=(reason.unwrap_or(""));
+            @for path in &form.leave_out {
+                input type="hidden" name="leave_out" value=(path);
+            }
             p {
                 button type="submit" { "Confirm" }
                 " "
@@ -559,15 +709,16 @@ pub(super) async fn decide(
     MaintainerViewer(viewer): MaintainerViewer,
     State(state): State<AppState>,
     Path(id): Path<String>,
-    Form(form): Form<DecisionForm>,
+    Form(fields): Form<Vec<(String, String)>>,
 ) -> PageResult {
+    let form = DecisionForm::from_fields(fields);
     let c = load(&state, &viewer, &id).await?;
     let (action, reason) = match check(&form) {
         Ok(checked) => checked,
         Err(problem) => {
             return Ok(layout::respond(
                 StatusCode::UNPROCESSABLE_ENTITY,
-                render(&state, &viewer, &c, Some(&problem), &form.reason).await?,
+                render(&state, &viewer, &c, Some(&problem), &form).await?,
             ));
         }
     };
@@ -576,6 +727,7 @@ pub(super) async fn decide(
         to: action.state(),
         reason: reason.map(str::to_string),
         by: viewer.name.clone(),
+        leave_out: form.leave_out.clone(),
     };
     let decided = review::decide(state.curation(), &request)
         .await
@@ -591,6 +743,7 @@ mod tests {
         DecisionForm {
             action: action.into(),
             reason: reason.into(),
+            leave_out: Vec::new(),
         }
     }
 
@@ -611,5 +764,25 @@ mod tests {
         );
         assert!(check(&form("delete", "x")).is_err());
         assert!(check(&form("accept", &"x".repeat(MAX_REASON_CHARS + 1))).is_err());
+        let fields = |pairs: &[(&str, &str)]| {
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect::<Vec<_>>()
+        };
+        let posted = DecisionForm::from_fields(fields(&[
+            ("action", "accept"),
+            ("leave_out", "a.jpg"),
+            ("leave_out", "b.jpg"),
+            ("leave_out", "a.jpg"),
+            ("leave_out", ""),
+        ]));
+        assert_eq!(posted.leave_out, ["a.jpg", "b.jpg"]);
+        let rejection = DecisionForm::from_fields(fields(&[
+            ("action", "reject"),
+            ("reason", "blurred"),
+            ("leave_out", "a.jpg"),
+        ]));
+        assert!(check(&rejection).is_err(), "a rejection leaves nothing out");
     }
 }
