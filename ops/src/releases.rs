@@ -28,6 +28,8 @@ pub struct ReleaseView {
     pub benchmarks: Vec<BenchmarkView>,
     /// The other releases of the same dataset, newest first, to compare it with.
     pub siblings: Vec<String>,
+    /// Its records whose volunteers withdrew their consent since: its exports leave them out.
+    pub withdrawn: Vec<String>,
 }
 
 /// A benchmark a release can be exported as, with the baselines computed on it so far.
@@ -80,11 +82,13 @@ pub async fn show(store: &Store, name: &str) -> Result<ReleaseView, PrepareError
         .filter(|r| r.dataset == row.dataset && r.name != row.name)
         .map(|r| r.name)
         .collect();
+    let withdrawn = crate::consent::withdrawn_records(store, &manifest).await?;
     Ok(ReleaseView {
         row,
         manifest,
         benchmarks: views,
         siblings,
+        withdrawn,
     })
 }
 

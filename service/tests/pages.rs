@@ -1861,6 +1861,46 @@ impl Browser {
         url.as_str().unwrap_or("").to_owned()
     }
 
+    /// Presses the keys of `keys` one after another (WebDriver key values: "\u{E004}" is Tab,
+    /// "\u{E007}" Enter, " " the space bar), as a keyboard would, on whatever has the focus.
+    async fn press(&self, keys: &str) {
+        let actions: Vec<Value> = keys
+            .chars()
+            .flat_map(|key| {
+                let key = key.to_string();
+                [
+                    json!({"type": "keyDown", "value": key}),
+                    json!({"type": "keyUp", "value": key}),
+                ]
+            })
+            .collect();
+        self.command(
+            "POST",
+            &self.session_path("/actions"),
+            Some(json!({"actions": [{"type": "key", "id": "keyboard", "actions": actions}]})),
+        )
+        .await;
+    }
+
+    /// Moves the focus with the Tab key until the element `css` has it (so it is reachable by
+    /// keyboard), failing after `limit` presses.
+    async fn tab_to(&self, css: &str) {
+        let check = format!(
+            "return document.activeElement !== null && document.activeElement.matches({});",
+            serde_json::to_string(css).unwrap()
+        );
+        for _ in 0..250 {
+            if self.execute(&check).await == Value::Bool(true) {
+                return;
+            }
+            self.press(TAB).await;
+        }
+        let at = self
+            .execute("return document.activeElement ? document.activeElement.outerHTML.slice(0, 200) : null;")
+            .await;
+        panic!("Tab never reached {css}; the focus is on {at}");
+    }
+
     /// Saves the viewport as a PNG and returns its path.
     async fn screenshot(&self, name: &str) -> PathBuf {
         let data = self
@@ -3214,5 +3254,200 @@ async fn the_workbench_in_chromium_from_evidence_to_release() {
         );
     }
     drop(browser);
+    service.stop().await;
+}
+
+/// The Tab and Enter keys, as WebDriver names them.
+const TAB: &str = "\u{E004}";
+const ENTER: &str = "\u{E007}";
+
+/// Signs in at /login with the keyboard alone, landing on `home` (a volunteer's is /me).
+async fn sign_in_by_keyboard(browser: &Browser, service: &Service, token: &str, home: &str) {
+    browser.go(&service.url("/login")).await;
+    browser.tab_to("#token").await;
+    browser.press(token).await;
+    browser.press(ENTER).await;
+    browser.wait_for_url(&service.url(home)).await;
+}
+
+/// Accepts contribution `id` on its review page with the keyboard alone: Tab to the accept
+/// button, Enter, then Tab to the confirmation's button, Enter.
+async fn accept_by_keyboard(browser: &Browser, service: &Service, id: i64) {
+    let review = service.url(&format!("/review/{id}"));
+    browser.go(&review).await;
+    browser.tab_to("#accept-reason").await;
+    browser.press("checked by keyboard").await;
+    browser
+        .tab_to("form:not(:has(#reject-reason)) button[type=submit]")
+        .await;
+    browser.press(ENTER).await;
+    browser.wait_for_url(&format!("{review}/confirm")).await;
+    browser
+        .tab_to("form[action$=\"/decide\"] button[type=submit]")
+        .await;
+    browser.press(ENTER).await;
+    browser.wait_for_url(&format!("{review}?decided=1")).await;
+    let status = browser.text("#status").await;
+    assert!(status.contains("accepted by mia"), "{status}");
+}
+
+/// Creates release `version` of `dataset` on /releases with the keyboard alone, allowing the
+/// codes `allow` names.
+async fn release_by_keyboard(
+    browser: &Browser,
+    service: &Service,
+    dataset: &str,
+    version: &str,
+    allow: &str,
+) -> String {
+    browser.go(&service.url("/releases")).await;
+    browser.tab_to("#dataset").await;
+    // A select takes the first letters of the option it is to show.
+    browser.press(dataset).await;
+    assert_eq!(browser.property("#dataset", "value").await, dataset);
+    browser.tab_to("#version").await;
+    browser.press(version).await;
+    if !allow.is_empty() {
+        browser.tab_to("#allow_typed").await;
+        browser.press(allow).await;
+    }
+    browser
+        .tab_to("form[action=\"/releases\"] button[type=submit]")
+        .await;
+    browser.press(ENTER).await;
+    browser
+        .wait_for_url(&service.url(&format!("/releases/{dataset}-{version}?created=1")))
+        .await;
+    browser.text("#status").await
+}
+
+/// The maintainer decides and releases with the keyboard alone, and a volunteer's withdrawal
+/// (with the keyboard too) reaches the next release: it leaves their stills out, the diff
+/// lists them as withdrawn, and the earlier release's page names them.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn decisions_releases_and_a_withdrawal_with_the_keyboard_alone() {
+    if !browser_installed() {
+        return;
+    }
+    let service = Service::start().await;
+    let client = client();
+    let v02 = contribution_of(&client, &service, "queries", "v02").await;
+    // The studio's model views are accepted over the API: they are not what this is about.
+    accept_all(&client, &service, "model_views").await;
+    let created: Value = client
+        .post(service.url("/api/v1/tokens"))
+        .bearer_auth(&service.maintainer)
+        .json(&json!({"name": "v01", "role": "volunteer"}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let v01 = created["token"].as_str().unwrap().to_owned();
+
+    let maintainer = Browser::start().await;
+    sign_in_by_keyboard(&maintainer, &service, &service.maintainer, "/").await;
+    for id in [
+        service.journey_contribution,
+        service.queries_contribution,
+        v02,
+    ] {
+        accept_by_keyboard(&maintainer, &service, id).await;
+    }
+    let status = release_by_keyboard(&maintainer, &service, "rsm", "1.0.0", "").await;
+    assert!(status.contains("Created rsm-1.0.0 with"), "{status}");
+    let page = maintainer.text("main").await;
+    assert!(
+        page.contains("rsm-consent-v2"),
+        "the consent form's version: {page}"
+    );
+    let status = release_by_keyboard(&maintainer, &service, "short", "1.0.0", "view-missing").await;
+    assert!(status.contains("Created short-1.0.0 with"), "{status}");
+    let first: Value = client
+        .get(service.url("/api/v1/releases/short-1.0.0"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+
+    // v01 withdraws, in two steps, by keyboard.
+    let volunteer = Browser::start().await;
+    sign_in_by_keyboard(&volunteer, &service, &v01, "/me").await;
+    volunteer.tab_to("a[href=\"/me/withdraw\"]").await;
+    volunteer.press(ENTER).await;
+    volunteer.wait_for_url(&service.url("/me/withdraw")).await;
+    volunteer.tab_to("#understood").await;
+    volunteer.press(" ").await;
+    assert_eq!(volunteer.property("#understood", "checked").await, true);
+    volunteer.tab_to("#reason").await;
+    volunteer.press("moving away").await;
+    volunteer
+        .tab_to("form[action=\"/me/withdraw\"] button[type=submit]")
+        .await;
+    volunteer.press(ENTER).await;
+    volunteer
+        .wait_for_title("Confirm the withdrawal · curator")
+        .await;
+    volunteer
+        .tab_to("form[action=\"/me/withdraw\"] button[type=submit]")
+        .await;
+    volunteer.press(ENTER).await;
+    volunteer
+        .wait_for_title("Consent withdrawn · curator")
+        .await;
+    let withdrawn = volunteer.screenshot("keyboard-withdrawn").await;
+
+    // The next release leaves v01's stills out; the diff says why; the first release's page
+    // names what is withdrawn from it.
+    let status = release_by_keyboard(&maintainer, &service, "short", "1.1.0", "view-missing").await;
+    assert!(status.contains("Created short-1.1.0"), "{status}");
+    let next: Value = client
+        .get(service.url("/api/v1/releases/short-1.1.0"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let records = |r: &Value| {
+        r["release"]["records"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{r}"))
+    };
+    assert!(records(&next) < records(&first), "{first} then {next}");
+    let first: Value = client
+        .get(service.url("/api/v1/releases/short-1.0.0"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(
+        first["withdrawn"].to_string().contains("v01"),
+        "the first release names what is withdrawn from it: {first}"
+    );
+    maintainer
+        .go(&service.url("/releases/short-1.0.0/diff/short-1.1.0"))
+        .await;
+    let diff = maintainer.text("main").await;
+    assert!(diff.contains("withdrawn") && diff.contains("v01"), "{diff}");
+    maintainer.go(&service.url("/releases/short-1.0.0")).await;
+    let page = maintainer.text("main").await;
+    assert!(page.contains("withdrawn") && page.contains("v01"), "{page}");
+    let diff_shot = maintainer.screenshot("keyboard-release").await;
+    for path in [withdrawn, diff_shot] {
+        assert!(
+            std::fs::metadata(&path).unwrap().len() > 1000,
+            "{}",
+            path.display()
+        );
+    }
+    drop(volunteer);
+    drop(maintainer);
+    drop(client);
     service.stop().await;
 }

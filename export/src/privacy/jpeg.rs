@@ -66,6 +66,8 @@ pub(super) fn strip(
     // Where the primary picture ends: known at its end-of-image marker before any scan, or at
     // its first scan, from which the shared rule walks the rest of it.
     let mut picture_end = len;
+    // Where the scan data of a picture with no end-of-image marker starts.
+    let mut unterminated = None;
     let mut pos = 2;
     // Stray bytes between segments (garbage, a stuffed zero or a restart marker out of place)
     // are skipped by decoders. Behind a segment that goes they would land where its marker was:
@@ -175,7 +177,12 @@ pub(super) fn strip(
                             marker_name(marker)
                         )));
                     }
-                    PrimaryEnd::Eoi { .. } | PrimaryEnd::EndOfFile => {}
+                    // Without its end-of-image marker, what decoders make of the bytes after a
+                    // segment between scans is their own: no cut there can promise the same
+                    // pixels (checked once every edit is known). The metadata reader refuses
+                    // such a picture as truncated, so it is never stored.
+                    PrimaryEnd::EndOfFile => unterminated = Some(end),
+                    PrimaryEnd::Eoi { .. } => {}
                 }
                 picture_end = primary.boundary(len as u64) as usize;
             }
@@ -189,6 +196,13 @@ pub(super) fn strip(
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
     // The end-of-image marker is the primary picture's own, found as the metadata reader finds
     // it, so what is released is the picture the reader accepted.
+    if let Some(scan) = unterminated
+        && edits.iter().any(|e: &Edit| e.range.start >= scan)
+    {
+        return Err(damaged(format!(
+            "the file ends inside the picture: no end-of-image marker (FF D9) after the scan data that starts at byte {scan}, so metadata after it cannot be removed without changing what decoders show"
+        )));
+    }
     if picture_end < len && input[picture_end..].iter().any(|&b| b != 0x00 && b != 0xff) {
         let mut trailer = PrivacyReport::default();
         trailer.push("Trailer", Category::Other, "after EOI");

@@ -795,24 +795,43 @@ fn a_frame_header_after_the_scan_is_refused() {
     );
 }
 
-/// Found by the `privacy_strip` fuzz target: a photo's scan data ended by a fill byte and an
-/// APP10 segment, then stray bytes. The segment goes; its fill byte and the stray bytes must go
-/// with it, or decoders read on from the scan's data into them and the pixels change.
+/// Found by the `privacy_strip` fuzz target, twice: a picture cut to its first 64 KiB, so with
+/// no end-of-image marker, whose scan data runs into a segment (an APP10 after a fill byte; an
+/// APP4) followed by stray bytes. Without the marker, what a decoder makes of the bytes after
+/// the segment is its own (the image crate decoded other pixels once the segment and the bytes
+/// behind it went), so no cut after the scan data can keep the promise of the same pixels: the
+/// picture is refused, as the metadata reader refuses it as truncated (such a file is never
+/// stored). A picture with no marker and nothing to remove after its scan is still released.
 #[test]
-fn a_segment_after_the_scan_goes_with_its_fill_and_stray_bytes() {
-    let input = std::fs::read(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/fill-byte-before-app10.jpg"
-    ))
-    .unwrap();
-    let (out, _) = strip("image/jpeg", &input).unwrap();
-    let out = out.expect("metadata was removed");
-    let decoded = |bytes: &[u8]| {
-        image::load_from_memory_with_format(bytes, image::ImageFormat::Jpeg)
-            .map(|i| i.into_bytes())
-            .expect("decodes")
-    };
-    assert!(decoded(&input) == decoded(&out), "the pixels changed");
-    let (again, _) = strip("image/jpeg", &out).unwrap();
-    assert!(again.is_none(), "stripping again removes nothing");
+fn a_picture_without_its_end_of_image_marker_is_refused() {
+    for (fixture, scan) in [
+        ("fill-byte-before-app10.jpg", None),
+        ("scan-into-app4-no-eoi.jpg", Some(689)),
+    ] {
+        let input = std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures")
+                .join(fixture),
+        )
+        .unwrap();
+        let (start, end) = primary(&input);
+        assert_eq!(
+            end,
+            curator_schema::jpeg::PrimaryEnd::EndOfFile,
+            "{fixture}"
+        );
+        if let Some(scan) = scan {
+            assert_eq!(start, scan, "{fixture}");
+        }
+        let error = strip("image/jpeg", &input).unwrap_err().to_string();
+        assert_eq!(
+            error,
+            format!(
+                "damaged JPEG: the file ends inside the picture: no end-of-image marker (FF D9) \
+                 after the scan data that starts at byte {start}, so metadata after it cannot be \
+                 removed without changing what decoders show"
+            ),
+            "{fixture}"
+        );
+    }
 }

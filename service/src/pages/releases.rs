@@ -310,6 +310,7 @@ fn release_body(view: &ReleaseView, maintainer: bool, query: &ShowQuery) -> Mark
         manifest: m,
         benchmarks,
         siblings,
+        withdrawn,
     } = view;
     html! {
         @if query.created.is_some() {
@@ -352,6 +353,7 @@ fn release_body(view: &ReleaseView, maintainer: bool, query: &ShowQuery) -> Mark
         (benchmarks_section(row, benchmarks))
         (validation_section(m))
         (contributions_section(m, maintainer))
+        (withdrawn_section(withdrawn))
     }
 }
 
@@ -413,6 +415,30 @@ fn validation_section(m: &Manifest) -> Markup {
                 }
                 @if v.findings.len() > RELEASE_FINDINGS_LISTED {
                     p { "and " (v.findings.len() - RELEASE_FINDINGS_LISTED) " more (the manifest has them all)." }
+                }
+            }
+        }
+    }
+}
+
+/// The records of a release whose volunteers withdrew their consent since it was made, at most
+/// this many listed.
+const WITHDRAWN_LISTED: usize = 50;
+
+fn withdrawn_section(withdrawn: &[String]) -> Markup {
+    html! {
+        @if !withdrawn.is_empty() {
+            h2 { "Withdrawn since" }
+            p {
+                (counted(withdrawn.len(), "record's volunteer", "records' volunteers"))
+                " withdrew their consent after this release was made: its downloads and "
+                "exports leave them out (the maintainers' own audits may keep them with "
+                code { "curator export --include-withdrawn" } ")."
+            }
+            ul {
+                @for record in withdrawn.iter().take(WITHDRAWN_LISTED) { li { (record) } }
+                @if withdrawn.len() > WITHDRAWN_LISTED {
+                    li { "and " (withdrawn.len() - WITHDRAWN_LISTED) " more" }
                 }
             }
         }
