@@ -284,3 +284,111 @@ pub fn consequence(code: &str) -> String {
         (specific, _) => format!("Accepting it: {specific}; {general}."),
     }
 }
+
+/// One file a volunteer sent, with what became of it.
+#[derive(Debug, Clone)]
+pub struct SentFile {
+    pub file: SubmittedFile,
+    /// The verdict in plain words: "stored", "a duplicate: …", "rejected: …".
+    pub verdict: String,
+    /// The stored file's tile (its preview and findings), when it was stored.
+    pub tile: Option<Tile>,
+}
+
+/// One submission of a volunteer, as their history shows it.
+#[derive(Debug, Clone)]
+pub struct Sent {
+    pub submission_id: i64,
+    pub kind: ContributionKind,
+    pub submitted_unix_ns: i64,
+    /// The contributions its stored files joined, with their state now.
+    pub contributions: Vec<Contribution>,
+    pub files: Vec<SentFile>,
+    /// The findings about the contributions as a whole (no one file), errors first.
+    pub findings: Vec<Finding>,
+}
+
+/// A verdict kept for a submitted file, in plain words.
+pub fn verdict_words(file: &SubmittedFile) -> String {
+    let reason = file.reason.as_deref().unwrap_or("");
+    let with = |words: &str| {
+        if reason.is_empty() {
+            words.to_owned()
+        } else {
+            format!("{words}: {reason}")
+        }
+    };
+    match file.verdict.as_str() {
+        "accepted" => "stored".to_owned(),
+        "duplicate" => with("a duplicate, not stored again"),
+        "rejected" => with("rejected"),
+        "ignored" => with("ignored"),
+        other => with(other),
+    }
+}
+
+/// Everything `volunteer` sent, newest first: each submission with the state of the
+/// contributions it joined, and each file with its verdict and, when stored, its tile (the
+/// same tiles and findings as the review's evidence). Nothing of anyone else's.
+pub async fn history(curation: &Curation, volunteer: &str) -> Result<Vec<Sent>, StoreError> {
+    let reader = curation.reader();
+    let submissions = reader.submissions_by(volunteer).await?;
+    let own: HashMap<i64, Contribution> = crate::review::own_contributions(curation, volunteer)
+        .await?
+        .into_iter()
+        .map(|c| (c.contribution_id, c))
+        .collect();
+    let mut evidence_of: HashMap<i64, Evidence> = HashMap::new();
+    let mut out = Vec::with_capacity(submissions.len());
+    for submission in submissions.into_iter().rev() {
+        let contributions: Vec<Contribution> = submission
+            .contributions
+            .iter()
+            .filter_map(|id| own.get(id).cloned())
+            .collect();
+        for c in &contributions {
+            if !evidence_of.contains_key(&c.contribution_id) {
+                evidence_of.insert(c.contribution_id, evidence(curation, c).await?);
+            }
+        }
+        let tiles: HashMap<(&str, curator_schema::Sha256), &Tile> = contributions
+            .iter()
+            .filter_map(|c| evidence_of.get(&c.contribution_id))
+            .flat_map(|e| e.tiles.iter())
+            .map(|t| ((t.record.path.as_str(), t.record.sha256), t))
+            .collect();
+        let files = submission
+            .files
+            .iter()
+            .map(|file| SentFile {
+                verdict: verdict_words(file),
+                tile: (file.verdict == "accepted")
+                    .then(|| {
+                        tiles
+                            .get(&(file.path.as_str(), file.sha256))
+                            .map(|t| (*t).clone())
+                    })
+                    .flatten(),
+                file: file.clone(),
+            })
+            .collect();
+        let mut findings: Vec<Finding> = contributions
+            .iter()
+            .filter_map(|c| evidence_of.get(&c.contribution_id))
+            .flat_map(|e| e.findings.iter())
+            .filter(|f| f.path.is_none())
+            .cloned()
+            .collect();
+        findings.sort_by_key(|f| (f.severity != Severity::Error, f.code));
+        findings.dedup_by(|a, b| a.code == b.code && a.message == b.message);
+        out.push(Sent {
+            submission_id: submission.submission_id,
+            kind: submission.kind,
+            submitted_unix_ns: submission.created_unix_ns,
+            contributions,
+            files,
+            findings,
+        });
+    }
+    Ok(out)
+}

@@ -10,6 +10,7 @@
 pub mod baseline;
 pub mod check;
 pub mod consent;
+pub mod contribute;
 pub mod curation;
 pub mod download;
 pub mod evaluate;

@@ -768,6 +768,125 @@ where
     Ok(offset)
 }
 
+/// Receives a whole file whose length is not known beforehand (a file sent by a plain form,
+/// or one the server writes for its caller, such as a journey's manifest) and makes it a
+/// complete upload of `owner`: written to a dot file of the uploads folder, at most
+/// `max_upload_bytes`, then moved into a new upload, synced and hashed. Gives the upload's id
+/// and its content's SHA-256. A body that ends early or goes past the limit leaves nothing
+/// behind.
+pub async fn receive_whole<S, B, E>(
+    uploads: &Arc<Uploads>,
+    owner: &str,
+    filename: Option<String>,
+    body: S,
+) -> Result<(String, Sha256), UploadError>
+where
+    S: Stream<Item = Result<B, E>>,
+    B: AsRef<[u8]>,
+    E: Display,
+{
+    let name = new_id().map_err(Uploads::io_error("naming", "(new)"))?;
+    let incoming = uploads.dir.join(format!(".incoming-{name}"));
+    let received = receive_into(uploads, &incoming, body).await;
+    let length = match received {
+        Ok(length) => length,
+        Err(error) => {
+            let _ = tokio::fs::remove_file(&incoming).await;
+            return Err(error);
+        }
+    };
+    let new = NewUpload {
+        owner: owner.to_string(),
+        length,
+        filename,
+        declared: None,
+    };
+    let id = match create(uploads, new).await {
+        Ok(id) => id,
+        Err(error) => {
+            let _ = tokio::fs::remove_file(&incoming).await;
+            return Err(error);
+        }
+    };
+    let moving = Arc::clone(uploads);
+    let moved_id = id.clone();
+    let finished = tokio::task::spawn_blocking(move || -> Result<Sha256, UploadError> {
+        let data = layout::upload_data(&moving.dir, &moved_id);
+        let upload_dir = layout::upload_dir(&moving.dir, &moved_id);
+        (|| -> io::Result<()> {
+            fs::rename(&incoming, &data)?;
+            sync_dir(&upload_dir)?;
+            sync_dir(&moving.dir)
+        })()
+        .map_err(Uploads::io_error("moving in", &moved_id))?;
+        if let Some(entry) = moving.entries().by_id.get(&moved_id) {
+            entry
+                .synced
+                .store(length, std::sync::atomic::Ordering::Release);
+        }
+        moving.finish(&moved_id)
+    })
+    .await
+    .map_err(|e| Uploads::io_error("finishing", &id)(io::Error::other(e)))?;
+    match finished {
+        Ok(sha256) => Ok((id, sha256)),
+        Err(error) => {
+            uploads.remove(&id);
+            Err(error)
+        }
+    }
+}
+
+/// Writes `body` to `path`, synced, refusing more than `max_upload_bytes`; gives its length.
+async fn receive_into<S, B, E>(uploads: &Uploads, path: &Path, body: S) -> Result<u64, UploadError>
+where
+    S: Stream<Item = Result<B, E>>,
+    B: AsRef<[u8]>,
+    E: Display,
+{
+    let limit = uploads.limits.max_upload_bytes;
+    let mut file = tokio::fs::File::create(path)
+        .await
+        .map_err(Uploads::io_error("creating", "(incoming)"))?;
+    let mut written = 0u64;
+    let mut stream = std::pin::pin!(body);
+    while let Some(chunk) = stream.next().await {
+        let chunk = match chunk {
+            Ok(chunk) => chunk,
+            Err(error) => {
+                tracing::info!(%error, written, "a file's body ended early");
+                return Err(UploadError::BodyIncomplete);
+            }
+        };
+        let chunk = chunk.as_ref();
+        written += chunk.len() as u64;
+        if written > limit {
+            return Err(UploadError::TooLarge {
+                length: written,
+                limit,
+            });
+        }
+        tokio::io::AsyncWriteExt::write_all(&mut file, chunk)
+            .await
+            .map_err(Uploads::io_error("writing", "(incoming)"))?;
+    }
+    file.sync_all()
+        .await
+        .map_err(Uploads::io_error("syncing", "(incoming)"))?;
+    Ok(written)
+}
+
+/// The complete upload `id` of `owner`: its content's SHA-256 and the file name it was sent
+/// with; `None` when there is no such upload or it is not complete yet.
+pub fn complete_upload(
+    uploads: &Uploads,
+    owner: &str,
+    id: &str,
+) -> Option<(Sha256, Option<String>)> {
+    let entry = uploads.entry(owner, id).ok()?;
+    Some((entry.complete?, entry.info.filename.clone()))
+}
+
 /// Creates an upload off the async threads; see [`Uploads::create`].
 pub async fn create(uploads: &Arc<Uploads>, new: NewUpload) -> Result<String, UploadError> {
     let creating = Arc::clone(uploads);

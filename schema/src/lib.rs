@@ -13,6 +13,7 @@ mod journeys;
 pub mod jpeg;
 pub mod layout;
 mod media;
+mod ownership;
 pub mod random;
 mod records;
 mod review;
@@ -38,6 +39,7 @@ pub use journeys::{
     StoredFrame, StoredJourney, StoredPosition, StoredWheelSample, WheelExtent,
 };
 pub use media::{MediaMetadata, is_still_image_type, is_video_type};
+pub use ownership::BlobOwners;
 pub use records::{
     AssetRecord, CatalogueChange, DeviceSource, NewAsset, Placement, Product, Volunteer,
 };

@@ -219,6 +219,9 @@ pub fn app(state: AppState) -> Router {
     };
     let timeout = Duration::from_secs(state.config().request_timeout_s.max(1));
     let json_limit = state.config().max_json_bytes;
+    // A plain (no JavaScript) upload form sends its files in one request: at most what one
+    // upload may be, each file checked against the same limit as it is received.
+    let form_limit = usize::try_from(state.config().max_upload_bytes).unwrap_or(usize::MAX);
     Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
@@ -232,6 +235,12 @@ pub fn app(state: AppState) -> Router {
                 .layer(DefaultBodyLimit::disable())
                 .layer(axum::middleware::map_response(errors_as_json)),
         )
+        .merge(
+            uploads::page_router()
+                .layer(DefaultBodyLimit::disable())
+                .layer(axum::middleware::map_response(errors_as_json)),
+        )
+        .merge(pages::form_uploads_router().layer(DefaultBodyLimit::max(form_limit)))
         .merge(pages::router().layer(DefaultBodyLimit::max(json_limit)))
         .fallback(not_found)
         .with_state(state)

@@ -1,13 +1,15 @@
 //! Resumable uploads over HTTP: the tus 1.0 protocol (core, creation, creation-with-upload,
-//! checksum with sha256, termination) at `/api/v1/uploads`, over the upload store of
-//! [`curator_ops::uploads`]. This module reads and writes the protocol's headers and status
-//! codes; what is kept, appended, synced and hashed is the store's.
+//! checksum with sha256, termination) at `/api/v1/uploads` for a bearer token, and the same
+//! handlers at `/contribute/uploads` for the upload page in a browser (its sign-in session,
+//! and only from the service's own pages: the API takes no cookie for a change of state), over
+//! the upload store of [`curator_ops::uploads`]. This module reads and writes the protocol's
+//! headers and status codes; what is kept, appended, synced and hashed is the store's.
 
 use std::collections::HashMap;
 
 use axum::Router;
 use axum::body::Body;
-use axum::extract::{Path as UrlPath, State};
+use axum::extract::{FromRequestParts, Path as UrlPath, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::post;
@@ -116,15 +118,83 @@ fn checksum_mismatch(message: String) -> ApiError {
     )
 }
 
+/// The route prefix of the upload page's uploads (session cookie, same origin only).
+pub const PAGE_UPLOADS_PATH: &str = "/contribute/uploads";
+
+/// Who owns the uploads a request makes, and where those uploads live.
+pub trait Uploader: FromRequestParts<AppState> + Send + Sync + 'static {
+    /// The route prefix of this caller's uploads (their `Location`s start with it).
+    const PATH: &'static str;
+    /// The name the uploads are kept under.
+    fn owner(&self) -> &str;
+}
+
+impl Uploader for Caller {
+    const PATH: &'static str = UPLOADS_PATH;
+    fn owner(&self) -> &str {
+        self.name()
+    }
+}
+
+/// The upload page's caller: signed in by session (or bearer token), and sending from the
+/// service's own pages when the request changes anything (`Origin` names this host, the
+/// browser does not flag it as cross-site).
+#[derive(Debug, Clone)]
+pub struct PageUploader(pub curator_schema::TokenInfo);
+
+impl FromRequestParts<AppState> for PageUploader {
+    type Rejection = Response;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        state: &AppState,
+    ) -> Result<Self, Response> {
+        let reads = matches!(
+            parts.method,
+            axum::http::Method::HEAD | axum::http::Method::GET | axum::http::Method::OPTIONS
+        );
+        if !reads && !crate::pages::from_this_site(parts) {
+            return Err(tus_error(ApiError::forbidden(
+                "uploads here are taken only from this service's own upload page",
+            )));
+        }
+        match crate::auth::identify(&parts.headers, state).await {
+            Ok(Some(info)) => Ok(Self(info)),
+            Ok(None) => Err(tus_error(ApiError::new(
+                StatusCode::UNAUTHORIZED,
+                "invalid-session",
+                "the sign-in session has ended: sign in again, then choose the files again",
+            ))),
+            Err(error) => Err(tus_error(ApiError::internal(error))),
+        }
+    }
+}
+
+impl Uploader for PageUploader {
+    const PATH: &'static str = PAGE_UPLOADS_PATH;
+    fn owner(&self) -> &str {
+        &self.0.name
+    }
+}
+
 /// The routes of `/api/v1/uploads`.
 pub fn router() -> Router<AppState> {
+    router_for::<Caller>()
+}
+
+/// The routes of `/contribute/uploads`, for the upload page.
+pub fn page_router() -> Router<AppState> {
+    router_for::<PageUploader>()
+}
+
+fn router_for<U: Uploader>() -> Router<AppState> {
     Router::new()
-        .route(UPLOADS_PATH, post(create).options(options))
+        .route(U::PATH, post(create::<U>).options(options))
         .route(
-            &format!("{UPLOADS_PATH}/{{id}}"),
-            axum::routing::head(head)
-                .patch(patch)
-                .delete(terminate)
+            &format!("{}/{{id}}", U::PATH),
+            axum::routing::head(head::<U>)
+                .patch(patch::<U>)
+                .delete(terminate::<U>)
                 .options(options),
         )
 }
@@ -289,9 +359,9 @@ pub fn parse_upload_offset(headers: &HeaderMap) -> Result<u64, ApiError> {
 }
 
 /// `POST /api/v1/uploads`: creates an upload, with its first bytes when a body is sent.
-async fn create(
+async fn create<U: Uploader>(
     State(state): State<AppState>,
-    caller: Caller,
+    caller: U,
     headers: HeaderMap,
     body: Body,
 ) -> Response {
@@ -304,9 +374,9 @@ async fn create(
     }
 }
 
-async fn create_inner(
+async fn create_inner<U: Uploader>(
     state: &AppState,
-    caller: &Caller,
+    caller: &U,
     headers: &HeaderMap,
     body: Body,
 ) -> Result<Response, ApiError> {
@@ -326,7 +396,7 @@ async fn create_inner(
     };
     let declared = declared_sha256(&metadata)?;
     let new = NewUpload {
-        owner: caller.name().to_string(),
+        owner: caller.owner().to_string(),
         length,
         filename: metadata.get("filename").cloned(),
         declared,
@@ -334,16 +404,16 @@ async fn create_inner(
     let with_body =
         header_text(headers, header::CONTENT_TYPE.as_str()) == Some(OFFSET_CONTENT_TYPE);
     let slot = if with_body {
-        Some(uploads.take_slot(caller.name()).map_err(refused)?)
+        Some(uploads.take_slot(caller.owner()).map_err(refused)?)
     } else {
         None
     };
     let id = store::create(uploads, new).await.map_err(refused)?;
-    tracing::info!(upload = %id, owner = caller.name(), length, "upload created");
-    let location = format!("{UPLOADS_PATH}/{id}");
+    tracing::info!(upload = %id, owner = caller.owner(), length, "upload created");
+    let location = format!("{}/{id}", U::PATH);
     let mut offset = 0;
     if with_body {
-        let entry = uploads.entry(caller.name(), &id).map_err(refused)?;
+        let entry = uploads.entry(caller.owner(), &id).map_err(refused)?;
         let busy = entry.hold().await;
         let appended = store::append(
             uploads,
@@ -376,9 +446,9 @@ async fn create_inner(
 }
 
 /// `HEAD /api/v1/uploads/{id}`: the durable offset.
-async fn head(
+async fn head<U: Uploader>(
     State(state): State<AppState>,
-    caller: Caller,
+    caller: U,
     UrlPath(id): UrlPath<String>,
     headers: HeaderMap,
 ) -> Response {
@@ -386,7 +456,7 @@ async fn head(
         return response;
     }
     let uploads = state.uploads();
-    let entry = match uploads.entry(caller.name(), &id) {
+    let entry = match uploads.entry(caller.owner(), &id) {
         Ok(entry) => entry,
         Err(error) => return tus_response(upload_error(error, PATCH_BUSY).status, &[]),
     };
@@ -405,9 +475,9 @@ async fn head(
 }
 
 /// `PATCH /api/v1/uploads/{id}`: appends the body at `Upload-Offset`.
-async fn patch(
+async fn patch<U: Uploader>(
     State(state): State<AppState>,
-    caller: Caller,
+    caller: U,
     UrlPath(id): UrlPath<String>,
     headers: HeaderMap,
     body: Body,
@@ -425,9 +495,9 @@ async fn patch(
     }
 }
 
-async fn patch_inner(
+async fn patch_inner<U: Uploader>(
     state: &AppState,
-    caller: &Caller,
+    caller: &U,
     id: &str,
     headers: &HeaderMap,
     body: Body,
@@ -442,8 +512,8 @@ async fn patch_inner(
     let claimed = parse_upload_offset(headers)?;
     let refused = |error| upload_error(error, PATCH_BUSY);
     let uploads = state.uploads();
-    let entry = uploads.entry(caller.name(), id).map_err(refused)?;
-    let _slot = uploads.take_slot(caller.name()).map_err(refused)?;
+    let entry = uploads.entry(caller.owner(), id).map_err(refused)?;
+    let _slot = uploads.take_slot(caller.owner()).map_err(refused)?;
     let _busy = entry.try_hold().map_err(refused)?;
     store::append(
         uploads,
@@ -476,9 +546,9 @@ pub fn parse_checksum(headers: &HeaderMap) -> Result<Option<[u8; 32]>, ChecksumE
 }
 
 /// `DELETE /api/v1/uploads/{id}` (termination).
-async fn terminate(
+async fn terminate<U: Uploader>(
     State(state): State<AppState>,
-    caller: Caller,
+    caller: U,
     UrlPath(id): UrlPath<String>,
     headers: HeaderMap,
 ) -> Response {
@@ -487,7 +557,7 @@ async fn terminate(
     }
     let refused = |error| tus_error(upload_error(error, "a PATCH to this upload is in progress"));
     let uploads = state.uploads();
-    let entry = match uploads.entry(caller.name(), &id) {
+    let entry = match uploads.entry(caller.owner(), &id) {
         Ok(entry) => entry,
         Err(error) => return refused(error),
     };

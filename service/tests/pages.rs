@@ -2836,3 +2836,361 @@ async fn every_page_passes_axe_at_phone_and_desktop_size() {
     drop(browser);
     service.stop().await;
 }
+
+// --- Contributing from the pages -------------------------------------------------------------
+
+/// Real phone photos (see `tests/fixtures/third-party/SOURCES.md`).
+const PHONE_STILLS: [&str; 3] = [
+    "drewnoakes-metadata-extractor-images/jpg/HTC_Desire.jpg",
+    "drewnoakes-metadata-extractor-images/jpg/Samsung_GT-I9000_Galaxy_S.jpg",
+    "drewnoakes-metadata-extractor-images/jpg/Nokia_3110c.jpg",
+];
+/// A real phone video: an iPhone 6 MOV, 4 s.
+const PHONE_VIDEO: &str = "drewnoakes-metadata-extractor-images/mov/with-gps.mov";
+
+fn third_party(path: &str) -> PathBuf {
+    repo().join("tests/fixtures/third-party").join(path)
+}
+
+/// One part of a `multipart/form-data` body: a field, or a file with its name.
+enum Part<'a> {
+    Field(&'a str, &'a str),
+    File(&'a str, &'a str, &'a [u8]),
+}
+
+/// A `multipart/form-data` body, as a browser's plain form sends it, and its content type.
+fn multipart(parts: &[Part<'_>]) -> (String, Vec<u8>) {
+    let boundary = "----curator-test-boundary-7d1f";
+    let mut body = Vec::new();
+    for part in parts {
+        body.extend_from_slice(format!("--{boundary}\r\n").as_bytes());
+        match part {
+            Part::Field(name, value) => {
+                body.extend_from_slice(
+                    format!("Content-Disposition: form-data; name=\"{name}\"\r\n\r\n{value}\r\n")
+                        .as_bytes(),
+                );
+            }
+            Part::File(name, filename, bytes) => {
+                body.extend_from_slice(
+                    format!(
+                        "Content-Disposition: form-data; name=\"{name}\"; filename=\"{filename}\"\r\n\
+                         Content-Type: application/octet-stream\r\n\r\n"
+                    )
+                    .as_bytes(),
+                );
+                body.extend_from_slice(bytes);
+                body.extend_from_slice(b"\r\n");
+            }
+        }
+    }
+    body.extend_from_slice(format!("--{boundary}--\r\n").as_bytes());
+    (format!("multipart/form-data; boundary={boundary}"), body)
+}
+
+/// Sends a plain upload form to `path` as the session `session_id`, from `origin`.
+async fn send_form(
+    client: &reqwest::Client,
+    base: &str,
+    path: &str,
+    session_id: &str,
+    origin: &str,
+    parts: &[Part<'_>],
+) -> (StatusCode, String) {
+    let (content_type, body) = multipart(parts);
+    let response = client
+        .post(format!("{base}{path}"))
+        .header(CONTENT_TYPE, content_type)
+        .header(COOKIE, session(session_id))
+        .header(ORIGIN, origin)
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    (status, response.text().await.unwrap())
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    curator_schema::Sha256::of_bytes(bytes).to_hex()
+}
+
+/// Every file under the store's blobs folder hashes to its name; gives how many there are.
+fn blobs_hash_to_their_names(root: &Path) -> usize {
+    let mut count = 0;
+    let mut folders = vec![root.join("blobs")];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if path.file_name().is_some_and(|n| n != "tmp" && n != ".tmp") {
+                    folders.push(path);
+                }
+                continue;
+            }
+            let name = format!(
+                "{}{}",
+                path.parent()
+                    .unwrap()
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy(),
+                path.file_name().unwrap().to_string_lossy()
+            );
+            if name.len() != 64 {
+                continue;
+            }
+            let bytes = std::fs::read(&path).unwrap();
+            assert_eq!(
+                sha256_hex(&bytes),
+                name,
+                "{} hashes to its name",
+                path.display()
+            );
+            count += 1;
+        }
+    }
+    count
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn contributing_from_the_pages_over_http() {
+    let service = Service::start().await;
+    let http = client();
+    let base = service.base.clone();
+    let v99 = sign_in(&http, &base, &service.stranger).await;
+    let v07 = sign_in(&http, &base, &service.volunteer).await;
+
+    // The page: a form that works without scripts, the camera offered, scripts only our own.
+    let response = get(&http, &service.url("/contribute"), Some(&v99)).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let csp = response.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    let scripts = csp
+        .split(';')
+        .map(str::trim)
+        .find(|d| d.starts_with("script-src"))
+        .unwrap_or_default();
+    assert_eq!(scripts, "script-src 'self'", "{csp}");
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "/contribute");
+    assert!(html.contains(r#"accept="image/*,video/*"#), "{html}");
+    assert!(html.contains(r#"enctype="multipart/form-data""#));
+    assert!(html.contains(r#"action="/contribute/queries""#));
+    assert!(html.contains(r#"<script src="/assets/tus-js-client-4.3.1/tus.min.js">"#));
+    assert!(!html.contains("<script>"), "no inline script");
+    assert!(html.contains("/thumbs/"), "products show their front view");
+    assert!(
+        !html.contains("Model views"),
+        "model views are a maintainer's"
+    );
+
+    // The vendored client is the pinned file, cached for good.
+    let tus = http
+        .get(service.url("/assets/tus-js-client-4.3.1/tus.min.js"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(tus.status(), StatusCode::OK);
+    assert!(
+        tus.headers()["cache-control"]
+            .to_str()
+            .unwrap()
+            .contains("immutable")
+    );
+    assert!(
+        tus.headers()[CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("text/javascript")
+    );
+    let tus = tus.bytes().await.unwrap();
+    assert_eq!(
+        sha256_hex(&tus),
+        "8cbb1b63fccc3bba0ae73ad1deb160ce046c3750851d0c3e94921ae3ef070eb8"
+    );
+
+    // A plain form: a real phone photo and a file that is no photo.
+    let photo = std::fs::read(third_party(PHONE_STILLS[0])).unwrap();
+    let photo_sha = sha256_hex(&photo);
+    let parts = [
+        Part::Field("product", "prd002"),
+        Part::Field("condition", "sighted"),
+        Part::Field("phone_make", "HTC"),
+        Part::Field("phone_model", "Desire"),
+        Part::File("files", "HTC_Desire.jpg", &photo),
+        Part::File("files", "notes.txt", b"not a picture\n"),
+    ];
+    let (status, page) = send_form(&http, &base, "/contribute/queries", &v99, &base, &parts).await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("Your files were sent"), "{page}");
+    check_accessible(&page, "the answer to the form");
+    let blob = service.root.join(format!(
+        "blobs/sha256/{}/{}",
+        &photo_sha[..2],
+        &photo_sha[2..]
+    ));
+    assert!(blob.is_file(), "the photo is stored as a blob");
+    let blobs_before = blobs_hash_to_their_names(&service.root);
+
+    // The same files from a second tab: stored once, the second time a duplicate.
+    let (status, page) = send_form(&http, &base, "/contribute/queries", &v99, &base, &parts).await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("a duplicate"), "{page}");
+    assert_eq!(blobs_hash_to_their_names(&service.root), blobs_before);
+
+    // From another site: refused, nothing kept.
+    let (status, _) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &v99,
+        "https://evil.example",
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::FORBIDDEN);
+
+    // The page's missing-contents check, with the session.
+    let answer: Value = http
+        .post(service.url("/contribute/missing"))
+        .header(COOKIE, session(&v99))
+        .header(ORIGIN, &base)
+        .json(&json!({"sha256": [photo_sha, sha256_hex(b"never sent")]}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let missing = answer["missing"].as_array().unwrap();
+    assert_eq!(missing.len(), 1, "{answer}");
+    assert_eq!(missing[0]["sha256"], sha256_hex(b"never sent"));
+
+    // tus for the page: the session, from this site only; the API still wants a token.
+    let create = |path: &str, origin: &str| {
+        http.post(service.url(path))
+            .header(COOKIE, session(&v99))
+            .header(ORIGIN, origin.to_owned())
+            .header("tus-resumable", "1.0.0")
+            .header("upload-length", "5")
+            .send()
+    };
+    let created = create("/contribute/uploads", &base).await.unwrap();
+    assert_eq!(created.status(), StatusCode::CREATED);
+    let location = created.headers()[LOCATION].to_str().unwrap().to_owned();
+    assert!(location.starts_with("/contribute/uploads/"), "{location}");
+    let head = http
+        .head(service.url(&location))
+        .header(COOKIE, session(&v99))
+        .header("tus-resumable", "1.0.0")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(head.status(), StatusCode::OK);
+    assert_eq!(head.headers()["upload-offset"], "0");
+    let other = http
+        .head(service.url(&location))
+        .header(COOKIE, session(&v07))
+        .header("tus-resumable", "1.0.0")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        other.status(),
+        StatusCode::NOT_FOUND,
+        "another volunteer's upload"
+    );
+    assert_eq!(
+        create("/contribute/uploads", "https://evil.example")
+            .await
+            .unwrap()
+            .status(),
+        StatusCode::FORBIDDEN
+    );
+    assert_eq!(
+        create("/api/v1/uploads", &base).await.unwrap().status(),
+        StatusCode::FORBIDDEN
+    );
+
+    // History: v99 sees every file's verdict and the photo's preview; nobody else's.
+    let mine = page_text(&http, &service.url("/me"), &v99).await;
+    assert!(mine.contains("What became of your files"), "{mine}");
+    assert!(
+        mine.contains("HTC_Desire.jpg") && mine.contains("stored"),
+        "{mine}"
+    );
+    assert!(mine.contains("notes.txt"), "{mine}");
+    assert!(mine.contains("a duplicate, not stored again"), "{mine}");
+    assert!(mine.contains("waiting for review"), "{mine}");
+    assert!(mine.contains(&format!("/thumbs/{photo_sha}")), "{mine}");
+    let thumb = get(
+        &http,
+        &service.url(&format!("/thumbs/{photo_sha}")),
+        Some(&v99),
+    )
+    .await;
+    assert_eq!(thumb.status(), StatusCode::OK);
+    assert_eq!(thumb.headers()[CONTENT_TYPE], "image/jpeg");
+
+    // Volunteer v07 sees nothing of v99's: not the preview, not the review, not on /me.
+    let theirs = get(
+        &http,
+        &service.url(&format!("/thumbs/{photo_sha}")),
+        Some(&v07),
+    )
+    .await;
+    assert_eq!(theirs.status(), StatusCode::NOT_FOUND);
+    let own = page_text(&http, &service.url("/me"), &v07).await;
+    assert!(
+        !own.contains("HTC_Desire") && !own.contains(&photo_sha),
+        "{own}"
+    );
+    let contributions = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let all = store.contributions(None).await.unwrap();
+        store.close().await;
+        all
+    };
+    let v99_queries = contributions
+        .iter()
+        .find(|c| c.volunteer.as_deref() == Some("v99"))
+        .unwrap();
+    let review = get(
+        &http,
+        &service.url(&format!("/review/{}", v99_queries.contribution_id)),
+        Some(&v07),
+    )
+    .await;
+    assert!(
+        matches!(
+            review.status(),
+            StatusCode::FORBIDDEN | StatusCode::NOT_FOUND
+        ),
+        "{}",
+        review.status()
+    );
+    // Nor the sample's v01 stills; the studio's views every signed-in caller may see.
+    let sample_still = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let still = store
+            .list_assets(0, 1000)
+            .await
+            .unwrap()
+            .into_iter()
+            .find(|a| a.role == AssetRole::QueryStill && a.volunteer.as_deref() == Some("v01"))
+            .unwrap();
+        store.close().await;
+        still.sha256.to_hex()
+    };
+    for (who, sha, expected) in [
+        (&v99, sample_still.as_str(), StatusCode::NOT_FOUND),
+        (&v07, service.view_sha.as_str(), StatusCode::OK),
+    ] {
+        let response = get(&http, &service.url(&format!("/thumbs/{sha}")), Some(who)).await;
+        assert_eq!(response.status(), expected, "/thumbs/{sha}");
+    }
+    service.stop().await;
+}

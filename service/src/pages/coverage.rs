@@ -15,7 +15,7 @@ use curator_validate::short::{self, CellState, Finding, ShortReport};
 use maud::{Markup, html};
 
 use super::layout::{self, Nav};
-use super::{MaintainerViewer, PageError, PageResult};
+use super::{MaintainerViewer, PageError, PageResult, Viewer};
 use crate::AppState;
 
 /// A cell's state in words.
@@ -372,9 +372,11 @@ pub(super) fn preview_url(preview: Preview) -> String {
 }
 
 /// `GET /thumbs/{sha256}[?mask={sha256}]`: a small JPEG preview of a stored picture (a model
-/// view with its mask laid over it), made once and kept.
+/// view with its mask laid over it), made once and kept. A maintainer sees any; a volunteer
+/// the studio's pictures and their own files, and nothing of another volunteer's (which they
+/// are told does not exist, as for a picture the store lacks).
 pub(super) async fn thumbnail(
-    MaintainerViewer(viewer): MaintainerViewer,
+    Viewer(viewer): Viewer,
     State(state): State<AppState>,
     Path(sha): Path<String>,
     axum::extract::Query(query): axum::extract::Query<PreviewQuery>,
@@ -395,6 +397,14 @@ pub(super) async fn thumbnail(
         },
         None => Preview::Picture(picture),
     };
+    let allowed =
+        curator_ops::contribute::may_preview(state.curation(), &(&viewer).into(), preview).await?;
+    if !allowed {
+        return Err(PageError::not_found(
+            &viewer,
+            format!("There is no preview of {sha} that you may see."),
+        ));
+    }
     let path = match thumbnails::thumbnail(state.reader(), preview).await {
         Ok(Some(path)) => path,
         Ok(None) => {

@@ -214,6 +214,7 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
     let maintainer = viewer.is_maintainer();
     let Viewer(viewer) = viewer;
     let mine = review::own_contributions(state.curation(), &viewer.name).await?;
+    let history = curator_ops::evidence::history(state.curation(), &viewer.name).await?;
     let account = super::account::sections(&state, &viewer).await?;
     let body = html! {
         p {
@@ -261,6 +262,8 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
                 }
             }
         }
+        p { a href="/contribute" { "Send photos, videos or a journey" } }
+        (history_section(&history))
         (account)
     };
     Ok(layout::ok(layout::page(
@@ -269,4 +272,71 @@ pub(super) async fn mine(viewer: Viewer, State(state): State<AppState>) -> PageR
         "My contributions",
         body,
     )))
+}
+
+/// A contribution's state in plain words, with the reviewer's reason.
+fn state_words(c: &Contribution) -> String {
+    let reason = c.reason.as_deref().map(str::trim).filter(|r| !r.is_empty());
+    match (c.state.as_str(), reason) {
+        ("pending", _) => "waiting for review".to_owned(),
+        ("accepted", _) => "accepted".to_owned(),
+        ("rejected", Some(reason)) => format!("rejected: {reason}"),
+        (state, Some(reason)) => format!("{state}: {reason}"),
+        (state, None) => state.to_owned(),
+    }
+}
+
+/// Everything the caller sent, newest first: each sending with the state of its
+/// contributions, and each file with its verdict, its preview and what the checks found.
+fn history_section(history: &[curator_ops::evidence::Sent]) -> Markup {
+    html! {
+        h2 id="history" { "What became of your files" }
+        @if history.is_empty() {
+            p { "Nothing sent yet." }
+        } @else {
+            ul.history {
+                @for sent in history {
+                    li {
+                        h3 {
+                            (layout::kind_words(sent.kind)) ", sent " (format_time(sent.submitted_unix_ns))
+                        }
+                        @if sent.contributions.is_empty() {
+                            p { "No file of it was stored, so it is no contribution." }
+                        }
+                        @for c in &sent.contributions {
+                            p.state { "Contribution " (c.contribution_id) ": " (state_words(c)) }
+                        }
+                        @for f in &sent.findings {
+                            p { span class=(f.severity.as_str()) { (f.severity.as_str()) } " " (f.message) }
+                        }
+                        ul.sent {
+                            @for file in &sent.files {
+                                li {
+                                    @if let Some(tile) = &file.tile {
+                                        (super::contribute::own_tile_markup(tile))
+                                    }
+                                    p { strong { (file.file.path.rsplit('/').next().unwrap_or(&file.file.path)) } }
+                                    p class=[(file.file.verdict == "rejected").then_some("error")] { (file.verdict) }
+                                    @if let Some(tile) = &file.tile {
+                                        @if !tile.findings.is_empty() {
+                                            ul.findings {
+                                                @for f in &tile.findings {
+                                                    li {
+                                                        span class=(f.severity.as_str()) { (f.severity.as_str()) } " " (f.message)
+                                                        @if f.severity == Severity::Error {
+                                                            " " (curator_ops::evidence::consequence(f.code))
+                                                        }
+                                                    }
+                                                }
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -17,6 +17,7 @@ pub(super) enum Nav {
     People,
     Invitations,
     Mine,
+    Contribute,
     /// A page that is no entry of the navigation.
     None,
 }
@@ -108,6 +109,24 @@ form.filters input[type=checkbox] { width: 1.5rem; height: 1.5rem; }
 ul.pager { list-style: none; padding: 0; display: flex; gap: 1.5rem; }
 ul.pager a { display: inline-block; padding: 0.6rem 0; }
 img.plot { max-width: 100%; height: auto; border: 1px solid #c4c4c4; }
+ul.products { list-style: none; padding: 0; margin: 0; display: grid; gap: 0.25rem 1rem;
+  grid-template-columns: repeat(auto-fill, minmax(15rem, 1fr)); }
+ul.products li { display: flex; align-items: center; gap: 0.5rem; min-height: 44px; }
+ul.products label { display: flex; align-items: center; gap: 0.5rem; font-weight: normal;
+  margin: 0; min-height: 44px; flex: 1; }
+ul.products img { width: 64px; height: auto; background: #e8e8e8; }
+form.upload input[type=file] { display: block; width: 100%; min-height: 44px; font: inherit;
+  padding: 0.4rem; border: 2px dashed #5c5c5c; border-radius: 3px; }
+form.upload button[type=submit] { min-height: 44px; min-width: 44px; margin-top: 0.75rem; }
+form.stacked input[type=radio] { min-width: 1.5rem; }
+ul.progress { padding-left: 1.25rem; }
+ul.progress li.failed { color: #a0001c; font-weight: bold; }
+ul.history { list-style: none; padding: 0; display: grid; gap: 0.75rem; }
+ul.history > li { border: 1px solid #8a8a8a; border-radius: 4px; padding: 0.5rem 0.75rem; }
+ul.sent { list-style: none; padding: 0; display: grid; gap: 0.5rem;
+  grid-template-columns: repeat(auto-fill, minmax(10.5rem, 1fr)); }
+ul.sent > li { overflow-wrap: anywhere; }
+ul.sent img { display: block; width: 100%; height: auto; background: #e8e8e8; }
 .sr-only { position: absolute; width: 1px; height: 1px; padding: 0; margin: -1px; overflow: hidden;
   clip: rect(0, 0, 0, 0); white-space: nowrap; border: 0; }
 /* On a phone a table reads as a list: one block per row, its cells one under another. */
@@ -155,6 +174,7 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
                             }
                             li { a href="/releases" aria-current=[here(Nav::Releases)] { "Releases" } }
                             @if let Some(viewer) = viewer {
+                                li { a href="/contribute" aria-current=[here(Nav::Contribute)] { "Contribute" } }
                                 li { a href="/me" aria-current=[here(Nav::Mine)] { "My contributions" } }
                                 li.who { "Signed in as " (viewer.name) " (" (viewer.role.as_str()) ")" }
                                 li {
@@ -178,7 +198,8 @@ pub(super) fn page(viewer: Option<&TokenInfo>, current: Nav, title: &str, body: 
 }
 
 /// An HTML response with the headers every page carries: no caching of signed-in content, no
-/// framing, nothing loaded from elsewhere, no scripts.
+/// framing, nothing loaded from elsewhere, and scripts only the service's own files (the upload
+/// page's; no inline script runs).
 pub(super) fn respond(status: StatusCode, markup: Markup) -> Response {
     let mut response = (status, markup).into_response();
     let headers = response.headers_mut();
@@ -195,7 +216,8 @@ pub(super) fn respond(status: StatusCode, markup: Markup) -> Response {
         header::CONTENT_SECURITY_POLICY,
         HeaderValue::from_static(
             "default-src 'none'; img-src 'self'; style-src 'unsafe-inline'; \
-             form-action 'self'; frame-ancestors 'none'; base-uri 'none'",
+             script-src 'self'; connect-src 'self'; form-action 'self'; \
+             frame-ancestors 'none'; base-uri 'none'",
         ),
     );
     response

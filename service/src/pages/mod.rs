@@ -10,6 +10,7 @@
 //! POST is refused when its `Origin` names another site than the one it was sent to.
 
 mod account;
+mod contribute;
 mod coverage;
 mod dashboard;
 mod invitations;
@@ -42,6 +43,10 @@ pub fn router() -> Router<AppState> {
         .route("/logout", post(login::logout))
         .route("/", get(dashboard::dashboard))
         .route("/me", get(dashboard::mine))
+        .route("/contribute", get(contribute::page))
+        .route("/contribute/missing", post(contribute::missing))
+        .route(contribute::TUS_JS_PATH, get(contribute::tus_js))
+        .route(contribute::PAGE_JS_PATH, get(contribute::page_js))
         .route("/me/token", post(account::new_token))
         .route(
             "/me/withdraw",
@@ -71,6 +76,14 @@ pub fn router() -> Router<AppState> {
         .route("/review/{id}", get(review::page))
         .route("/review/{id}/confirm", post(review::confirm))
         .route("/review/{id}/decide", post(review::decide))
+}
+
+/// The upload forms' routes, which take bodies as large as an upload (`max_upload_bytes`).
+pub fn form_uploads_router() -> Router<AppState> {
+    Router::new()
+        .route("/contribute/queries", post(contribute::queries))
+        .route("/contribute/journey", post(contribute::journey))
+        .route("/contribute/models", post(contribute::models))
 }
 
 /// The answer to an address that is neither a page nor an endpoint, for a browser.
@@ -270,13 +283,7 @@ impl<S: Send + Sync> FromRequestParts<S> for SameOrigin {
     type Rejection = PageError;
 
     async fn from_request_parts(parts: &mut Parts, _state: &S) -> PageResult<Self> {
-        let host = parts
-            .headers
-            .get(header::HOST)
-            .and_then(|v| v.to_str().ok())
-            .map(str::to_owned)
-            .or_else(|| parts.uri.authority().map(|a| a.as_str().to_owned()));
-        if same_origin(&parts.headers, host.as_deref()) {
+        if from_this_site(parts) {
             Ok(Self)
         } else {
             Err(PageError::new(
@@ -287,6 +294,18 @@ impl<S: Send + Sync> FromRequestParts<S> for SameOrigin {
             ))
         }
     }
+}
+
+/// Whether a request comes from this service's own pages, by its `Origin` and `Sec-Fetch-Site`
+/// (see [`SameOrigin`]).
+pub(crate) fn from_this_site(parts: &Parts) -> bool {
+    let host = parts
+        .headers
+        .get(header::HOST)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_owned)
+        .or_else(|| parts.uri.authority().map(|a| a.as_str().to_owned()));
+    same_origin(&parts.headers, host.as_deref())
 }
 
 /// Whether a request's `Origin` (if any) names `host`, and the browser did not flag it as
