@@ -371,6 +371,13 @@ pub async fn contribute(
     Ok(submission::submit(curation, request).await?)
 }
 
+/// Whether a submitted path is one of the files the server writes for a form (the
+/// `volunteer.toml` with the declared phone, a journey's `journey.toml`), which the
+/// volunteer never chose and the pages do not list as theirs.
+pub fn is_written_for_the_form(path: &str) -> bool {
+    path == "journey.toml" || path.ends_with("/volunteer.toml") || path == "volunteer.toml"
+}
+
 /// One product to choose from, with its front view.
 #[derive(Debug, Clone)]
 pub struct ProductChoice {

@@ -1573,6 +1573,11 @@ struct Browser {
 
 impl Browser {
     async fn start() -> Self {
+        Self::start_with(&[]).await
+    }
+
+    /// A browser started with more command-line switches (`--blink-settings=…`).
+    async fn start_with(extra: &[&str]) -> Self {
         let port = {
             let probe = StdListener::bind("127.0.0.1:0").unwrap();
             probe.local_addr().unwrap().port()
@@ -1618,26 +1623,31 @@ impl Browser {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let data_dir = browser.profile.path().join("chromium");
+        let mut args: Vec<String> = [
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--disable-quic",
+            "--no-first-run",
+            "--no-proxy-server",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1280,1024",
+        ]
+        .iter()
+        .map(|a| (*a).to_owned())
+        .collect();
+        args.push(format!("--user-data-dir={}", data_dir.display()));
+        args.extend(extra.iter().map(|a| (*a).to_owned()));
         let capabilities = json!({
             "capabilities": {
                 "alwaysMatch": {
                     "browserName": "chrome",
                     "goog:chromeOptions": {
                         "binary": CHROMIUM,
-                        "args": [
-                            "--headless=new",
-                            "--no-sandbox",
-                            "--disable-gpu",
-                            "--disable-dev-shm-usage",
-                            "--disable-quic",
-                            "--no-first-run",
-                            "--no-proxy-server",
-                            "--disable-background-networking",
-                            "--disable-component-update",
-                            "--disable-sync",
-                            format!("--user-data-dir={}", data_dir.display()),
-                            "--window-size=1280,1024",
-                        ]
+                        "args": args,
                     }
                 }
             }
@@ -2849,7 +2859,12 @@ const PHONE_STILLS: [&str; 3] = [
 const PHONE_VIDEO: &str = "drewnoakes-metadata-extractor-images/mov/with-gps.mov";
 
 fn third_party(path: &str) -> PathBuf {
-    repo().join("tests/fixtures/third-party").join(path)
+    // Canonical: chromedriver takes only canonical paths for a file input.
+    repo()
+        .join("tests/fixtures/third-party")
+        .join(path)
+        .canonicalize()
+        .unwrap()
 }
 
 /// One part of a `multipart/form-data` body: a field, or a file with its name.
@@ -3193,4 +3208,385 @@ async fn contributing_from_the_pages_over_http() {
         assert_eq!(response.status(), expected, "/thumbs/{sha}");
     }
     service.stop().await;
+}
+
+/// A service that can be stopped abruptly and started again on the same port and store: its
+/// own runtime, dropped at once (every connection cut mid-request, nothing flushed or synced
+/// on the way out, as a SIGKILL leaves it) and built anew.
+struct Restartable {
+    root: PathBuf,
+    port: u16,
+    config: ServiceConfig,
+    runtime: Option<tokio::runtime::Runtime>,
+}
+
+impl Restartable {
+    fn start(root: &Path, config: ServiceConfig) -> Self {
+        let listener = StdListener::bind("127.0.0.1:0").unwrap();
+        let port = listener.local_addr().unwrap().port();
+        let mut service = Self {
+            root: root.to_path_buf(),
+            port,
+            config,
+            runtime: None,
+        };
+        service.launch(listener);
+        service
+    }
+
+    fn base(&self) -> String {
+        format!("http://127.0.0.1:{}", self.port)
+    }
+
+    fn launch(&mut self, listener: StdListener) {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        let root = self.root.clone();
+        let config = self.config.clone();
+        listener.set_nonblocking(true).unwrap();
+        runtime.spawn(async move {
+            // The killed process's lock goes with its runtime; wait for it if need be.
+            let deadline = Instant::now() + Duration::from_secs(30);
+            let state = loop {
+                match AppState::open(&root, config.clone()).await {
+                    Ok(state) => break state,
+                    Err(error) => {
+                        assert!(Instant::now() < deadline, "reopening the store: {error}");
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                    }
+                }
+            };
+            let listener = tokio::net::TcpListener::from_std(listener).unwrap();
+            curator_service::serve(listener, state, std::future::pending()).await
+        });
+        self.runtime = Some(runtime);
+    }
+
+    /// Stops the service at once: its tasks are dropped where they stand.
+    fn kill(&mut self) {
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
+        }
+    }
+
+    /// Starts the service again on the same port and store.
+    async fn restart(&mut self) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let listener = loop {
+            match StdListener::bind(("127.0.0.1", self.port)) {
+                Ok(listener) => break listener,
+                Err(error) => {
+                    assert!(
+                        Instant::now() < deadline,
+                        "binding port {} again: {error}",
+                        self.port
+                    );
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                }
+            }
+        };
+        self.launch(listener);
+    }
+}
+
+impl Drop for Restartable {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// A store with the sample's catalogue and model views, a maintainer `mia` (its token given),
+/// and a SHORT consent form.
+async fn contribution_store(root: &Path) -> String {
+    let sample = repo().join("sample");
+    let (store, _) = Store::init(root).await.unwrap();
+    curator_ingest::ingest_products(&store, &sample.join("short/products.csv"))
+        .await
+        .unwrap();
+    curator_ingest::ingest_tree(
+        &store,
+        TreeKind::Models,
+        &sample.join("short/models"),
+        &IngestOptions::default(),
+        &NoProgress,
+    )
+    .await
+    .unwrap();
+    let (mia, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+    store.close().await;
+    mia
+}
+
+/// An invitation link to SHORT, made by maintainer `token` with a consent form in place.
+async fn invitation(base: &str, token: &str) -> String {
+    let api = client();
+    let added = api
+        .post(format!("{base}/api/v1/consent-forms"))
+        .bearer_auth(token)
+        .json(&json!({"dataset": "short", "version": "short-consent-v3",
+                      "body": "# Taking part\n\nI agree that my photos are published.\n"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(added.status(), StatusCode::CREATED);
+    let created: Value = api
+        .post(format!("{base}/api/v1/invitations"))
+        .bearer_auth(token)
+        .json(&json!({"dataset": "short", "uses": 3}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    format!("{base}{}", created["link"].as_str().unwrap())
+}
+
+/// The unfinished upload of a file named `filename` in the store's uploads folder: its id and
+/// the bytes it holds.
+fn upload_named(root: &Path, filename: &str) -> Option<(String, u64)> {
+    let uploads = root.join("uploads");
+    for entry in std::fs::read_dir(&uploads).ok()? {
+        let entry = entry.ok()?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            continue;
+        }
+        let Ok(info) = std::fs::read(entry.path().join("info.json")) else {
+            continue;
+        };
+        let Ok(info) = serde_json::from_slice::<Value>(&info) else {
+            continue;
+        };
+        if info["filename"] == filename {
+            let bytes = std::fs::metadata(entry.path().join("data")).map_or(0, |m| m.len());
+            return Some((name, bytes));
+        }
+    }
+    None
+}
+
+/// The height and width of the first element matching `css`, CSS pixels.
+async fn element_size(browser: &Browser, css: &str) -> (f64, f64) {
+    let size = browser
+        .execute(&format!(
+            "const r = document.querySelector({css:?}).getBoundingClientRect(); return [r.height, r.width];"
+        ))
+        .await;
+    (
+        size[0].as_f64().unwrap_or(0.0),
+        size[1].as_f64().unwrap_or(0.0),
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
+    if !browser_installed() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let mia = contribution_store(&root).await;
+    let mut service = Restartable::start(&root, ServiceConfig::default());
+    let base = service.base();
+    let link = invitation(&base, &mia).await;
+
+    // A new volunteer joins on a phone-sized screen.
+    let browser = Browser::start().await;
+    browser.viewport(390, 844).await;
+    browser.go(&link).await;
+    assert_eq!(browser.title().await, "Join SHORT · curator");
+    let pseudonym = browser.property("#pseudonym", "value").await;
+    let pseudonym = pseudonym.as_str().unwrap().to_owned();
+    browser.click("#condition-sighted").await;
+    browser.click("#consent").await;
+    browser.screenshot("join-390").await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_url(&format!("{base}/me")).await;
+
+    // Small, slow upload requests, so that the server goes down in the middle of the video.
+    browser
+        .go(&format!("{base}/contribute?chunk=16384&delay=150"))
+        .await;
+    assert_eq!(browser.title().await, "Contribute · curator");
+    assert_eq!(
+        browser.overflow_x().await,
+        0,
+        "no sideways scrolling at 390 px"
+    );
+    for css in [
+        "#files",
+        "form[action=\"/contribute/queries\"] button[type=submit]",
+        "ul.products label",
+        "#video",
+    ] {
+        let (height, width) = element_size(&browser, css).await;
+        assert!(
+            height >= 44.0 && width >= 44.0,
+            "{css}: {width}×{height} px"
+        );
+    }
+    browser.click("#product-prd002").await;
+    let files: Vec<PathBuf> = PHONE_STILLS
+        .iter()
+        .chain([&PHONE_VIDEO])
+        .map(|p| third_party(p))
+        .collect();
+    let paths: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    browser.type_into("#files", &paths.join("\n")).await;
+    // The phone, read from the first photo's EXIF by the page.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while browser.property("#phone_make", "value").await != "HTC" {
+        assert!(
+            Instant::now() < deadline,
+            "the phone's make is filled in from EXIF"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    browser.screenshot("contribute-390-chosen").await;
+    browser
+        .click("form[action=\"/contribute/queries\"] button[type=submit]")
+        .await;
+
+    // The video's upload is under way: the server goes down, then comes back.
+    let video_len = std::fs::metadata(&files[3]).unwrap().len();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let (video_upload, at_kill) = loop {
+        if let Some((id, bytes)) = upload_named(&root, "with-gps.mov")
+            && bytes > 0
+        {
+            assert!(bytes < video_len, "the video was still uploading");
+            break (id, bytes);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the video's upload never started"
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    };
+    service.kill();
+    browser.screenshot("contribute-390-server-down").await;
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    service.restart().await;
+
+    // The page goes on from the server's offset with the same upload and sends the form.
+    let deadline = Instant::now() + Duration::from_secs(180);
+    let mut seen = std::collections::BTreeSet::new();
+    while browser.title().await != "Your files were sent · curator" {
+        if let Some((id, _)) = upload_named(&root, "with-gps.mov") {
+            seen.insert(id);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the page did not finish: {}",
+            browser.text("main").await
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert!(
+        seen.iter().all(|id| *id == video_upload),
+        "the video resumed in its upload {video_upload} (from {at_kill} bytes), not anew: {seen:?}"
+    );
+    let answer = browser.text("main").await;
+    assert!(
+        answer.contains("4 files were sent; 4 are stored"),
+        "{answer}"
+    );
+    browser.screenshot("contribute-390-sent").await;
+
+    // Every file's verdict on /me; every blob is what its name says.
+    browser.go(&format!("{base}/me")).await;
+    let mine = browser.text("main").await;
+    for file in [
+        "HTC_Desire.jpg",
+        "Samsung_GT-I9000_Galaxy_S.jpg",
+        "Nokia_3110c.jpg",
+        "with-gps.mov",
+    ] {
+        assert!(mine.contains(file), "{file} on /me: {mine}");
+    }
+    assert!(mine.contains(&pseudonym), "{mine}");
+    assert_eq!(mine.matches("\nstored\n").count(), 4, "{mine}");
+    assert!(mine.contains("waiting for review"), "{mine}");
+    let pictures = browser.find_all("ul.sent img").await;
+    assert!(
+        pictures.len() >= 3,
+        "previews of the photos: {}",
+        pictures.len()
+    );
+    assert_eq!(browser.overflow_x().await, 0, "/me at 390 px");
+    browser.screenshot("me-390-history").await;
+    for file in &files {
+        let bytes = std::fs::read(file).unwrap();
+        let sha = sha256_hex(&bytes);
+        assert!(
+            root.join(format!("blobs/sha256/{}/{}", &sha[..2], &sha[2..]))
+                .is_file(),
+            "{} is stored",
+            file.display()
+        );
+    }
+    assert!(blobs_hash_to_their_names(&root) >= 4);
+
+    // The same at desktop size.
+    browser.viewport(1366, 900).await;
+    browser.go(&format!("{base}/contribute")).await;
+    assert_eq!(browser.overflow_x().await, 0);
+    browser.screenshot("contribute-1366").await;
+    browser.go(&format!("{base}/me")).await;
+    browser.screenshot("me-1366-history").await;
+    drop(browser);
+
+    // Without JavaScript the same form stores a still as a plain upload.
+    let made: Value = client()
+        .post(format!("{base}/api/v1/tokens"))
+        .bearer_auth(&mia)
+        .json(&json!({"name": "v42", "role": "volunteer"}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let token = made["token"].as_str().unwrap().to_owned();
+    let browser = Browser::start_with(&["--blink-settings=scriptEnabled=false"]).await;
+    browser.viewport(390, 844).await;
+    browser.go(&format!("{base}/login")).await;
+    browser.type_into("#token", &token).await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_title_change("Sign in · curator").await;
+    browser.go(&format!("{base}/contribute")).await;
+    let scripts = browser.execute("return 1;").await;
+    assert_eq!(
+        scripts,
+        Value::from(1),
+        "WebDriver still runs its own script"
+    );
+    browser.click("#product-prd002").await;
+    browser.click("#condition-blindfolded").await;
+    let still = third_party("drewnoakes-metadata-extractor-images/jpg/Samsung_SM-J327T1.jpg");
+    browser
+        .type_into("#files", &still.display().to_string())
+        .await;
+    browser
+        .click("form[action=\"/contribute/queries\"] button[type=submit]")
+        .await;
+    browser
+        .wait_for_title("Your files were sent · curator")
+        .await;
+    let answer = browser.text("main").await;
+    assert!(answer.contains("1 file was sent; 1 is stored"), "{answer}");
+    browser
+        .screenshot("contribute-390-without-javascript")
+        .await;
+    let sha = sha256_hex(&std::fs::read(&still).unwrap());
+    assert!(
+        root.join(format!("blobs/sha256/{}/{}", &sha[..2], &sha[2..]))
+            .is_file()
+    );
+    drop(browser);
+    service.kill();
 }

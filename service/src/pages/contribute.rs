@@ -637,10 +637,18 @@ fn outcome_page(
     outcome: &SubmissionOutcome,
     problems: &[(String, String)],
 ) -> Response {
-    let stored = outcome.count(wire::Verdict::Accepted);
+    let files: Vec<&wire::FileVerdict> = outcome
+        .files
+        .iter()
+        .filter(|f| !contribute::is_written_for_the_form(&f.path))
+        .collect();
+    let stored = files
+        .iter()
+        .filter(|f| f.verdict == wire::Verdict::Accepted)
+        .count();
     let body = html! {
         p role="status" {
-            (counted(outcome.files.len(), "file was", "files were")) " sent; "
+            (counted(files.len(), "file was", "files were")) " sent; "
             (counted(stored, "is", "are")) " stored."
         }
         @if !problems.is_empty() {
@@ -650,7 +658,7 @@ fn outcome_page(
             }
         }
         ul.cards {
-            @for f in &outcome.files {
+            @for f in &files {
                 li {
                     p { strong { (f.path.rsplit('/').next().unwrap_or(&f.path)) } }
                     p { (verdict_words(f)) }

@@ -310,7 +310,7 @@ fn history_section(history: &[curator_ops::evidence::Sent]) -> Markup {
                             p { span class=(f.severity.as_str()) { (f.severity.as_str()) } " " (f.message) }
                         }
                         ul.sent {
-                            @for file in &sent.files {
+                            @for file in sent.files.iter().filter(|f| !curator_ops::contribute::is_written_for_the_form(&f.file.path)) {
                                 li {
                                     @if let Some(tile) = &file.tile {
                                         (super::contribute::own_tile_markup(tile))
