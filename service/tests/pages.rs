@@ -2782,8 +2782,15 @@ async fn every_page_passes_axe_at_phone_and_desktop_size() {
         "/releases".to_owned(),
         "/releases/rsm-1.0.0".to_owned(),
         "/me".to_owned(),
+        "/contribute".to_owned(),
     ];
-    let volunteer_pages = ["/me", "/journeys", "/releases", "/releases/rsm-1.0.0"];
+    let volunteer_pages = [
+        "/me",
+        "/contribute",
+        "/journeys",
+        "/releases",
+        "/releases/rsm-1.0.0",
+    ];
     let mut problems = Vec::new();
     for (token, pages) in [
         (&service.maintainer, maintainer_pages.to_vec()),
@@ -3519,6 +3526,11 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     );
     assert_eq!(browser.overflow_x().await, 0, "/me at 390 px");
     browser.screenshot("me-390-history").await;
+    assert_eq!(
+        browser.axe().await,
+        Vec::<String>::new(),
+        "/me with its history passes axe"
+    );
     for file in &files {
         let bytes = std::fs::read(file).unwrap();
         let sha = sha256_hex(&bytes);
@@ -3589,4 +3601,149 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     );
     drop(browser);
     service.kill();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_journey_sent_through_the_form_is_aligned_on_arrival() {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI needs ffmpeg");
+        println!("note: ffmpeg is not installed; skipping (apt-get install ffmpeg)");
+        return;
+    }
+    let service = Service::start().await;
+    let http = client();
+    let base = service.base.clone();
+    let v07 = sign_in(&http, &base, &service.volunteer).await;
+    let maintainer = sign_in(&http, &base, &service.maintainer).await;
+    let folder = tempfile::tempdir().unwrap();
+    let spec = curator_testdata::journey::JourneySpec {
+        seed: 11,
+        corridor: "C2".into(),
+        pass: 3,
+        corridor_length_m: 14.0,
+        volunteer: JOURNEY_VOLUNTEER.into(),
+        width: 416,
+        height: 234,
+        ..Default::default()
+    };
+    curator_testdata::journey::write_journey_folder(folder.path(), &spec).unwrap();
+    curator_testdata::video::frames_folder_to_video(folder.path(), 90_000).unwrap();
+    let video = std::fs::read(folder.path().join("video.mp4")).unwrap();
+    let wheel = std::fs::read_to_string(folder.path().join("wheel.csv")).unwrap();
+
+    // A wheel log with a bad row: the command line's message, with its line; the video kept.
+    let mut lines: Vec<&str> = wheel.lines().collect();
+    lines[6] = "not-a-time,3";
+    let broken = format!("{}\n", lines.join("\n"));
+    let expected =
+        curator_ingest::wheel::parse_wheel_log(Path::new("wheel.csv"), broken.as_bytes())
+            .unwrap_err()
+            .to_string();
+    assert!(expected.starts_with("wheel.csv:7"), "{expected}");
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/journey",
+        &v07,
+        &base,
+        &[
+            Part::Field("corridor", "C2"),
+            Part::Field("pass", "3"),
+            Part::Field("device", "nexus4"),
+            Part::Field("notes", "walked slowly"),
+            Part::Field("clock_offset_s", ""),
+            Part::File("video", "PXL_walk.mp4", &video),
+            Part::File("wheel", "wheel.csv", broken.as_bytes()),
+        ],
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{page}");
+    check_accessible(&page, "the journey form again");
+    let shown = expected.replace('"', "&quot;");
+    assert!(
+        page.contains(&shown) || page.contains(&expected),
+        "{expected} in {page}"
+    );
+    assert!(
+        page.contains("PXL_walk.mp4") && page.contains("is kept"),
+        "{page}"
+    );
+    let kept = tags(&page, "input")
+        .into_iter()
+        .find(|t| attribute(t, "name") == Some("video.upload"))
+        .and_then(|t| attribute(t, "value"))
+        .expect("the video's upload is kept in the form")
+        .to_owned();
+    assert!(
+        page.contains("walked slowly"),
+        "the form keeps what was typed"
+    );
+
+    // The corrected log with the video already on the server.
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/journey",
+        &v07,
+        &base,
+        &[
+            Part::Field("corridor", "C2"),
+            Part::Field("pass", "3"),
+            Part::Field("device", "nexus4"),
+            Part::Field("notes", "walked slowly"),
+            Part::Field("video.upload", &kept),
+            Part::File("wheel", "wheel.csv", wheel.as_bytes()),
+        ],
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("2 files were sent; 2 are stored"), "{page}");
+    assert!(
+        !page.contains("journey.toml"),
+        "the manifest is the server's own"
+    );
+
+    // Aligned on arrival: the maintainer's review shows its plot.
+    let store = Store::open(&service.root, Access::Read).await.unwrap();
+    let contribution = store
+        .contributions(None)
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|c| c.kind == ContributionKind::Journey)
+        .max_by_key(|c| c.contribution_id)
+        .unwrap();
+    let journey_id: i64 = contribution.subject.parse().unwrap();
+    assert_ne!(journey_id, service.journey_id);
+    let journey = store.journey(journey_id).await.unwrap().unwrap();
+    assert_eq!(
+        (
+            journey.fields.corridor.as_str(),
+            journey.fields.pass,
+            journey.fields.volunteer.as_str()
+        ),
+        ("C2", 3, JOURNEY_VOLUNTEER)
+    );
+    assert!(
+        store.alignment(journey_id).await.unwrap().is_some(),
+        "aligned on arrival"
+    );
+    store.close().await;
+    let review = page_text(
+        &http,
+        &service.url(&format!("/review/{}", contribution.contribution_id)),
+        &maintainer,
+    )
+    .await;
+    assert!(
+        review.contains(&format!("/journeys/{journey_id}/plot.svg")),
+        "{review}"
+    );
+    let mine = page_text(&http, &service.url("/me"), &v07).await;
+    assert!(
+        mine.contains("PXL_walk.mp4") || mine.contains("video.mp4"),
+        "{mine}"
+    );
+    assert!(mine.contains("wheel.csv"), "{mine}");
+    service.stop().await;
 }
