@@ -3397,9 +3397,23 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path().join("store");
     let mia = contribution_store(&root).await;
-    let mut service = Restartable::start(&root, ServiceConfig::default());
+    // Small enough an upload limit that a file can be too large for it.
+    let config = ServiceConfig {
+        max_upload_bytes: 2 * 1024 * 1024,
+        ..Default::default()
+    };
+    let mut service = Restartable::start(&root, config);
     let base = service.base();
     let link = invitation(&base, &mia).await;
+    // Bad files among the good: no picture, too large, cut off half-way.
+    let bad = tempfile::tempdir().unwrap();
+    let bad_dir = bad.path().canonicalize().unwrap();
+    std::fs::write(bad_dir.join("shopping-list.txt"), "beans, tomatoes\n").unwrap();
+    let mut big = std::fs::read(third_party(PHONE_STILLS[0])).unwrap();
+    big.resize(3 * 1024 * 1024, 0);
+    std::fs::write(bad_dir.join("IMG_big.jpg"), &big).unwrap();
+    let whole = std::fs::read(third_party(PHONE_STILLS[2])).unwrap();
+    std::fs::write(bad_dir.join("IMG_cut.jpg"), &whole[..whole.len() / 3]).unwrap();
 
     // A new volunteer joins on a phone-sized screen.
     let browser = Browser::start().await;
@@ -3442,7 +3456,15 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
         .chain([&PHONE_VIDEO])
         .map(|p| third_party(p))
         .collect();
-    let paths: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    let paths: Vec<String> = files
+        .iter()
+        .chain(&[
+            bad_dir.join("shopping-list.txt"),
+            bad_dir.join("IMG_big.jpg"),
+            bad_dir.join("IMG_cut.jpg"),
+        ])
+        .map(|p| p.display().to_string())
+        .collect();
     browser.type_into("#files", &paths.join("\n")).await;
     // The phone, read from the first photo's EXIF by the page.
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -3457,6 +3479,20 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     browser
         .click("form[action=\"/contribute/queries\"] button[type=submit]")
         .await;
+
+    // Each file that cannot be sent is named before any upload; the rest go on.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let progress = browser.text("#files-progress").await;
+        if progress.contains("shopping-list.txt: not a photo or video")
+            && progress
+                .contains("IMG_big.jpg: too large (3.0 MB; this server takes at most 2.0 MB)")
+        {
+            break;
+        }
+        assert!(Instant::now() < deadline, "per-file problems: {progress}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 
     // The video's upload is under way: the server goes down, then comes back.
     let video_len = std::fs::metadata(&files[3]).unwrap().len();
@@ -3499,8 +3535,12 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     );
     let answer = browser.text("main").await;
     assert!(
-        answer.contains("4 files were sent; 4 are stored"),
+        answer.contains("5 files were sent; 4 are stored"),
         "{answer}"
+    );
+    assert!(
+        answer.contains("IMG_cut.jpg\nrejected: truncated JPEG"),
+        "the cut file is rejected with the reason: {answer}"
     );
     browser.screenshot("contribute-390-sent").await;
 
@@ -3518,6 +3558,7 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     assert!(mine.contains(&pseudonym), "{mine}");
     assert_eq!(mine.matches("\nstored\n").count(), 4, "{mine}");
     assert!(mine.contains("waiting for review"), "{mine}");
+    assert!(mine.contains("rejected: truncated JPEG"), "{mine}");
     let pictures = browser.find_all("ul.sent img").await;
     assert!(
         pictures.len() >= 3,
