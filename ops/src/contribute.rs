@@ -436,7 +436,7 @@ pub async fn may_preview(
     };
     for sha in pictures {
         let owners = curation.reader().blob_owners(&sha).await?;
-        if !(owners.studio || owners.volunteers.iter().any(|v| *v == caller.name)) {
+        if !(owners.studio || owners.volunteers.contains(&caller.name)) {
             return Ok(false);
         }
     }

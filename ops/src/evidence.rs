@@ -347,8 +347,10 @@ pub async fn history(curation: &Curation, volunteer: &str) -> Result<Vec<Sent>, 
             .filter_map(|id| own.get(id).cloned())
             .collect();
         for c in &contributions {
-            if !evidence_of.contains_key(&c.contribution_id) {
-                evidence_of.insert(c.contribution_id, evidence(curation, c).await?);
+            if let std::collections::hash_map::Entry::Vacant(slot) =
+                evidence_of.entry(c.contribution_id)
+            {
+                slot.insert(evidence(curation, c).await?);
             }
         }
         let tiles: HashMap<(&str, curator_schema::Sha256), &Tile> = contributions

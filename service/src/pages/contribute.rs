@@ -535,7 +535,7 @@ pub(super) async fn queries(
     multipart: Multipart,
 ) -> PageResult {
     let received = receive(&state, &viewer, multipart).await?;
-    let form = (|| {
+    let form = (|| -> Result<ContributionForm, String> {
         let product = received
             .field("product")
             .and_then(|p| p.trim().parse::<ProductId>().ok())
@@ -557,16 +557,8 @@ pub(super) async fn queries(
             },
             files,
         })
-    })()
-    .map_err(|e: String| e);
-    answer(
-        &state,
-        &viewer,
-        "queries",
-        received,
-        form.map_err(String::from),
-    )
-    .await
+    })();
+    answer(&state, &viewer, "queries", received, form).await
 }
 
 /// `POST /contribute/models`: a maintainer's model views of a product.

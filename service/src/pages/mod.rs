@@ -1,8 +1,9 @@
 //! Server-rendered pages for browsers: sign-in, the maintainers' dashboard, the SHORT coverage
 //! grid, journey pages with their alignment plot, the review of contributions, joining by
-//! invitation, and a volunteer's own contributions and account (token, consent, withdrawal).
-//! They need no JavaScript: every action is a form, and every picture has a text alternative
-//! that states what it shows.
+//! invitation, the upload page, and a volunteer's own contributions and account (token,
+//! consent, withdrawal). They need no JavaScript: every action is a form (the upload page runs
+//! its own script, served by the service, to upload resumably, and works as a plain form
+//! without it), and every picture has a text alternative that states what it shows.
 //!
 //! A browser signs in once with its token, which opens a server-side session whose random id
 //! is kept in an HttpOnly, SameSite=Lax cookie ([`crate::auth::SESSION_COOKIE`]); a bearer
