@@ -3137,6 +3137,47 @@ async fn contributing_from_the_pages_over_http() {
         StatusCode::FORBIDDEN
     );
 
+    // Model views are a maintainer's: the form is theirs, a volunteer's is refused.
+    let maintainer = sign_in(&http, &base, &service.maintainer).await;
+    let their_page = page_text(&http, &service.url("/contribute"), &maintainer).await;
+    assert!(
+        their_page.contains("Model views") && their_page.contains(r#"action="/contribute/models""#)
+    );
+    let view_name = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let view = store
+            .list_assets(0, 1000)
+            .await
+            .unwrap()
+            .into_iter()
+            .find(|a| a.sha256.to_hex() == service.view_sha)
+            .unwrap();
+        store.close().await;
+        view.path.rsplit('/').next().unwrap().to_owned()
+    };
+    let view_parts = [
+        Part::Field("product", "prd001"),
+        Part::File("files", &view_name, &service.view_bytes),
+    ];
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/models",
+        &maintainer,
+        &base,
+        &view_parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(
+        page.contains("a duplicate, not stored again"),
+        "the view is stored already: {page}"
+    );
+    let (status, page) =
+        send_form(&http, &base, "/contribute/models", &v99, &base, &view_parts).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{page}");
+    assert!(page.contains("only a maintainer submits them"), "{page}");
+
     // History: v99 sees every file's verdict and the photo's preview; nobody else's.
     let mine = page_text(&http, &service.url("/me"), &v99).await;
     assert!(mine.contains("What became of your files"), "{mine}");

@@ -140,6 +140,9 @@ async fn render(
             "cut off (no network, the phone asleep, the server restarting) goes on from where it "
             "stopped; without it, the files are sent with the form."
         }
+        @if !maintainer && let Some(problem) = problem("models") {
+            div.alert role="alert" { p { (problem) } }
+        }
         div id="upload-config" hidden data-chunk-size=(chunk) data-max-bytes=(max)
             data-endpoint=(crate::uploads::PAGE_UPLOADS_PATH)
             data-chunk-delay=[link.delay_ms] {}
