@@ -3829,3 +3829,48 @@ async fn a_journey_sent_through_the_form_is_aligned_on_arrival() {
     assert!(mine.contains("wheel.csv"), "{mine}");
     service.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_upload_forms_count_in_the_hourly_submission_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let mia = contribution_store(&root).await;
+    let config = ServiceConfig {
+        max_submissions_per_hour: 1,
+        ..Default::default()
+    };
+    let state = AppState::open(&root, config).await.unwrap();
+    let (base, shutdown, server) = serve_on_loopback(state).await;
+    let http = client();
+    let session_id = sign_in(&http, &base, &mia).await;
+    let still = std::fs::read(third_party(PHONE_STILLS[1])).unwrap();
+    let parts = [
+        Part::Field("product", "prd002"),
+        Part::Field("condition", "sighted"),
+        Part::File("files", "IMG_1.jpg", &still),
+    ];
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &session_id,
+        &base,
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &session_id,
+        &base,
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::TOO_MANY_REQUESTS, "{page}");
+    assert!(page.contains("the most this server takes"), "{page}");
+    check_accessible(&page, "the form refused by the hourly limit");
+    let _ = shutdown.send(());
+    server.await.unwrap().unwrap();
+}

@@ -458,7 +458,7 @@ async fn answer(
     received: Received,
     form: Result<ContributionForm, String>,
 ) -> PageResult {
-    let refused = |problem: String, video: Option<(String, String)>| Kept {
+    let refused_form = |problem: String, video: Option<(String, String)>| Kept {
         form: form_name,
         problem: Some(problem),
         video,
@@ -473,12 +473,33 @@ async fn answer(
                 state,
                 viewer,
                 Link::default(),
-                &refused(problem, video),
+                &refused_form(problem, video),
                 StatusCode::BAD_REQUEST,
             )
             .await;
         }
     };
+    // The same hourly limit as the API's submissions, per caller.
+    if let Err(refused) = state
+        .submission_quota()
+        .admit(&viewer.name, std::time::Instant::now())
+    {
+        let problem = format!(
+            "You have sent {} contributions in the last hour, the most this server takes: \
+             send this one again in {} minutes.",
+            refused.per_hour,
+            refused.retry_after.as_secs().div_ceil(60)
+        );
+        let video = kept_video(&received);
+        return render(
+            state,
+            viewer,
+            Link::default(),
+            &refused_form(problem, video),
+            StatusCode::TOO_MANY_REQUESTS,
+        )
+        .await;
+    }
     let caller = viewer.into();
     match contribute::contribute(state.curation(), &caller, form).await {
         Ok(outcome) => Ok(outcome_page(viewer, &outcome, &received.problems)),
@@ -489,7 +510,7 @@ async fn answer(
                 state,
                 viewer,
                 Link::default(),
-                &refused(problem, video),
+                &refused_form(problem, video),
                 StatusCode::UNPROCESSABLE_ENTITY,
             )
             .await
@@ -503,7 +524,7 @@ async fn answer(
                 state,
                 viewer,
                 Link::default(),
-                &refused(problem, kept_video(&received)),
+                &refused_form(problem, kept_video(&received)),
                 StatusCode::UNPROCESSABLE_ENTITY,
             )
             .await
