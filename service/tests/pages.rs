@@ -1572,6 +1572,11 @@ struct Browser {
 
 impl Browser {
     async fn start() -> Self {
+        Self::start_with(&[]).await
+    }
+
+    /// A browser started with more command-line switches (`--blink-settings=…`).
+    async fn start_with(extra: &[&str]) -> Self {
         let port = {
             let probe = StdListener::bind("127.0.0.1:0").unwrap();
             probe.local_addr().unwrap().port()
@@ -1617,26 +1622,31 @@ impl Browser {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         let data_dir = browser.profile.path().join("chromium");
+        let mut args: Vec<String> = [
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--disable-quic",
+            "--no-first-run",
+            "--no-proxy-server",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1280,1024",
+        ]
+        .iter()
+        .map(|a| (*a).to_owned())
+        .collect();
+        args.push(format!("--user-data-dir={}", data_dir.display()));
+        args.extend(extra.iter().map(|a| (*a).to_owned()));
         let capabilities = json!({
             "capabilities": {
                 "alwaysMatch": {
                     "browserName": "chrome",
                     "goog:chromeOptions": {
                         "binary": CHROMIUM,
-                        "args": [
-                            "--headless=new",
-                            "--no-sandbox",
-                            "--disable-gpu",
-                            "--disable-dev-shm-usage",
-                            "--disable-quic",
-                            "--no-first-run",
-                            "--no-proxy-server",
-                            "--disable-background-networking",
-                            "--disable-component-update",
-                            "--disable-sync",
-                            format!("--user-data-dir={}", data_dir.display()),
-                            "--window-size=1280,1024",
-                        ]
+                        "args": args,
                     }
                 }
             }
@@ -2811,8 +2821,15 @@ async fn every_page_passes_axe_at_phone_and_desktop_size() {
         "/releases".to_owned(),
         "/releases/rsm-1.0.0".to_owned(),
         "/me".to_owned(),
+        "/contribute".to_owned(),
     ];
-    let volunteer_pages = ["/me", "/journeys", "/releases", "/releases/rsm-1.0.0"];
+    let volunteer_pages = [
+        "/me",
+        "/contribute",
+        "/journeys",
+        "/releases",
+        "/releases/rsm-1.0.0",
+    ];
     let mut problems = Vec::new();
     for (token, pages) in [
         (&service.maintainer, maintainer_pages.to_vec()),
@@ -3450,4 +3467,1025 @@ async fn decisions_releases_and_a_withdrawal_with_the_keyboard_alone() {
     drop(maintainer);
     drop(client);
     service.stop().await;
+}
+
+// --- Contributing from the pages -------------------------------------------------------------
+
+/// Real phone photos (see `tests/fixtures/third-party/SOURCES.md`).
+const PHONE_STILLS: [&str; 3] = [
+    "drewnoakes-metadata-extractor-images/jpg/HTC_Desire.jpg",
+    "drewnoakes-metadata-extractor-images/jpg/Samsung_GT-I9000_Galaxy_S.jpg",
+    "drewnoakes-metadata-extractor-images/jpg/Nokia_3110c.jpg",
+];
+/// A real phone video: an iPhone 6 MOV, 4 s.
+const PHONE_VIDEO: &str = "drewnoakes-metadata-extractor-images/mov/with-gps.mov";
+
+fn third_party(path: &str) -> PathBuf {
+    // Canonical: chromedriver takes only canonical paths for a file input.
+    repo()
+        .join("tests/fixtures/third-party")
+        .join(path)
+        .canonicalize()
+        .unwrap()
+}
+
+/// One part of a `multipart/form-data` body: a field, or a file with its name.
+enum Part<'a> {
+    Field(&'a str, &'a str),
+    File(&'a str, &'a str, &'a [u8]),
+}
+
+/// A `multipart/form-data` body, as a browser's plain form sends it, and its content type.
+fn multipart(parts: &[Part<'_>]) -> (String, Vec<u8>) {
+    let boundary = "----curator-test-boundary-7d1f";
+    let mut body = Vec::new();
+    for part in parts {
+        body.extend_from_slice(format!("--{boundary}\r\n").as_bytes());
+        match part {
+            Part::Field(name, value) => {
+                body.extend_from_slice(
+                    format!("Content-Disposition: form-data; name=\"{name}\"\r\n\r\n{value}\r\n")
+                        .as_bytes(),
+                );
+            }
+            Part::File(name, filename, bytes) => {
+                body.extend_from_slice(
+                    format!(
+                        "Content-Disposition: form-data; name=\"{name}\"; filename=\"{filename}\"\r\n\
+                         Content-Type: application/octet-stream\r\n\r\n"
+                    )
+                    .as_bytes(),
+                );
+                body.extend_from_slice(bytes);
+                body.extend_from_slice(b"\r\n");
+            }
+        }
+    }
+    body.extend_from_slice(format!("--{boundary}--\r\n").as_bytes());
+    (format!("multipart/form-data; boundary={boundary}"), body)
+}
+
+/// Sends a plain upload form to `path` as the session `session_id`, from `origin`.
+async fn send_form(
+    client: &reqwest::Client,
+    base: &str,
+    path: &str,
+    session_id: &str,
+    origin: &str,
+    parts: &[Part<'_>],
+) -> (StatusCode, String) {
+    let (content_type, body) = multipart(parts);
+    let response = client
+        .post(format!("{base}{path}"))
+        .header(CONTENT_TYPE, content_type)
+        .header(COOKIE, session(session_id))
+        .header(ORIGIN, origin)
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    (status, response.text().await.unwrap())
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    curator_schema::Sha256::of_bytes(bytes).to_hex()
+}
+
+/// Every file under the store's blobs folder hashes to its name; gives how many there are.
+fn blobs_hash_to_their_names(root: &Path) -> usize {
+    let mut count = 0;
+    let mut folders = vec![root.join("blobs")];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if path.file_name().is_some_and(|n| n != "tmp" && n != ".tmp") {
+                    folders.push(path);
+                }
+                continue;
+            }
+            let name = format!(
+                "{}{}",
+                path.parent()
+                    .unwrap()
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy(),
+                path.file_name().unwrap().to_string_lossy()
+            );
+            if name.len() != 64 {
+                continue;
+            }
+            let bytes = std::fs::read(&path).unwrap();
+            assert_eq!(
+                sha256_hex(&bytes),
+                name,
+                "{} hashes to its name",
+                path.display()
+            );
+            count += 1;
+        }
+    }
+    count
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn contributing_from_the_pages_over_http() {
+    let service = Service::start().await;
+    let http = client();
+    let base = service.base.clone();
+    let v99 = sign_in(&http, &base, &service.stranger).await;
+    let v07 = sign_in(&http, &base, &service.volunteer).await;
+
+    // The page: a form that works without scripts, the camera offered, scripts only our own.
+    let response = get(&http, &service.url("/contribute"), Some(&v99)).await;
+    assert_eq!(response.status(), StatusCode::OK);
+    let csp = response.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    let scripts = csp
+        .split(';')
+        .map(str::trim)
+        .find(|d| d.starts_with("script-src"))
+        .unwrap_or_default();
+    assert_eq!(scripts, "script-src 'self'", "{csp}");
+    let html = response.text().await.unwrap();
+    check_accessible(&html, "/contribute");
+    assert!(html.contains(r#"accept="image/*,video/*"#), "{html}");
+    assert!(html.contains(r#"enctype="multipart/form-data""#));
+    assert!(html.contains(r#"action="/contribute/queries""#));
+    assert!(html.contains(r#"<script src="/assets/tus-js-client-4.3.1/tus.min.js">"#));
+    assert!(!html.contains("<script>"), "no inline script");
+    assert!(html.contains("/thumbs/"), "products show their front view");
+    assert!(
+        !html.contains("Model views"),
+        "model views are a maintainer's"
+    );
+
+    // The vendored client is the pinned file, cached for good.
+    let tus = http
+        .get(service.url("/assets/tus-js-client-4.3.1/tus.min.js"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(tus.status(), StatusCode::OK);
+    assert!(
+        tus.headers()["cache-control"]
+            .to_str()
+            .unwrap()
+            .contains("immutable")
+    );
+    assert!(
+        tus.headers()[CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("text/javascript")
+    );
+    let tus = tus.bytes().await.unwrap();
+    assert_eq!(
+        sha256_hex(&tus),
+        "8cbb1b63fccc3bba0ae73ad1deb160ce046c3750851d0c3e94921ae3ef070eb8"
+    );
+
+    // A plain form: a real phone photo and a file that is no photo.
+    let photo = std::fs::read(third_party(PHONE_STILLS[0])).unwrap();
+    let photo_sha = sha256_hex(&photo);
+    let parts = [
+        Part::Field("product", "prd002"),
+        Part::Field("condition", "sighted"),
+        Part::Field("phone_make", "HTC"),
+        Part::Field("phone_model", "Desire"),
+        Part::File("files", "HTC_Desire.jpg", &photo),
+        Part::File("files", "notes.txt", b"not a picture\n"),
+    ];
+    let (status, page) = send_form(&http, &base, "/contribute/queries", &v99, &base, &parts).await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("Your files were sent"), "{page}");
+    check_accessible(&page, "the answer to the form");
+    let blob = service.root.join(format!(
+        "blobs/sha256/{}/{}",
+        &photo_sha[..2],
+        &photo_sha[2..]
+    ));
+    assert!(blob.is_file(), "the photo is stored as a blob");
+    let blobs_before = blobs_hash_to_their_names(&service.root);
+
+    // The same files from a second tab: stored once, the second time a duplicate.
+    let (status, page) = send_form(&http, &base, "/contribute/queries", &v99, &base, &parts).await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("a duplicate"), "{page}");
+    assert_eq!(blobs_hash_to_their_names(&service.root), blobs_before);
+
+    // From another site: refused, nothing kept.
+    let (status, _) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &v99,
+        "https://evil.example",
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::FORBIDDEN);
+
+    // The page's missing-contents check, with the session.
+    let answer: Value = http
+        .post(service.url("/contribute/missing"))
+        .header(COOKIE, session(&v99))
+        .header(ORIGIN, &base)
+        .json(&json!({"sha256": [photo_sha, sha256_hex(b"never sent")]}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let missing = answer["missing"].as_array().unwrap();
+    assert_eq!(missing.len(), 1, "{answer}");
+    assert_eq!(missing[0]["sha256"], sha256_hex(b"never sent"));
+
+    // tus for the page: the session, from this site only; the API still wants a token.
+    let create = |path: &str, origin: &str| {
+        http.post(service.url(path))
+            .header(COOKIE, session(&v99))
+            .header(ORIGIN, origin.to_owned())
+            .header("tus-resumable", "1.0.0")
+            .header("upload-length", "5")
+            .send()
+    };
+    let created = create("/contribute/uploads", &base).await.unwrap();
+    assert_eq!(created.status(), StatusCode::CREATED);
+    let location = created.headers()[LOCATION].to_str().unwrap().to_owned();
+    assert!(location.starts_with("/contribute/uploads/"), "{location}");
+    let head = http
+        .head(service.url(&location))
+        .header(COOKIE, session(&v99))
+        .header("tus-resumable", "1.0.0")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(head.status(), StatusCode::OK);
+    assert_eq!(head.headers()["upload-offset"], "0");
+    let other = http
+        .head(service.url(&location))
+        .header(COOKIE, session(&v07))
+        .header("tus-resumable", "1.0.0")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        other.status(),
+        StatusCode::NOT_FOUND,
+        "another volunteer's upload"
+    );
+    assert_eq!(
+        create("/contribute/uploads", "https://evil.example")
+            .await
+            .unwrap()
+            .status(),
+        StatusCode::FORBIDDEN
+    );
+    assert_eq!(
+        create("/api/v1/uploads", &base).await.unwrap().status(),
+        StatusCode::FORBIDDEN
+    );
+
+    // Model views are a maintainer's: the form is theirs, a volunteer's is refused.
+    let maintainer = sign_in(&http, &base, &service.maintainer).await;
+    let their_page = page_text(&http, &service.url("/contribute"), &maintainer).await;
+    assert!(
+        their_page.contains("Model views") && their_page.contains(r#"action="/contribute/models""#)
+    );
+    let view_name = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let view = store
+            .list_assets(0, 1000)
+            .await
+            .unwrap()
+            .into_iter()
+            .find(|a| a.sha256.to_hex() == service.view_sha)
+            .unwrap();
+        store.close().await;
+        view.path.rsplit('/').next().unwrap().to_owned()
+    };
+    let view_parts = [
+        Part::Field("product", "prd001"),
+        Part::File("files", &view_name, &service.view_bytes),
+    ];
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/models",
+        &maintainer,
+        &base,
+        &view_parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(
+        page.contains("a duplicate, not stored again"),
+        "the view is stored already: {page}"
+    );
+    let (status, page) =
+        send_form(&http, &base, "/contribute/models", &v99, &base, &view_parts).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{page}");
+    assert!(page.contains("only a maintainer submits them"), "{page}");
+
+    // History: v99 sees every file's verdict and the photo's preview; nobody else's.
+    let mine = page_text(&http, &service.url("/me"), &v99).await;
+    assert!(mine.contains("What became of your files"), "{mine}");
+    assert!(
+        mine.contains("HTC_Desire.jpg") && mine.contains("stored"),
+        "{mine}"
+    );
+    assert!(mine.contains("notes.txt"), "{mine}");
+    assert!(mine.contains("a duplicate, not stored again"), "{mine}");
+    assert!(mine.contains("waiting for review"), "{mine}");
+    assert!(mine.contains(&format!("/thumbs/{photo_sha}")), "{mine}");
+    let thumb = get(
+        &http,
+        &service.url(&format!("/thumbs/{photo_sha}")),
+        Some(&v99),
+    )
+    .await;
+    assert_eq!(thumb.status(), StatusCode::OK);
+    assert_eq!(thumb.headers()[CONTENT_TYPE], "image/jpeg");
+
+    // Volunteer v07 sees nothing of v99's: not the preview, not the review, not on /me.
+    let theirs = get(
+        &http,
+        &service.url(&format!("/thumbs/{photo_sha}")),
+        Some(&v07),
+    )
+    .await;
+    assert_eq!(theirs.status(), StatusCode::NOT_FOUND);
+    let own = page_text(&http, &service.url("/me"), &v07).await;
+    assert!(
+        !own.contains("HTC_Desire") && !own.contains(&photo_sha),
+        "{own}"
+    );
+    let contributions = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let all = store.contributions(None).await.unwrap();
+        store.close().await;
+        all
+    };
+    let v99_queries = contributions
+        .iter()
+        .find(|c| c.volunteer.as_deref() == Some("v99"))
+        .unwrap();
+    let review = get(
+        &http,
+        &service.url(&format!("/review/{}", v99_queries.contribution_id)),
+        Some(&v07),
+    )
+    .await;
+    assert!(
+        matches!(
+            review.status(),
+            StatusCode::FORBIDDEN | StatusCode::NOT_FOUND
+        ),
+        "{}",
+        review.status()
+    );
+    // Nor the sample's v01 stills; the studio's views every signed-in caller may see.
+    let sample_still = {
+        let store = Store::open(&service.root, Access::Read).await.unwrap();
+        let still = store
+            .list_assets(0, 1000)
+            .await
+            .unwrap()
+            .into_iter()
+            .find(|a| a.role == AssetRole::QueryStill && a.volunteer.as_deref() == Some("v01"))
+            .unwrap();
+        store.close().await;
+        still.sha256.to_hex()
+    };
+    for (who, sha, expected) in [
+        (&v99, sample_still.as_str(), StatusCode::NOT_FOUND),
+        (&v07, service.view_sha.as_str(), StatusCode::OK),
+    ] {
+        let response = get(&http, &service.url(&format!("/thumbs/{sha}")), Some(who)).await;
+        assert_eq!(response.status(), expected, "/thumbs/{sha}");
+    }
+    service.stop().await;
+}
+
+/// A service that can be stopped abruptly and started again on the same port and store: its
+/// own runtime, dropped at once (every connection cut mid-request, nothing flushed or synced
+/// on the way out, as a SIGKILL leaves it) and built anew.
+struct Restartable {
+    root: PathBuf,
+    port: u16,
+    config: ServiceConfig,
+    runtime: Option<tokio::runtime::Runtime>,
+}
+
+impl Restartable {
+    fn start(root: &Path, config: ServiceConfig) -> Self {
+        let listener = StdListener::bind("127.0.0.1:0").unwrap();
+        let port = listener.local_addr().unwrap().port();
+        let mut service = Self {
+            root: root.to_path_buf(),
+            port,
+            config,
+            runtime: None,
+        };
+        service.launch(listener);
+        service
+    }
+
+    fn base(&self) -> String {
+        format!("http://127.0.0.1:{}", self.port)
+    }
+
+    fn launch(&mut self, listener: StdListener) {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        let root = self.root.clone();
+        let config = self.config.clone();
+        listener.set_nonblocking(true).unwrap();
+        runtime.spawn(async move {
+            // The killed process's lock goes with its runtime; wait for it if need be.
+            let deadline = Instant::now() + Duration::from_secs(30);
+            let state = loop {
+                match AppState::open(&root, config.clone()).await {
+                    Ok(state) => break state,
+                    Err(error) => {
+                        assert!(Instant::now() < deadline, "reopening the store: {error}");
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                    }
+                }
+            };
+            let listener = tokio::net::TcpListener::from_std(listener).unwrap();
+            curator_service::serve(listener, state, std::future::pending()).await
+        });
+        self.runtime = Some(runtime);
+    }
+
+    /// Stops the service at once: its tasks are dropped where they stand.
+    fn kill(&mut self) {
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
+        }
+    }
+
+    /// Starts the service again on the same port and store.
+    async fn restart(&mut self) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let listener = loop {
+            match StdListener::bind(("127.0.0.1", self.port)) {
+                Ok(listener) => break listener,
+                Err(error) => {
+                    assert!(
+                        Instant::now() < deadline,
+                        "binding port {} again: {error}",
+                        self.port
+                    );
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                }
+            }
+        };
+        self.launch(listener);
+    }
+}
+
+impl Drop for Restartable {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// A store with the sample's catalogue and model views, a maintainer `mia` (its token given),
+/// and a SHORT consent form.
+async fn contribution_store(root: &Path) -> String {
+    let sample = repo().join("sample");
+    let (store, _) = Store::init(root).await.unwrap();
+    curator_ingest::ingest_products(&store, &sample.join("short/products.csv"))
+        .await
+        .unwrap();
+    curator_ingest::ingest_tree(
+        &store,
+        TreeKind::Models,
+        &sample.join("short/models"),
+        &IngestOptions::default(),
+        &NoProgress,
+    )
+    .await
+    .unwrap();
+    let (mia, _) = store.create_token("mia", Role::Maintainer).await.unwrap();
+    store.close().await;
+    mia
+}
+
+/// An invitation link to SHORT, made by maintainer `token` with a consent form in place.
+async fn invitation(base: &str, token: &str) -> String {
+    let api = client();
+    let added = api
+        .post(format!("{base}/api/v1/consent-forms"))
+        .bearer_auth(token)
+        .json(&json!({"dataset": "short", "version": "short-consent-v3",
+                      "body": "# Taking part\n\nI agree that my photos are published.\n"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(added.status(), StatusCode::CREATED);
+    let created: Value = api
+        .post(format!("{base}/api/v1/invitations"))
+        .bearer_auth(token)
+        .json(&json!({"dataset": "short", "uses": 3}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    format!("{base}{}", created["link"].as_str().unwrap())
+}
+
+/// The unfinished upload of a file named `filename` in the store's uploads folder: its id and
+/// the bytes it holds.
+fn upload_named(root: &Path, filename: &str) -> Option<(String, u64)> {
+    let uploads = root.join("uploads");
+    for entry in std::fs::read_dir(&uploads).ok()? {
+        let entry = entry.ok()?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            continue;
+        }
+        let Ok(info) = std::fs::read(entry.path().join("info.json")) else {
+            continue;
+        };
+        let Ok(info) = serde_json::from_slice::<Value>(&info) else {
+            continue;
+        };
+        if info["filename"] == filename {
+            let bytes = std::fs::metadata(entry.path().join("data")).map_or(0, |m| m.len());
+            return Some((name, bytes));
+        }
+    }
+    None
+}
+
+/// The height and width of the first element matching `css`, CSS pixels.
+async fn element_size(browser: &Browser, css: &str) -> (f64, f64) {
+    let size = browser
+        .execute(&format!(
+            "const r = document.querySelector({css:?}).getBoundingClientRect(); return [r.height, r.width];"
+        ))
+        .await;
+    (
+        size[0].as_f64().unwrap_or(0.0),
+        size[1].as_f64().unwrap_or(0.0),
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
+    if !browser_installed() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let mia = contribution_store(&root).await;
+    // Small enough an upload limit that a file can be too large for it.
+    let config = ServiceConfig {
+        max_upload_bytes: 2 * 1024 * 1024,
+        ..Default::default()
+    };
+    let mut service = Restartable::start(&root, config);
+    let base = service.base();
+    let link = invitation(&base, &mia).await;
+    // Bad files among the good: no picture, too large, cut off half-way.
+    let bad = tempfile::tempdir().unwrap();
+    let bad_dir = bad.path().canonicalize().unwrap();
+    std::fs::write(bad_dir.join("shopping-list.txt"), "beans, tomatoes\n").unwrap();
+    let mut big = std::fs::read(third_party(PHONE_STILLS[0])).unwrap();
+    big.resize(3 * 1024 * 1024, 0);
+    std::fs::write(bad_dir.join("IMG_big.jpg"), &big).unwrap();
+    let whole = std::fs::read(third_party(PHONE_STILLS[2])).unwrap();
+    std::fs::write(bad_dir.join("IMG_cut.jpg"), &whole[..whole.len() / 3]).unwrap();
+
+    // A new volunteer joins on a phone-sized screen.
+    let browser = Browser::start().await;
+    browser.viewport(390, 844).await;
+    browser.go(&link).await;
+    assert_eq!(browser.title().await, "Join SHORT · curator");
+    let pseudonym = browser.property("#pseudonym", "value").await;
+    let pseudonym = pseudonym.as_str().unwrap().to_owned();
+    browser.click("#condition-sighted").await;
+    browser.click("#consent").await;
+    browser.screenshot("join-390").await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_url(&format!("{base}/me")).await;
+
+    // Small, slow upload requests, so that the server goes down in the middle of the video.
+    browser
+        .go(&format!("{base}/contribute?chunk=16384&delay=150"))
+        .await;
+    assert_eq!(browser.title().await, "Contribute · curator");
+    assert_eq!(
+        browser.overflow_x().await,
+        0,
+        "no sideways scrolling at 390 px"
+    );
+    for css in [
+        "#files",
+        "form[action=\"/contribute/queries\"] button[type=submit]",
+        "ul.products label",
+        "#video",
+    ] {
+        let (height, width) = element_size(&browser, css).await;
+        assert!(
+            height >= 44.0 && width >= 44.0,
+            "{css}: {width}×{height} px"
+        );
+    }
+    browser.click("#product-prd002").await;
+    let files: Vec<PathBuf> = PHONE_STILLS
+        .iter()
+        .chain([&PHONE_VIDEO])
+        .map(|p| third_party(p))
+        .collect();
+    let paths: Vec<String> = files
+        .iter()
+        .chain(&[
+            bad_dir.join("shopping-list.txt"),
+            bad_dir.join("IMG_big.jpg"),
+            bad_dir.join("IMG_cut.jpg"),
+        ])
+        .map(|p| p.display().to_string())
+        .collect();
+    browser.type_into("#files", &paths.join("\n")).await;
+    // The phone, read from the first photo's EXIF by the page.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while browser.property("#phone_make", "value").await != "HTC" {
+        assert!(
+            Instant::now() < deadline,
+            "the phone's make is filled in from EXIF"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    browser.screenshot("contribute-390-chosen").await;
+    browser
+        .click("form[action=\"/contribute/queries\"] button[type=submit]")
+        .await;
+
+    // Each file that cannot be sent is named before any upload; the rest go on.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let progress = browser.text("#files-progress").await;
+        if progress.contains("shopping-list.txt: not a photo or video")
+            && progress
+                .contains("IMG_big.jpg: too large (3.0 MB; this server takes at most 2.0 MB)")
+        {
+            break;
+        }
+        assert!(Instant::now() < deadline, "per-file problems: {progress}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    // The video's upload is under way: the server goes down, then comes back.
+    let video_len = std::fs::metadata(&files[3]).unwrap().len();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let (video_upload, at_kill) = loop {
+        if let Some((id, bytes)) = upload_named(&root, "with-gps.mov")
+            && bytes > 0
+        {
+            assert!(bytes < video_len, "the video was still uploading");
+            break (id, bytes);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the video's upload never started"
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    };
+    service.kill();
+    browser.screenshot("contribute-390-server-down").await;
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    service.restart().await;
+
+    // The page goes on from the server's offset with the same upload and sends the form.
+    let deadline = Instant::now() + Duration::from_secs(180);
+    let mut seen = std::collections::BTreeSet::new();
+    while browser.title().await != "Your files were sent · curator" {
+        if let Some((id, _)) = upload_named(&root, "with-gps.mov") {
+            seen.insert(id);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the page did not finish: {}",
+            browser.text("main").await
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert!(
+        seen.iter().all(|id| *id == video_upload),
+        "the video resumed in its upload {video_upload} (from {at_kill} bytes), not anew: {seen:?}"
+    );
+    let answer = browser.text("main").await;
+    assert!(
+        answer.contains("5 files were sent; 4 are stored"),
+        "{answer}"
+    );
+    assert!(
+        answer.contains("IMG_cut.jpg\nrejected: truncated JPEG"),
+        "the cut file is rejected with the reason: {answer}"
+    );
+    browser.screenshot("contribute-390-sent").await;
+
+    // Every file's verdict on /me; every blob is what its name says.
+    browser.go(&format!("{base}/me")).await;
+    let mine = browser.text("main").await;
+    for file in [
+        "HTC_Desire.jpg",
+        "Samsung_GT-I9000_Galaxy_S.jpg",
+        "Nokia_3110c.jpg",
+        "with-gps.mov",
+    ] {
+        assert!(mine.contains(file), "{file} on /me: {mine}");
+    }
+    assert!(mine.contains(&pseudonym), "{mine}");
+    assert_eq!(mine.matches("\nstored\n").count(), 4, "{mine}");
+    assert!(mine.contains("waiting for review"), "{mine}");
+    assert!(mine.contains("rejected: truncated JPEG"), "{mine}");
+    let pictures = browser.find_all("ul.sent img").await;
+    assert!(
+        pictures.len() >= 3,
+        "previews of the photos: {}",
+        pictures.len()
+    );
+    assert_eq!(browser.overflow_x().await, 0, "/me at 390 px");
+    browser.screenshot("me-390-history").await;
+    assert_eq!(
+        browser.axe().await,
+        Vec::<String>::new(),
+        "/me with its history passes axe"
+    );
+    for file in &files {
+        let bytes = std::fs::read(file).unwrap();
+        let sha = sha256_hex(&bytes);
+        assert!(
+            root.join(format!("blobs/sha256/{}/{}", &sha[..2], &sha[2..]))
+                .is_file(),
+            "{} is stored",
+            file.display()
+        );
+    }
+    assert!(blobs_hash_to_their_names(&root) >= 4);
+
+    // The same at desktop size.
+    browser.viewport(1366, 900).await;
+    browser.go(&format!("{base}/contribute")).await;
+    assert_eq!(browser.overflow_x().await, 0);
+    browser.screenshot("contribute-1366").await;
+    browser.go(&format!("{base}/me")).await;
+    browser.screenshot("me-1366-history").await;
+    drop(browser);
+
+    // Without JavaScript the same form stores a still as a plain upload.
+    let made: Value = client()
+        .post(format!("{base}/api/v1/tokens"))
+        .bearer_auth(&mia)
+        .json(&json!({"name": "v42", "role": "volunteer"}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let token = made["token"].as_str().unwrap().to_owned();
+    let browser = Browser::start_with(&["--blink-settings=scriptEnabled=false"]).await;
+    browser.viewport(390, 844).await;
+    browser.go(&format!("{base}/login")).await;
+    browser.type_into("#token", &token).await;
+    browser.click("main form button[type=submit]").await;
+    browser.wait_for_title_change("Sign in · curator").await;
+    browser.go(&format!("{base}/contribute")).await;
+    let scripts = browser.execute("return 1;").await;
+    assert_eq!(
+        scripts,
+        Value::from(1),
+        "WebDriver still runs its own script"
+    );
+    browser.click("#product-prd002").await;
+    browser.click("#condition-blindfolded").await;
+    let still = third_party("drewnoakes-metadata-extractor-images/jpg/Samsung_SM-J327T1.jpg");
+    browser
+        .type_into("#files", &still.display().to_string())
+        .await;
+    browser
+        .click("form[action=\"/contribute/queries\"] button[type=submit]")
+        .await;
+    browser
+        .wait_for_title("Your files were sent · curator")
+        .await;
+    let answer = browser.text("main").await;
+    assert!(answer.contains("1 file was sent; 1 is stored"), "{answer}");
+    browser
+        .screenshot("contribute-390-without-javascript")
+        .await;
+    let sha = sha256_hex(&std::fs::read(&still).unwrap());
+    assert!(
+        root.join(format!("blobs/sha256/{}/{}", &sha[..2], &sha[2..]))
+            .is_file()
+    );
+    drop(browser);
+    service.kill();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_journey_sent_through_the_form_is_aligned_on_arrival() {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "CI needs ffmpeg");
+        println!("note: ffmpeg is not installed; skipping (apt-get install ffmpeg)");
+        return;
+    }
+    let service = Service::start().await;
+    let http = client();
+    let base = service.base.clone();
+    let v07 = sign_in(&http, &base, &service.volunteer).await;
+    let maintainer = sign_in(&http, &base, &service.maintainer).await;
+    let folder = tempfile::tempdir().unwrap();
+    let spec = curator_testdata::journey::JourneySpec {
+        seed: 11,
+        corridor: "C2".into(),
+        pass: 3,
+        corridor_length_m: 14.0,
+        volunteer: JOURNEY_VOLUNTEER.into(),
+        width: 416,
+        height: 234,
+        ..Default::default()
+    };
+    curator_testdata::journey::write_journey_folder(folder.path(), &spec).unwrap();
+    curator_testdata::video::frames_folder_to_video(folder.path(), 90_000).unwrap();
+    let video = std::fs::read(folder.path().join("video.mp4")).unwrap();
+    let wheel = std::fs::read_to_string(folder.path().join("wheel.csv")).unwrap();
+
+    // A wheel log with a bad row: the command line's message, with its line; the video kept.
+    let mut lines: Vec<&str> = wheel.lines().collect();
+    lines[6] = "not-a-time,3";
+    let broken = format!("{}\n", lines.join("\n"));
+    let expected =
+        curator_ingest::wheel::parse_wheel_log(Path::new("wheel.csv"), broken.as_bytes())
+            .unwrap_err()
+            .to_string();
+    assert!(expected.starts_with("wheel.csv:7"), "{expected}");
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/journey",
+        &v07,
+        &base,
+        &[
+            Part::Field("corridor", "C2"),
+            Part::Field("pass", "3"),
+            Part::Field("device", "nexus4"),
+            Part::Field("notes", "walked slowly"),
+            Part::Field("clock_offset_s", ""),
+            Part::File("video", "PXL_walk.mp4", &video),
+            Part::File("wheel", "wheel.csv", broken.as_bytes()),
+        ],
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{page}");
+    check_accessible(&page, "the journey form again");
+    let shown = expected.replace('"', "&quot;");
+    assert!(
+        page.contains(&shown) || page.contains(&expected),
+        "{expected} in {page}"
+    );
+    assert!(
+        page.contains("PXL_walk.mp4") && page.contains("is kept"),
+        "{page}"
+    );
+    let kept = tags(&page, "input")
+        .into_iter()
+        .find(|t| attribute(t, "name") == Some("video.upload"))
+        .and_then(|t| attribute(t, "value"))
+        .expect("the video's upload is kept in the form")
+        .to_owned();
+    assert!(
+        page.contains("walked slowly"),
+        "the form keeps what was typed"
+    );
+
+    // The corrected log with the video already on the server.
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/journey",
+        &v07,
+        &base,
+        &[
+            Part::Field("corridor", "C2"),
+            Part::Field("pass", "3"),
+            Part::Field("device", "nexus4"),
+            Part::Field("notes", "walked slowly"),
+            Part::Field("video.upload", &kept),
+            Part::File("wheel", "wheel.csv", wheel.as_bytes()),
+        ],
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    assert!(page.contains("2 files were sent; 2 are stored"), "{page}");
+    assert!(
+        !page.contains("journey.toml"),
+        "the manifest is the server's own"
+    );
+
+    // Aligned on arrival: the maintainer's review shows its plot.
+    let store = Store::open(&service.root, Access::Read).await.unwrap();
+    let contribution = store
+        .contributions(None)
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|c| c.kind == ContributionKind::Journey)
+        .max_by_key(|c| c.contribution_id)
+        .unwrap();
+    let journey_id: i64 = contribution.subject.parse().unwrap();
+    assert_ne!(journey_id, service.journey_id);
+    let journey = store.journey(journey_id).await.unwrap().unwrap();
+    assert_eq!(
+        (
+            journey.fields.corridor.as_str(),
+            journey.fields.pass,
+            journey.fields.volunteer.as_str()
+        ),
+        ("C2", 3, JOURNEY_VOLUNTEER)
+    );
+    assert!(
+        store.alignment(journey_id).await.unwrap().is_some(),
+        "aligned on arrival"
+    );
+    store.close().await;
+    let review = page_text(
+        &http,
+        &service.url(&format!("/review/{}", contribution.contribution_id)),
+        &maintainer,
+    )
+    .await;
+    assert!(
+        review.contains(&format!("/journeys/{journey_id}/plot.svg")),
+        "{review}"
+    );
+    let mine = page_text(&http, &service.url("/me"), &v07).await;
+    assert!(
+        mine.contains("PXL_walk.mp4") || mine.contains("video.mp4"),
+        "{mine}"
+    );
+    assert!(mine.contains("wheel.csv"), "{mine}");
+    service.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_upload_forms_count_in_the_hourly_submission_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("store");
+    let mia = contribution_store(&root).await;
+    let config = ServiceConfig {
+        max_submissions_per_hour: 1,
+        ..Default::default()
+    };
+    let state = AppState::open(&root, config).await.unwrap();
+    let (base, shutdown, server) = serve_on_loopback(state).await;
+    let http = client();
+    let session_id = sign_in(&http, &base, &mia).await;
+    let still = std::fs::read(third_party(PHONE_STILLS[1])).unwrap();
+    let parts = [
+        Part::Field("product", "prd002"),
+        Part::Field("condition", "sighted"),
+        Part::File("files", "IMG_1.jpg", &still),
+    ];
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &session_id,
+        &base,
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{page}");
+    let (status, page) = send_form(
+        &http,
+        &base,
+        "/contribute/queries",
+        &session_id,
+        &base,
+        &parts,
+    )
+    .await;
+    assert_eq!(status, StatusCode::TOO_MANY_REQUESTS, "{page}");
+    assert!(page.contains("the most this server takes"), "{page}");
+    check_accessible(&page, "the form refused by the hourly limit");
+    let _ = shutdown.send(());
+    server.await.unwrap().unwrap();
 }
