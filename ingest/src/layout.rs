@@ -11,6 +11,7 @@ use curator_schema::{
 use serde::Deserialize;
 
 use curator_schema::csv_lines::Lines;
+use curator_schema::media::HEIF_STILL_TYPES;
 
 /// The file a volunteer may put in their folder to declare consent and phone.
 pub const VOLUNTEER_FILE: &str = "volunteer.toml";
@@ -51,7 +52,10 @@ pub enum LayoutError {
     Condition { found: String },
     #[error("product folder {found:?} is not a product id like prd001: {QUERY_EXPECTED}")]
     QueryProduct { found: String },
-    #[error("file {file:?} is neither a still (.jpg, .jpeg, .png) nor a video (.mp4, .mov, .3gp)")]
+    #[error(
+        "file {file:?} is neither a still (.jpg, .jpeg, .png, .heic, .heif, .avif) nor a video \
+         (.mp4, .mov, .3gp)"
+    )]
     QueryFileKind { file: String },
     /// The bytes are not what the file's name and place promise.
     #[error("content is {found} but the name promises {expected}")]
@@ -188,7 +192,7 @@ pub fn parse_query_path(relative: &str) -> Result<QueryPlace, LayoutError> {
         .map(|(_, e)| e.to_ascii_lowercase())
         .unwrap_or_default();
     let role = match extension.as_str() {
-        "jpg" | "jpeg" | "png" => AssetRole::QueryStill,
+        "jpg" | "jpeg" | "png" | "heic" | "heif" | "avif" => AssetRole::QueryStill,
         "mp4" | "mov" | "3gp" => AssetRole::QueryVideo,
         _ => {
             return Err(LayoutError::QueryFileKind {
@@ -220,6 +224,9 @@ pub fn check_content(
         (AssetRole::ModelView, _) => &["image/jpeg"],
         (AssetRole::ModelMask, _) => &["image/png"],
         (AssetRole::QueryStill, "png") => &["image/png"],
+        // One container and one decoder (libheif) for the three: a phone's `.HEIC` may hold
+        // a generic HEIF brand.
+        (AssetRole::QueryStill, "heic" | "heif" | "avif") => &HEIF_STILL_TYPES,
         (AssetRole::QueryStill, _) => &["image/jpeg"],
         (AssetRole::QueryVideo, _) => &["video/mp4", "video/quicktime", "video/3gpp"],
     };
@@ -427,6 +434,8 @@ mod tests {
         let still = parse_query_path("v01/blindfolded/prd003/IMG_0001.JPG").unwrap();
         assert_eq!(still.role, AssetRole::QueryStill);
         assert_eq!(still.condition, Condition::Blindfolded);
+        let heic = parse_query_path("v01/sighted/prd003/IMG_0002.HEIC").unwrap();
+        assert_eq!(heic.role, AssetRole::QueryStill);
         let video = parse_query_path("v01/sighted/prd003/clip.mov").unwrap();
         assert_eq!(video.role, AssetRole::QueryVideo);
         for (bad, needle) in [
@@ -451,6 +460,11 @@ mod tests {
             "content is image/heic but the name promises image/jpeg"
         );
         assert!(check_content("a/b.png", AssetRole::QueryStill, Some("image/png")).is_ok());
+        assert!(
+            check_content("a/IMG_0001.HEIC", AssetRole::QueryStill, Some("image/heic")).is_ok()
+        );
+        assert!(check_content("a/b.avif", AssetRole::QueryStill, Some("image/avif")).is_ok());
+        assert!(check_content("a/b.heic", AssetRole::QueryStill, Some("image/jpeg")).is_err());
         assert!(check_content("a/b.mov", AssetRole::QueryVideo, Some("video/quicktime")).is_ok());
     }
 

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
+use curator_schema::media::{HEIF_NOT_BUILT, HEIF_STILL_TYPES};
 use curator_schema::{
     BlobStore, DeviceSource, MediaMetadata, NewAsset, Placement, Product, ProductId, Sha256,
     Staged, Store, StoreError, Volunteer,
@@ -403,6 +404,16 @@ impl WorkerContext {
             layout::check_content(&relative, role, read.metadata.media_type.as_deref())
         {
             return reject(error.to_string());
+        }
+        // Without libheif nothing could check a HEIC still's pixels or make its renditions.
+        if !cfg!(feature = "heif")
+            && read
+                .metadata
+                .media_type
+                .as_deref()
+                .is_some_and(|t| HEIF_STILL_TYPES.contains(&t))
+        {
+            return reject(HEIF_NOT_BUILT.to_owned());
         }
         let placement = self.with_device(place, &read.metadata);
         // Content the store already has is not copied again: that is what makes a re-run cheap.

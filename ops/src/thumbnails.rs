@@ -1,5 +1,6 @@
 //! Small JPEG previews of stored pictures for the review pages: a still or a video frame as
-//! it is (turned upright as its EXIF orientation says), a model view with its mask laid over it
+//! it is (turned upright as its EXIF orientation says; a HEIC still is decoded upright by
+//! libheif), a model view with its mask laid over it
 //! (the background dimmed, so a mask that misses the product shows at a glance). Each is made
 //! once and kept in `<store>/thumbnails/`: blobs never change, so neither do their previews.
 
@@ -9,7 +10,7 @@ use std::path::PathBuf;
 use curator_schema::{Sha256, Store};
 use image::imageops::FilterType;
 use image::metadata::Orientation;
-use image::{DynamicImage, GrayImage, ImageDecoder, ImageFormat, ImageReader, Limits, RgbImage};
+use image::{DynamicImage, GrayImage, RgbImage};
 
 /// The longest side of a preview, pixels: sharp enough for a phone's screen at two device
 /// pixels per CSS pixel in a 160 px tile.
@@ -17,12 +18,6 @@ pub const THUMBNAIL_SIDE: u32 = 320;
 
 /// Bumped when previews are drawn differently, so that old ones are not served.
 const VERSION: u32 = 1;
-
-/// The largest side of a picture decoded for a preview.
-const MAX_SIDE: u32 = 20_000;
-
-/// The most memory a decode may take, bytes.
-const MAX_ALLOC: u64 = 512 * 1024 * 1024;
 
 /// What to preview.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,7 +40,7 @@ impl Preview {
 }
 
 /// The preview's JPEG file, made now if it was not yet. `None` when it cannot be made: a blob
-/// is missing, or is not a JPEG or PNG picture (a video, a HEIC still) that decodes.
+/// is missing, or is not a JPEG, PNG or HEIF picture that decodes (a video, a broken file).
 pub async fn thumbnail(store: &Store, preview: Preview) -> std::io::Result<Option<PathBuf>> {
     let path = curator_schema::layout::thumbnail(store.root(), &preview.name());
     if path.is_file() {
@@ -128,33 +123,46 @@ fn dim_background(picture: &mut RgbImage, mask: &GrayImage) {
     }
 }
 
-/// A JPEG or PNG decoded within limits, with its EXIF orientation.
+/// A JPEG, PNG or HEIF still decoded within limits, with the turn that makes it upright (none
+/// for HEIF, which libheif decodes upright): the one still decoder of `curator-validate`.
 fn decode(bytes: &[u8]) -> Option<(DynamicImage, Orientation)> {
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .ok()?;
-    if !matches!(reader.format(), Some(ImageFormat::Jpeg | ImageFormat::Png)) {
-        return None;
-    }
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_SIDE);
-    limits.max_image_height = Some(MAX_SIDE);
-    limits.max_alloc = Some(MAX_ALLOC);
-    reader.limits(limits);
-    let mut decoder = reader.into_decoder().ok()?;
-    let orientation = decoder.orientation().unwrap_or(Orientation::NoTransforms);
-    let image = DynamicImage::from_decoder(decoder).ok()?;
-    Some((image, orientation))
+    let still = curator_validate::still::decode(bytes).ok()?;
+    Some((still.image, still.orientation))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use image::ImageFormat;
+
     fn png(image: &DynamicImage) -> Vec<u8> {
         let mut out = Cursor::new(Vec::new());
         image.write_to(&mut out, ImageFormat::Png).unwrap();
         out.into_inner()
+    }
+
+    #[cfg(feature = "heif")]
+    #[tokio::test]
+    async fn a_phone_heic_still_gets_a_preview() {
+        let dir = tempfile::tempdir().unwrap();
+        let (store, _) = Store::init(dir.path()).await.unwrap();
+        let heic = std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/fixtures/third-party/bigcat88-pillow_heif/tests/images/heif_special/xiaomi.heic"
+        ))
+        .unwrap();
+        let sha = Sha256::of_bytes(&heic);
+        let path = store.blobs().path_for(&sha);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, &heic).unwrap();
+        let preview = thumbnail(&store, Preview::Picture(sha))
+            .await
+            .unwrap()
+            .unwrap();
+        let decoded = image::open(&preview).unwrap();
+        // 2592 × 1944 shrunk to fit 320 × 320.
+        assert_eq!((decoded.width(), decoded.height()), (320, 240));
     }
 
     #[tokio::test]

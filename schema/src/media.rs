@@ -53,10 +53,23 @@ pub fn is_still_image_type(media_type: Option<&str>) -> bool {
     matches!(
         media_type,
         Some(
-            "image/jpeg" | "image/png" | "image/webp" | "image/tiff" | "image/heic" | "image/heif"
+            "image/jpeg"
+                | "image/png"
+                | "image/webp"
+                | "image/tiff"
+                | "image/heic"
+                | "image/heif"
+                | "image/avif"
         )
     )
 }
+
+/// The HEIF stills curator decodes (through libheif): HEIC (iPhones' default), HEIF and AVIF.
+pub const HEIF_STILL_TYPES: [&str; 3] = ["image/heic", "image/heif", "image/avif"];
+
+/// Why a HEIF still is refused by a curator built without its `heif` feature (no libheif).
+pub const HEIF_NOT_BUILT: &str = "HEIC support was not built in: install libheif-dev \
+     (Debian: apt-get install libheif-dev libheif1) and rebuild";
 
 /// Whether `media_type` is a video container's (MP4, MOV, 3GP).
 pub fn is_video_type(media_type: Option<&str>) -> bool {

@@ -6,3 +6,4 @@
 pub mod journey_plot;
 pub mod short;
 pub mod short_stats;
+pub mod still;

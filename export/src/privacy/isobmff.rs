@@ -70,15 +70,15 @@ const XMP_UUID: [u8; 16] = [
 ];
 
 #[derive(Debug, Clone, Copy)]
-struct BoxRef {
-    start: usize,
-    body: usize,
-    end: usize,
-    kind: [u8; 4],
+pub(super) struct BoxRef {
+    pub(super) start: usize,
+    pub(super) body: usize,
+    pub(super) end: usize,
+    pub(super) kind: [u8; 4],
 }
 
 impl BoxRef {
-    fn is(&self, kind: &[u8; 4]) -> bool {
+    pub(super) fn is(&self, kind: &[u8; 4]) -> bool {
         &self.kind == kind
     }
 }
@@ -94,7 +94,11 @@ fn damaged(detail: String) -> PrivacyError {
 /// user data with 4 zero bytes and some writers pad, so they are ignored. At the top level a
 /// cut-off `mdat` (the usual shape of a truncated recording) is taken to end with the file.
 /// Size 0 ("to the end of the file") is accepted at the top level only.
-fn children(input: &[u8], range: Range<usize>, top_level: bool) -> Result<Vec<BoxRef>, String> {
+pub(super) fn children(
+    input: &[u8],
+    range: Range<usize>,
+    top_level: bool,
+) -> Result<Vec<BoxRef>, String> {
     let mut boxes = Vec::new();
     let mut pos = range.start;
     while range.end - pos >= 8 {
@@ -157,7 +161,7 @@ fn children(input: &[u8], range: Range<usize>, top_level: bool) -> Result<Vec<Bo
 
 /// A four-character code as people write it (`©xyz`): bytes are read as Latin-1, and the
 /// unprintable ones written as `\xNN`.
-fn fourcc(kind: [u8; 4]) -> String {
+pub(super) fn fourcc(kind: [u8; 4]) -> String {
     let mut out = String::new();
     for b in kind {
         match b {

@@ -13,6 +13,11 @@
 //!   the entropy-coded data is copied untouched.
 //! - PNG (`png.rs`): the eXIf chunk is rebuilt like a JPEG's EXIF; every text chunk (tEXt,
 //!   zTXt, iTXt, which hold XMP and free-form author fields) and the C2PA chunk are dropped.
+//! - HEIC, HEIF and AVIF stills (`heif.rs`): in place, as ISO-BMFF must be (`iloc` gives every
+//!   item's bytes by absolute offset). The `Exif` item's TIFF block is cleaned by the JPEG
+//!   rules and written over the old one, the rest of the item zeroed; XMP items become an
+//!   empty packet padded with spaces, other `mime` and `uri ` items zeros; `udes` properties
+//!   lose their strings. Picture items are never touched, so the pixels decode the same.
 //! - MP4, QuickTime and 3GP (`isobmff.rs`): no box is moved or resized, so the chunk offsets
 //!   in `stco`/`co64` stay valid and the file keeps its length. A box to remove is renamed
 //!   `free` and its payload zeroed. User data and metadata items are whitelisted (make, model,
@@ -31,6 +36,7 @@
 //! it holds (it often holds the body serial number and sometimes the owner's name), not
 //! because it was read and found to hold a serial.
 
+mod heif;
 mod isobmff;
 mod jpeg;
 mod png;
@@ -88,7 +94,7 @@ impl PrivacyReport {
 pub enum PrivacyError {
     #[error(
         "media type `{0}` is not supported for release (expected image/jpeg, image/png, \
-         video/mp4, video/quicktime or video/3gpp)"
+         image/heic, image/heif, image/avif, video/mp4, video/quicktime or video/3gpp)"
     )]
     UnsupportedType(String),
     /// The file's structure cannot be walked, so what it holds cannot be vouched for.
@@ -126,6 +132,7 @@ pub fn strip(
     let output = match media_type {
         "image/jpeg" => jpeg::strip(input, &mut report)?,
         "image/png" => png::strip(input, &mut report)?,
+        "image/heic" | "image/heif" | "image/avif" => heif::strip(input, &mut report)?,
         "video/mp4" | "video/quicktime" | "video/3gpp" => {
             isobmff::strip(input, &mut report)?.map(|patched| {
                 // One box blanked for each field reported.
@@ -185,12 +192,12 @@ mod classify_tests {
 
     #[test]
     fn an_unknown_media_type_is_refused() {
-        let error = strip("image/heic", b"").unwrap_err();
+        let error = strip("image/webp", b"").unwrap_err();
         assert!(matches!(error, PrivacyError::UnsupportedType(_)));
         assert!(
             error
                 .to_string()
-                .contains("`image/heic` is not supported for release")
+                .contains("`image/webp` is not supported for release")
         );
     }
 }

@@ -30,14 +30,14 @@ fn all_fixtures() -> Vec<PathBuf> {
         .filter(|p| {
             matches!(
                 p.extension().and_then(|e| e.to_str()),
-                Some("jpg" | "mp4" | "mov" | "3gp")
+                Some("jpg" | "mp4" | "mov" | "3gp" | "heic")
             )
         })
         .collect();
     files.sort();
     assert!(
-        files.len() >= 58,
-        "expected the 58 copied fixtures under {FIXTURES}, found {}",
+        files.len() >= 62,
+        "expected the 62 copied fixtures under {FIXTURES}, found {}",
         files.len()
     );
     files
@@ -650,6 +650,14 @@ const MALFORMED: &[(&str, bool)] = &[
     ("ianare-exif-samples/jpg/invalid/image01137.jpg", false),
     ("ianare-exif-samples/jpg/invalid/image01551.jpg", false),
     ("python-pillow-Pillow/Tests/images/truncated_jpeg.jpg", true),
+    (
+        "bigcat88-pillow_heif/tests/images/heif_truncated/truncated.heic",
+        true,
+    ),
+    (
+        "bigcat88-pillow_heif/tests/images/heif_corrupted/corrupted.heic",
+        true,
+    ),
     (
         "python-pillow-Pillow/Tests/images/junk_jpeg_header.jpg",
         true,

@@ -26,10 +26,10 @@ pub const ANALYSIS_VERSION: u32 = 3;
 /// Largest width or height decoded. SHORT's largest pictures are 4928 × 3264; the default
 /// `Limits` of the image crate cap memory but not dimensions, so a header claiming an absurd
 /// size would otherwise be trusted up to the allocation cap.
-pub(super) const MAX_SIDE: u32 = 20_000;
+pub(super) const MAX_SIDE: u32 = crate::still::MAX_SIDE;
 
 /// Largest allocation a decoder may make (the image crate's own default, stated explicitly).
-pub(super) const MAX_ALLOC: u64 = 512 * 1024 * 1024;
+pub(super) const MAX_ALLOC: u64 = crate::still::MAX_ALLOC;
 
 /// Largest mask decoded, in pixels. A mask is the size of its view, and SHORT's largest views
 /// are 4928 × 3264 (16 megapixels); a mask header claiming far more is refused from its
@@ -90,6 +90,9 @@ enum PixelError {
     /// The decoder refused the pixels: beyond the limits, unsupported, truncated or corrupt.
     #[error("{}", decode_reason(.source))]
     Decode { source: ImageError },
+    /// A HEIF still that libheif cannot read, or a curator built without libheif.
+    #[error("{source}")]
+    Still { source: crate::still::StillError },
     #[error("the jpeg is truncated: it has no end-of-image marker")]
     NoEndMarker,
     #[error("the image has no pixels")]
@@ -122,6 +125,26 @@ enum Decode {
 }
 
 fn analyse_pixels(bytes: &[u8], kind: AnalysisKind, decode: Decode) -> Result<Pixels, PixelError> {
+    // HEIC/HEIF/AVIF (phones' stills) decode through libheif, upright; the image crate has no
+    // decoder for them.
+    if crate::still::is_heif(bytes) {
+        let image =
+            crate::still::decode_heif(bytes).map_err(|source| PixelError::Still { source })?;
+        let (width, height) = (image.width(), image.height());
+        if width == 0 || height == 0 {
+            return Err(PixelError::NoPixels);
+        }
+        return Ok(match kind {
+            AnalysisKind::Picture => picture_pixels(width, height, &image),
+            AnalysisKind::Mask => Pixels {
+                width,
+                height,
+                dhash: None,
+                thumbnail: None,
+                mask: Some(mask_stats(&image.into_luma8())),
+            },
+        });
+    }
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| PixelError::Read { source })?;
@@ -587,6 +610,43 @@ mod tests {
         let far = hamming(a.dhash.unwrap(), other.dhash.unwrap());
         assert!(far > 20, "different pictures at distance {far}");
         assert!(a.mask.is_none());
+    }
+
+    #[cfg(feature = "heif")]
+    #[test]
+    fn a_phone_heic_is_analysed_like_a_jpeg_of_the_same_picture() {
+        let folder = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/fixtures/third-party/bigcat88-pillow_heif/tests/images");
+        let heic = std::fs::read(folder.join("heif_special/xiaomi.heic")).unwrap();
+        let a = picture(&heic);
+        assert!(a.decoded, "{:?}", a.error);
+        assert_eq!((a.width, a.height), (Some(2592), Some(1944)));
+        assert!(a.dhash.is_some() && a.thumbnail.is_some());
+
+        // The same pixels as a JPEG hash alike: the duplicate checks see one picture.
+        let pixels = crate::still::decode_heif(&heic).unwrap();
+        let mut jpeg = Cursor::new(Vec::new());
+        pixels
+            .write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(
+                &mut jpeg, 85,
+            ))
+            .unwrap();
+        let b = picture(&jpeg.into_inner());
+        assert!(b.decoded, "{:?}", b.error);
+        assert!(same_picture(&a, &b, 6).is_some(), "{a:?} against {b:?}");
+
+        for (file, needle) in [
+            ("heif_truncated/truncated.heic", "end of file"),
+            ("heif_corrupted/corrupted.heic", "No 'meta' box"),
+        ] {
+            let broken = picture(&std::fs::read(folder.join(file)).unwrap());
+            assert!(!broken.decoded);
+            let error = broken.error.unwrap();
+            assert!(
+                error.starts_with("the HEIF does not decode") && error.contains(needle),
+                "{file}: {error}"
+            );
+        }
     }
 
     #[test]
