@@ -305,6 +305,7 @@ async fn release_and_export(
             jobs,
             rendition: None,
             views: None,
+            stills: None,
         };
         let exported = export(store, &request)
             .await

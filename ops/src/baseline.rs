@@ -81,6 +81,7 @@ pub async fn compute_baseline(
             jobs: request.jobs,
             rendition: None,
             views: None,
+            stills: None,
         },
     )
     .await?;

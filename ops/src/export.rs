@@ -18,7 +18,8 @@ use curator_export::write::{
 use curator_export::{Dataset, benchmarks::Fold};
 use curator_ingest::renditions::{self, RenditionError};
 use curator_schema::{
-    Access, BenchmarkId, FrameRendition, Rendition, Store, StoreError, ViewRendition,
+    Access, BenchmarkId, FrameRendition, Rendition, StillRendition, Store, StoreError,
+    ViewRendition,
 };
 
 use crate::scores::{self, EntryKey};
@@ -43,7 +44,7 @@ pub enum ExportError {
     /// Baseline scores are computed and kept for the default renditions only.
     #[error(
         "--with-baselines computes the scores kept with the release, which are measured on \
-         the default {default} pictures: export without --rendition/--views to compute them"
+         the default {default} pictures: export without --rendition/--views/--stills to compute them"
     )]
     BaselinesAtRendition { default: Rendition },
     /// Journeys that cannot give frames at the asked rendition.
@@ -99,6 +100,8 @@ pub struct ExportRequest<'a> {
     pub rendition: Option<FrameRendition>,
     /// SHORT: the model views' rendition (`--views`); `None` for 986×653.
     pub views: Option<ViewRendition>,
+    /// SHORT: the query stills (`--stills`); `None` for as captured.
+    pub stills: Option<StillRendition>,
 }
 
 impl ExportRequest<'_> {
@@ -142,9 +145,13 @@ pub async fn export(
     request: &ExportRequest<'_>,
 ) -> Result<ExportOutcome, ExportError> {
     let dataset = request.benchmark.dataset();
-    let (flag, other) = match (dataset, request.rendition, request.views) {
-        (Dataset::Short, Some(_), _) => (Some(("--rendition", "rsm")), "SHORT takes --views"),
-        (Dataset::Rsm, _, Some(_)) => (Some(("--views", "short")), "RSM takes --rendition"),
+    let (flag, other) = match (dataset, request.rendition, request.views, request.stills) {
+        (Dataset::Short, Some(_), _, _) => (
+            Some(("--rendition", "rsm")),
+            "SHORT takes --views and --stills",
+        ),
+        (Dataset::Rsm, _, Some(_), _) => (Some(("--views", "short")), "RSM takes --rendition"),
+        (Dataset::Rsm, _, _, Some(_)) => (Some(("--stills", "short")), "RSM takes --rendition"),
         _ => (None, ""),
     };
     if let Some((flag, dataset)) = flag {
@@ -157,8 +164,10 @@ pub async fn export(
     }
     let frame_rendition = request.rendition.unwrap_or_default();
     let views = request.views.unwrap_or_default();
-    let default_pictures =
-        frame_rendition == FrameRendition::STORED && views == ViewRendition::Published;
+    let stills = request.stills.unwrap_or_default();
+    let default_pictures = frame_rendition == FrameRendition::STORED
+        && views == ViewRendition::Published
+        && stills == StillRendition::AsCaptured;
     if request.with_baselines && !default_pictures {
         return Err(ExportError::BaselinesAtRendition {
             default: match dataset {
@@ -193,6 +202,7 @@ pub async fn export(
         frame_rendition,
         frames: BTreeMap::new(),
         views,
+        stills,
     };
     let (mut videos_decoded, mut videos_cached) = (0, 0);
     if dataset == Dataset::Rsm && frame_rendition != FrameRendition::STORED {

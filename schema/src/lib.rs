@@ -58,5 +58,6 @@ pub use submissions::{NewSubmission, SubmissionRow, SubmittedFile};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
 pub use vocabulary::{
     BenchmarkId, Dataset, DeviceSlug, FrameRendition, MAX_RENDITION_SIDE_PX, ParseDatasetError,
-    ParseRenditionError, Rendition, UnknownBenchmark, ViewRendition,
+    ParseRenditionError, ParseStillRenditionError, Rendition, StillRendition, UnknownBenchmark,
+    ViewRendition,
 };

@@ -338,6 +338,54 @@ impl fmt::Display for ViewRendition {
     }
 }
 
+/// The query stills a SHORT export holds (`--stills`): as captured (each in its own format,
+/// HEIC included, stripped of private metadata in place), or every still that is not a JPEG
+/// (HEIC, HEIF, AVIF, PNG) as a JPEG rendition, for protocols that read JPEG only.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum StillRendition {
+    #[default]
+    AsCaptured,
+    Jpeg,
+}
+
+impl StillRendition {
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::AsCaptured => "as-captured",
+            Self::Jpeg => "jpeg",
+        }
+    }
+}
+
+/// A `--stills` value that is neither `jpeg` nor `as-captured`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected jpeg or as-captured, found {0:?}")]
+pub struct ParseStillRenditionError(String);
+
+impl FromStr for StillRendition {
+    type Err = ParseStillRenditionError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        match text {
+            "as-captured" => Ok(Self::AsCaptured),
+            "jpeg" => Ok(Self::Jpeg),
+            _ => Err(ParseStillRenditionError(text.chars().take(40).collect())),
+        }
+    }
+}
+
+impl fmt::Display for StillRendition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl Serialize for StillRendition {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.as_str())
+    }
+}
+
 impl fmt::Display for Rendition {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}x{}", self.width_px, self.height_px)
@@ -475,6 +523,9 @@ mod tests {
             Ok(ViewRendition::Published)
         );
         assert!("640x480".parse::<ViewRendition>().is_err());
+        assert_eq!("jpeg".parse::<StillRendition>(), Ok(StillRendition::Jpeg));
+        assert_eq!(StillRendition::default().to_string(), "as-captured");
+        assert!("JPEG".parse::<StillRendition>().is_err());
         assert_eq!(ViewRendition::Original.size(), Rendition::new(4928, 3264));
     }
 

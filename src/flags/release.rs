@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use curator_schema::{BenchmarkId, Dataset, FrameRendition, ViewRendition};
+use curator_schema::{BenchmarkId, Dataset, FrameRendition, StillRendition, ViewRendition};
 
 #[derive(Debug, Subcommand)]
 pub enum ReviewCommand {
@@ -135,6 +135,12 @@ pub struct ExportArgs {
     /// (the stored originals, which must be at 4928x3264).
     #[arg(long, value_name = "986x653|original")]
     pub views: Option<ViewRendition>,
+    /// SHORT: the query stills: as-captured (the default: each in its own format, HEIC
+    /// included, with GPS, serial numbers and owner names removed in place) or jpeg (every
+    /// still that is not a JPEG, such as an iPhone's HEIC, as a JPEG rendition: decoded,
+    /// turned upright, encoded at quality 92, with no metadata).
+    #[arg(long, value_name = "jpeg|as-captured")]
+    pub stills: Option<StillRendition>,
     /// Print the export's summary as one JSON object.
     #[arg(long)]
     pub json: bool,

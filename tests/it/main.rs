@@ -4,6 +4,7 @@ mod check;
 mod consent;
 mod demo;
 mod evaluate;
+mod heic;
 mod ingest;
 mod inspect;
 mod journey;

@@ -51,6 +51,10 @@ struct BenchmarkFile<'a> {
     /// they are at.
     rendition: &'a str,
     rendition_sizes: &'a [curator_schema::Rendition],
+    /// SHORT: the query stills, `as-captured` (each in its own format, HEIC included) or
+    /// `jpeg` (every still that is not a JPEG as `<still>.jpg`; `--stills`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stills: Option<curator_schema::StillRendition>,
     seed: Option<u64>,
     folds: Vec<BenchmarkFold>,
     /// RSM: the length L of each corridor that the AUC divides by.
@@ -232,6 +236,7 @@ pub(super) fn write_documents(
         protocol: &benchmark.protocol,
         rendition: &rendition.asked,
         rendition_sizes: &rendition.sizes,
+        stills: (manifest.dataset == Dataset::Short).then_some(options.pictures.stills),
         seed: benchmark.id.is_seeded().then_some(options.seed),
         folds: fold_entries.into_values().collect(),
         corridors: corridor_lengths(manifest),

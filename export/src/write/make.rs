@@ -79,6 +79,22 @@ fn make_file(
                 .map_err(|e| file_error(format!("removing private metadata: {e}")))?;
             (cleaned, removed_fields(&report))
         }
+        Make::JpegStill => {
+            let jpeg = jpeg_still(&bytes).map_err(|e| {
+                file_error(format!("making its JPEG rendition (--stills jpeg): {e}"))
+            })?;
+            (
+                Some(jpeg),
+                vec![RemovedField {
+                    field: "all metadata".into(),
+                    category: "other".into(),
+                    location: format!(
+                        "re-encoded as a JPEG rendition of the {} still",
+                        planned_source_type(&bytes)
+                    ),
+                }],
+            )
+        }
         Make::ResizeView | Make::ResizeMask => {
             let resized = resize(&bytes, planned.make == Make::ResizeMask).map_err(|source| {
                 ExportError::Rendition {
@@ -127,6 +143,34 @@ fn make_file(
         record: planned.record.clone(),
         source: planned.sha256,
     })
+}
+
+/// Quality of a still's JPEG rendition: the model views' rendition's.
+const STILL_QUALITY: u8 = 92;
+
+/// A still's JPEG rendition (`--stills jpeg`): decoded as the pages and the checks decode it
+/// (HEIF through libheif), turned upright (HEIF's transforms, or the EXIF orientation of a
+/// PNG), encoded at quality 92. It carries no metadata: the capture's phone and time are in
+/// the tables and the manifest, and a picture already upright needs no orientation tag.
+fn jpeg_still(bytes: &[u8]) -> Result<Vec<u8>, curator_validate::still::StillError> {
+    let upright = curator_validate::still::decode(bytes)?
+        .upright()
+        .into_rgb8();
+    let mut out = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, STILL_QUALITY)
+        .encode_image(&upright)?;
+    Ok(out)
+}
+
+/// The format of a still, as its JPEG rendition's note names it.
+fn planned_source_type(bytes: &[u8]) -> &'static str {
+    if curator_validate::still::is_heif(bytes) {
+        "HEIF"
+    } else if bytes.starts_with(b"\x89PNG") {
+        "PNG"
+    } else {
+        "original"
+    }
 }
 
 /// The rendition of a model view (JPEG) or of its mask (PNG, nearest neighbour).

@@ -8,7 +8,9 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use curator_schema::{BenchmarkId, BlobStore, FrameRendition, Rendition, Sha256, ViewRendition};
+use curator_schema::{
+    BenchmarkId, BlobStore, FrameRendition, Rendition, Sha256, StillRendition, ViewRendition,
+};
 use serde::Serialize;
 
 use crate::benchmarks::{Benchmark, Fold};
@@ -65,6 +67,8 @@ pub struct Pictures {
     pub frames: BTreeMap<String, RenderedJourney>,
     /// SHORT: what `--views` asked for.
     pub views: ViewRendition,
+    /// SHORT: what `--stills` asked for.
+    pub stills: StillRendition,
 }
 
 /// A journey's frames at a rendition other than the stored one.
@@ -117,6 +121,9 @@ pub struct ExportSummary {
     /// The size of its pictures: as asked (`1024x576`, `native`, `original`), and the sizes.
     pub rendition: String,
     pub rendition_sizes: Vec<Rendition>,
+    /// SHORT: the query stills, `as-captured` or `jpeg` (`--stills`); absent for RSM.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stills: Option<StillRendition>,
     /// RSM at another rendition than the stored one: journey videos decoded for this export,
     /// and those whose frames the store's renditions cache already had.
     pub videos_decoded: usize,
@@ -246,6 +253,7 @@ pub fn write_export(
         linked: made.iter().filter(|m| m.linked).count(),
         rendition: rendition.asked,
         rendition_sizes: rendition.sizes,
+        stills: (manifest.dataset == Dataset::Short).then_some(options.pictures.stills),
         videos_decoded: 0,
         videos_cached: 0,
     })

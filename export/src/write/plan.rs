@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
 
-use curator_schema::{Sha256, ViewRendition};
+use curator_schema::{Sha256, StillRendition, ViewRendition};
 
 use super::{ExportError, Pictures, VIEW_RENDITION};
 use crate::benchmarks::{Fold, Row};
@@ -22,6 +22,9 @@ pub(super) enum Make {
     ResizeView,
     /// Its mask, resized with the view (nearest neighbour: masks stay binary).
     ResizeMask,
+    /// A query still that is not a JPEG (HEIC, HEIF, AVIF, PNG) as a JPEG (`--stills jpeg`):
+    /// decoded, turned upright, encoded again without metadata.
+    JpegStill,
 }
 
 /// One file of `files/`: the blob it is made from, and how.
@@ -240,8 +243,17 @@ pub(super) fn plan_files(
     pictures: &Pictures,
 ) -> Result<BTreeMap<String, Planned>, ExportError> {
     let mut files: BTreeMap<String, Planned> = BTreeMap::new();
-    let mut add = |path: String, planned: Planned| {
-        files.entry(path).or_insert(planned);
+    // Rows that name one file agree on what it is made from; two different files under one
+    // name (a JPEG rendition `x.heic.jpg` beside a still of that very name) are refused.
+    let mut clashes: Vec<String> = Vec::new();
+    let mut add = |path: String, planned: Planned| match files.get(&path) {
+        Some(other) if other.sha256 != planned.sha256 || other.make != planned.make => {
+            clashes.push(format!("{path} ({} and {})", other.record, planned.record));
+        }
+        Some(_) => {}
+        None => {
+            files.insert(path, planned);
+        }
     };
     let mut lacking = Vec::new();
     for fold in folds {
@@ -256,6 +268,13 @@ pub(super) fn plan_files(
                 plan_row(manifest, row, pictures, &mut add)?;
             }
         }
+    }
+    if !clashes.is_empty() {
+        clashes.sort();
+        return Err(ExportError::File {
+            record: clashes.join(", "),
+            message: "two records would be exported under one file name".into(),
+        });
     }
     if !lacking.is_empty() {
         lacking.sort();
@@ -293,8 +312,8 @@ pub(super) fn plan_row(
     Ok(match row {
         Row::Frame(j, f) => frame_row(manifest, j, f, pictures, add)?,
         Row::View(v) => view_row(manifest, v, pictures.views, add),
-        Row::Still(q) => query_row(manifest, q, None, add)?,
-        Row::VideoFrame(q, f) => query_row(manifest, q, Some(f), add)?,
+        Row::Still(q) => query_row(manifest, q, None, pictures.stills, add)?,
+        Row::VideoFrame(q, f) => query_row(manifest, q, Some(f), pictures.stills, add)?,
     })
 }
 
@@ -435,23 +454,40 @@ fn view_row(
     ]
 }
 
-/// The row of query `q` of a SHORT release: the still itself, or frame `video_frame` of a video.
+/// The row of query `q` of a SHORT release: the still itself (as captured, or with `--stills
+/// jpeg` a JPEG rendition of a still that is not a JPEG, named `<still>.jpg`), or frame
+/// `video_frame` of a video.
 fn query_row(
     manifest: &Manifest,
     q: usize,
     video_frame: Option<usize>,
+    stills: StillRendition,
     add: &mut impl FnMut(String, Planned),
 ) -> Result<Vec<String>, ExportError> {
     let query = &manifest.short.as_ref().expect("SHORT release").queries[q];
     let relative = safe_relative(&query.record_id)?;
-    let original = format!("files/queries/{relative}");
+    let rendition =
+        video_frame.is_none() && stills == StillRendition::Jpeg && query.media_type != "image/jpeg";
+    let original = if rendition {
+        format!("files/queries/{relative}.jpg")
+    } else {
+        format!("files/queries/{relative}")
+    };
     add(
         original.clone(),
         Planned {
             sha256: query.sha256,
             path: None,
-            media_type: query.media_type.clone(),
-            make: Make::Strip,
+            media_type: if rendition {
+                "image/jpeg".into()
+            } else {
+                query.media_type.clone()
+            },
+            make: if rendition {
+                Make::JpegStill
+            } else {
+                Make::Strip
+            },
             record: query.record_id.clone(),
         },
     );
