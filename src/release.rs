@@ -13,7 +13,7 @@ use curator_ops::release::{
     DecisionError, DecisionRequest, ReleaseError, ReleaseRequest, facts, find_release,
     query_images_by_group,
 };
-use curator_schema::{Access, Dataset, ReleaseRow, ReviewState};
+use curator_schema::{Access, Dataset, ReleaseRow, ReviewState, StillRendition};
 
 use crate::flags::release::{CreateArgs, ExportArgs, ReleaseCommand, ReviewCommand};
 use crate::output::{EXIT_REJECTED, exit_for, open};
@@ -462,6 +462,9 @@ pub fn print_export(summary: &ExportSummary) {
             String::new()
         }
     );
+    if summary.stills == Some(StillRendition::Jpeg) {
+        println!("query stills that are not JPEG exported as JPEG renditions (--stills jpeg)");
+    }
     let decoded = summary.videos_decoded + summary.videos_cached;
     if decoded > 0 {
         println!(

@@ -3,6 +3,7 @@
 //! their pixels analysed for the SHORT checks (libheif), truncated and corrupted HEIC files
 //! rejected by name, and exports hold them as captured (GPS, serials and owner removed in
 //! place, the same pixels) or as JPEG renditions (`--stills jpeg`).
+#![cfg_attr(not(feature = "heif"), allow(dead_code, unused_imports))]
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -63,6 +64,7 @@ fn all_rows(export: &Path) -> Vec<BTreeMap<String, String>> {
         .collect()
 }
 
+#[cfg(feature = "heif")]
 #[test]
 fn heic_stills_are_ingested_checked_and_exported_as_captured_or_as_jpeg() {
     let dir = tempfile::tempdir().unwrap();
@@ -377,5 +379,40 @@ fn heic_stills_are_ingested_checked_and_exported_as_captured_or_as_jpeg() {
         stderr(&refused).contains("--stills applies to short benchmarks only"),
         "{}",
         stderr(&refused)
+    );
+}
+
+/// Built without the `heif` feature (`cargo test --no-default-features`), curator has no
+/// libheif: a HEIC still is rejected with what to install, and the rest of the batch is stored.
+#[cfg(not(feature = "heif"))]
+#[test]
+fn without_libheif_heic_stills_are_rejected_with_what_to_install() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = store_with_products(dir.path(), &[1]);
+    let queries = dir.path().join("queries");
+    let folder = queries.join("v01/sighted/prd001");
+    fs::create_dir_all(&folder).unwrap();
+    fs::copy(
+        heif_fixture("heif_special/xiaomi.heic"),
+        folder.join("IMG_0001.HEIC"),
+    )
+    .unwrap();
+    fs::copy(
+        fixtures().join("image-rs-jpeg-decoder/benches/tower.jpg"),
+        folder.join("tower.jpg"),
+    )
+    .unwrap();
+    let output = run_expecting(
+        curator(&store)
+            .args(["ingest", "queries", "--json"])
+            .arg(&queries),
+        3,
+    );
+    let summary: Value = serde_json::from_str(stdout(&output).trim()).unwrap();
+    assert_eq!(summary["added"], 1, "{summary}");
+    assert_eq!(
+        summary["rejected"][0]["reason"],
+        "HEIC support was not built in: install libheif-dev (Debian: apt-get install \
+         libheif-dev libheif1) and rebuild"
     );
 }
