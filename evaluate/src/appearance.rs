@@ -38,9 +38,12 @@ use serde_json::json;
 pub enum AppearanceError {
     #[error("cannot read the picture: {source}")]
     Read { source: std::io::Error },
-    /// Only JPEG and PNG are described; `found` names the format recognised, if any.
-    #[error("expected a JPEG or PNG picture, found {found}")]
+    /// Only JPEG, PNG and HEIF are described; `found` names the format recognised, if any.
+    #[error("expected a JPEG, PNG or HEIC picture, found {found}")]
     Format { found: String },
+    /// A HEIC/HEIF/AVIF picture that libheif cannot decode, or a build without libheif.
+    #[error("cannot decode the HEIF picture: {message}")]
+    Heif { message: String },
     #[error("cannot decode the picture: {source}")]
     Decode { source: image::ImageError },
     #[error("mask: {source}")]
@@ -463,9 +466,13 @@ fn decode(bytes: &[u8], orient: bool, max_side: usize) -> Result<Rgb, Appearance
     })
 }
 
-/// Decodes a JPEG or PNG (nothing else, and nothing over 20,000 px on a side), with its EXIF
-/// orientation (none when it has no readable one).
+/// Decodes a JPEG, PNG or HEIF (nothing else, and nothing over 20,000 px on a side), with its
+/// EXIF orientation (none when it has no readable one; none for HEIF, which libheif decodes
+/// upright).
 fn decode_image(bytes: &[u8]) -> Result<(DynamicImage, Orientation), AppearanceError> {
+    if curator_schema::heif::is_heif(bytes) {
+        return Ok((decode_heif(bytes)?, Orientation::NoTransforms));
+    }
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| AppearanceError::Read { source })?;
@@ -493,6 +500,34 @@ fn decode_image(bytes: &[u8]) -> Result<(DynamicImage, Orientation), AppearanceE
     let image =
         DynamicImage::from_decoder(decoder).map_err(|source| AppearanceError::Decode { source })?;
     Ok((image, orientation))
+}
+
+/// A HEIF still's primary image through the system libheif (`curator_schema::heif`).
+#[cfg(feature = "heif")]
+fn decode_heif(bytes: &[u8]) -> Result<DynamicImage, AppearanceError> {
+    use curator_schema::heif::{HeifDecodeError, decode_rgb8};
+    let max_side = MAX_DIMENSION_PX;
+    let (width, height, pixels) =
+        decode_rgb8(bytes, max_side, 512 * 1024 * 1024).map_err(|e| AppearanceError::Heif {
+            message: match e {
+                HeifDecodeError::TooLarge { width, height } => {
+                    format!("{width}×{height} is beyond {max_side} pixels a side")
+                }
+                HeifDecodeError::Decode(message) => message,
+            },
+        })?;
+    RgbImage::from_raw(width, height, pixels)
+        .map(DynamicImage::ImageRgb8)
+        .ok_or_else(|| AppearanceError::Heif {
+            message: "libheif gave fewer pixels than its size".to_owned(),
+        })
+}
+
+#[cfg(not(feature = "heif"))]
+fn decode_heif(_bytes: &[u8]) -> Result<DynamicImage, AppearanceError> {
+    Err(AppearanceError::Heif {
+        message: curator_schema::media::HEIF_NOT_BUILT.to_owned(),
+    })
 }
 
 /// Decodes a mask for an image of `width` × `height` and reads it at the centre of each pixel

@@ -29,6 +29,104 @@ pub fn fourcc(code: &[u8]) -> String {
         .collect()
 }
 
+/// Whether `bytes` start like an ISO-BMFF image whose pixels libheif reads: an `ftyp` box
+/// naming a HEIF brand (HEVC, AVIF or the generic MIAF/HEIF brands) as its major brand or
+/// among its compatible ones. Videos (MP4, QuickTime) name none of them.
+pub fn is_heif(bytes: &[u8]) -> bool {
+    const BRANDS: [&[u8; 4]; 9] = [
+        b"heic", b"heix", b"heim", b"heis", b"mif1", b"mif2", b"miaf", b"avif", b"avis",
+    ];
+    let Some(header) = bytes.get(..8) else {
+        return false;
+    };
+    if &header[4..8] != b"ftyp" {
+        return false;
+    }
+    let size = u32::from_be_bytes([header[0], header[1], header[2], header[3]]) as usize;
+    let Some(ftyp) = bytes.get(8..size.max(8)) else {
+        return false;
+    };
+    // Major brand, minor version, then compatible brands.
+    let major = ftyp.get(..4);
+    let compatible = ftyp.get(8..).unwrap_or_default().chunks_exact(4);
+    major
+        .into_iter()
+        .chain(compatible)
+        .any(|brand| BRANDS.iter().any(|b| b.as_slice() == brand))
+}
+
+/// Why [`decode_rgb8`] gives no pixels.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum HeifDecodeError {
+    /// The primary image is larger than the caller allows.
+    TooLarge { width: u32, height: u32 },
+    /// libheif cannot read the file or decode its pixels; its message, lower-case.
+    Decode(String),
+}
+
+/// The primary image of a HEIF file decoded by the system libheif (the `libheif` feature),
+/// upright (libheif applies the `irot`/`imir`/`clap` transforms), as 8-bit interleaved RGB:
+/// `(width, height, pixels)`. An image wider or taller than `max_side`, or needing more than
+/// `max_bytes`, is refused before any pixel is decoded. The one HEIF decoder: the SHORT checks,
+/// the previews and the export renditions (through `curator-validate`) and the appearance
+/// baseline (`curator-evaluate`) all decode here.
+#[cfg(feature = "libheif")]
+pub fn decode_rgb8(
+    bytes: &[u8],
+    max_side: u32,
+    max_bytes: u64,
+) -> Result<(u32, u32, Vec<u8>), HeifDecodeError> {
+    use libheif_rs::{ColorSpace, HeifContext, LibHeif, RgbChroma};
+    use std::sync::OnceLock;
+
+    // libheif's own initialisation is counted; one handle for the process keeps it loaded.
+    static LIBHEIF: OnceLock<LibHeif> = OnceLock::new();
+    let lib = LIBHEIF.get_or_init(LibHeif::new);
+    let heif_error = |e: libheif_rs::HeifError| HeifDecodeError::Decode(lower_first(&e.message));
+    let context = HeifContext::read_from_bytes(bytes).map_err(heif_error)?;
+    let handle = context.primary_image_handle().map_err(heif_error)?;
+    let (width, height) = (handle.width(), handle.height());
+    if width > max_side || height > max_side || u64::from(width) * u64::from(height) * 3 > max_bytes
+    {
+        return Err(HeifDecodeError::TooLarge { width, height });
+    }
+    let decoded = lib
+        .decode(&handle, ColorSpace::Rgb(RgbChroma::Rgb), None)
+        .map_err(heif_error)?;
+    let short =
+        || HeifDecodeError::Decode("libheif gave a pixel plane shorter than its size".into());
+    let Some(plane) = decoded.planes().interleaved else {
+        return Err(HeifDecodeError::Decode(
+            "libheif gave no RGB pixel plane".into(),
+        ));
+    };
+    if plane.storage_bits_per_pixel != 24 {
+        return Err(HeifDecodeError::Decode(format!(
+            "libheif gave {} bits a pixel, expected 24 (8-bit RGB)",
+            plane.storage_bits_per_pixel
+        )));
+    }
+    let row = plane.width as usize * 3;
+    let mut pixels = Vec::with_capacity(row * plane.height as usize);
+    for y in 0..plane.height as usize {
+        let start = y * plane.stride;
+        pixels.extend_from_slice(plane.data.get(start..start + row).ok_or_else(short)?);
+    }
+    Ok((plane.width, plane.height, pixels))
+}
+
+/// libheif's messages start with a capital and may end with a period or a line break; ours
+/// do neither.
+#[cfg(feature = "libheif")]
+fn lower_first(message: &str) -> String {
+    let message = message.trim().trim_end_matches('.');
+    let mut chars = message.chars();
+    match chars.next() {
+        Some(first) => first.to_lowercase().chain(chars).collect(),
+        None => String::new(),
+    }
+}
+
 /// A reader over a box's bytes whose every read is bounds-checked.
 #[derive(Debug)]
 pub struct Bytes<'a> {

@@ -62,31 +62,7 @@ pub enum StillError {
     Image(#[from] image::ImageError),
 }
 
-/// Whether `bytes` start like an ISO-BMFF image whose pixels libheif reads: an `ftyp` box
-/// naming a HEIF brand (HEVC, AVIF or the generic MIAF/HEIF brands) as its major brand or
-/// among its compatible ones. Videos (MP4, QuickTime) name none of them.
-pub fn is_heif(bytes: &[u8]) -> bool {
-    const BRANDS: [&[u8; 4]; 9] = [
-        b"heic", b"heix", b"heim", b"heis", b"mif1", b"mif2", b"miaf", b"avif", b"avis",
-    ];
-    let Some(header) = bytes.get(..8) else {
-        return false;
-    };
-    if &header[4..8] != b"ftyp" {
-        return false;
-    }
-    let size = u32::from_be_bytes([header[0], header[1], header[2], header[3]]) as usize;
-    let Some(ftyp) = bytes.get(8..size.max(8)) else {
-        return false;
-    };
-    // Major brand, minor version, then compatible brands.
-    let major = ftyp.get(..4);
-    let compatible = ftyp.get(8..).unwrap_or_default().chunks_exact(4);
-    major
-        .into_iter()
-        .chain(compatible)
-        .any(|brand| BRANDS.iter().any(|b| b.as_slice() == brand))
-}
+pub use curator_schema::heif::is_heif;
 
 /// Decodes a JPEG, PNG or HEIF still within the limits.
 pub fn decode(bytes: &[u8]) -> Result<Still, StillError> {
@@ -122,42 +98,13 @@ pub fn limits() -> Limits {
 /// (a monochrome picture comes as three equal channels; an alpha channel is left out).
 #[cfg(feature = "heif")]
 pub fn decode_heif(bytes: &[u8]) -> Result<DynamicImage, StillError> {
-    use libheif_rs::{ColorSpace, HeifContext, LibHeif, RgbChroma};
-    use std::sync::OnceLock;
-
-    // libheif's own initialisation is counted; one handle for the process keeps it loaded.
-    static LIBHEIF: OnceLock<LibHeif> = OnceLock::new();
-    let lib = LIBHEIF.get_or_init(LibHeif::new);
-    let heif_error = |e: libheif_rs::HeifError| StillError::Heif(lower_first(&e.message));
-    let context = HeifContext::read_from_bytes(bytes).map_err(heif_error)?;
-    let handle = context.primary_image_handle().map_err(heif_error)?;
-    let (width, height) = (handle.width(), handle.height());
-    if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) * 3 > MAX_ALLOC
-    {
-        return Err(StillError::TooLarge { width, height });
-    }
-    let decoded = lib
-        .decode(&handle, ColorSpace::Rgb(RgbChroma::Rgb), None)
-        .map_err(heif_error)?;
-    let short = || StillError::Heif("libheif gave a pixel plane shorter than its size".to_owned());
-    let Some(plane) = decoded.planes().interleaved else {
-        return Err(StillError::Heif(
-            "libheif gave no RGB pixel plane".to_owned(),
-        ));
-    };
-    if plane.storage_bits_per_pixel != 24 {
-        return Err(StillError::Heif(format!(
-            "libheif gave {} bits a pixel, expected 24 (8-bit RGB)",
-            plane.storage_bits_per_pixel
-        )));
-    }
-    let row = plane.width as usize * 3;
-    let mut pixels = Vec::with_capacity(row * plane.height as usize);
-    for y in 0..plane.height as usize {
-        let start = y * plane.stride;
-        pixels.extend_from_slice(plane.data.get(start..start + row).ok_or_else(short)?);
-    }
-    let image = image::RgbImage::from_raw(plane.width, plane.height, pixels).ok_or_else(short)?;
+    use curator_schema::heif::{HeifDecodeError, decode_rgb8};
+    let (width, height, pixels) = decode_rgb8(bytes, MAX_SIDE, MAX_ALLOC).map_err(|e| match e {
+        HeifDecodeError::TooLarge { width, height } => StillError::TooLarge { width, height },
+        HeifDecodeError::Decode(message) => StillError::Heif(message),
+    })?;
+    let image = image::RgbImage::from_raw(width, height, pixels)
+        .ok_or_else(|| StillError::Heif("libheif gave fewer pixels than its size".to_owned()))?;
     Ok(DynamicImage::ImageRgb8(image))
 }
 
@@ -165,18 +112,6 @@ pub fn decode_heif(bytes: &[u8]) -> Result<DynamicImage, StillError> {
 #[cfg(not(feature = "heif"))]
 pub fn decode_heif(_bytes: &[u8]) -> Result<DynamicImage, StillError> {
     Err(StillError::HeifNotBuilt)
-}
-
-/// libheif's messages start with a capital and may end with a period or a line break; ours
-/// do neither.
-#[cfg_attr(not(feature = "heif"), allow(dead_code))]
-fn lower_first(message: &str) -> String {
-    let message = message.trim().trim_end_matches('.');
-    let mut chars = message.chars();
-    match chars.next() {
-        Some(first) => first.to_lowercase().chain(chars).collect(),
-        None => String::new(),
-    }
 }
 
 #[cfg(all(test, feature = "heif"))]

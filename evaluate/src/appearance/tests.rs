@@ -783,3 +783,27 @@ fn timing_descriptors() {
         });
     }
 }
+
+#[cfg(feature = "heif")]
+#[test]
+fn a_phone_heic_is_described_as_its_decoded_pixels() {
+    let heic = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/fixtures/third-party/bigcat88-pillow_heif/tests/images/heif_special/xiaomi.heic"
+    ))
+    .unwrap();
+    let (width, height, pixels) =
+        curator_schema::heif::decode_rgb8(&heic, 20_000, 512 * 1024 * 1024).unwrap();
+    assert_eq!((width, height), (2592, 1944));
+    let lossless = png(&pixels, width, height, ExtendedColorType::Rgb8);
+    let from_heic = short_descriptor(&heic, None).unwrap();
+    assert_eq!(from_heic, short_descriptor(&lossless, None).unwrap());
+    assert!(!from_heic.is_empty() && from_heic.iter().any(|&v| v > 0.0));
+    let broken = short_descriptor(b"\0\0\0\x18ftypheic\0\0\0\0mif1heic", None).unwrap_err();
+    assert!(
+        broken
+            .to_string()
+            .starts_with("cannot decode the HEIF picture: "),
+        "{broken}"
+    );
+}
