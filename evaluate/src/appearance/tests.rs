@@ -293,11 +293,11 @@ fn descriptors_are_pinned_bit_for_bit() {
 }
 
 #[test]
-fn descriptors_refuse_what_is_not_a_jpeg_or_png() {
+fn descriptors_refuse_what_is_not_a_jpeg_png_or_heic() {
     let error = rsm_descriptor(b"not a picture at all")
         .unwrap_err()
         .to_string();
-    assert!(error.contains("expected a JPEG or PNG"), "{error}");
+    assert!(error.contains("expected a JPEG, PNG or HEIC"), "{error}");
     // A GIF header is recognised, and refused by name.
     let error = short_descriptor(b"GIF89a\x01\x00\x01\x00\x00\x00\x00;", None)
         .unwrap_err()

@@ -380,6 +380,34 @@ mod tests {
     }
 
     #[test]
+    fn an_avif_from_a_phone_photo_loses_its_position_and_keeps_its_pixels() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/tower.avif");
+        let input = std::fs::read(path).unwrap();
+        let (out, report) = crate::privacy::strip("image/avif", &input).unwrap();
+        let out = out.expect("GPS and XMP removed");
+        assert_eq!(out.len(), input.len());
+        let fields: Vec<&str> = report.removed.iter().map(|r| r.field.as_str()).collect();
+        assert!(
+            fields.contains(&"GPSLatitude") && fields.contains(&"XMP"),
+            "{fields:?}"
+        );
+        let exif = exif::Reader::new().read_raw(exif_of(&out)).unwrap();
+        assert!(
+            exif.get_field(exif::Tag::GPSLatitude, exif::In::PRIMARY)
+                .is_none()
+        );
+        let model = exif.get_field(exif::Tag::Model, exif::In::PRIMARY).unwrap();
+        assert_eq!(model.display_value().to_string(), "\"ONEPLUS A5010\"");
+        #[cfg(feature = "heif")]
+        {
+            let before = curator_validate::still::decode_heif(&input).unwrap();
+            assert_eq!((before.width(), before.height()), (512, 512));
+            let after = curator_validate::still::decode_heif(&out).unwrap();
+            assert_eq!(before.as_bytes(), after.as_bytes(), "the same pixels");
+        }
+    }
+
+    #[test]
     fn xmp_serials_and_maker_notes_go() {
         let input = fixture("heif_other/L_exif_xmp_iptc.heic");
         let (out, report) = strip_heif(&input);
