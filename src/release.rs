@@ -13,7 +13,7 @@ use curator_ops::release::{
     DecisionError, DecisionRequest, ReleaseError, ReleaseRequest, facts, find_release,
     query_images_by_group,
 };
-use curator_schema::{Access, Dataset, ReleaseRow, ReviewState};
+use curator_schema::{Access, Dataset, ReleaseRow, ReviewState, StillRendition};
 
 use crate::flags::release::{CreateArgs, ExportArgs, ReleaseCommand, ReviewCommand};
 use crate::output::{EXIT_REJECTED, exit_for, open};
@@ -465,6 +465,7 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         jobs,
         rendition: args.rendition,
         views: args.views,
+        stills: args.stills,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;
@@ -518,6 +519,9 @@ pub fn print_export(summary: &ExportSummary) {
             String::new()
         }
     );
+    if summary.stills == Some(StillRendition::Jpeg) {
+        println!("query stills that are not JPEG exported as JPEG renditions (--stills jpeg)");
+    }
     let decoded = summary.videos_decoded + summary.videos_cached;
     if decoded > 0 {
         println!(

@@ -8,11 +8,12 @@ mod blobs;
 mod consent;
 pub mod csv_lines;
 pub mod durable;
+pub mod heif;
 mod invitations;
 mod journeys;
 pub mod jpeg;
 pub mod layout;
-mod media;
+pub mod media;
 mod ownership;
 pub mod random;
 mod records;
@@ -59,5 +60,6 @@ pub use submissions::{NewSubmission, SubmissionRow, SubmittedFile};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
 pub use vocabulary::{
     BenchmarkId, Dataset, DeviceSlug, FrameRendition, MAX_RENDITION_SIDE_PX, ParseDatasetError,
-    ParseRenditionError, Rendition, UnknownBenchmark, ViewRendition,
+    ParseRenditionError, ParseStillRenditionError, Rendition, StillRendition, UnknownBenchmark,
+    ViewRendition,
 };
