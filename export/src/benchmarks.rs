@@ -5,7 +5,8 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use curator_schema::random::splitmix64;
 use curator_schema::{
-    BenchmarkId, BlobAnalysis, DeviceSlug, FirstRelease, QueryGroup, Rendition, Sha256,
+    BenchmarkId, BlobAnalysis, DEFAULT_TS3_ELEVATION_CM, DeviceSlug, FirstRelease, QueryGroup,
+    Rendition, Sha256, TrainingSubset,
 };
 use curator_validate::short::analyse::{hamming, same_picture};
 
@@ -43,18 +44,33 @@ impl Benchmark {
 impl Benchmark {
     /// The facts of its protocol that a published figure must share to be compared with it.
     pub fn key(&self) -> ProtocolKey {
-        let (products, group) = match self.id {
-            BenchmarkId::ShortGroup { products, group } => (Some(products), Some(group)),
-            _ => (None, None),
+        let (products, group, subset) = match self.id {
+            BenchmarkId::ShortGroup { products, group } => {
+                (Some(products), Some(group), Some(TrainingSubset::Ts1))
+            }
+            BenchmarkId::ShortSubset { group, subset } => {
+                (Some(FirstRelease::Short30), Some(group), Some(subset))
+            }
+            BenchmarkId::ShortVfVote => {
+                (Some(FirstRelease::Short30), None, Some(TrainingSubset::Ts1))
+            }
+            _ => (None, None, None),
         };
         ProtocolKey {
             dataset: self.dataset,
             products,
             group,
+            subset,
             arrangement: match self.id {
                 BenchmarkId::RsmLoo => Arrangement::LeaveOneJourneyOut,
                 BenchmarkId::RsmCrossDevice => Arrangement::DatabaseFromOneDevice,
-                BenchmarkId::ShortGroup { .. } => Arrangement::GroupAgainstModelViews,
+                BenchmarkId::RsmCrossDeviceFolds => Arrangement::EveryPairOfDevices,
+                BenchmarkId::RsmDbSize => Arrangement::DatabaseSize,
+                BenchmarkId::RsmPathId => Arrangement::PathIdentification,
+                BenchmarkId::ShortGroup { .. } | BenchmarkId::ShortSubset { .. } => {
+                    Arrangement::GroupAgainstModelViews
+                }
+                BenchmarkId::ShortVfVote => Arrangement::VideoVote,
                 BenchmarkId::ShortByVolunteer => Arrangement::SplitByVolunteer,
             },
         }
@@ -76,8 +92,14 @@ pub enum Arrangement {
     /// RSM: each journey's frames against the other passes of its corridor, every device.
     LeaveOneJourneyOut,
     /// RSM: the database (and anything learnt) from the passes of one device, queries from
-    /// other passes.
+    /// every remaining pass of both devices (the source's cross-device protocol).
     DatabaseFromOneDevice,
+    /// RSM: the database every pass of one device, the queries every pass of another.
+    EveryPairOfDevices,
+    /// RSM: the database n passes of the corridor drawn by seed, n from 1 to 9.
+    DatabaseSize,
+    /// RSM: which corridor a query comes from, with every corridor in the database.
+    PathIdentification,
     /// SHORT: one query group ranked against the model views of a product set.
     GroupAgainstModelViews,
     /// SHORT: a video classified by the majority vote of its first frames.
@@ -87,13 +109,16 @@ pub enum Arrangement {
 }
 
 /// The facts of a protocol that decide whether two results can be compared: the dataset,
-/// the SHORT product set on the database side and the query group, and the arrangement of
-/// queries against the database (which includes the devices on each side).
+/// the SHORT product set on the database side, the training subset of its views and the
+/// query group, and the arrangement of queries against the database (which includes the
+/// devices on each side).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ProtocolKey {
     pub dataset: Dataset,
     pub products: Option<FirstRelease>,
     pub group: Option<QueryGroup>,
+    /// SHORT: the model views on the train side (TS1: all 36 of each product).
+    pub subset: Option<TrainingSubset>,
     pub arrangement: Arrangement,
 }
 
@@ -150,10 +175,51 @@ fn protocol(id: BenchmarkId) -> String {
                 .into()
         }
         BenchmarkId::RsmCrossDevice => {
-            "Cross-device localisation: for each corridor and ordered pair of devices, \
-             a fold named like C3-db-nexus4-query-glass whose database is every pass \
-             of the corridor filmed with the first device and whose queries are the \
-             passes filmed with the second. Only frames with a position are listed."
+            "Cross-device localisation as the source ran it (Table 11: \"a dictionary based \
+             on a single device type was used, but all the combinations of remaining passes \
+             were submitted as queries\"): for each corridor, each device and each pass \
+             filmed with it, a fold named like C3-P04-db-nexus4 whose database (and anything \
+             learnt) is every other pass of the corridor filmed with that device, and whose \
+             queries are the held-out pass and every pass of the corridor filmed with the \
+             other devices, so most queries come from another device. Results are reported \
+             per query device (`by_device`). The source does not say how many passes made the \
+             dictionary; holding one pass of the database device out, so that both devices \
+             are queried, is curator's choice. A corridor filmed once with a device gives that \
+             device a fold with an empty database. Only frames with a position are listed."
+                .into()
+        }
+        BenchmarkId::RsmCrossDeviceFolds => {
+            "Device pairs (the arrangement rsm-cross-device had before it followed the \
+             source): for each corridor and ordered pair of devices, a fold named like \
+             C3-db-nexus4-query-glass whose database is every pass of the corridor filmed \
+             with the first device and whose queries are the passes filmed with the second, \
+             so no query comes from the database's device. The source never ran this \
+             arrangement, so no published figure attaches. Only frames with a position are \
+             listed."
+                .into()
+        }
+        BenchmarkId::RsmDbSize => {
+            "Database size: for each corridor and each n from 1 to 9 (at most one fewer than \
+             the corridor's passes), a fold named like C3-db3 whose database is n passes of \
+             the corridor and whose queries are its other passes. The passes are put in an \
+             order drawn with the seed (per corridor; fold seed-independent names), and the \
+             database of n is the first n of that order, so each database holds the one \
+             before it and the queries shrink as n grows. Results are reported per n \
+             (`by_database_passes`), pooled over corridors. Only frames with a position are \
+             listed."
+                .into()
+        }
+        BenchmarkId::RsmPathId => {
+            "Path identification: which corridor a query comes from, with the database \
+             holding every corridor. One fold per pass number, named like P04: its queries \
+             are the pass of that number of every corridor, its database every other pass of \
+             every corridor, so no query's own journey (nor any other journey of its pass \
+             number) is in its database. Holding out a pass number rather than one journey \
+             is curator's choice, to keep the tables small. Predictions must name the matched \
+             database frame (matched_record_id), whose corridor is the answer; scored by the \
+             correct-corridor rate, and by the position error of the queries whose corridor \
+             is right (a wrong corridor counts as a failure in the usual figures). Only \
+             frames with a position are listed."
                 .into()
         }
         BenchmarkId::ShortGroup { products, group } => {
@@ -168,6 +234,42 @@ fn protocol(id: BenchmarkId) -> String {
                  training subsets: TS1 all 36 views, TS2 the 18 views every 60° at the three \
                  elevations, TS3 the 12 rotations at the middle elevation (47 cm)."
             )
+        }
+        BenchmarkId::ShortSubset { group, subset } => {
+            let views = match subset {
+                TrainingSubset::Ts1 => "TS1, all 36 views of each product (the same train side \
+                                        as short30-<group>)"
+                    .to_owned(),
+                TrainingSubset::Ts2 => "TS2, the 18 views every 60° (rotations r00, r02, …, \
+                                        r10) at the three elevations"
+                    .to_owned(),
+                TrainingSubset::Ts3 => format!(
+                    "TS3, the 12 rotations at one elevation: {DEFAULT_TS3_ELEVATION_CM} cm \
+                     unless the export asks for another (--ts3-elevation 17|47|68). The \
+                     source says \"the same elevation\" and does not name it; \
+                     {DEFAULT_TS3_ELEVATION_CM} cm is curator's choice, and benchmark.json \
+                     records the one used (ts3_elevation_cm)"
+                ),
+            };
+            format!(
+                "SHORT recognition with a training subset, group {group}: one fold named \
+                 {group}-{}; its test split is every {group} query of the SHORT-30 products, \
+                 its train split only the model views of the 30 SHORT-30 products in {views}.",
+                subset.name()
+            )
+        }
+        BenchmarkId::ShortVfVote => {
+            "SHORT sequential-frame voting (Table 5): one fold named vf-vote; its test split is \
+             every frame of every query video (sighted and blindfolded: the source does not \
+             say which) of the SHORT-30 products, its train split the model views of the 30 \
+             SHORT-30 products (TS1). A method scores every frame; a video is classified by \
+             the majority vote of the top-1 answers of its first N frames in frame order, for \
+             N = 10, 30, 50, 70 and 90 (a video with fewer frames votes with all of them), \
+             ties to the lowest product id. Reported per product: the single-frame accuracy \
+             (top-1 recall over its frames), and for each N the accuracy over its videos \
+             (videos classified correctly / videos) with the population std across its \
+             videos (`vote`)."
+                .into()
         }
         BenchmarkId::ShortByVolunteer => {
             "SHORT queries of all four groups split into train, validation and test by \
@@ -238,6 +340,25 @@ pub enum BenchmarkError {
     },
 }
 
+/// What a benchmark's folds may depend on beyond the release: the seed of seeded splits, and
+/// TS3's elevation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FoldParameters {
+    pub seed: u64,
+    /// The elevation of TS3's views, cm (17, 47 or 68).
+    pub ts3_elevation_cm: u16,
+}
+
+impl FoldParameters {
+    /// The seed given, TS3 at its default elevation.
+    pub fn seeded(seed: u64) -> Self {
+        Self {
+            seed,
+            ts3_elevation_cm: DEFAULT_TS3_ELEVATION_CM,
+        }
+    }
+}
+
 /// The folds of `benchmark` over the release, ready to export: refused when no fold has
 /// something on every side.
 pub fn folds(
@@ -245,7 +366,16 @@ pub fn folds(
     benchmark: BenchmarkId,
     seed: u64,
 ) -> Result<Vec<Fold>, BenchmarkError> {
-    let folds = fold_layout(manifest, benchmark, seed)?;
+    folds_with(manifest, benchmark, FoldParameters::seeded(seed))
+}
+
+/// [`folds`] with every parameter.
+pub fn folds_with(
+    manifest: &Manifest,
+    benchmark: BenchmarkId,
+    parameters: FoldParameters,
+) -> Result<Vec<Fold>, BenchmarkError> {
+    let folds = fold_layout_with(manifest, benchmark, parameters)?;
     if folds
         .iter()
         .all(|f| f.sides.iter().any(|s| s.rows.is_empty()))
@@ -254,17 +384,29 @@ pub fn folds(
             benchmark,
             release: manifest.name.clone(),
             why: match benchmark {
-                BenchmarkId::RsmLoo => "every fold needs a journey with positions and another \
-                                        pass of the same corridor"
-                    .into(),
+                BenchmarkId::RsmLoo | BenchmarkId::RsmDbSize => {
+                    "every fold needs a journey with positions and another pass of the same \
+                     corridor"
+                        .into()
+                }
                 BenchmarkId::RsmCrossDevice => {
+                    "a fold needs a corridor walked with two devices, one of them at least twice"
+                        .into()
+                }
+                BenchmarkId::RsmCrossDeviceFolds => {
                     "a fold needs a corridor walked with two devices".into()
+                }
+                BenchmarkId::RsmPathId => {
+                    "a fold needs journeys of at least two pass numbers".into()
                 }
                 BenchmarkId::ShortByVolunteer => "the queries of at least three volunteers (or \
                                                   phones) are needed for three sides"
                     .into(),
-                BenchmarkId::ShortGroup { .. } => {
+                BenchmarkId::ShortGroup { .. } | BenchmarkId::ShortSubset { .. } => {
                     "a fold needs queries of the group and model views of the products".into()
+                }
+                BenchmarkId::ShortVfVote => {
+                    "a fold needs query videos of SHORT-30 products and their model views".into()
                 }
             },
         });
@@ -280,6 +422,15 @@ pub fn fold_layout(
     benchmark: BenchmarkId,
     seed: u64,
 ) -> Result<Vec<Fold>, BenchmarkError> {
+    fold_layout_with(manifest, benchmark, FoldParameters::seeded(seed))
+}
+
+/// [`fold_layout`] with every parameter.
+pub fn fold_layout_with(
+    manifest: &Manifest,
+    benchmark: BenchmarkId,
+    parameters: FoldParameters,
+) -> Result<Vec<Fold>, BenchmarkError> {
     if benchmark.dataset() != manifest.dataset {
         return Err(BenchmarkError::WrongDataset {
             benchmark,
@@ -288,11 +439,31 @@ pub fn fold_layout(
             found: manifest.dataset.title(),
         });
     }
+    let seed = parameters.seed;
     Ok(match benchmark {
         BenchmarkId::RsmLoo => rsm_loo(manifest),
         BenchmarkId::RsmCrossDevice => rsm_cross_device(manifest),
+        BenchmarkId::RsmCrossDeviceFolds => rsm_device_pairs(manifest),
+        BenchmarkId::RsmDbSize => rsm_db_size(manifest, seed),
+        BenchmarkId::RsmPathId => rsm_path_id(manifest),
         BenchmarkId::ShortByVolunteer => by_volunteer(manifest, seed),
-        BenchmarkId::ShortGroup { products, group } => short_group(manifest, group, products),
+        BenchmarkId::ShortGroup { products, group } => {
+            short_group(manifest, group, products, |_| true)
+        }
+        BenchmarkId::ShortSubset { group, subset } => {
+            let mut folds = short_group(manifest, group, FirstRelease::Short30, |view| {
+                subset.holds(
+                    view.elevation_cm,
+                    view.rotation_deg,
+                    parameters.ts3_elevation_cm,
+                )
+            });
+            for fold in &mut folds {
+                fold.name = format!("{group}-{}", subset.name());
+            }
+            folds
+        }
+        BenchmarkId::ShortVfVote => short_vf_vote(manifest),
     })
 }
 
@@ -341,50 +512,177 @@ fn rsm_loo(manifest: &Manifest) -> Vec<Fold> {
     folds
 }
 
+/// The journeys of each corridor by device (in manifest order within each).
+fn journeys_by_corridor_and_device(
+    manifest: &Manifest,
+) -> BTreeMap<&str, BTreeMap<DeviceSlug, Vec<usize>>> {
+    let mut by_corridor: BTreeMap<&str, BTreeMap<DeviceSlug, Vec<usize>>> = BTreeMap::new();
+    if let Some(rsm) = &manifest.rsm {
+        for (j, journey) in rsm.journeys.iter().enumerate() {
+            by_corridor
+                .entry(journey.corridor.as_str())
+                .or_default()
+                .entry(DeviceSlug::of(&journey.device))
+                .or_default()
+                .push(j);
+        }
+    }
+    by_corridor
+}
+
+/// The placed frames of `journeys`, in the order given.
+fn rows_of(manifest: &Manifest, journeys: &[usize]) -> Vec<Row> {
+    journeys
+        .iter()
+        .flat_map(|&j| placed_frames(manifest, j))
+        .collect()
+}
+
+fn query_and_database(query: Vec<Row>, database: Vec<Row>) -> Vec<Side> {
+    vec![
+        Side {
+            role: "query",
+            rows: query,
+        },
+        Side {
+            role: "database",
+            rows: database,
+        },
+    ]
+}
+
+/// The source's cross-device protocol: the database from one device's passes (one held out),
+/// the queries the held-out pass and every pass of the other devices.
 fn rsm_cross_device(manifest: &Manifest) -> Vec<Fold> {
     let Some(rsm) = &manifest.rsm else {
         return Vec::new();
     };
-    let mut by_corridor: BTreeMap<&str, BTreeMap<DeviceSlug, Vec<usize>>> = BTreeMap::new();
-    for (j, journey) in rsm.journeys.iter().enumerate() {
-        by_corridor
-            .entry(journey.corridor.as_str())
-            .or_default()
-            .entry(DeviceSlug::of(&journey.device))
-            .or_default()
-            .push(j);
-    }
     let mut folds = Vec::new();
-    for (corridor, devices) in &by_corridor {
+    for (corridor, devices) in &journeys_by_corridor_and_device(manifest) {
+        if devices.len() < 2 {
+            continue;
+        }
+        let mut all: Vec<usize> = devices.values().flatten().copied().collect();
+        all.sort_unstable();
         for (db_device, db_journeys) in devices {
-            for (query_device, query_journeys) in devices {
-                if db_device == query_device {
-                    continue;
-                }
-                let rows = |journeys: &[usize]| -> Vec<Row> {
-                    journeys
-                        .iter()
-                        .flat_map(|&j| placed_frames(manifest, j))
-                        .collect()
-                };
+            for &held in db_journeys {
+                let database: Vec<usize> =
+                    db_journeys.iter().copied().filter(|&j| j != held).collect();
+                let queries: Vec<usize> = all
+                    .iter()
+                    .copied()
+                    .filter(|j| !database.contains(j))
+                    .collect();
                 folds.push(Fold {
-                    name: format!("{corridor}-db-{db_device}-query-{query_device}"),
+                    name: format!("{}-db-{db_device}", rsm.journeys[held].record_id),
                     group: Some((*corridor).to_owned()),
-                    sides: vec![
-                        Side {
-                            role: "query",
-                            rows: rows(query_journeys),
-                        },
-                        Side {
-                            role: "database",
-                            rows: rows(db_journeys),
-                        },
-                    ],
+                    sides: query_and_database(
+                        rows_of(manifest, &queries),
+                        rows_of(manifest, &database),
+                    ),
                 });
             }
         }
     }
     folds
+}
+
+/// Every ordered pair of devices of a corridor.
+fn rsm_device_pairs(manifest: &Manifest) -> Vec<Fold> {
+    let mut folds = Vec::new();
+    for (corridor, devices) in &journeys_by_corridor_and_device(manifest) {
+        for (db_device, db_journeys) in devices {
+            for (query_device, query_journeys) in devices {
+                if db_device == query_device {
+                    continue;
+                }
+                folds.push(Fold {
+                    name: format!("{corridor}-db-{db_device}-query-{query_device}"),
+                    group: Some((*corridor).to_owned()),
+                    sides: query_and_database(
+                        rows_of(manifest, query_journeys),
+                        rows_of(manifest, db_journeys),
+                    ),
+                });
+            }
+        }
+    }
+    folds
+}
+
+/// The most database passes `rsm-db-size` tries.
+pub const DB_SIZE_MAX_PASSES: usize = 9;
+
+/// Database size: per corridor, its passes in a seeded order; the database of n the first n.
+fn rsm_db_size(manifest: &Manifest, seed: u64) -> Vec<Fold> {
+    let Some(rsm) = &manifest.rsm else {
+        return Vec::new();
+    };
+    let mut by_corridor: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (j, journey) in rsm.journeys.iter().enumerate() {
+        by_corridor
+            .entry(journey.corridor.as_str())
+            .or_default()
+            .push(j);
+    }
+    let mut folds = Vec::new();
+    for (corridor, journeys) in by_corridor {
+        let mut order = journeys.clone();
+        order.sort_by_key(|&j| (seeded_key(seed, &rsm.journeys[j].record_id), j));
+        let most = journeys
+            .len()
+            .saturating_sub(1)
+            .clamp(1, DB_SIZE_MAX_PASSES);
+        for n in 1..=most {
+            let mut database: Vec<usize> = order.iter().copied().take(n).collect();
+            database.sort_unstable();
+            let queries: Vec<usize> = journeys
+                .iter()
+                .copied()
+                .filter(|j| !database.contains(j))
+                .collect();
+            folds.push(Fold {
+                name: format!("{corridor}-db{n}"),
+                group: Some(corridor.to_owned()),
+                sides: query_and_database(
+                    rows_of(manifest, &queries),
+                    rows_of(manifest, &database),
+                ),
+            });
+        }
+    }
+    folds
+}
+
+/// The number of database passes of an `rsm-db-size` fold, from its name (`C3-db3`).
+pub fn db_size_of_fold(name: &str) -> Option<usize> {
+    name.rsplit_once("-db")
+        .and_then(|(_, n)| n.parse().ok())
+        .filter(|n| (1..=DB_SIZE_MAX_PASSES).contains(n))
+}
+
+/// Path identification: per pass number, that pass of every corridor against every other
+/// pass of every corridor.
+fn rsm_path_id(manifest: &Manifest) -> Vec<Fold> {
+    let Some(rsm) = &manifest.rsm else {
+        return Vec::new();
+    };
+    let passes: BTreeSet<u32> = rsm.journeys.iter().map(|j| j.pass).collect();
+    passes
+        .into_iter()
+        .map(|pass| {
+            let (queries, database): (Vec<usize>, Vec<usize>) =
+                (0..rsm.journeys.len()).partition(|&j| rsm.journeys[j].pass == pass);
+            Fold {
+                name: format!("P{pass:02}"),
+                group: None,
+                sides: query_and_database(
+                    rows_of(manifest, &queries),
+                    rows_of(manifest, &database),
+                ),
+            }
+        })
+        .collect()
 }
 
 /// The query rows of a query record: the still itself, or the video's frames.
@@ -399,7 +697,12 @@ fn query_rows(manifest: &Manifest, q: usize) -> Vec<Row> {
     }
 }
 
-fn short_group(manifest: &Manifest, group: QueryGroup, products: FirstRelease) -> Vec<Fold> {
+fn short_group(
+    manifest: &Manifest,
+    group: QueryGroup,
+    products: FirstRelease,
+    view_kept: impl Fn(&crate::manifest::ReleasedView) -> bool,
+) -> Vec<Fold> {
     let Some(short) = &manifest.short else {
         return Vec::new();
     };
@@ -427,11 +730,54 @@ fn short_group(manifest: &Manifest, group: QueryGroup, products: FirstRelease) -
         .iter()
         .enumerate()
         .filter(|(_, v)| products == FirstRelease::Short100 || in_set(&v.product_id, products))
+        .filter(|(_, v)| view_kept(v))
         .map(|(i, _)| Row::View(i))
         .collect();
     vec![Fold {
         name: group.to_string(),
         group: Some(group.to_string()),
+        sides: vec![
+            Side {
+                role: "train",
+                rows: train,
+            },
+            Side {
+                role: "test",
+                rows: test,
+            },
+        ],
+    }]
+}
+
+/// Sequential-frame voting: every frame of every query video of the SHORT-30 products against
+/// their model views.
+fn short_vf_vote(manifest: &Manifest) -> Vec<Fold> {
+    let Some(short) = &manifest.short else {
+        return Vec::new();
+    };
+    let short30: BTreeSet<&str> = short
+        .products
+        .iter()
+        .filter(|p| FirstRelease::Short30.includes(p.first_release))
+        .map(|p| p.product_id.as_str())
+        .collect();
+    let test: Vec<Row> = short
+        .queries
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| q.is_video() && short30.contains(q.product_id.as_str()))
+        .flat_map(|(i, _)| query_rows(manifest, i))
+        .collect();
+    let train: Vec<Row> = short
+        .views
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| short30.contains(v.product_id.as_str()))
+        .map(|(i, _)| Row::View(i))
+        .collect();
+    vec![Fold {
+        name: "vf-vote".into(),
+        group: Some("VF".into()),
         sides: vec![
             Side {
                 role: "train",
@@ -877,7 +1223,7 @@ mod tests {
     #[test]
     fn every_benchmark_is_named_once() {
         let names: BTreeSet<String> = benchmarks().iter().map(Benchmark::name).collect();
-        assert_eq!(names.len(), 11);
+        assert_eq!(names.len(), 27);
         assert!(names.contains("short30-vf-bf") && names.contains("short100-st-sg"));
     }
 }

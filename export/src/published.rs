@@ -12,7 +12,7 @@
 //! only through an entry that names it; the tests check that every such benchmark has the
 //! entry's protocol.
 
-use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Rendition};
+use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, Rendition, TrainingSubset};
 use serde::Serialize;
 
 use crate::benchmarks::{Arrangement, ProtocolKey};
@@ -61,6 +61,11 @@ impl PublishedEntry {
             dataset: self.dataset,
             products: self.products,
             group: self.group,
+            // Every SHORT figure of the source was measured against all 36 views of each
+            // product ("the database of 1,080 models"): TS1.
+            subset: (self.dataset == Dataset::Short
+                && self.arrangement != Arrangement::SplitByVolunteer)
+                .then_some(TrainingSubset::Ts1),
             arrangement: self.arrangement,
         }
     }
@@ -256,6 +261,18 @@ pub fn missing_note(benchmark: BenchmarkId) -> Option<&'static str> {
             "no published figure applies: the published SHORT figures rank a whole query group \
              against the model views, not train/validation/test splits of the queries by \
              volunteer"
+        }
+        BenchmarkId::ShortSubset { .. } => {
+            "no published figure applies: SPEC §7 holds no figure measured with the TS2 or TS3 \
+             training subsets; Tables 2 and 3 were measured against all 36 views (TS1)"
+        }
+        BenchmarkId::RsmCrossDeviceFolds => {
+            "no published figure applies: the source's cross-device figures (Table 11) pooled \
+             queries of both devices against a database of one; they attach to \
+             rsm-cross-device, not to device pairs"
+        }
+        BenchmarkId::RsmDbSize | BenchmarkId::RsmPathId => {
+            "no published figure applies: SPEC §7 holds no figure of this protocol"
         }
         _ => "no published figure applies: the source did not evaluate this protocol",
     })

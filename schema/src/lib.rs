@@ -56,6 +56,7 @@ pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
 pub use submissions::{NewSubmission, SubmissionRow, SubmittedFile};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
 pub use vocabulary::{
-    BenchmarkId, Dataset, DeviceSlug, FrameRendition, MAX_RENDITION_SIDE_PX, ParseDatasetError,
-    ParseRenditionError, Rendition, UnknownBenchmark, ViewRendition,
+    BenchmarkId, DEFAULT_TS3_ELEVATION_CM, Dataset, DeviceSlug, FrameRendition,
+    MAX_RENDITION_SIDE_PX, ParseDatasetError, ParseRenditionError, Rendition, TrainingSubset,
+    UnknownBenchmark, ViewRendition,
 };

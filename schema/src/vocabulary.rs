@@ -67,23 +67,88 @@ impl fmt::Display for Dataset {
 /// A named benchmark: which records of a release go on which side of which fold is decided
 /// by its protocol (the `export` crate's `benchmarks` module); this is only its identity.
 ///
-/// The names are `rsm-loo`, `rsm-cross-device`, `short30-<group>` and `short100-<group>`
-/// for the four query groups (`short30-st-sg`, …), and `short-by-volunteer`.
+/// The names are `rsm-loo`, `rsm-cross-device`, `rsm-cross-device-folds`, `rsm-db-size`,
+/// `rsm-path-id`, `short30-<group>` and `short100-<group>` for the four query groups
+/// (`short30-st-sg`, …), `short30-<group>-ts1|ts2|ts3`, `short30-vf-vote` and
+/// `short-by-volunteer`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum BenchmarkId {
     /// Leave one journey out, the published RSM protocol.
     RsmLoo,
-    /// A database from one device's passes, queries from another's.
+    /// Cross-device as the source ran it: the database from one device's passes of a
+    /// corridor, queries from every remaining pass of both devices.
     RsmCrossDevice,
+    /// Every ordered pair of devices of a corridor: the database every pass of one device,
+    /// the queries every pass of the other (the arrangement `rsm-cross-device` had before).
+    RsmCrossDeviceFolds,
+    /// The number of database passes per corridor varied from 1 to 9, drawn by seed.
+    RsmDbSize,
+    /// Path identification: which corridor a query comes from, every corridor in the
+    /// database.
+    RsmPathId,
     /// One query group against the model views of a product set.
     ShortGroup {
         /// `Short30`: the 30 SHORT-30 products; `Short100`: all 100 products.
         products: FirstRelease,
         group: QueryGroup,
     },
+    /// One query group against a training subset of the SHORT-30 model views.
+    ShortSubset {
+        group: QueryGroup,
+        subset: TrainingSubset,
+    },
+    /// SHORT-30 videos classified by the majority vote of their first frames (Table 5).
+    ShortVfVote,
     /// The queries split into train, validation and test by volunteer, with a seed.
     ShortByVolunteer,
 }
+
+/// The published training subsets of the model views (SPEC §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TrainingSubset {
+    /// All 36 views.
+    Ts1,
+    /// 18 views: every 60° (even rotations) at the three elevations.
+    Ts2,
+    /// The 12 rotations at one elevation (47 cm unless the export asks for another).
+    Ts3,
+}
+
+impl TrainingSubset {
+    pub const ALL: [TrainingSubset; 3] = [Self::Ts1, Self::Ts2, Self::Ts3];
+
+    /// `ts1`, `ts2`, `ts3`, as benchmark names spell it.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::Ts1 => "ts1",
+            Self::Ts2 => "ts2",
+            Self::Ts3 => "ts3",
+        }
+    }
+
+    /// `TS1`, `TS2`, `TS3`, as the source writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ts1 => "TS1",
+            Self::Ts2 => "TS2",
+            Self::Ts3 => "TS3",
+        }
+    }
+
+    /// Whether the view at `elevation_cm` and `rotation_deg` is in the subset; `ts3_elevation_cm`
+    /// is TS3's elevation.
+    pub fn holds(self, elevation_cm: u16, rotation_deg: u16, ts3_elevation_cm: u16) -> bool {
+        match self {
+            Self::Ts1 => true,
+            Self::Ts2 => (rotation_deg / 30).is_multiple_of(2),
+            Self::Ts3 => elevation_cm == ts3_elevation_cm,
+        }
+    }
+}
+
+/// TS3's elevation unless an export asks for another: the source says "the same elevation"
+/// without naming it; 47 cm (the middle one) is curator's choice.
+pub const DEFAULT_TS3_ELEVATION_CM: u16 = 47;
 
 /// A benchmark name curator does not know.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -96,12 +161,24 @@ pub struct UnknownBenchmark {
 impl BenchmarkId {
     /// Every benchmark, in the fixed order of `curator benchmarks` and of the diff's report.
     pub fn all() -> Vec<BenchmarkId> {
-        let mut all = vec![Self::RsmLoo, Self::RsmCrossDevice];
+        let mut all = vec![
+            Self::RsmLoo,
+            Self::RsmCrossDevice,
+            Self::RsmCrossDeviceFolds,
+            Self::RsmDbSize,
+            Self::RsmPathId,
+        ];
         for products in [FirstRelease::Short30, FirstRelease::Short100] {
             for group in QueryGroup::ALL {
                 all.push(Self::ShortGroup { products, group });
             }
         }
+        for group in QueryGroup::ALL {
+            for subset in TrainingSubset::ALL {
+                all.push(Self::ShortSubset { group, subset });
+            }
+        }
+        all.push(Self::ShortVfVote);
         all.push(Self::ShortByVolunteer);
         all
     }
@@ -116,14 +193,22 @@ impl BenchmarkId {
 
     pub fn dataset(self) -> Dataset {
         match self {
-            Self::RsmLoo | Self::RsmCrossDevice => Dataset::Rsm,
-            Self::ShortGroup { .. } | Self::ShortByVolunteer => Dataset::Short,
+            Self::RsmLoo
+            | Self::RsmCrossDevice
+            | Self::RsmCrossDeviceFolds
+            | Self::RsmDbSize
+            | Self::RsmPathId => Dataset::Rsm,
+            Self::ShortGroup { .. }
+            | Self::ShortSubset { .. }
+            | Self::ShortVfVote
+            | Self::ShortByVolunteer => Dataset::Short,
         }
     }
 
-    /// Whether the benchmark's folds are drawn with a seed (only the volunteer split is).
+    /// Whether the benchmark's folds are drawn with a seed (the volunteer split, and the
+    /// database passes of `rsm-db-size`).
     pub fn is_seeded(self) -> bool {
-        self == Self::ShortByVolunteer
+        matches!(self, Self::ShortByVolunteer | Self::RsmDbSize)
     }
 
     /// The names of every benchmark, comma-separated, for error messages.
@@ -141,9 +226,20 @@ impl fmt::Display for BenchmarkId {
         match self {
             Self::RsmLoo => f.write_str("rsm-loo"),
             Self::RsmCrossDevice => f.write_str("rsm-cross-device"),
+            Self::RsmCrossDeviceFolds => f.write_str("rsm-cross-device-folds"),
+            Self::RsmDbSize => f.write_str("rsm-db-size"),
+            Self::RsmPathId => f.write_str("rsm-path-id"),
             Self::ShortGroup { products, group } => {
                 write!(f, "{}-{}", products.slug(), group.slug())
             }
+            Self::ShortSubset { group, subset } => write!(
+                f,
+                "{}-{}-{}",
+                FirstRelease::Short30.slug(),
+                group.slug(),
+                subset.slug()
+            ),
+            Self::ShortVfVote => f.write_str("short30-vf-vote"),
             Self::ShortByVolunteer => f.write_str("short-by-volunteer"),
         }
     }
@@ -393,20 +489,32 @@ mod tests {
     #[test]
     fn every_benchmark_name_parses_back_to_itself() {
         let all = BenchmarkId::all();
-        assert_eq!(all.len(), 11);
+        assert_eq!(all.len(), 27);
         for id in &all {
             assert_eq!(id.to_string().parse::<BenchmarkId>().unwrap(), *id);
         }
         let names: Vec<String> = all.iter().map(ToString::to_string).collect();
-        assert_eq!(names[0], "rsm-loo");
-        assert_eq!(names[2], "short30-st-sg");
-        assert_eq!(names[9], "short100-vf-bf");
-        assert_eq!(names[10], "short-by-volunteer");
+        assert_eq!(
+            names[..5],
+            [
+                "rsm-loo",
+                "rsm-cross-device",
+                "rsm-cross-device-folds",
+                "rsm-db-size",
+                "rsm-path-id"
+            ]
+        );
+        assert_eq!(names[5], "short30-st-sg");
+        assert_eq!(names[12], "short100-vf-bf");
+        assert_eq!(names[13], "short30-st-sg-ts1");
+        assert_eq!(names[18], "short30-vf-sg-ts3");
+        assert_eq!(names[25], "short30-vf-vote");
+        assert_eq!(names[26], "short-by-volunteer");
         let e = "short30-xx".parse::<BenchmarkId>().unwrap_err();
         assert!(e.to_string().contains("no benchmark \"short30-xx\""));
         assert!(
             e.to_string()
-                .contains("rsm-loo, rsm-cross-device, short30-st-sg")
+                .contains("rsm-loo, rsm-cross-device, rsm-cross-device-folds, rsm-db-size")
         );
     }
 
@@ -414,10 +522,24 @@ mod tests {
     fn benchmarks_belong_to_their_dataset() {
         assert_eq!(
             BenchmarkId::of(Dataset::Rsm),
-            [BenchmarkId::RsmLoo, BenchmarkId::RsmCrossDevice]
+            [
+                BenchmarkId::RsmLoo,
+                BenchmarkId::RsmCrossDevice,
+                BenchmarkId::RsmCrossDeviceFolds,
+                BenchmarkId::RsmDbSize,
+                BenchmarkId::RsmPathId
+            ]
         );
-        assert_eq!(BenchmarkId::of(Dataset::Short).len(), 9);
+        assert_eq!(BenchmarkId::of(Dataset::Short).len(), 22);
         assert!(BenchmarkId::ShortByVolunteer.is_seeded());
+        assert!(BenchmarkId::RsmDbSize.is_seeded());
+        let ts2 = BenchmarkId::ShortSubset {
+            group: QueryGroup::StBf,
+            subset: TrainingSubset::Ts2,
+        };
+        assert_eq!(ts2.to_string(), "short30-st-bf-ts2");
+        assert!(TrainingSubset::Ts2.holds(17, 60, 47) && !TrainingSubset::Ts2.holds(17, 30, 47));
+        assert!(TrainingSubset::Ts3.holds(47, 30, 47) && !TrainingSubset::Ts3.holds(68, 0, 47));
         assert!(!BenchmarkId::RsmLoo.is_seeded());
         let json = serde_json::to_string(&BenchmarkId::RsmCrossDevice).unwrap();
         assert_eq!(json, "\"rsm-cross-device\"");

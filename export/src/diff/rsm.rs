@@ -449,6 +449,23 @@ pub(super) fn rsm_benchmarks(
             CorridorChange::touches_cross_device,
             true,
         ),
+        affected_folds(
+            BenchmarkId::RsmCrossDeviceFolds,
+            folds_by_corridor(a, BenchmarkId::RsmCrossDeviceFolds),
+            folds_by_corridor(b, BenchmarkId::RsmCrossDeviceFolds),
+            corridors,
+            CorridorChange::touches_cross_device,
+            true,
+        ),
+        affected_folds(
+            BenchmarkId::RsmDbSize,
+            folds_by_corridor(a, BenchmarkId::RsmDbSize),
+            folds_by_corridor(b, BenchmarkId::RsmDbSize),
+            corridors,
+            CorridorChange::touches_loo,
+            false,
+        ),
+        path_id_affected(a, b, corridors),
     ];
     for benchmark in benchmarks {
         if benchmark.folds.is_empty() {
@@ -458,6 +475,59 @@ pub(super) fn rsm_benchmarks(
         }
     }
     changes
+}
+
+/// The folds of `rsm-path-id` that changed: every fold's database holds every corridor, so a
+/// change to any corridor affects all of them.
+fn path_id_affected(
+    a: &Manifest,
+    b: &Manifest,
+    corridors: &BTreeMap<String, CorridorChange>,
+) -> AffectedBenchmark {
+    let names = |m: &Manifest| -> BTreeSet<String> {
+        benchmarks::fold_layout(m, BenchmarkId::RsmPathId, 0)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|f| f.name)
+            .collect()
+    };
+    let (in_a, in_b) = (names(a), names(b));
+    let mut reasons: Vec<String> = corridors
+        .iter()
+        .filter(|(_, change)| change.touches_loo())
+        .map(|(corridor, change)| format!("{corridor}: {}", change.reason(false)))
+        .collect();
+    let only_a = in_a.difference(&in_b).count() as u64;
+    let only_b = in_b.difference(&in_a).count() as u64;
+    if only_a > 0 {
+        reasons.push(format!(
+            "{} only in the older release",
+            plural(only_a, "fold", "folds")
+        ));
+    }
+    if only_b > 0 {
+        reasons.push(format!(
+            "{} only in the newer release",
+            plural(only_b, "fold", "folds")
+        ));
+    }
+    let all: Vec<String> = in_a.union(&in_b).cloned().collect();
+    let (folds, fold_groups) = if reasons.is_empty() {
+        (Vec::new(), Vec::new())
+    } else {
+        let group = FoldGroup {
+            group: "every corridor".into(),
+            affected: all.len(),
+            total: all.len(),
+        };
+        (all, vec![group])
+    };
+    AffectedBenchmark {
+        benchmark: BenchmarkId::RsmPathId.to_string(),
+        folds,
+        fold_groups,
+        reasons,
+    }
 }
 
 /// The folds of an RSM benchmark that changed. Every fold of a corridor uses the rest of the

@@ -505,8 +505,22 @@ pub(super) fn short_benchmarks(
     };
     for benchmark in BenchmarkId::of(Dataset::Short) {
         let mut reasons = Vec::new();
-        let folds = match benchmark {
-            BenchmarkId::ShortGroup { products, group } => {
+        let target = match benchmark {
+            BenchmarkId::ShortGroup { products, group } => Some((products, vec![group])),
+            BenchmarkId::ShortSubset { group, .. } => Some((FirstRelease::Short30, vec![group])),
+            BenchmarkId::ShortVfVote => Some((
+                FirstRelease::Short30,
+                vec![QueryGroup::VfSg, QueryGroup::VfBf],
+            )),
+            BenchmarkId::ShortByVolunteer
+            | BenchmarkId::RsmLoo
+            | BenchmarkId::RsmCrossDevice
+            | BenchmarkId::RsmCrossDeviceFolds
+            | BenchmarkId::RsmDbSize
+            | BenchmarkId::RsmPathId => None,
+        };
+        let folds = match target {
+            Some((products, groups)) => {
                 let (views, view_label, product_set, product_label) = match products {
                     FirstRelease::Short30 => (
                         impact.views_short30,
@@ -518,8 +532,10 @@ pub(super) fn short_benchmarks(
                         (impact.views_all, "views", &impact.all_products, "products")
                     }
                 };
-                if let Some(touched) = impact.queries_short30.get(&group).filter(|t| t.any()) {
-                    reasons.push(touched.describe(&format!("{group} queries")));
+                for group in groups {
+                    if let Some(touched) = impact.queries_short30.get(&group).filter(|t| t.any()) {
+                        reasons.push(touched.describe(&format!("{group} queries")));
+                    }
                 }
                 if views.any() {
                     reasons.push(views.describe(view_label));
@@ -527,7 +543,7 @@ pub(super) fn short_benchmarks(
                 reasons.extend(product_reason(product_label, product_set));
                 fold_names(a, b, benchmark)
             }
-            _ => {
+            None => {
                 if impact.queries_total.any() {
                     reasons.push(impact.queries_total.describe("queries"));
                 }

@@ -253,7 +253,16 @@ fn identical_rsm_releases_have_no_changes() {
     assert_no_changes(&d);
     assert_eq!(d.records["journeys"].unchanged, 6);
     assert_eq!(d.records["frames"].unchanged, 120);
-    assert_eq!(d.benchmarks.comparable, ["rsm-loo", "rsm-cross-device"]);
+    assert_eq!(
+        d.benchmarks.comparable,
+        [
+            "rsm-loo",
+            "rsm-cross-device",
+            "rsm-cross-device-folds",
+            "rsm-db-size",
+            "rsm-path-id"
+        ]
+    );
     assert_eq!(d.notes, ["rsm-1.1.0 names rsm-1.0.0 as its parent"]);
     assert_eq!(row(&d, "corridor C1 frames").b, 60);
     assert_eq!(row(&d, "device glass journeys").b, 2);
@@ -275,9 +284,9 @@ fn identical_short_releases_have_no_changes() {
     assert_eq!(d.records["views"].unchanged, 43);
     assert_eq!(d.records["queries"].unchanged, 4);
     assert_eq!(d.records["video_frames"].unchanged, 8);
-    assert_eq!(d.benchmarks.comparable.len(), 9);
+    assert_eq!(d.benchmarks.comparable.len(), 22);
     assert_eq!(d.benchmarks.comparable[0], "short30-st-sg");
-    assert_eq!(d.benchmarks.comparable[8], "short-by-volunteer");
+    assert_eq!(d.benchmarks.comparable[21], "short-by-volunteer");
     assert_eq!(row(&d, "covered products (36 views)").a, 1);
     assert_eq!(row(&d, "SHORT-30 views").a, 40);
     assert_eq!(row(&d, "SHORT-100 views").a, 3);
@@ -338,17 +347,25 @@ fn moved_positions_are_ground_truth_changes_of_their_corridor() {
         }]
     );
     assert_eq!(loo.reasons, ["C1: 5 frames changed (5 moved)"]);
-    let cross = benchmark(&d, "rsm-cross-device");
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(
         cross.folds,
         ["C1-db-glass-query-nexus4", "C1-db-nexus4-query-glass"]
     );
+    // Every path-identification fold holds every corridor in its database.
+    let path = benchmark(&d, "rsm-path-id");
+    assert_eq!(path.folds.len(), path.fold_groups[0].total);
+    assert_eq!(path.fold_groups[0].group, "every corridor");
     assert!(d.benchmarks.comparable.is_empty());
 
     let text = render_text(&d);
     assert!(text.contains("rsm-loo: C1 (all 3 folds)"), "{text}");
     assert!(
-        text.contains("rsm-cross-device: C1 (all 2 folds)"),
+        text.contains("rsm-cross-device-folds: C1 (all 2 folds)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("rsm-cross-device: C1 (all 3 folds)"),
         "{text}"
     );
     assert!(
@@ -434,7 +451,7 @@ fn an_added_journey_affects_every_fold_of_its_corridor() {
         loo.reasons,
         ["C2: 1 journey added, 20 frames added, 1 fold only in the newer release"]
     );
-    let cross = benchmark(&d, "rsm-cross-device");
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(
         cross.folds,
         ["C2-db-glass-query-nexus4", "C2-db-nexus4-query-glass"]
@@ -471,10 +488,26 @@ fn a_device_relabel_affects_cross_device_folds_only() {
     journey_mut(&mut b, "C2-P03").device = "glass".to_owned();
     let d = diff(&a, &b).unwrap();
     assert_eq!(d.records["journeys"].changed_ids, ["C2-P03"]);
-    assert_eq!(names(&d.benchmarks.not_comparable), ["rsm-cross-device"]);
-    assert_eq!(d.benchmarks.comparable, ["rsm-loo"]);
-    let cross = benchmark(&d, "rsm-cross-device");
+    assert_eq!(
+        names(&d.benchmarks.not_comparable),
+        ["rsm-cross-device", "rsm-cross-device-folds"]
+    );
+    assert_eq!(
+        d.benchmarks.comparable,
+        ["rsm-loo", "rsm-db-size", "rsm-path-id"]
+    );
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(cross.reasons, ["C2: device of 1 journey changed"]);
+    // As the source ran it, the relabelled pass now holds out from the other device's
+    // database: its fold is renamed.
+    let cross = benchmark(&d, "rsm-cross-device");
+    assert_eq!(
+        cross.reasons,
+        [
+            "C2: device of 1 journey changed, 1 fold only in the older release, 1 fold only in \
+          the newer release"
+        ]
+    );
     assert_eq!(row(&d, "device glass journeys").delta, 1);
     assert_eq!(row(&d, "device nexus4 frames").delta, -20);
 }
@@ -547,7 +580,14 @@ fn a_relabelled_query_affects_its_group_and_the_volunteer_benchmark() {
     assert_eq!(d.records["queries"].changed_ids, [STILL_BF]);
     assert_eq!(
         names(&d.benchmarks.not_comparable),
-        ["short30-st-bf", "short100-st-bf", "short-by-volunteer"]
+        [
+            "short30-st-bf",
+            "short100-st-bf",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short-by-volunteer"
+        ]
     );
     assert_eq!(benchmark(&d, "short30-st-bf").folds, ["ST-BF"]);
     assert_eq!(
@@ -563,7 +603,17 @@ fn a_relabelled_query_affects_its_group_and_the_volunteer_benchmark() {
             "short30-vf-bf",
             "short100-st-sg",
             "short100-vf-sg",
-            "short100-vf-bf"
+            "short100-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote"
         ]
     );
     let text = render_text(&d);
@@ -612,6 +662,19 @@ fn a_changed_short100_view_affects_short100_only() {
             "short30-vf-sg",
             "short30-st-bf",
             "short30-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote",
             "short-by-volunteer"
         ]
     );
@@ -646,7 +709,15 @@ fn video_frames_are_matched_by_index() {
     assert_eq!((images.a, images.b, images.delta), (5, 6, 1));
     assert_eq!(
         names(&d.benchmarks.not_comparable),
-        ["short30-vf-sg", "short100-vf-sg", "short-by-volunteer"]
+        [
+            "short30-vf-sg",
+            "short100-vf-sg",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-vf-vote",
+            "short-by-volunteer"
+        ]
     );
 }
 
@@ -674,7 +745,20 @@ fn a_product_moved_into_short30_affects_every_short30_benchmark() {
             "short30-st-sg",
             "short30-vf-sg",
             "short30-st-bf",
-            "short30-vf-bf"
+            "short30-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote"
         ]
     );
     assert_eq!(
@@ -755,8 +839,8 @@ fn a_device_with_spaces_names_its_folds_as_the_export_does() {
     let mut b = next(&a, "1.1.0");
     journey_mut(&mut b, "C1-P01").frames[3].position_m = Some(9.0);
     let d = diff(&a, &b).unwrap();
-    let cross = benchmark(&d, "rsm-cross-device");
-    let exported: Vec<String> = benchmarks::folds(&b, BenchmarkId::RsmCrossDevice, 0)
+    let cross = benchmark(&d, "rsm-cross-device-folds");
+    let exported: Vec<String> = benchmarks::folds(&b, BenchmarkId::RsmCrossDeviceFolds, 0)
         .unwrap()
         .into_iter()
         .map(|fold| fold.name)

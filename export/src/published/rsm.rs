@@ -230,13 +230,15 @@ const CROSS_DEVICE_PROTOCOL: &str = "\"a dictionary based on a single device typ
      but all the combinations of remaining passes were submitted as queries\", the majority of \
      the queries coming from the other device; 208×117 frames";
 
-/// How the source's cross-device protocol differs from the folds of `rsm-cross-device`.
-const CROSS_DEVICE_DIFFERENCE: &str = "the folds of rsm-cross-device differ from the source's \
-     arrangement: each fold's database is every pass of one corridor filmed with one device and \
-     its queries are only the passes filmed with the other device, so no query comes from the \
-     database's own device; in the source the dictionary came from one device's passes and \
-     every remaining pass of both devices was a query, pooled in one figure. The figures are \
-     attached for reference, not as a like-for-like comparison";
+/// How the folds of `rsm-cross-device` follow the source's cross-device protocol, and where
+/// they had to choose.
+const CROSS_DEVICE_DIFFERENCE: &str = "the folds of rsm-cross-device follow the source's \
+     arrangement: each fold's database is the passes of one corridor filmed with one device but \
+     one, and its queries are that held-out pass and every pass filmed with the other device, \
+     so most queries come from the other device; results are reported per query device \
+     (`by_device`) and pooled, the pooled figure being the comparable one. Holding out one pass \
+     of the database device is curator's reading of \"all the combinations of remaining \
+     passes\"";
 const CROSS_DEVICE_UNSAID: &str = "the source does not say how many passes made the \
      dictionary, whether the database was the same passes, or which corridors were used";
 

@@ -1,6 +1,6 @@
 //! SHORT's published tables (SPEC §7): Tables 2, 3 (with Table 4, which repeats it) and 5.
 
-use curator_schema::{BenchmarkId, FirstRelease, QueryGroup};
+use curator_schema::{BenchmarkId, FirstRelease, QueryGroup, TrainingSubset};
 
 use super::{PublishedEntry, PublishedFigure};
 use crate::benchmarks::Arrangement;
@@ -131,10 +131,16 @@ pub(super) fn short_table_2(group: QueryGroup) -> PublishedEntry {
         group: Some(group),
         arrangement: Arrangement::GroupAgainstModelViews,
         rendition: None,
-        applies_to: vec![BenchmarkId::ShortGroup {
-            products: FirstRelease::Short30,
-            group,
-        }],
+        applies_to: vec![
+            BenchmarkId::ShortGroup {
+                products: FirstRelease::Short30,
+                group,
+            },
+            BenchmarkId::ShortSubset {
+                group,
+                subset: TrainingSubset::Ts1,
+            },
+        ],
         notes: vec![SHORT_AP_NOTE, SHORT_RENDITION_NOTE],
         figures: vec![
             PublishedFigure::new("HA-4000", "mAP", "percent")
@@ -200,10 +206,16 @@ pub(super) fn short_table_3(video: bool) -> PublishedEntry {
         group: Some(group),
         arrangement: Arrangement::GroupAgainstModelViews,
         rendition: None,
-        applies_to: vec![BenchmarkId::ShortGroup {
-            products: FirstRelease::Short30,
-            group,
-        }],
+        applies_to: vec![
+            BenchmarkId::ShortGroup {
+                products: FirstRelease::Short30,
+                group,
+            },
+            BenchmarkId::ShortSubset {
+                group,
+                subset: TrainingSubset::Ts1,
+            },
+        ],
         notes: vec![
             if video {
                 "the table names no query group: its video-frames columns are read as VF-SG, \
@@ -332,10 +344,10 @@ pub(super) fn short_table_5() -> PublishedEntry {
         group: None,
         arrangement: Arrangement::VideoVote,
         rendition: None,
-        applies_to: Vec::new(),
+        applies_to: vec![BenchmarkId::ShortVfVote],
         notes: vec![
-            "no benchmark of this protocol exists yet (a voting benchmark of SHORT-30 videos), \
-             so the entry attaches to none",
+            "the source's products had twelve videos each; short30-vf-vote votes over every \
+             video of the release, of both sessions",
             "the source numbers products 1, 2, 3, …; they are read as prd001, prd002, prd003, …",
             "the source does not say whether the videos are of the sighted session, the \
              blindfolded one or both",

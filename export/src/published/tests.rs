@@ -153,13 +153,26 @@ fn short30_groups_have_tables_2_and_3_with_their_sources() {
     }
     assert!(published_for(id("short-by-volunteer")).is_empty());
     assert!(missing_note(id("short-by-volunteer")).is_some());
-    // Table 5 is kept as data, but no benchmark votes over videos yet.
+    // TS1 is the 1,080 models: the same figures; TS2 and TS3 have none.
+    assert_eq!(
+        sources(&published_for(id("short30-st-sg-ts1"))),
+        ["Table 2", "Table 3"]
+    );
+    for name in ["short30-st-sg-ts2", "short30-vf-bf-ts3"] {
+        assert!(published_for(id(name)).is_empty(), "{name}");
+        assert!(
+            missing_note(id(name)).unwrap().contains("TS2 or TS3"),
+            "{name}"
+        );
+    }
+    // Table 5 attaches to the voting benchmark, and to it only.
     let table_5: Vec<_> = catalogue()
         .into_iter()
         .filter(|e| e.source == "Table 5")
         .collect();
     assert_eq!(table_5.len(), 1);
-    assert!(table_5[0].applies_to.is_empty());
+    assert_eq!(table_5[0].applies_to, [id("short30-vf-vote")]);
+    assert_eq!(sources(&published_for(id("short30-vf-vote"))), ["Table 5"]);
 }
 
 #[test]
@@ -235,15 +248,26 @@ fn rsm_loo_has_tables_8_and_9_and_lsd_slam_as_its_own_entry() {
 }
 
 #[test]
-fn rsm_cross_device_has_table_11_with_how_its_folds_differ() {
+fn rsm_cross_device_has_table_11_and_its_folds_follow_the_source() {
     let cross = published_for(id("rsm-cross-device"));
     assert_eq!(sources(&cross), ["Table 11", "Table 11"]);
     assert!(cross[0].protocol.contains("single device type"));
     assert!(cross.iter().all(|e| {
         e.notes
             .iter()
-            .any(|n| n.contains("folds of rsm-cross-device differ"))
+            .any(|n| n.contains("folds of rsm-cross-device follow the source"))
     }));
+    // The device pairs it had before are kept under another name, with no figure.
+    assert!(published_for(id("rsm-cross-device-folds")).is_empty());
+    assert!(
+        missing_note(id("rsm-cross-device-folds"))
+            .unwrap()
+            .contains("Table 11")
+    );
+    for name in ["rsm-db-size", "rsm-path-id"] {
+        assert!(published_for(id(name)).is_empty(), "{name}");
+        assert!(missing_note(id(name)).is_some(), "{name}");
+    }
     // 5 methods × 2 variants × 4 figures, then the LSD-SLAM row.
     assert_eq!(cross[0].figures.len(), 40);
     assert_eq!(cross[1].figures.len(), 4);
