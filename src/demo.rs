@@ -305,6 +305,7 @@ async fn release_and_export(
             jobs,
             rendition: None,
             views: None,
+            ts3_elevation_cm: None,
         };
         let exported = export(store, &request)
             .await

@@ -68,6 +68,16 @@ fn print_evaluation(e: &Evaluation) {
                 .iter()
                 .map(|(k, v)| (format!("  device {k}"), v)),
         )
+        .chain(
+            e.by_database_passes
+                .iter()
+                .map(|(n, v)| (format!("  {n} database passes"), v)),
+        )
+        .chain(
+            e.by_database_device
+                .iter()
+                .map(|(k, v)| (format!("  database {k}"), v)),
+        )
         .chain(e.folds.iter().map(|(k, v)| (format!("fold {k}"), v)));
     match &e.pooled {
         Scores::Rsm(pooled) => {
@@ -161,6 +171,7 @@ fn print_evaluation(e: &Evaluation) {
             }
         }
     }
+    print_protocol_figures(e);
     if e.queries_without_prediction > 0 {
         println!(
             "{} queries had no prediction: counted as failures (RSM) or scored −∞ for every product (SHORT)",
@@ -314,4 +325,70 @@ pub async fn run_baseline_command(
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The figures of the benchmarks that have their own: path identification and voting.
+fn print_protocol_figures(e: &Evaluation) {
+    if let Some(path) = &e.path_identification {
+        println!(
+            "path identification: correct corridor {} % of {} queries ({} right, {} answered); \
+             a wrong corridor counts as a failure in the figures above",
+            share(path.pooled.correct_corridor_rate),
+            path.pooled.queries,
+            path.pooled.right,
+            path.pooled.answered
+        );
+        for (corridor, rate) in &path.pooled.by_corridor {
+            println!(
+                "  {corridor:<26} {:>7} queries, correct corridor {} %",
+                rate.queries,
+                share(rate.rate)
+            );
+        }
+        for (device, scores) in &path.by_device {
+            println!(
+                "  device {device:<19} {:>7} queries, correct corridor {} %",
+                scores.queries,
+                share(scores.correct_corridor_rate)
+            );
+        }
+        let right = &path.position_when_right;
+        println!(
+            "position error when the corridor is right: {} queries, mean {} m, median {} m, \
+             AUC {:.2} %",
+            right.queries,
+            metres(right.mean_abs_error_m),
+            metres(right.median_abs_error_m),
+            right.auc * 100.0
+        );
+    }
+    if let Some(votes) = &e.vote {
+        let pooled = &votes.pooled;
+        println!(
+            "sequential-frame voting: {} videos, {} frames; accuracy (%) over videos, per product \
+             with the std across its videos:",
+            pooled.videos, pooled.frames
+        );
+        let mut header = format!("  {:<10} {:>7}", "product", "single");
+        for at in &pooled.by_frames {
+            header.push_str(&format!(" {:>14}", format!("N={}", at.frames)));
+        }
+        println!("{header}");
+        for (product, single) in &pooled.single_frame {
+            let mut line = format!("  {product:<10} {:>7.1}", single * 100.0);
+            for at in &pooled.by_frames {
+                let cell = at.products.get(product).map_or_else(
+                    || "-".to_owned(),
+                    |p| format!("{:.1} ({:.1})", p.accuracy * 100.0, p.std * 100.0),
+                );
+                line.push_str(&format!(" {cell:>14}"));
+            }
+            println!("{line}");
+        }
+        let mut line = format!("  {:<10} {:>7}", "all videos", "");
+        for at in &pooled.by_frames {
+            line.push_str(&format!(" {:>14}", share(at.accuracy)));
+        }
+        println!("{line}");
+    }
 }

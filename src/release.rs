@@ -408,6 +408,7 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         jobs,
         rendition: args.rendition,
         views: args.views,
+        ts3_elevation_cm: args.ts3_elevation,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;

@@ -29,6 +29,8 @@ pub struct Row {
     pub mask_file: Option<String>,
     /// For a video frame: the video's record id.
     pub video: Option<String>,
+    /// The frame's index in its journey (RSM) or video (SHORT).
+    pub frame_index: Option<u64>,
     /// The camera (RSM: the journey's device; SHORT: a query's phone, make and model), as the
     /// export's `device` column gives it.
     pub device: Option<String>,
@@ -124,6 +126,7 @@ fn read_table(dir: &Path, relative: &str, seen: &mut Rows) -> Result<Vec<Arc<Row
         "mask_file",
         "video",
         "device",
+        "frame_index",
     ]
     .map(column);
     let mut rows = Vec::new();
@@ -158,6 +161,15 @@ fn read_table(dir: &Path, relative: &str, seen: &mut Rows) -> Result<Vec<Arc<Row
             mask_file: field(optional[5]),
             video: field(optional[6]),
             device: field(optional[7]),
+            frame_index: match field(optional[8]) {
+                None => None,
+                Some(text) => Some(text.parse::<u64>().map_err(|_| {
+                    bad(
+                        line,
+                        format!("frame_index: expected a whole number, found {text:?}"),
+                    )
+                })?),
+            },
         };
         let shared = match seen.get(&row.record_id) {
             Some(earlier) if **earlier == row => Arc::clone(earlier),

@@ -7,6 +7,9 @@
 //!   error over runs.
 //! - [`short`]: per-product AP (VOC 2010+ and VOC 2007, both), mAP, top-1, balanced
 //!   one-against-all accuracy, top-1 recall and per-video majority-vote accuracy.
+//! - [`vote`]: sequential-frame voting (`short30-vf-vote`, Table 5): per product and N, the
+//!   accuracy over videos and the std across them.
+//! - [`path_id`]: path identification (`rsm-path-id`): the correct-corridor rate.
 //! - [`selective`]: risk–coverage, for predictions with a confidence or abstentions.
 //! - [`run`]: scoring an export against predictions, per fold, per corridor or group, per
 //!   query device, and pooled; running a baseline over an export.
@@ -17,6 +20,7 @@ use std::path::PathBuf;
 
 pub mod appearance;
 pub mod export_dir;
+pub mod path_id;
 pub mod picture;
 pub mod predictions;
 pub mod random;
@@ -25,6 +29,7 @@ pub mod run;
 pub mod selective;
 pub mod short;
 pub mod types;
+pub mod vote;
 
 pub use types::*;
 

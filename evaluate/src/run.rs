@@ -5,12 +5,14 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use curator_schema::{Dataset, DeviceSlug};
+use curator_schema::{BenchmarkId, Dataset, DeviceSlug};
 
 use serde::Serialize;
 
 use crate::export_dir::{ExportSet, Fold, Row};
+use crate::path_id::{PathIdScores, PathQuery, score_path_id};
 use crate::predictions::{Estimate, Predictions, ProductScore, RsmPrediction, ShortPrediction};
+use crate::vote::{VOTE_FRAMES, VoteFrame, VoteScores, score_votes};
 use crate::{
     ApRule, Bootstrap, EvaluateError, RsmQuery, RsmScores, ShortQuery, ShortScores, appearance,
     random,
@@ -56,9 +58,41 @@ pub struct Evaluation {
     /// Predictions read, and queries that had none (counted as failures or as −∞ everywhere).
     pub predictions: usize,
     pub queries_without_prediction: usize,
+    /// `rsm-path-id`: the correct-corridor rate, and the position error of the queries whose
+    /// corridor is right (in the figures above a wrong corridor counts as a failure).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path_identification: Option<PathIdentification>,
+    /// `rsm-db-size`: the figures pooled over corridors per number of database passes.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub by_database_passes: BTreeMap<usize, Scores>,
+    /// `rsm-cross-device`: the figures per database device (each fold's database is one
+    /// device's passes), beside `by_device`, per query device.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub by_database_device: BTreeMap<String, Scores>,
+    /// `short30-vf-vote`: sequential-frame voting, pooled and per query device.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vote: Option<Votes>,
     /// RSM: every pooled query's |ε| (`None` for a failure), for the CDF picture.
     #[serde(skip)]
     pub abs_errors: Vec<Option<f64>>,
+}
+
+/// Path identification over all queries and per query device.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PathIdentification {
+    #[serde(flatten)]
+    pub pooled: PathIdScores,
+    /// The RSM figures of the queries whose corridor is right, only.
+    pub position_when_right: RsmScores,
+    pub by_device: BTreeMap<String, PathIdScores>,
+}
+
+/// Sequential-frame voting over all videos and per query device.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Votes {
+    #[serde(flatten)]
+    pub pooled: VoteScores,
+    pub by_device: BTreeMap<String, VoteScores>,
 }
 
 fn short_products(set: &ExportSet, fold: &Fold) -> Vec<String> {
@@ -155,39 +189,53 @@ fn evaluate_rsm(
 ) -> Result<Evaluation, EvaluateError> {
     // prediction[fold][record]
     let mut predicted: Vec<HashMap<&str, Predicted>> = vec![HashMap::new(); set.folds.len()];
-    let databases: Vec<HashMap<&str, Option<f64>>> = set
+    let benchmark = set.benchmark.parse::<BenchmarkId>().ok();
+    let path_id = benchmark == Some(BenchmarkId::RsmPathId);
+    let databases: Vec<HashMap<&str, &Row>> = set
         .folds
         .iter()
         .map(|f| {
             f.references
                 .iter()
-                .map(|r| (r.record_id.as_str(), r.position_m))
+                .map(|r| (r.record_id.as_str(), r.as_ref()))
                 .collect()
         })
         .collect();
     for p in rows {
         for f in targets(p.line, &p.record_id, &p.fold)? {
-            let estimate_m = match &p.estimate {
-                None => None,
-                Some(Estimate::Position(v)) => Some(*v),
-                Some(Estimate::Matched(id)) => Some(
-                    databases[f]
+            let (estimate_m, matched_corridor) = match &p.estimate {
+                None => (None, None),
+                Some(Estimate::Position(_)) if path_id => {
+                    return Err(EvaluateError::Prediction {
+                        line: p.line,
+                        message: format!(
+                            "{}: rsm-path-id scores the corridor of the matched database \
+                             frame, so its predictions name it (record_id,matched_record_id), \
+                             not a position",
+                            p.record_id
+                        ),
+                    });
+                }
+                Some(Estimate::Position(v)) => (Some(*v), None),
+                Some(Estimate::Matched(id)) => {
+                    let matched = databases[f]
                         .get(id.as_str())
-                        .copied()
-                        .flatten()
+                        .filter(|r| r.position_m.is_some())
                         .ok_or_else(|| EvaluateError::Prediction {
                             line: p.line,
                             message: format!(
                                 "{id} (matched by {}) is not a database frame of fold {}",
                                 p.record_id, set.folds[f].name
                             ),
-                        })?,
-                ),
+                        })?;
+                    (matched.position_m, matched.corridor.clone())
+                }
             };
             predicted[f].insert(
                 p.record_id.as_str(),
                 Predicted {
                     estimate_m,
+                    matched_corridor,
                     confidence: p.confidence,
                     abstained: p.abstain == Some(true),
                 },
@@ -205,16 +253,51 @@ fn evaluate_rsm(
     let mut pooled = Vec::new();
     let mut by_corridor: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
     let mut by_device: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
+    let mut by_passes: BTreeMap<usize, Vec<RsmQuery>> = BTreeMap::new();
+    let mut by_db_device: BTreeMap<String, Vec<RsmQuery>> = BTreeMap::new();
+    let mut paths: Vec<(String, PathQuery, RsmQuery)> = Vec::new();
     let (mut without, mut abstentions) = (0, 0);
     for (f, fold) in set.folds.iter().enumerate() {
         let queries: Vec<(&Row, RsmQuery)> = fold
             .queries
             .iter()
             .filter_map(|row| {
-                let query = rsm_query(set, row, predicted[f].get(row.record_id.as_str()))?;
+                let given = predicted[f].get(row.record_id.as_str());
+                let mut query = rsm_query(set, row, given)?;
+                if path_id {
+                    let answer = given
+                        .filter(|g| !g.abstained)
+                        .and_then(|g| g.matched_corridor.clone());
+                    let path = PathQuery {
+                        corridor: query.corridor.clone(),
+                        answer,
+                    };
+                    // A wrong corridor's position is no estimate of this one's.
+                    if !path.is_right() {
+                        query.estimate_m = None;
+                    }
+                    paths.push((device_of(row), path, query.clone()));
+                }
                 Some((row.as_ref(), query))
             })
             .collect();
+        let queries_only = || queries.iter().map(|(_, q)| q.clone());
+        match benchmark {
+            Some(BenchmarkId::RsmDbSize) => {
+                if let Some(n) = db_size_of_fold(&fold.name) {
+                    by_passes.entry(n).or_default().extend(queries_only());
+                }
+            }
+            Some(BenchmarkId::RsmCrossDevice) => {
+                if let Some((_, device)) = fold.name.rsplit_once("-db-") {
+                    by_db_device
+                        .entry(device.to_owned())
+                        .or_default()
+                        .extend(queries_only());
+                }
+            }
+            _ => {}
+        }
         without += queries
             .iter()
             .filter(|(row, _)| !predicted[f].contains_key(row.record_id.as_str()))
@@ -235,6 +318,29 @@ fn evaluate_rsm(
         .iter()
         .map(|q| q.estimate_m.map(|e| (e - q.truth_m).abs()))
         .collect();
+    let path_identification = path_id.then(|| {
+        let mut per_device: BTreeMap<String, Vec<PathQuery>> = BTreeMap::new();
+        for (device, path, _) in &paths {
+            per_device
+                .entry(device.clone())
+                .or_default()
+                .push(path.clone());
+        }
+        let all: Vec<PathQuery> = paths.iter().map(|(_, p, _)| p.clone()).collect();
+        let right: Vec<RsmQuery> = paths
+            .iter()
+            .filter(|(_, p, _)| p.is_right())
+            .map(|(_, _, q)| q.clone())
+            .collect();
+        PathIdentification {
+            pooled: score_path_id(&all),
+            position_when_right: crate::rsm::score_rsm(&right, options.bootstrap),
+            by_device: per_device
+                .into_iter()
+                .map(|(d, p)| (d, score_path_id(&p)))
+                .collect(),
+        }
+    });
     Ok(Evaluation {
         benchmark: set.benchmark.clone(),
         release: set.release.clone(),
@@ -251,16 +357,32 @@ fn evaluate_rsm(
         abstentions,
         predictions: rows.len(),
         queries_without_prediction: without,
+        path_identification,
+        by_database_passes: by_passes.into_iter().map(|(n, q)| (n, score(&q))).collect(),
+        by_database_device: by_db_device
+            .into_iter()
+            .map(|(d, q)| (d, score(&q)))
+            .collect(),
+        vote: None,
         abs_errors,
     })
 }
 
 /// What the predictions say of one RSM query in one fold.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Predicted {
     estimate_m: Option<f64>,
+    /// The corridor of the matched database frame, when the prediction named one.
+    matched_corridor: Option<String>,
     confidence: Option<f64>,
     abstained: bool,
+}
+
+/// The number of database passes of an `rsm-db-size` fold, from its name (`C3-db3`).
+fn db_size_of_fold(name: &str) -> Option<usize> {
+    name.rsplit_once("-db")
+        .and_then(|(_, n)| n.parse().ok())
+        .filter(|n| *n >= 1)
 }
 
 /// The key of a query's device in `by_device`.
@@ -363,6 +485,8 @@ fn evaluate_short(
     let mut pooled = Vec::new();
     let mut pooled_products = BTreeSet::new();
     let mut by_group: BTreeMap<String, Vec<ShortQuery>> = BTreeMap::new();
+    let benchmark = set.benchmark.parse::<BenchmarkId>().ok();
+    let mut vote_frames: Vec<(String, VoteFrame)> = Vec::new();
     let mut by_device: BTreeMap<String, Vec<ShortQuery>> = BTreeMap::new();
     let (mut without, mut abstentions) = (0, 0);
     for (f, fold) in set.folds.iter().enumerate() {
@@ -405,10 +529,43 @@ fn evaluate_short(
                 .push(q.clone());
             by_device.entry(device_of(row)).or_default().push(q.clone());
         }
+        if benchmark == Some(BenchmarkId::ShortVfVote) {
+            for (row, q) in fold.queries.iter().zip(&queries) {
+                if let Some(video) = &row.video {
+                    vote_frames.push((
+                        device_of(row),
+                        VoteFrame {
+                            record_id: row.record_id.clone(),
+                            video: video.clone(),
+                            frame_index: row.frame_index.unwrap_or(0),
+                            product_id: q.product_id.clone(),
+                            answer: crate::short::top1(q).map(str::to_owned),
+                        },
+                    ));
+                }
+            }
+        }
         pooled_products.extend(products);
         pooled.extend(queries);
     }
     let products: Vec<String> = pooled_products.into_iter().collect();
+    let vote = (benchmark == Some(BenchmarkId::ShortVfVote)).then(|| {
+        let mut per_device: BTreeMap<String, Vec<VoteFrame>> = BTreeMap::new();
+        for (device, frame) in &vote_frames {
+            per_device
+                .entry(device.clone())
+                .or_default()
+                .push(frame.clone());
+        }
+        let all: Vec<VoteFrame> = vote_frames.iter().map(|(_, f)| f.clone()).collect();
+        Votes {
+            pooled: score_votes(&all, &VOTE_FRAMES),
+            by_device: per_device
+                .into_iter()
+                .map(|(d, f)| (d, score_votes(&f, &VOTE_FRAMES)))
+                .collect(),
+        }
+    });
     Ok(Evaluation {
         benchmark: set.benchmark.clone(),
         release: set.release.clone(),
@@ -428,6 +585,10 @@ fn evaluate_short(
         abstentions,
         predictions: rows.len(),
         queries_without_prediction: without,
+        path_identification: None,
+        by_database_passes: BTreeMap::new(),
+        by_database_device: BTreeMap::new(),
+        vote,
         abs_errors: Vec::new(),
     })
 }

@@ -270,6 +270,7 @@ fn row(record_id: &str) -> Row {
         mask_file: None,
         video: None,
         device: None,
+        frame_index: None,
     }
 }
 
@@ -308,6 +309,7 @@ fn rsm_export(queries: &[RsmQuery]) -> (ExportSet, Predictions) {
             corridor: Some(q.corridor.clone()),
             position_m: Some(q.truth_m),
             device: Some(device_of(i).to_owned()).filter(|d| !d.is_empty()),
+            frame_index: None,
             ..row(&q.record_id)
         })
         .collect();
@@ -350,6 +352,7 @@ fn short_export(queries: &[ShortQuery], products: &[String]) -> (ExportSet, Pred
             ),
             video: q.video.clone(),
             device: Some(device_of(i).to_owned()).filter(|d| !d.is_empty()),
+            frame_index: None,
             ..row(&q.record_id)
         })
         .collect();

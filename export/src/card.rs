@@ -216,7 +216,41 @@ fn protocol(card: &mut String, d: &ExportDescription) {
              an abstention counting as a failure everywhere else.\n\n"
         }
     });
+    if let Some(figures) = own_figures(d.benchmark) {
+        let _ = writeln!(card, "{figures}\n");
+    }
     published(card, d);
+}
+
+/// What `curator evaluate` reports beside the usual figures for the benchmarks that have
+/// figures of their own.
+fn own_figures(benchmark: curator_schema::BenchmarkId) -> Option<&'static str> {
+    use curator_schema::BenchmarkId;
+    Some(match benchmark {
+        BenchmarkId::RsmPathId => {
+            "This benchmark's own figures (`path_identification`): the correct-corridor rate \
+             (queries whose matched database frame is of their own corridor ÷ queries; a query \
+             without a match is wrong), per corridor and per query device, with the confusion \
+             of corridors, and the RSM figures over the queries whose corridor is right; in the \
+             usual figures a wrong corridor counts as a failure."
+        }
+        BenchmarkId::RsmDbSize => {
+            "This benchmark's own figures (`by_database_passes`): the RSM figures pooled over \
+             corridors for each number of database passes."
+        }
+        BenchmarkId::RsmCrossDevice => {
+            "This benchmark's own figures: the RSM figures per query device (`by_device`) and \
+             per database device (`by_database_device`), beside the pooled ones."
+        }
+        BenchmarkId::ShortVfVote => {
+            "This benchmark's own figures (`vote`): for N = 10, 30, 50, 70 and 90, each video \
+             classified by the majority vote of the top-1 answers of its first N frames (ties \
+             to the lowest product id); per product the accuracy over its videos and the \
+             population std across them, and the single-frame accuracy (top-1 recall over its \
+             frames); pooled and per query device."
+        }
+        _ => return None,
+    })
 }
 
 /// What `baselines.json` holds of the published figures: one line per entry with its source

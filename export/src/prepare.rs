@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use curator_schema::{BenchmarkId, ReleaseRow, Store, StoreError};
 
-use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold};
+use crate::benchmarks::{self, Benchmark, BenchmarkError, Fold, FoldParameters};
 use crate::manifest::Manifest;
 use crate::release::StoredManifestError;
 
@@ -17,7 +17,9 @@ pub struct PreparedExport {
     pub manifest: Manifest,
     pub benchmark: Benchmark,
     pub folds: Vec<Fold>,
-    /// The seed the splits depend on (`short-by-volunteer` only; 0 for the others).
+    /// The parameter the splits depend on, under which their baselines are kept: the seed of
+    /// a seeded benchmark (`short-by-volunteer`, `rsm-db-size`), TS3's elevation in cm for
+    /// the `short30-<group>-ts3` benchmarks, 0 for the others.
     pub split_seed: u64,
     /// Stored baseline entries as `(method, entry)`, sorted by method.
     pub stored: Vec<(String, serde_json::Value)>,
@@ -78,7 +80,7 @@ pub async fn prepare_export(
     store: &Store,
     release: &str,
     benchmark: BenchmarkId,
-    seed: u64,
+    parameters: FoldParameters,
     include_withdrawn: bool,
 ) -> Result<PreparedExport, PrepareError> {
     let (row, released) = find_release(store, release).await?;
@@ -107,7 +109,7 @@ pub async fn prepare_export(
         }
         (kept, withdrawn)
     };
-    let folds = benchmarks::folds(&manifest, benchmark, seed)?;
+    let folds = benchmarks::folds_with(&manifest, benchmark, parameters)?;
     let analyses = if manifest.short.is_some() {
         store.analyses().await?
     } else {
@@ -115,7 +117,7 @@ pub async fn prepare_export(
     };
     benchmarks::check_duplicates_across(&manifest, benchmark, &folds, &analyses)?;
     let info = Benchmark::of(benchmark);
-    let split_seed = if benchmark.is_seeded() { seed } else { 0 };
+    let split_seed = split_key(benchmark, parameters);
     let mut stored = Vec::new();
     for result in store
         .baselines(row.release_id, &benchmark.to_string(), split_seed)
@@ -140,4 +142,17 @@ pub async fn prepare_export(
         withdrawn,
         withdrawn_included: include_withdrawn,
     })
+}
+
+/// The parameter `benchmark`'s splits depend on, under which its baselines are kept (see
+/// [`PreparedExport::split_seed`]).
+pub fn split_key(benchmark: BenchmarkId, parameters: FoldParameters) -> u64 {
+    match benchmark {
+        BenchmarkId::ShortSubset {
+            subset: curator_schema::TrainingSubset::Ts3,
+            ..
+        } => u64::from(parameters.ts3_elevation_cm),
+        b if b.is_seeded() => parameters.seed,
+        _ => 0,
+    }
 }

@@ -81,6 +81,7 @@ pub async fn compute_baseline(
             jobs: request.jobs,
             rendition: None,
             views: None,
+            ts3_elevation_cm: None,
         },
     )
     .await?;

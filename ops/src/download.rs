@@ -133,6 +133,7 @@ async fn build_export_tar(
         jobs: 2,
         rendition,
         views: None,
+        ts3_elevation_cm: None,
     };
     export(curation.reader(), &request)
         .await

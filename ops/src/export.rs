@@ -15,7 +15,10 @@ use curator_export::write::BaselineFailure;
 use curator_export::write::{
     ExportOptions, ExportSummary, Pictures, RenderedJourney, write_export,
 };
-use curator_export::{Dataset, benchmarks::Fold};
+use curator_export::{
+    Dataset,
+    benchmarks::{Fold, FoldParameters},
+};
 use curator_ingest::renditions::{self, RenditionError};
 use curator_schema::{
     Access, BenchmarkId, FrameRendition, Rendition, Store, StoreError, ViewRendition,
@@ -99,6 +102,8 @@ pub struct ExportRequest<'a> {
     pub rendition: Option<FrameRendition>,
     /// SHORT: the model views' rendition (`--views`); `None` for 986×653.
     pub views: Option<ViewRendition>,
+    /// SHORT: TS3's elevation in cm (`--ts3-elevation`); `None` for the default 47 cm.
+    pub ts3_elevation_cm: Option<u16>,
 }
 
 impl ExportRequest<'_> {
@@ -167,11 +172,17 @@ pub async fn export(
             },
         });
     }
+    let parameters = FoldParameters {
+        seed: request.seed,
+        ts3_elevation_cm: request
+            .ts3_elevation_cm
+            .unwrap_or(curator_schema::DEFAULT_TS3_ELEVATION_CM),
+    };
     let prepared = prepare_export(
         store,
         request.release,
         request.benchmark,
-        request.seed,
+        parameters,
         request.include_withdrawn,
     )
     .await?;
@@ -221,6 +232,7 @@ pub async fn export(
         jobs: request.jobs,
         link: request.link,
         seed: request.seed,
+        ts3_elevation_cm: parameters.ts3_elevation_cm,
         pictures,
     };
     let release_date = manifest.created.clone();

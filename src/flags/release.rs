@@ -98,6 +98,14 @@ pub struct CreateArgs {
     pub json: bool,
 }
 
+/// A TS3 elevation in cm: one of the rig's three.
+fn ts3_elevation(text: &str) -> Result<u16, String> {
+    text.parse::<u16>()
+        .ok()
+        .filter(|cm| curator_schema::Elevation::HEIGHTS_CM.contains(cm))
+        .ok_or_else(|| format!("expected 17, 47 or 68 (cm), found {text:?}"))
+}
+
 #[derive(Debug, Args)]
 pub struct ExportArgs {
     /// The release, like short-1.0.0 (see `curator release list`).
@@ -108,9 +116,13 @@ pub struct ExportArgs {
     /// The folder to create (it must not exist).
     #[arg(long)]
     pub out: PathBuf,
-    /// Seed of seeded splits (short-by-volunteer).
+    /// Seed of seeded splits (short-by-volunteer, and the database passes of rsm-db-size).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The short30-<group>-ts3 benchmarks: the elevation of TS3's views, 17, 47 or 68 cm. The
+    /// source says "the same elevation" without naming it; the default 47 is curator's choice.
+    #[arg(long, value_name = "17|47|68", value_parser = ts3_elevation)]
+    pub ts3_elevation: Option<u16>,
     /// Hard-link files that need no change instead of copying them. The export then shares
     /// those bytes with the store: never edit such an export in place.
     #[arg(long)]

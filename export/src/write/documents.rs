@@ -52,6 +52,9 @@ struct BenchmarkFile<'a> {
     rendition: &'a str,
     rendition_sizes: &'a [curator_schema::Rendition],
     seed: Option<u64>,
+    /// The TS3 benchmarks: the elevation of their views, cm (47 unless asked otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ts3_elevation_cm: Option<u16>,
     folds: Vec<BenchmarkFold>,
     /// RSM: the length L of each corridor that the AUC divides by.
     corridors: BTreeMap<String, CorridorLength>,
@@ -233,6 +236,14 @@ pub(super) fn write_documents(
         rendition: &rendition.asked,
         rendition_sizes: &rendition.sizes,
         seed: benchmark.id.is_seeded().then_some(options.seed),
+        ts3_elevation_cm: matches!(
+            benchmark.id,
+            BenchmarkId::ShortSubset {
+                subset: curator_schema::TrainingSubset::Ts3,
+                ..
+            }
+        )
+        .then_some(options.ts3_elevation_cm),
         folds: fold_entries.into_values().collect(),
         corridors: corridor_lengths(manifest),
         products: manifest

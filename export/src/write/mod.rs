@@ -49,6 +49,8 @@ pub struct ExportOptions {
     pub link: bool,
     /// The seed of seeded splits (recorded in `benchmark.json`).
     pub seed: u64,
+    /// TS3's elevation, cm (recorded in `benchmark.json` for the TS3 benchmarks).
+    pub ts3_elevation_cm: u16,
     /// The size of the pictures (SPEC §7, "Renditions").
     pub pictures: Pictures,
 }
