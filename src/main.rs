@@ -168,6 +168,15 @@ async fn run_async(cli: Cli, jobs: usize) -> Result<ExitCode> {
             store.close().await;
             code
         }
+        Command::Stats(StatsCommand::Rsm {
+            json,
+            compare_published,
+        }) => {
+            let store = open(store_path, Access::Read).await?;
+            let code = records::stats_rsm(&store, json, compare_published).await;
+            store.close().await;
+            code
+        }
         Command::Journey(command) => journeys::journey(store_path, command).await,
     }
 }

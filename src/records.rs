@@ -90,3 +90,112 @@ pub async fn stats_short(store: &Store, json: bool) -> Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// `curator stats rsm`.
+pub async fn stats_rsm(store: &Store, json: bool, compare_published: bool) -> Result<ExitCode> {
+    use curator_ops::rsm_stats::{Spread, published, rsm_stats};
+    let stats = rsm_stats(store).await?;
+    let published = compare_published.then(published);
+    if json {
+        let mut value = serde_json::to_value(&stats)?;
+        if let Some(published) = &published {
+            value["published"] = serde_json::to_value(published)?;
+        }
+        println!("{}", serde_json::to_string(&value)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let spread = |s: Option<Spread>, digits: usize| {
+        s.map_or_else(
+            || format!("{:>22}", "-"),
+            |s| {
+                format!(
+                    "{:>8.d$} {:>6.d$} {:>6.d$}",
+                    s.mean,
+                    s.min,
+                    s.max,
+                    d = digits
+                )
+            },
+        )
+    };
+    println!(
+        "{:<8} {:>6}  {:<24} {:>22}  {:>22}  {:>22}",
+        "corridor",
+        "passes",
+        "devices",
+        "length m: mean min max",
+        "frames: mean min max",
+        "duration s: mean min max"
+    );
+    for c in &stats.corridors {
+        let devices: Vec<String> = c.devices.iter().map(|(d, n)| format!("{d} {n}")).collect();
+        println!(
+            "{:<8} {:>6}  {:<24} {}  {}  {}",
+            c.corridor,
+            c.passes,
+            devices.join(", "),
+            spread(c.length_m, 1),
+            spread(c.frames, 0),
+            spread(c.duration_s, 1)
+        );
+    }
+    let devices: Vec<String> = stats
+        .devices
+        .iter()
+        .map(|(d, n)| format!("{d} {n}"))
+        .collect();
+    println!(
+        "all: {} journeys ({}), {:.3} km, {} frames, {:.1} s",
+        stats.journeys,
+        devices.join(", "),
+        stats.length_total_m / 1000.0,
+        stats.frames,
+        stats.duration_total_s
+    );
+    println!("({})", stats.rule);
+    if let Some(published) = published {
+        println!("\npublished: {}", published.source);
+        println!(
+            "{:<8} {:>6}  {:>22}  {:>22}   store: {:>22}  {:>22}",
+            "corridor",
+            "passes",
+            "length m: avg min max",
+            "frames: avg min max",
+            "length m: mean min max",
+            "frames: mean min max"
+        );
+        for p in published.corridors {
+            let mine = stats.corridors.iter().find(|c| c.corridor == p.corridor);
+            let [l, lmin, lmax] = p.length_m;
+            let [f, fmin, fmax] = p.frames;
+            println!(
+                "{:<8} {:>6}  {:>8.1} {:>6.1} {:>6.1}  {:>8.0} {:>6.0} {:>6.0}   store: {}  {}",
+                p.corridor,
+                published.passes_per_corridor,
+                l,
+                lmin,
+                lmax,
+                f,
+                fmin,
+                fmax,
+                spread(mine.and_then(|c| c.length_m), 1),
+                spread(mine.and_then(|c| c.frames), 0)
+            );
+        }
+        println!(
+            "published in all: {} journeys ({}), {:.3} km, {} frames; not available in SPEC: {}",
+            published.journeys,
+            published
+                .journeys_per_device
+                .iter()
+                .map(|(d, n)| format!("{d} {n}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            published.length_total_km,
+            published.frames,
+            published.not_available.join(", ")
+        );
+        println!("note: {}", published.note);
+    }
+    Ok(ExitCode::SUCCESS)
+}

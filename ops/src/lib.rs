@@ -23,6 +23,7 @@ pub mod records;
 pub mod release;
 pub mod releases;
 pub mod review;
+pub mod rsm_stats;
 mod scores;
 pub mod settings;
 pub mod submission;

@@ -53,6 +53,15 @@ pub enum StatsCommand {
         #[arg(long)]
         json: bool,
     },
+    /// RSM journeys per corridor: passes, devices, and the mean, minimum and maximum of the
+    /// wheel-measured length, frames and duration, over every stored journey.
+    Rsm {
+        #[arg(long)]
+        json: bool,
+        /// Print the published corridor table (SPEC §3) beside the store's.
+        #[arg(long)]
+        compare_published: bool,
+    },
 }
 
 #[derive(Debug, Subcommand)]
