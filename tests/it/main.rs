@@ -7,6 +7,7 @@ mod evaluate;
 mod ingest;
 mod inspect;
 mod journey;
+mod protocols;
 mod release;
 mod renditions;
 mod server;

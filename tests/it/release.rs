@@ -409,9 +409,9 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
     assert_eq!(benchmark["corridors"]["C1"]["source"], "surveyed");
     assert_eq!(benchmark["corridors"]["C2"]["source"], "largest-position");
 
-    // Cross-device: per corridor, database of one device and queries of the other.
-    let out = w.root.join("exports/rsm-cross-device");
-    export(w, "rsm-1.0.0", "rsm-cross-device", &out);
+    // Device pairs: per corridor, database of one device and queries of the other.
+    let pairs = w.root.join("exports/rsm-cross-device-folds");
+    export(w, "rsm-1.0.0", "rsm-cross-device-folds", &pairs);
     let device_of = |journey: &str| {
         JOURNEYS
             .iter()
@@ -419,9 +419,29 @@ fn rsm_benchmarks_hold_exactly_the_protocols_frames() {
             .unwrap()
             .2
     };
+    // Cross-device as the source ran it: per journey, the database its device's other passes
+    // of the corridor, the queries that journey and every pass of the other device.
+    let out = w.root.join("exports/rsm-cross-device");
+    export(w, "rsm-1.0.0", "rsm-cross-device", &out);
+    for journey in expected.keys() {
+        let corridor = &journey[..2];
+        let device = device_of(journey);
+        let fold = out.join(format!("splits/{journey}-db-{device}"));
+        let frames = |database: bool| -> BTreeSet<String> {
+            expected
+                .iter()
+                .filter(|(j, _)| j.starts_with(corridor))
+                .filter(|(j, _)| (device_of(j) == device && *j != journey) == database)
+                .flat_map(|(_, f)| f.keys().cloned())
+                .collect()
+        };
+        assert_eq!(ids(&read_table(&fold.join("database.csv"))), frames(true));
+        assert_eq!(ids(&read_table(&fold.join("query.csv"))), frames(false));
+    }
+    let out_pairs = pairs;
     for corridor in ["C1", "C2"] {
         for (db, query) in [("nexus4", "glass"), ("glass", "nexus4")] {
-            let fold = out.join(format!("splits/{corridor}-db-{db}-query-{query}"));
+            let fold = out_pairs.join(format!("splits/{corridor}-db-{db}-query-{query}"));
             let side = |device: &str| -> BTreeSet<String> {
                 expected
                     .iter()
@@ -988,7 +1008,16 @@ fn release_diff_reports_moved_ground_truth_and_affected_benchmarks() {
             .all(|f| f.starts_with("C1-")),
         "{text}"
     );
-    assert_eq!(affected.len(), 2, "{text}");
+    // The device pairs and database sizes are per corridor too; every path-identification
+    // fold holds every corridor.
+    for benchmark in ["rsm-cross-device-folds", "rsm-db-size"] {
+        assert!(
+            affected[benchmark].iter().all(|f| f.starts_with("C1-")),
+            "{benchmark}: {text}"
+        );
+    }
+    assert_eq!(affected["rsm-path-id"], ["P01", "P02", "P03"], "{text}");
+    assert_eq!(affected.len(), 5, "{text}");
     let plain = run_expecting(
         curator(&w.store).args(["release", "diff", "rsm-1.0.0", "rsm-1.1.0"]),
         0,
