@@ -672,6 +672,164 @@ fn short_benchmarks_hold_exactly_the_protocols_records() {
     assert!(tree_bytes(&again) == tree_bytes(&out), "two exports differ");
 }
 
+/// Exports a SHORT protocol benchmark with its baselines (and `extra` flags), verifies it, and
+/// gives the folder, `benchmark.json`, `baselines.json` and the computed scores by method.
+fn protocol_export(w: &World, benchmark: &str, extra: &[&str]) -> (PathBuf, Value, Value) {
+    let out = w
+        .root
+        .join("exports")
+        .join(format!("{benchmark}{}", extra.join("")));
+    let _writer = writing();
+    run_expecting(
+        curator(&w.store)
+            .args(["export", "short-1.0.0", "--benchmark", benchmark])
+            .args(extra)
+            .args(["--with-baselines", "--out"])
+            .arg(&out),
+        0,
+    );
+    let verified = json_of(&run_expecting(
+        curator(&w.store).arg("verify").arg(&out).arg("--json"),
+        0,
+    ));
+    assert!(
+        verified["changed"].as_array().unwrap().is_empty()
+            && verified["missing"].as_array().unwrap().is_empty(),
+        "{verified}"
+    );
+    let baselines = read_json(&out.join("baselines.json"));
+    let methods: Vec<&str> = baselines["computed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods, ["appearance", "random"], "{benchmark}");
+    (
+        out.clone(),
+        read_json(&out.join("benchmark.json")),
+        baselines,
+    )
+}
+
+#[test]
+fn short_protocols_export_verify_and_score_with_their_baselines() {
+    let (w, _) = released();
+    let queries = released_queries(w);
+    // Training subsets: the train side holds only the subset's views of the SHORT-30
+    // products; TS1's figures are the source's (the 1,080 models), TS2's and TS3's none.
+    for (subset, extra, keep) in [
+        (
+            "ts1",
+            &[][..],
+            (|_: u32, _: u32| true) as fn(u32, u32) -> bool,
+        ),
+        ("ts2", &[][..], |_, r| r % 60 == 0),
+        ("ts3", &[][..], |e, _| e == 47),
+        ("ts3", &["--ts3-elevation", "17"][..], |e, _| e == 17),
+    ] {
+        let benchmark = format!("short30-st-sg-{subset}");
+        let (out, description, baselines) = protocol_export(w, &benchmark, extra);
+        let fold = format!("ST-SG-{}", subset.to_uppercase());
+        assert_eq!(description["folds"][0]["name"], fold.as_str());
+        let train = read_table(&out.join(format!("splits/{fold}/train.csv")));
+        let expected: BTreeSet<String> = ["prd001", "prd002", "prd003"]
+            .iter()
+            .flat_map(|p| (1..=3u32).flat_map(move |e| (0..12u32).map(move |r| (p, e, r))))
+            .filter(|(_, e, r)| keep([17, 47, 68][*e as usize - 1], r * 30))
+            .map(|(p, e, r)| format!("{p}_e{e}_r{r:02}"))
+            .collect();
+        assert_eq!(ids(&train), expected, "{benchmark} {extra:?}");
+        let sources: Vec<&str> = baselines["published"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["source"].as_str().unwrap())
+            .collect();
+        if subset == "ts1" {
+            assert_eq!(sources, ["Table 2", "Table 3"]);
+        } else {
+            assert!(sources.is_empty(), "{benchmark}: {sources:?}");
+            assert!(baselines["note"].as_str().unwrap().contains("TS2 or TS3"));
+        }
+        if subset == "ts3" {
+            let elevation = if extra.is_empty() { 47 } else { 17 };
+            assert_eq!(description["ts3_elevation_cm"], elevation);
+            assert!(
+                description["protocol"]
+                    .as_str()
+                    .unwrap()
+                    .contains("47 cm is curator's choice")
+            );
+        }
+        let appearance = &baselines["computed"][0]["scores"];
+        assert!(appearance["pooled"]["map"].is_number(), "{benchmark}");
+    }
+
+    // Sequential-frame voting: every frame of every SHORT-30 video, both sessions.
+    let (out, description, baselines) = protocol_export(w, "short30-vf-vote", &[]);
+    assert_eq!(description["folds"][0]["name"], "vf-vote");
+    let test = read_table(&out.join("splits/vf-vote/test.csv"));
+    let expected: BTreeSet<String> = queries
+        .iter()
+        .filter(|(_, (p, g, _))| g.starts_with("VF") && p.as_str() < "prd031")
+        .flat_map(|(id, (_, _, frames))| (0..*frames).map(move |i| format!("{id}#{i:06}")))
+        .collect();
+    assert!(expected.len() > 2);
+    assert_eq!(ids(&test), expected);
+    let sources: Vec<&str> = baselines["published"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["source"].as_str().unwrap())
+        .collect();
+    assert_eq!(sources, ["Table 5"]);
+    for computed in baselines["computed"].as_array().unwrap() {
+        let vote = &computed["scores"]["vote"];
+        let frames: Vec<u64> = vote["by_frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|at| at["frames"].as_u64().unwrap())
+            .collect();
+        assert_eq!(frames, [10, 30, 50, 70, 90], "{computed}");
+        let videos = vote["videos"].as_u64().unwrap();
+        assert!(videos >= 2, "{vote}");
+        for at in vote["by_frames"].as_array().unwrap() {
+            let per_product: u64 = at["products"]
+                .as_object()
+                .unwrap()
+                .values()
+                .map(|p| p["videos"].as_u64().unwrap())
+                .sum();
+            assert_eq!(per_product, videos);
+        }
+        assert!(!vote["single_frame"].as_object().unwrap().is_empty());
+    }
+    // `curator evaluate` prints the voting table for a researcher's predictions.
+    let predictions = w.root.join("vf-vote.csv");
+    {
+        let _writer = writing();
+        run_expecting(
+            curator(&w.store)
+                .args(["baseline", "short-1.0.0", "--benchmark", "short30-vf-vote"])
+                .args(["--method", "appearance", "--predictions-out"])
+                .arg(&predictions),
+            0,
+        );
+    }
+    let text = stdout(&run_expecting(
+        curator(&w.store)
+            .arg("evaluate")
+            .arg(&out)
+            .arg("--predictions")
+            .arg(&predictions),
+        0,
+    ));
+    assert!(text.contains("sequential-frame voting"), "{text}");
+    assert!(text.contains("N=90"), "{text}");
+}
+
 #[test]
 fn short_views_at_a_size_the_store_lacks_are_refused_by_name() {
     let (w, _) = released();
