@@ -227,7 +227,7 @@ fn ap_voc07(points: &[[f64; 2]]) -> f64 {
 }
 
 /// The query's top-1 answer: its best score, ties to the lowest product id.
-pub(crate) fn top1(query: &ShortQuery) -> Option<&str> {
+pub fn top1(query: &ShortQuery) -> Option<&str> {
     let mut best: Option<(&str, f64)> = None;
     // The map iterates in ascending id order, so a strictly greater score is needed to win.
     for (product, &score) in &query.scores {

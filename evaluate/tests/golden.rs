@@ -2,7 +2,9 @@
 //! independent implementation in Python (`tests/golden/golden.py`, numpy and scikit-learn),
 //! and every figure must agree to 1e-9: the RSM figures, bands, bootstrap averages and std of
 //! the mean; both AP rules, top-1, balanced one-against-all, top-1 recall and video votes;
-//! risk–coverage with abstentions, ties and missing confidences. The same queries also go
+//! risk–coverage with abstentions, ties and missing confidences; sequential-frame voting per
+//! product and N (accuracy over videos and the std across them, single-frame accuracy) and the
+//! path-identification rates (correct corridor, per corridor, confusion). The same queries also go
 //! through `evaluate` as an export and a predictions file, whose pooled and per-device results
 //! must agree with the reference's figures of all queries and of each device's.
 //!
@@ -15,6 +17,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 use curator_evaluate::export_dir::{ExportSet, Fold, Row};
+use curator_evaluate::path_id::{PathIdScores, PathQuery, score_path_id};
 use curator_evaluate::predictions::{
     Estimate, Predictions, ProductScore, RsmPrediction, ShortPrediction,
 };
@@ -22,6 +25,7 @@ use curator_evaluate::rsm::{SplitMix64, score_rsm};
 use curator_evaluate::run::{Evaluation, Options, Scores, evaluate};
 use curator_evaluate::selective::{rsm_risk_coverage, short_risk_coverage};
 use curator_evaluate::short::score_short;
+use curator_evaluate::vote::{VOTE_FRAMES, VoteFrame, VoteScores, score_votes};
 use curator_evaluate::{
     ApFigures, ApRule, Bootstrap, RiskCoverage, RsmQuery, RsmScores, ShortQuery, ShortScores,
 };
@@ -499,9 +503,81 @@ fn rsm_json(queries: &[RsmQuery], bootstrap: Bootstrap) -> Value {
     })
 }
 
+/// Each video frame's index in its video: its order of appearance reversed, so that the first
+/// frames of a video by index are the last ones listed.
+fn frame_indices(queries: &[ShortQuery]) -> Vec<Option<u64>> {
+    let mut total: BTreeMap<&str, u64> = BTreeMap::new();
+    for q in queries {
+        if let Some(video) = &q.video {
+            *total.entry(video).or_default() += 1;
+        }
+    }
+    let mut seen: BTreeMap<&str, u64> = BTreeMap::new();
+    queries
+        .iter()
+        .map(|q| {
+            let video = q.video.as_deref()?;
+            let k = seen.entry(video).or_default();
+            *k += 1;
+            Some(total[video] - *k)
+        })
+        .collect()
+}
+
+/// The numbers of frames the golden voting is compared at: small ones, which the videos of
+/// the scenarios (1 to 6 frames) exercise, and the published ones.
+const GOLDEN_VOTE_FRAMES: [usize; 9] = [1, 2, 3, 4, 10, 30, 50, 70, 90];
+
+fn vote_frames(queries: &[ShortQuery]) -> Vec<VoteFrame> {
+    queries
+        .iter()
+        .zip(frame_indices(queries))
+        .filter_map(|(q, index)| {
+            Some(VoteFrame {
+                record_id: q.record_id.clone(),
+                video: q.video.clone()?,
+                frame_index: index?,
+                product_id: q.product_id.clone(),
+                answer: curator_evaluate::short::top1(q).map(str::to_owned),
+            })
+        })
+        .collect()
+}
+
+/// Path-identification queries: each RSM query's corridor, answered with it about half the
+/// time, with no corridor a tenth, and otherwise with another of four corridors.
+fn path_queries(data: &mut Data, queries: &[RsmQuery]) -> Vec<PathQuery> {
+    let corridors = ["C1", "C2", "C5", "C6"];
+    queries
+        .iter()
+        .map(|q| {
+            let answer = match data.below(10) {
+                0..=4 => Some(q.corridor.clone()),
+                5 => None,
+                _ => Some(corridors[data.below(4) as usize].to_owned()),
+            };
+            PathQuery {
+                corridor: q.corridor.clone(),
+                answer,
+            }
+        })
+        .collect()
+}
+
+fn path_json(queries: &[PathQuery]) -> Value {
+    json!(
+        queries
+            .iter()
+            .map(|q| json!({"corridor": q.corridor, "answer": q.answer}))
+            .collect::<Vec<_>>()
+    )
+}
+
 fn short_json(queries: &[ShortQuery], products: &[String]) -> Value {
     json!({
         "products": products,
+        "vote_frames": GOLDEN_VOTE_FRAMES,
+        "frame_indices": frame_indices(queries),
         "queries": queries.iter().map(|q| json!({
             "product_id": q.product_id,
             "video": q.video,
@@ -986,6 +1062,131 @@ fn compare_evaluation(
     }
 }
 
+fn compare_votes(comparison: &mut Comparison, label: &str, ours: &VoteScores, reference: &Value) {
+    comparison.count(
+        &format!("{label} videos"),
+        ours.videos,
+        &reference["videos"],
+    );
+    comparison.count(
+        &format!("{label} frames"),
+        ours.frames,
+        &reference["frames"],
+    );
+    let single = reference["single_frame"]
+        .as_object()
+        .cloned()
+        .unwrap_or_default();
+    comparison.count(
+        &format!("{label} single products"),
+        ours.single_frame.len(),
+        &json!(single.len()),
+    );
+    for (product, value) in &ours.single_frame {
+        comparison.number(
+            &format!("{label} single {product}"),
+            *value,
+            &reference["single_frame"][product],
+        );
+    }
+    let empty = Vec::new();
+    let theirs = reference["by_frames"].as_array().unwrap_or(&empty);
+    comparison.count(
+        &format!("{label} N count"),
+        ours.by_frames.len(),
+        &json!(theirs.len()),
+    );
+    for (at, reference) in ours.by_frames.iter().zip(theirs) {
+        let label = format!("{label} N={}", at.frames);
+        comparison.count(&format!("{label} frames"), at.frames, &reference["frames"]);
+        comparison.count(&format!("{label} videos"), at.videos, &reference["videos"]);
+        comparison.optional(
+            &format!("{label} accuracy"),
+            at.accuracy,
+            &reference["accuracy"],
+        );
+        comparison.optional(
+            &format!("{label} mean accuracy"),
+            at.mean_accuracy,
+            &reference["mean_accuracy"],
+        );
+        let products = reference["products"]
+            .as_object()
+            .cloned()
+            .unwrap_or_default();
+        comparison.count(
+            &format!("{label} products"),
+            at.products.len(),
+            &json!(products.len()),
+        );
+        for (product, vote) in &at.products {
+            let theirs = &reference["products"][product];
+            comparison.count(
+                &format!("{label} {product} videos"),
+                vote.videos,
+                &theirs["videos"],
+            );
+            comparison.count(
+                &format!("{label} {product} right"),
+                vote.right,
+                &theirs["right"],
+            );
+            comparison.number(
+                &format!("{label} {product} accuracy"),
+                vote.accuracy,
+                &theirs["accuracy"],
+            );
+            comparison.number(&format!("{label} {product} std"), vote.std, &theirs["std"]);
+        }
+    }
+}
+
+fn compare_path_id(
+    comparison: &mut Comparison,
+    label: &str,
+    ours: &PathIdScores,
+    reference: &Value,
+) {
+    comparison.count(
+        &format!("{label} queries"),
+        ours.queries,
+        &reference["queries"],
+    );
+    comparison.count(
+        &format!("{label} answered"),
+        ours.answered,
+        &reference["answered"],
+    );
+    comparison.count(&format!("{label} right"), ours.right, &reference["right"]);
+    comparison.optional(
+        &format!("{label} rate"),
+        ours.correct_corridor_rate,
+        &reference["correct_corridor_rate"],
+    );
+    for (corridor, rate) in &ours.by_corridor {
+        let theirs = &reference["by_corridor"][corridor];
+        comparison.count(
+            &format!("{label} {corridor} queries"),
+            rate.queries,
+            &theirs["queries"],
+        );
+        comparison.optional(
+            &format!("{label} {corridor} rate"),
+            rate.rate,
+            &theirs["rate"],
+        );
+    }
+    for (truth, answers) in &ours.confusion {
+        for (answer, n) in answers {
+            comparison.count(
+                &format!("{label} confusion {truth} {answer}"),
+                *n,
+                &reference["confusion"][truth][answer],
+            );
+        }
+    }
+}
+
 fn run_reference(input: &Path, output: &Path) -> Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/golden.py");
     let run = Command::new("python3")
@@ -1011,13 +1212,17 @@ fn figures_match_an_independent_implementation() {
     }
     let mut cases = Vec::new();
     let mut input = Vec::new();
+    let mut paths = Vec::new();
     for scenario in scenarios() {
         let (rsm, short, products) = scenario_queries(&scenario);
+        let path = path_queries(&mut Data::new(scenario.seed ^ 0x9a7), &rsm);
         input.push(json!({
             "name": scenario.name,
             "rsm": rsm_json(&rsm, scenario.rsm.bootstrap),
             "short": short_json(&short, &products),
+            "path_id": path_json(&path),
         }));
+        paths.push(path);
         cases.push((scenario, rsm, short, products));
     }
 
@@ -1068,6 +1273,61 @@ fn figures_match_an_independent_implementation() {
             &evaluation,
             predictions.is_selective(),
             &expected["short"],
+        );
+
+        // Sequential-frame voting, directly at small and published N, and through `evaluate`
+        // of a short30-vf-vote export (frames listed out of index order).
+        let votes = score_votes(&vote_frames(short), &GOLDEN_VOTE_FRAMES);
+        compare_votes(
+            &mut comparison,
+            &format!("{} votes", scenario.name),
+            &votes,
+            &expected["short"]["votes"],
+        );
+        let (mut set, predictions) = short_export(short, products);
+        set.benchmark = "short30-vf-vote".into();
+        let indices = frame_indices(short);
+        for fold in &mut set.folds {
+            for (row, index) in fold.queries.iter_mut().zip(&indices) {
+                let mut with_index = (**row).clone();
+                with_index.frame_index = *index;
+                *row = Arc::new(with_index);
+            }
+        }
+        let evaluation = evaluate(&set, &predictions, options).expect("evaluate votes");
+        match &evaluation.vote {
+            Some(vote) => {
+                // The published N are the last five of the golden ones.
+                let mut pooled = vote.pooled.clone();
+                assert_eq!(
+                    pooled
+                        .by_frames
+                        .iter()
+                        .map(|a| a.frames)
+                        .collect::<Vec<_>>(),
+                    VOTE_FRAMES
+                );
+                let mut reference = expected["short"]["votes"].clone();
+                let all = reference["by_frames"].as_array().unwrap().clone();
+                reference["by_frames"] = json!(all[GOLDEN_VOTE_FRAMES.len() - 5..]);
+                pooled.by_frames.truncate(5);
+                compare_votes(
+                    &mut comparison,
+                    &format!("{} evaluate votes", scenario.name),
+                    &pooled,
+                    &reference,
+                );
+            }
+            None => comparison
+                .mismatches
+                .push(format!("{}: evaluate gave no vote", scenario.name)),
+        }
+
+        compare_path_id(
+            &mut comparison,
+            &format!("{} path id", scenario.name),
+            &score_path_id(&paths[k]),
+            &expected["path_id"],
         );
     }
     eprintln!(

@@ -297,6 +297,81 @@ def short(scenario):
     return result
 
 
+def votes(scenario):
+    """Sequential-frame voting: each video classified by the most common top-1 answer of its
+    first N frames by frame index (ties to the lowest product id), per product and N."""
+    queries = scenario["queries"]
+    frames = defaultdict(list)
+    for query, index in zip(queries, scenario["frame_indices"]):
+        if query["video"] is None:
+            continue
+        frames[query["video"]].append((index, query["product_id"], top1(query["scores"])))
+    single = defaultdict(list)
+    for video_frames in frames.values():
+        for _, truth, answer in video_frames:
+            single[truth].append(answer == truth)
+    result = {
+        "videos": len(frames),
+        "frames": sum(len(f) for f in frames.values()),
+        "single_frame": {p: float(np.mean(v)) for p, v in single.items()},
+        "by_frames": [],
+    }
+    for n in scenario["vote_frames"]:
+        outcomes = defaultdict(list)
+        for video_frames in frames.values():
+            ordered = sorted(video_frames)
+            truth = ordered[0][1]
+            counts = Counter(a for _, _, a in ordered[:n] if a is not None)
+            right = False
+            if counts and len({t for _, t, _ in ordered}) == 1:
+                best = max(counts.values())
+                right = min(p for p, c in counts.items() if c == best) == truth
+            outcomes[truth].append(1.0 if right else 0.0)
+        products = {
+            p: {
+                "videos": len(v),
+                "right": int(sum(v)),
+                "accuracy": float(np.mean(v)),
+                "std": float(np.std(v)),
+            }
+            for p, v in outcomes.items()
+        }
+        every = [x for v in outcomes.values() for x in v]
+        result["by_frames"].append(
+            {
+                "frames": n,
+                "videos": len(every),
+                "accuracy": float(np.mean(every)) if every else None,
+                "mean_accuracy": float(np.mean([p["accuracy"] for p in products.values()]))
+                if products
+                else None,
+                "products": products,
+            }
+        )
+    return result
+
+
+def path_id(queries):
+    """Path identification: the share of queries answered with their own corridor."""
+    truth = np.array([q["corridor"] for q in queries], dtype=object)
+    answer = np.array([q["answer"] for q in queries], dtype=object)
+    right = truth == answer
+    confusion = defaultdict(Counter)
+    for t, a in zip(truth, answer):
+        confusion[t]["none" if a is None else a] += 1
+    return {
+        "queries": len(queries),
+        "answered": int(sum(a is not None for a in answer)),
+        "right": int(right.sum()),
+        "correct_corridor_rate": float(right.mean()) if len(queries) else None,
+        "by_corridor": {
+            c: {"queries": int((truth == c).sum()), "rate": float(right[truth == c].mean())}
+            for c in set(truth)
+        },
+        "confusion": {t: dict(c) for t, c in confusion.items()},
+    }
+
+
 def device_key(device):
     """A device's fold name: lower-case ASCII letters and digits, every other run of characters
     one hyphen, none at the ends; "unknown" when nothing is left."""
@@ -325,7 +400,11 @@ def main():
             {
                 "name": scenario["name"],
                 "rsm": with_devices(scenario["rsm"], rsm),
-                "short": with_devices(scenario["short"], short),
+                "short": {
+                    **with_devices(scenario["short"], short),
+                    "votes": votes(scenario["short"]),
+                },
+                "path_id": path_id(scenario["path_id"]),
             }
         )
     with open(sys.argv[2], "w", encoding="utf-8") as sink:
