@@ -94,6 +94,7 @@ fn release(dir: &Path) -> PathBuf {
 /// Exports `benchmark` with its baselines, checks it, and gives `benchmark.json` and the
 /// computed entries by method.
 fn export(store: &Path, dir: &Path, benchmark: &str) -> (PathBuf, Value, Value, Value) {
+    let started = std::time::Instant::now();
     let out = dir.join("exports").join(benchmark);
     run_expecting(
         curator(store)
@@ -126,6 +127,10 @@ fn export(store: &Path, dir: &Path, benchmark: &str) -> (PathBuf, Value, Value, 
     };
     let (random, appearance) = (of("random"), of("appearance"));
     assert_eq!(computed.len(), 2, "{benchmark}");
+    eprintln!(
+        "{benchmark} exported with baselines in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
     (out, description, random, appearance)
 }
 
@@ -141,7 +146,9 @@ fn fold_names(description: &Value) -> Vec<String> {
 #[test]
 fn the_sources_rsm_protocols_export_verify_and_score_with_their_baselines() {
     let dir = tempfile::tempdir().unwrap();
+    let started = std::time::Instant::now();
     let store = release(dir.path());
+    eprintln!("released in {:.1} s", started.elapsed().as_secs_f64());
 
     // Every new benchmark is listed with its protocol.
     let listed = stdout(&run_expecting(curator(&store).arg("benchmarks"), 0));

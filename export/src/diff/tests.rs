@@ -855,3 +855,67 @@ fn a_device_with_spaces_names_its_folds_as_the_export_does() {
     );
     assert_eq!(cross.folds, exported);
 }
+
+/// The layouts of the RSM protocol benchmarks over this release (3 passes of C1 and C2).
+#[test]
+fn rsm_protocol_layouts_follow_their_protocols() {
+    let a = rsm_release();
+    let sides = |fold: &benchmarks::Fold| -> (BTreeSet<String>, BTreeSet<String>) {
+        let journeys = |role: &str| -> BTreeSet<String> {
+            let side = fold.sides.iter().find(|s| s.role == role).unwrap();
+            side.rows
+                .iter()
+                .map(|row| match row {
+                    benchmarks::Row::Frame(j, _) => {
+                        a.rsm.as_ref().unwrap().journeys[*j].record_id.clone()
+                    }
+                    _ => unreachable!(),
+                })
+                .collect()
+        };
+        (journeys("query"), journeys("database"))
+    };
+    let set = |ids: &[&str]| -> BTreeSet<String> { ids.iter().map(|s| (*s).to_owned()).collect() };
+
+    // Database size: nested databases in a seeded order, the other passes queried.
+    for seed in [0, 1, 7] {
+        let folds = benchmarks::folds(&a, BenchmarkId::RsmDbSize, seed).unwrap();
+        let names: Vec<&str> = folds.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["C1-db1", "C1-db2", "C2-db1", "C2-db2"]);
+        let (q1, d1) = sides(&folds[0]);
+        let (q2, d2) = sides(&folds[1]);
+        assert_eq!((d1.len(), d2.len(), q1.len(), q2.len()), (1, 2, 2, 1));
+        assert!(d1.is_subset(&d2) && q2.is_subset(&q1));
+        assert!(d2.is_disjoint(&q2));
+        assert_eq!(benchmarks::db_size_of_fold(&folds[1].name), Some(2));
+    }
+    let order = |seed| {
+        let folds = benchmarks::folds(&a, BenchmarkId::RsmDbSize, seed).unwrap();
+        sides(&folds[0]).1
+    };
+    assert!(
+        (0..8).map(order).collect::<BTreeSet<_>>().len() > 1,
+        "the seed draws the passes"
+    );
+
+    // Path identification: one fold per pass number, every other pass of every corridor.
+    let folds = benchmarks::folds(&a, BenchmarkId::RsmPathId, 0).unwrap();
+    assert_eq!(folds.len(), 3);
+    assert_eq!(folds[1].name, "P02");
+    assert_eq!(
+        sides(&folds[1]),
+        (
+            set(&["C1-P02", "C2-P02"]),
+            set(&["C1-P01", "C1-P03", "C2-P01", "C2-P03"])
+        )
+    );
+
+    // Cross-device as the source ran it: the database one device's other passes.
+    let folds = benchmarks::folds(&a, BenchmarkId::RsmCrossDevice, 0).unwrap();
+    let fold = folds.iter().find(|f| f.name == "C1-P03-db-nexus4").unwrap();
+    assert_eq!(sides(fold), (set(&["C1-P02", "C1-P03"]), set(&["C1-P01"])));
+    // The only glass pass of a corridor has nothing of its device to match against.
+    let fold = folds.iter().find(|f| f.name == "C1-P02-db-glass").unwrap();
+    assert!(sides(fold).1.is_empty());
+    assert_eq!(folds.len(), 6);
+}
