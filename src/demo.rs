@@ -306,6 +306,7 @@ async fn release_and_export(
             rendition: None,
             views: None,
             stills: None,
+            ts3_elevation_cm: None,
         };
         let exported = export(store, &request)
             .await

@@ -466,6 +466,7 @@ pub async fn export(store_path: &Path, args: ExportArgs, jobs: usize) -> Result<
         rendition: args.rendition,
         views: args.views,
         stills: args.stills,
+        ts3_elevation_cm: args.ts3_elevation,
     };
     let store = open(store_path, request.access()).await?;
     let exported = export_release(&store, &request).await;

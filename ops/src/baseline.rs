@@ -82,6 +82,7 @@ pub async fn compute_baseline(
             rendition: None,
             views: None,
             stills: None,
+            ts3_elevation_cm: None,
         },
     )
     .await?;

@@ -134,6 +134,7 @@ async fn build_export_tar(
         rendition,
         views: None,
         stills: None,
+        ts3_elevation_cm: None,
     };
     export(curation.reader(), &request)
         .await

@@ -59,7 +59,7 @@ pub use store::{Access, DATABASE_FILE, MIGRATOR, Store, StoreError};
 pub use submissions::{NewSubmission, SubmissionRow, SubmittedFile};
 pub use tokens::{Role, TOKEN_PREFIX, TokenError, TokenInfo, constant_time_eq};
 pub use vocabulary::{
-    BenchmarkId, Dataset, DeviceSlug, FrameRendition, MAX_RENDITION_SIDE_PX, ParseDatasetError,
-    ParseRenditionError, ParseStillRenditionError, Rendition, StillRendition, UnknownBenchmark,
-    ViewRendition,
+    BenchmarkId, DEFAULT_TS3_ELEVATION_CM, Dataset, DeviceSlug, FrameRendition,
+    MAX_RENDITION_SIDE_PX, ParseDatasetError, ParseRenditionError, ParseStillRenditionError,
+    Rendition, StillRendition, TrainingSubset, UnknownBenchmark, ViewRendition,
 };

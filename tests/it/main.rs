@@ -8,6 +8,7 @@ mod heic;
 mod ingest;
 mod inspect;
 mod journey;
+mod protocols;
 mod release;
 mod renditions;
 mod server;

@@ -253,7 +253,16 @@ fn identical_rsm_releases_have_no_changes() {
     assert_no_changes(&d);
     assert_eq!(d.records["journeys"].unchanged, 6);
     assert_eq!(d.records["frames"].unchanged, 120);
-    assert_eq!(d.benchmarks.comparable, ["rsm-loo", "rsm-cross-device"]);
+    assert_eq!(
+        d.benchmarks.comparable,
+        [
+            "rsm-loo",
+            "rsm-cross-device",
+            "rsm-cross-device-folds",
+            "rsm-db-size",
+            "rsm-path-id"
+        ]
+    );
     assert_eq!(d.notes, ["rsm-1.1.0 names rsm-1.0.0 as its parent"]);
     assert_eq!(row(&d, "corridor C1 frames").b, 60);
     assert_eq!(row(&d, "device glass journeys").b, 2);
@@ -275,9 +284,9 @@ fn identical_short_releases_have_no_changes() {
     assert_eq!(d.records["views"].unchanged, 43);
     assert_eq!(d.records["queries"].unchanged, 4);
     assert_eq!(d.records["video_frames"].unchanged, 8);
-    assert_eq!(d.benchmarks.comparable.len(), 9);
+    assert_eq!(d.benchmarks.comparable.len(), 22);
     assert_eq!(d.benchmarks.comparable[0], "short30-st-sg");
-    assert_eq!(d.benchmarks.comparable[8], "short-by-volunteer");
+    assert_eq!(d.benchmarks.comparable[21], "short-by-volunteer");
     assert_eq!(row(&d, "covered products (36 views)").a, 1);
     assert_eq!(row(&d, "SHORT-30 views").a, 40);
     assert_eq!(row(&d, "SHORT-100 views").a, 3);
@@ -338,17 +347,25 @@ fn moved_positions_are_ground_truth_changes_of_their_corridor() {
         }]
     );
     assert_eq!(loo.reasons, ["C1: 5 frames changed (5 moved)"]);
-    let cross = benchmark(&d, "rsm-cross-device");
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(
         cross.folds,
         ["C1-db-glass-query-nexus4", "C1-db-nexus4-query-glass"]
     );
+    // Every path-identification fold holds every corridor in its database.
+    let path = benchmark(&d, "rsm-path-id");
+    assert_eq!(path.folds.len(), path.fold_groups[0].total);
+    assert_eq!(path.fold_groups[0].group, "every corridor");
     assert!(d.benchmarks.comparable.is_empty());
 
     let text = render_text(&d);
     assert!(text.contains("rsm-loo: C1 (all 3 folds)"), "{text}");
     assert!(
-        text.contains("rsm-cross-device: C1 (all 2 folds)"),
+        text.contains("rsm-cross-device-folds: C1 (all 2 folds)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("rsm-cross-device: C1 (all 3 folds)"),
         "{text}"
     );
     assert!(
@@ -434,7 +451,7 @@ fn an_added_journey_affects_every_fold_of_its_corridor() {
         loo.reasons,
         ["C2: 1 journey added, 20 frames added, 1 fold only in the newer release"]
     );
-    let cross = benchmark(&d, "rsm-cross-device");
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(
         cross.folds,
         ["C2-db-glass-query-nexus4", "C2-db-nexus4-query-glass"]
@@ -471,10 +488,26 @@ fn a_device_relabel_affects_cross_device_folds_only() {
     journey_mut(&mut b, "C2-P03").device = "glass".to_owned();
     let d = diff(&a, &b).unwrap();
     assert_eq!(d.records["journeys"].changed_ids, ["C2-P03"]);
-    assert_eq!(names(&d.benchmarks.not_comparable), ["rsm-cross-device"]);
-    assert_eq!(d.benchmarks.comparable, ["rsm-loo"]);
-    let cross = benchmark(&d, "rsm-cross-device");
+    assert_eq!(
+        names(&d.benchmarks.not_comparable),
+        ["rsm-cross-device", "rsm-cross-device-folds"]
+    );
+    assert_eq!(
+        d.benchmarks.comparable,
+        ["rsm-loo", "rsm-db-size", "rsm-path-id"]
+    );
+    let cross = benchmark(&d, "rsm-cross-device-folds");
     assert_eq!(cross.reasons, ["C2: device of 1 journey changed"]);
+    // As the source ran it, the relabelled pass now holds out from the other device's
+    // database: its fold is renamed.
+    let cross = benchmark(&d, "rsm-cross-device");
+    assert_eq!(
+        cross.reasons,
+        [
+            "C2: device of 1 journey changed, 1 fold only in the older release, 1 fold only in \
+          the newer release"
+        ]
+    );
     assert_eq!(row(&d, "device glass journeys").delta, 1);
     assert_eq!(row(&d, "device nexus4 frames").delta, -20);
 }
@@ -547,7 +580,14 @@ fn a_relabelled_query_affects_its_group_and_the_volunteer_benchmark() {
     assert_eq!(d.records["queries"].changed_ids, [STILL_BF]);
     assert_eq!(
         names(&d.benchmarks.not_comparable),
-        ["short30-st-bf", "short100-st-bf", "short-by-volunteer"]
+        [
+            "short30-st-bf",
+            "short100-st-bf",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short-by-volunteer"
+        ]
     );
     assert_eq!(benchmark(&d, "short30-st-bf").folds, ["ST-BF"]);
     assert_eq!(
@@ -563,7 +603,17 @@ fn a_relabelled_query_affects_its_group_and_the_volunteer_benchmark() {
             "short30-vf-bf",
             "short100-st-sg",
             "short100-vf-sg",
-            "short100-vf-bf"
+            "short100-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote"
         ]
     );
     let text = render_text(&d);
@@ -612,6 +662,19 @@ fn a_changed_short100_view_affects_short100_only() {
             "short30-vf-sg",
             "short30-st-bf",
             "short30-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote",
             "short-by-volunteer"
         ]
     );
@@ -646,7 +709,15 @@ fn video_frames_are_matched_by_index() {
     assert_eq!((images.a, images.b, images.delta), (5, 6, 1));
     assert_eq!(
         names(&d.benchmarks.not_comparable),
-        ["short30-vf-sg", "short100-vf-sg", "short-by-volunteer"]
+        [
+            "short30-vf-sg",
+            "short100-vf-sg",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-vf-vote",
+            "short-by-volunteer"
+        ]
     );
 }
 
@@ -674,7 +745,20 @@ fn a_product_moved_into_short30_affects_every_short30_benchmark() {
             "short30-st-sg",
             "short30-vf-sg",
             "short30-st-bf",
-            "short30-vf-bf"
+            "short30-vf-bf",
+            "short30-st-sg-ts1",
+            "short30-st-sg-ts2",
+            "short30-st-sg-ts3",
+            "short30-vf-sg-ts1",
+            "short30-vf-sg-ts2",
+            "short30-vf-sg-ts3",
+            "short30-st-bf-ts1",
+            "short30-st-bf-ts2",
+            "short30-st-bf-ts3",
+            "short30-vf-bf-ts1",
+            "short30-vf-bf-ts2",
+            "short30-vf-bf-ts3",
+            "short30-vf-vote"
         ]
     );
     assert_eq!(
@@ -755,8 +839,8 @@ fn a_device_with_spaces_names_its_folds_as_the_export_does() {
     let mut b = next(&a, "1.1.0");
     journey_mut(&mut b, "C1-P01").frames[3].position_m = Some(9.0);
     let d = diff(&a, &b).unwrap();
-    let cross = benchmark(&d, "rsm-cross-device");
-    let exported: Vec<String> = benchmarks::folds(&b, BenchmarkId::RsmCrossDevice, 0)
+    let cross = benchmark(&d, "rsm-cross-device-folds");
+    let exported: Vec<String> = benchmarks::folds(&b, BenchmarkId::RsmCrossDeviceFolds, 0)
         .unwrap()
         .into_iter()
         .map(|fold| fold.name)
@@ -770,4 +854,68 @@ fn a_device_with_spaces_names_its_folds_as_the_export_does() {
         ]
     );
     assert_eq!(cross.folds, exported);
+}
+
+/// The layouts of the RSM protocol benchmarks over this release (3 passes of C1 and C2).
+#[test]
+fn rsm_protocol_layouts_follow_their_protocols() {
+    let a = rsm_release();
+    let sides = |fold: &benchmarks::Fold| -> (BTreeSet<String>, BTreeSet<String>) {
+        let journeys = |role: &str| -> BTreeSet<String> {
+            let side = fold.sides.iter().find(|s| s.role == role).unwrap();
+            side.rows
+                .iter()
+                .map(|row| match row {
+                    benchmarks::Row::Frame(j, _) => {
+                        a.rsm.as_ref().unwrap().journeys[*j].record_id.clone()
+                    }
+                    _ => unreachable!(),
+                })
+                .collect()
+        };
+        (journeys("query"), journeys("database"))
+    };
+    let set = |ids: &[&str]| -> BTreeSet<String> { ids.iter().map(|s| (*s).to_owned()).collect() };
+
+    // Database size: nested databases in a seeded order, the other passes queried.
+    for seed in [0, 1, 7] {
+        let folds = benchmarks::folds(&a, BenchmarkId::RsmDbSize, seed).unwrap();
+        let names: Vec<&str> = folds.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["C1-db1", "C1-db2", "C2-db1", "C2-db2"]);
+        let (q1, d1) = sides(&folds[0]);
+        let (q2, d2) = sides(&folds[1]);
+        assert_eq!((d1.len(), d2.len(), q1.len(), q2.len()), (1, 2, 2, 1));
+        assert!(d1.is_subset(&d2) && q2.is_subset(&q1));
+        assert!(d2.is_disjoint(&q2));
+        assert_eq!(benchmarks::db_size_of_fold(&folds[1].name), Some(2));
+    }
+    let order = |seed| {
+        let folds = benchmarks::folds(&a, BenchmarkId::RsmDbSize, seed).unwrap();
+        sides(&folds[0]).1
+    };
+    assert!(
+        (0..8).map(order).collect::<BTreeSet<_>>().len() > 1,
+        "the seed draws the passes"
+    );
+
+    // Path identification: one fold per pass number, every other pass of every corridor.
+    let folds = benchmarks::folds(&a, BenchmarkId::RsmPathId, 0).unwrap();
+    assert_eq!(folds.len(), 3);
+    assert_eq!(folds[1].name, "P02");
+    assert_eq!(
+        sides(&folds[1]),
+        (
+            set(&["C1-P02", "C2-P02"]),
+            set(&["C1-P01", "C1-P03", "C2-P01", "C2-P03"])
+        )
+    );
+
+    // Cross-device as the source ran it: the database one device's other passes.
+    let folds = benchmarks::folds(&a, BenchmarkId::RsmCrossDevice, 0).unwrap();
+    let fold = folds.iter().find(|f| f.name == "C1-P03-db-nexus4").unwrap();
+    assert_eq!(sides(fold), (set(&["C1-P02", "C1-P03"]), set(&["C1-P01"])));
+    // The only glass pass of a corridor has nothing of its device to match against.
+    let fold = folds.iter().find(|f| f.name == "C1-P02-db-glass").unwrap();
+    assert!(sides(fold).1.is_empty());
+    assert_eq!(folds.len(), 6);
 }
