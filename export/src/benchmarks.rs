@@ -248,7 +248,8 @@ fn protocol(id: BenchmarkId) -> String {
                      unless the export asks for another (--ts3-elevation 17|47|68). The \
                      source says \"the same elevation\" and does not name it; \
                      {DEFAULT_TS3_ELEVATION_CM} cm is curator's choice, and benchmark.json \
-                     records the one used (ts3_elevation_cm)"
+                     records the one used (ts3_elevation_cm); the tables' ts3 column marks \
+                     the 47 cm views whatever the elevation asked"
                 ),
             };
             format!(

@@ -19,7 +19,7 @@ pub struct PreparedExport {
     pub folds: Vec<Fold>,
     /// The parameter the splits depend on, under which their baselines are kept: the seed of
     /// a seeded benchmark (`short-by-volunteer`, `rsm-db-size`), TS3's elevation in cm for
-    /// the `short30-<group>-ts3` benchmarks, 0 for the others.
+    /// the `short30-<group>-ts3` benchmarks at another elevation than 47 cm, 0 for the others.
     pub split_seed: u64,
     /// Stored baseline entries as `(method, entry)`, sorted by method.
     pub stored: Vec<(String, serde_json::Value)>,
@@ -145,13 +145,16 @@ pub async fn prepare_export(
 }
 
 /// The parameter `benchmark`'s splits depend on, under which its baselines are kept (see
-/// [`PreparedExport::split_seed`]).
+/// [`PreparedExport::split_seed`]): TS3 at its default elevation is kept under 0, as every
+/// unseeded benchmark, so that the releases pages find its baselines.
 pub fn split_key(benchmark: BenchmarkId, parameters: FoldParameters) -> u64 {
     match benchmark {
         BenchmarkId::ShortSubset {
             subset: curator_schema::TrainingSubset::Ts3,
             ..
-        } => u64::from(parameters.ts3_elevation_cm),
+        } if parameters.ts3_elevation_cm != curator_schema::DEFAULT_TS3_ELEVATION_CM => {
+            u64::from(parameters.ts3_elevation_cm)
+        }
         b if b.is_seeded() => parameters.seed,
         _ => 0,
     }
