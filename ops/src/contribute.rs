@@ -194,16 +194,40 @@ async fn check_wheel_log(
         .map_err(|e| ContributeError::WheelLog(e.to_string()))
 }
 
-/// The consent form version the caller's latest consent record names, for `journey.toml`.
+/// The RSM consent form version the caller's latest consent record names, for `journey.toml`:
+/// a consent to SHORT is no consent to RSM, so a volunteer who consented only to SHORT gets
+/// none (the journey is stored and reviewed, and no release holds it until their consent to
+/// RSM is recorded).
 async fn consent_version(
     curation: &Curation,
     volunteer: &str,
 ) -> Result<Option<String>, StoreError> {
-    let records = curation.reader().consent_records(Some(volunteer)).await?;
-    Ok(records
+    let reader = curation.reader();
+    let forms: std::collections::HashMap<String, curator_schema::Dataset> = reader
+        .consent_forms(None)
+        .await?
+        .into_iter()
+        .map(|f| (f.version, f.dataset))
+        .collect();
+    let records = reader.consent_records(Some(volunteer)).await?;
+    Ok(rsm_consent(&records, &forms))
+}
+
+/// The newest of `records` that is a consent to RSM: a form the store holds (`forms`, by
+/// version) says its dataset; a declared version the store has no form of is RSM's when a
+/// journey's manifest declared it.
+fn rsm_consent(
+    records: &[curator_schema::ConsentRecord],
+    forms: &std::collections::HashMap<String, curator_schema::Dataset>,
+) -> Option<String> {
+    records
         .iter()
+        .filter(|r| match forms.get(&r.form_version) {
+            Some(dataset) => *dataset == curator_schema::Dataset::Rsm,
+            None => r.declared_in.as_deref() == Some("journey.toml"),
+        })
         .max_by_key(|r| r.consent_id)
-        .map(|r| r.form_version.clone()))
+        .map(|r| r.form_version.clone())
 }
 
 /// `journey.toml` as SPEC §4 has it.
@@ -446,6 +470,47 @@ pub async fn may_preview(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_journey_names_only_a_consent_to_rsm() {
+        use curator_schema::{ConsentChannel, ConsentRecord, Dataset};
+        let record = |id: i64, version: &str, declared_in: Option<&str>| ConsentRecord {
+            consent_id: id,
+            volunteer: "v07".into(),
+            form_version: version.into(),
+            form_sha256: None,
+            channel: if declared_in.is_some() {
+                ConsentChannel::Declared
+            } else {
+                ConsentChannel::Invitation
+            },
+            invitation_id: None,
+            declared_in: declared_in.map(str::to_owned),
+            journey_id: None,
+            recorded_unix_ns: id,
+        };
+        let forms = std::collections::HashMap::from([
+            ("short-consent-v3".to_owned(), Dataset::Short),
+            ("rsm-consent-v4".to_owned(), Dataset::Rsm),
+        ]);
+        let declared = record(1, "rsm-consent-v2", Some("journey.toml"));
+        let joined_short = record(2, "short-consent-v3", None);
+        let declared_short = record(3, "short-consent-2014-v1", Some("volunteer.toml"));
+        assert_eq!(
+            rsm_consent(
+                &[declared.clone(), joined_short.clone(), declared_short],
+                &forms
+            ),
+            Some("rsm-consent-v2".to_owned()),
+            "a newer consent to SHORT is no consent to RSM"
+        );
+        assert_eq!(rsm_consent(&[joined_short.clone()], &forms), None);
+        let joined_rsm = record(4, "rsm-consent-v4", None);
+        assert_eq!(
+            rsm_consent(&[declared, joined_short, joined_rsm], &forms),
+            Some("rsm-consent-v4".to_owned())
+        );
+    }
 
     #[test]
     fn file_names_are_made_safe_and_unique() {

@@ -3479,6 +3479,8 @@ const PHONE_STILLS: [&str; 3] = [
 ];
 /// A real phone video: an iPhone 6 MOV, 4 s.
 const PHONE_VIDEO: &str = "drewnoakes-metadata-extractor-images/mov/with-gps.mov";
+/// A real phone's HEIC still (Xiaomi, with GPS; see `tests/fixtures/third-party/SOURCES.md`).
+const PHONE_HEIC: &str = "bigcat88-pillow_heif/tests/images/heif_special/xiaomi.heic";
 
 fn third_party(path: &str) -> PathBuf {
     // Canonical: chromedriver takes only canonical paths for a file input.
@@ -4107,9 +4109,10 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
         );
     }
     browser.click("#product-prd002").await;
+    // Three JPEG stills, a HEIC still from a phone (as iPhones save them) and a phone video.
     let files: Vec<PathBuf> = PHONE_STILLS
         .iter()
-        .chain([&PHONE_VIDEO])
+        .chain([&PHONE_HEIC, &PHONE_VIDEO])
         .map(|p| third_party(p))
         .collect();
     let paths: Vec<String> = files
@@ -4151,7 +4154,7 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     }
 
     // The video's upload is under way: the server goes down, then comes back.
-    let video_len = std::fs::metadata(&files[3]).unwrap().len();
+    let video_len = std::fs::metadata(&files[4]).unwrap().len();
     let deadline = Instant::now() + Duration::from_secs(120);
     let (video_upload, at_kill) = loop {
         if let Some((id, bytes)) = upload_named(&root, "with-gps.mov")
@@ -4191,7 +4194,7 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
     );
     let answer = browser.text("main").await;
     assert!(
-        answer.contains("5 files were sent; 4 are stored"),
+        answer.contains("6 files were sent; 5 are stored"),
         "{answer}"
     );
     assert!(
@@ -4207,12 +4210,13 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
         "HTC_Desire.jpg",
         "Samsung_GT-I9000_Galaxy_S.jpg",
         "Nokia_3110c.jpg",
+        "xiaomi.heic",
         "with-gps.mov",
     ] {
         assert!(mine.contains(file), "{file} on /me: {mine}");
     }
     assert!(mine.contains(&pseudonym), "{mine}");
-    assert_eq!(mine.matches("\nstored\n").count(), 4, "{mine}");
+    assert_eq!(mine.matches("\nstored\n").count(), 5, "{mine}");
     assert!(mine.contains("waiting for review"), "{mine}");
     assert!(mine.contains("rejected: truncated JPEG"), "{mine}");
     let pictures = browser.find_all("ul.sent img").await;
@@ -4238,7 +4242,7 @@ async fn contributing_from_a_phone_in_chromium_survives_a_server_restart() {
             file.display()
         );
     }
-    assert!(blobs_hash_to_their_names(&root) >= 4);
+    assert!(blobs_hash_to_their_names(&root) >= 5);
 
     // The same at desktop size.
     browser.viewport(1366, 900).await;
