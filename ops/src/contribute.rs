@@ -504,7 +504,10 @@ mod tests {
             Some("rsm-consent-v2".to_owned()),
             "a newer consent to SHORT is no consent to RSM"
         );
-        assert_eq!(rsm_consent(&[joined_short.clone()], &forms), None);
+        assert_eq!(
+            rsm_consent(std::slice::from_ref(&joined_short), &forms),
+            None
+        );
         let joined_rsm = record(4, "rsm-consent-v4", None);
         assert_eq!(
             rsm_consent(&[declared, joined_short, joined_rsm], &forms),
