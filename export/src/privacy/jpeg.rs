@@ -73,12 +73,18 @@ pub(super) fn strip(
     // are skipped by decoders. Behind a segment that goes they would land where its marker was:
     // right after SOI say, where every reader expects a marker, or right after a scan's data,
     // which decoders would then read on into them. They go with it.
-    let stray = |edits: &mut Vec<Edit>, from: usize, to: usize| {
+    // After a scan's data, though, decoders may read stray bytes on as scan data: removing a
+    // segment there, and so the bytes behind it, would change what they show. Such a picture
+    // (a damaged one: no encoder writes stray bytes) is refused; `stray_after_scan` is where.
+    let mut stray_after_scan = None;
+    let stray = |edits: &mut Vec<Edit>, from: usize, to: usize| -> bool {
         if let Some(edit) = edits.last_mut()
             && edit.range.end == from
         {
             edit.range.end = to;
+            return true;
         }
+        false
     };
     // Fill bytes (0xFF) before a marker belong to it: a segment that goes takes them along, or
     // one left behind would pair with the byte after the segment into a marker of its own.
@@ -87,7 +93,9 @@ pub(super) fn strip(
         if input[pos] != 0xff {
             fill_from = None;
             let next = next_ff(input, pos);
-            stray(&mut edits, pos, next);
+            if stray(&mut edits, pos, next) && seen_scan {
+                stray_after_scan.get_or_insert(pos);
+            }
             pos = next;
             continue;
         }
@@ -109,7 +117,9 @@ pub(super) fn strip(
             // zero out of place.
             0x00 | 0x01 | 0xd0..=0xd8 => {
                 fill_from = None;
-                stray(&mut edits, pos, pos + 2);
+                if stray(&mut edits, pos, pos + 2) && seen_scan {
+                    stray_after_scan.get_or_insert(pos);
+                }
                 pos += 2;
                 continue;
             }
@@ -196,6 +206,11 @@ pub(super) fn strip(
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
     // The end-of-image marker is the primary picture's own, found as the metadata reader finds
     // it, so what is released is the picture the reader accepted.
+    if let Some(at) = stray_after_scan {
+        return Err(damaged(format!(
+            "stray bytes at byte {at} follow a segment after the scan data: decoders read them as part of the picture, so the segment cannot be removed without changing what they show"
+        )));
+    }
     if let Some(scan) = unterminated
         && edits.iter().any(|e: &Edit| e.range.start >= scan)
     {
@@ -502,25 +517,40 @@ mod tests {
     }
 
     /// Found by the `privacy_strip` fuzz target: scan data ended by a fill byte before an APPn
-    /// segment that goes, with stray bytes after the segment. The fill byte stayed and paired
-    /// with the first stray byte into a marker that cut the picture short, so the stripped file
-    /// could not be stripped again; without the fill byte, decoders read on from the scan's
-    /// data into the stray bytes, and the pixels changed. Both go with the segment.
+    /// segment that goes. The fill byte stayed and paired with the byte after the segment into
+    /// a marker that cut the picture short, so the stripped file could not be stripped again:
+    /// it goes with the segment. With stray bytes behind the segment, decoders read on from the
+    /// scan's data into them, so removing the segment (and them) changes the pixels: refused.
     #[test]
     fn a_segment_that_goes_takes_its_fill_bytes_along() {
-        let mut input = vec![0xff, 0xd8];
-        input.extend_from_slice(&segment_bytes(0xdb, &[0; 65]));
-        input.extend_from_slice(&segment_bytes(SOS, &[1, 1, 0, 0, 63, 0]));
-        input.extend_from_slice(&[0x12, 0xff, 0x00, 0x34, 0xff, 0xff]);
-        let app = input.len() - 1;
-        input.extend_from_slice(&segment_bytes(0xea, b"vendor\0"));
-        let after = input.len();
-        input.extend_from_slice(&[0x47, 0x11, 0xff, 0xd9]);
+        let scan = |tail: &[u8]| {
+            let mut input = vec![0xff, 0xd8];
+            input.extend_from_slice(&segment_bytes(0xdb, &[0; 65]));
+            input.extend_from_slice(&segment_bytes(SOS, &[1, 1, 0, 0, 63, 0]));
+            input.extend_from_slice(&[0x12, 0xff, 0x00, 0x34, 0xff, 0xff]);
+            let app = input.len() - 1;
+            input.extend_from_slice(&segment_bytes(0xea, b"vendor\0"));
+            let after = input.len();
+            input.extend_from_slice(tail);
+            (input, app, after)
+        };
+        let (input, app, after) = scan(&[0xff, 0xd9]);
         let (out, report) = strip_jpeg(&input);
         let out = out.expect("the APP10 segment went");
         assert_eq!(report.removed.len(), 1);
-        assert_eq!(out, [&input[..app - 1], &input[after + 2..]].concat());
+        assert_eq!(out, [&input[..app - 1], &input[after..]].concat());
         assert_eq!(strip_jpeg(&out).0, None);
+
+        let (input, _, after) = scan(&[0x47, 0x11, 0xff, 0xd9]);
+        let error = strip(&input, &mut PrivacyReport::default()).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "damaged JPEG: stray bytes at byte {after} follow a segment after the scan data: \
+                 decoders read them as part of the picture, so the segment cannot be removed \
+                 without changing what they show"
+            )
+        );
     }
 
     #[test]

@@ -835,3 +835,31 @@ fn a_picture_without_its_end_of_image_marker_is_refused() {
         );
     }
 }
+
+/// Found by the `privacy_strip` fuzz target in CI: a 99x65 picture whose first scan (111 bytes
+/// of data) is followed by XMP segments with stray bytes between them, then its end-of-image
+/// marker. The image crate reads the stray bytes on as scan data, so the picture it decodes
+/// changed once the segments went with the bytes behind them: refused.
+#[test]
+fn segments_with_stray_bytes_after_the_scan_are_refused() {
+    let input = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/xmp-with-stray-bytes-after-scan.jpg"
+    ))
+    .unwrap();
+    let (start, end) = primary(&input);
+    assert_eq!(start, 1329);
+    assert!(
+        matches!(end, curator_schema::jpeg::PrimaryEnd::Eoi { scan_bytes: 111, .. }),
+        "{end:?}"
+    );
+    let error = strip("image/jpeg", &input).unwrap_err().to_string();
+    assert!(
+        error.starts_with("damaged JPEG: stray bytes at byte ")
+            && error.ends_with(
+                " follow a segment after the scan data: decoders read them as part of the \
+                 picture, so the segment cannot be removed without changing what they show"
+            ),
+        "{error}"
+    );
+}
