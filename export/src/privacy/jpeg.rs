@@ -206,16 +206,16 @@ pub(super) fn strip(
     // records, each with metadata of its own. Zero or 0xFF padding holds nothing and stays.
     // The end-of-image marker is the primary picture's own, found as the metadata reader finds
     // it, so what is released is the picture the reader accepted.
-    if let Some(at) = stray_after_scan {
-        return Err(damaged(format!(
-            "stray bytes at byte {at} follow a segment after the scan data: decoders read them as part of the picture, so the segment cannot be removed without changing what they show"
-        )));
-    }
     if let Some(scan) = unterminated
         && edits.iter().any(|e: &Edit| e.range.start >= scan)
     {
         return Err(damaged(format!(
             "the file ends inside the picture: no end-of-image marker (FF D9) after the scan data that starts at byte {scan}, so metadata after it cannot be removed without changing what decoders show"
+        )));
+    }
+    if let Some(at) = stray_after_scan {
+        return Err(damaged(format!(
+            "stray bytes at byte {at} follow a segment after the scan data: decoders read them as part of the picture, so the segment cannot be removed without changing what they show"
         )));
     }
     if picture_end < len && input[picture_end..].iter().any(|&b| b != 0x00 && b != 0xff) {

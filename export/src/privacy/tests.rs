@@ -850,7 +850,13 @@ fn segments_with_stray_bytes_after_the_scan_are_refused() {
     let (start, end) = primary(&input);
     assert_eq!(start, 1329);
     assert!(
-        matches!(end, curator_schema::jpeg::PrimaryEnd::Eoi { scan_bytes: 111, .. }),
+        matches!(
+            end,
+            curator_schema::jpeg::PrimaryEnd::Eoi {
+                scan_bytes: 111,
+                ..
+            }
+        ),
         "{end:?}"
     );
     let error = strip("image/jpeg", &input).unwrap_err().to_string();
