@@ -411,7 +411,7 @@ pub(super) async fn thumbnail(
             return Err(PageError::not_found(
                 &viewer,
                 format!(
-                    "There is no preview of {sha}: the store has no such picture, or it is not a JPEG or PNG that decodes."
+                    "There is no preview of {sha}: the store has no such picture, or it is not a picture (JPEG, PNG, HEIC or AVIF) that decodes."
                 ),
             ));
         }
