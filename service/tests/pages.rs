@@ -1911,6 +1911,29 @@ impl Browser {
         panic!("Tab never reached {css}; the focus is on {at}");
     }
 
+    /// Waits until the page's `n` file tiles show their previews (`what` they are, for the
+    /// message). They load lazily, as they scroll into view: all are asked for at once.
+    async fn wait_for_previews(&self, n: u64, what: &str) {
+        self.execute(
+            "document.querySelectorAll('li.tile img').forEach(i => { i.loading = 'eager'; });",
+        )
+        .await;
+        let give_up = Instant::now() + Duration::from_secs(60);
+        loop {
+            let loaded = self
+                .execute("return Array.from(document.querySelectorAll('li.tile img')).filter(i => i.complete && i.naturalWidth > 0).length;")
+                .await;
+            if loaded == n {
+                return;
+            }
+            assert!(
+                Instant::now() < give_up,
+                "{loaded} of {n} previews loaded ({what})"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
     /// Saves the viewport as a PNG and returns its path.
     async fn screenshot(&self, name: &str) -> PathBuf {
         let data = self
@@ -2091,21 +2114,9 @@ async fn signing_in_and_reading_the_pages_in_chromium() {
     browser
         .go(&service.url(&format!("/review/{}", service.queries_contribution)))
         .await;
-    // They load lazily, as they scroll into view: ask for them all, then wait for them.
     browser
-        .execute("document.querySelectorAll('li.tile img').forEach(i => { i.loading = 'eager'; });")
+        .wait_for_previews(3, "two stills and a video's frame")
         .await;
-    let give_up = Instant::now() + Duration::from_secs(60);
-    loop {
-        let loaded = browser
-            .execute("return Array.from(document.querySelectorAll('li.tile img')).filter(i => i.complete && i.naturalWidth > 0).length;")
-            .await;
-        if loaded == 3 {
-            break;
-        }
-        assert!(Instant::now() < give_up, "{loaded} of 3 previews loaded");
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
     let evidence_shot = browser.screenshot("review-queries").await;
 
     // A release of the accepted journey, made with the form.
@@ -3045,22 +3056,8 @@ async fn the_workbench_in_chromium_from_evidence_to_release() {
         "{findings}"
     );
     browser
-        .execute("document.querySelectorAll('li.tile img').forEach(i => { i.loading = 'eager'; });")
+        .wait_for_previews(4, "2 stills, a video's frame, the new photo")
         .await;
-    let give_up = Instant::now() + Duration::from_secs(60);
-    loop {
-        let loaded = browser
-            .execute("return Array.from(document.querySelectorAll('li.tile img')).filter(i => i.complete && i.naturalWidth > 0).length;")
-            .await;
-        if loaded == 4 {
-            break;
-        }
-        assert!(
-            Instant::now() < give_up,
-            "{loaded} of 4 previews loaded (2 stills, a video's frame, the new photo)"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
     let evidence = browser.screenshot("workbench-evidence").await;
 
     // Accepting asks for a confirmation that names the error and its file; cancel.

@@ -21,38 +21,7 @@ fn heif_fixture(name: &str) -> PathBuf {
 
 /// GPS, serial-number and owner tags exiftool finds in a file.
 fn exiftool_private(path: &Path) -> Vec<String> {
-    let output = std::process::Command::new("exiftool")
-        .args(["-j", "-a", "-G1", "-s"])
-        .arg(path)
-        .output()
-        .expect("exiftool is installed");
-    let parsed: Value = serde_json::from_slice(&output.stdout).unwrap();
-    parsed[0]
-        .as_object()
-        .unwrap()
-        .keys()
-        .filter(|k| {
-            let k = k.to_lowercase();
-            k.contains("gps") || k.contains("serialnumber") || k.contains("owner")
-        })
-        .cloned()
-        .collect()
-}
-
-fn table(path: &Path) -> Vec<BTreeMap<String, String>> {
-    let mut reader = csv::Reader::from_path(path).unwrap();
-    let headers = reader.headers().unwrap().clone();
-    reader
-        .records()
-        .map(|r| {
-            let r = r.unwrap();
-            headers
-                .iter()
-                .zip(r.iter())
-                .map(|(h, v)| (h.to_owned(), v.to_owned()))
-                .collect()
-        })
-        .collect()
+    exiftool_tags(path, &["gps", "serialnumber", "owner"])
 }
 
 /// Every row of every split table of an export.
@@ -60,7 +29,7 @@ fn all_rows(export: &Path) -> Vec<BTreeMap<String, String>> {
     files_under(&export.join("splits"))
         .into_iter()
         .filter(|p| p.extension().is_some_and(|e| e == "csv"))
-        .flat_map(|p| table(&p))
+        .flat_map(|p| read_table(&p))
         .collect()
 }
 

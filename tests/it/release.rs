@@ -294,22 +294,6 @@ fn tree_bytes(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 }
 
 /// `splits/<fold>/<role>.csv` as rows of field maps.
-fn read_table(path: &Path) -> Vec<BTreeMap<String, String>> {
-    let mut reader = csv::Reader::from_path(path).unwrap();
-    let headers = reader.headers().unwrap().clone();
-    reader
-        .records()
-        .map(|r| {
-            let r = r.unwrap();
-            headers
-                .iter()
-                .zip(r.iter())
-                .map(|(h, v)| (h.to_string(), v.to_string()))
-                .collect()
-        })
-        .collect()
-}
-
 fn ids(rows: &[BTreeMap<String, String>]) -> BTreeSet<String> {
     rows.iter().map(|r| r["record_id"].clone()).collect()
 }
@@ -934,24 +918,9 @@ fn exported_photos_and_videos_lose_gps_but_keep_their_pixels() {
     assert!(with_gps >= 4, "{with_gps}");
 }
 
-/// GPS, serial-number and owner tags exiftool finds in a file.
+/// GPS, serial-number and owner-name tags exiftool finds in a file.
 fn exiftool_gps(path: &Path) -> Vec<String> {
-    let output = std::process::Command::new("exiftool")
-        .args(["-j", "-a", "-G1", "-s"])
-        .arg(path)
-        .output()
-        .expect("exiftool is installed");
-    let parsed: Value = serde_json::from_slice(&output.stdout).unwrap();
-    parsed[0]
-        .as_object()
-        .unwrap()
-        .keys()
-        .filter(|k| {
-            let k = k.to_lowercase();
-            k.contains("gps") || k.contains("serialnumber") || k.contains("ownername")
-        })
-        .cloned()
-        .collect()
+    exiftool_tags(path, &["gps", "serialnumber", "ownername"])
 }
 
 fn framemd5(path: &Path) -> String {

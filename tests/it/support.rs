@@ -1,6 +1,6 @@
 //! Shared helpers: running the binary, building trees, reading a store back.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -186,4 +186,42 @@ pub fn mlcroissant_records(metadata: &Path) -> Option<std::collections::BTreeMap
             .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
             .collect(),
     )
+}
+
+/// The rows of a CSV table, each a map from column to value.
+pub fn read_table(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            headers
+                .iter()
+                .zip(r.iter())
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+/// The tags exiftool finds in a file whose names contain one of `words` (lower case), e.g.
+/// GPS, serial-number and owner tags.
+pub fn exiftool_tags(path: &Path, words: &[&str]) -> Vec<String> {
+    let output = Command::new("exiftool")
+        .args(["-j", "-a", "-G1", "-s"])
+        .arg(path)
+        .output()
+        .expect("exiftool is installed");
+    let parsed: Value = serde_json::from_slice(&output.stdout).unwrap();
+    parsed[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .filter(|k| {
+            let k = k.to_lowercase();
+            words.iter().any(|w| k.contains(w))
+        })
+        .cloned()
+        .collect()
 }
